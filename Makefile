@@ -1,0 +1,33 @@
+# brsbench: the two set-up commands are `make run` (the main job on its small default) and
+# `make test` (the test suite). Each installs everything it needs into .venv first.
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-stamp
+
+.PHONY: install run test test-slow bench clean
+
+# torch==2.13.0 is the CPU build on these machines' local disk; an unpinned torch would pull a
+# multi-GB CUDA build, so it is installed first wherever no torch is present.
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -c "import torch" 2>/dev/null || $(PY) -m pip install "torch==2.13.0"
+	$(PY) -m pip install -e ".[torch,test]"
+	touch $(STAMP)
+
+install: $(STAMP)
+
+run: $(STAMP)
+	$(VENV)/bin/brsbench-simulate
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+test-slow: $(STAMP)
+	$(PY) -m pytest -m slow
+
+bench: $(STAMP)
+	$(PY) scripts/bench_simulator.py
+
+clean:
+	rm -rf $(VENV) *.egg-info .pytest_cache

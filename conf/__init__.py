@@ -1,0 +1,1 @@
+"""The Hydra configs of brsbench, shipped inside the package (``pkg://brsbench.conf``)."""

@@ -1,0 +1,596 @@
+"""All numba code of the generator.
+
+Float64 C-contiguous arrays, SI units, no Python objects, no randomness (draws arrive in the
+parameter vector), no module globals read at run time (the integer layout constants below are
+frozen into the machine code when it compiles). Kernels that call each other stay in this file:
+numba's cache does not see edits to other files. Kernels return status codes; the driver
+(``simulate.py``) turns them into errors that name the case.
+
+State vector (20): ``[x1..x5, y1..y5, vx1..vx5, vy1..vy5]``, y vertical, gravity along -y.
+Masses 2 and 4 (indices 1 and 3) are the journals of the front and rear bearings.
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+# ----------------------------------------------------------------------- parameter layout
+P_W = 0  # shaft angular speed w, rad/s
+P_G = 1  # gravity, m/s^2
+P_E = 2  # unbalance eccentricity, m
+P_M = 3  # masses m1..m5 at 3..7, kg
+P_K = 8  # shaft stiffness k12, k23, k34, k45 at 8..11, N/m
+P_C = 12  # shaft damping c12..c45 at 12..15, N s/m
+P_CN = 16  # bearing damping c_n, N s/m
+# one block per bearing (front at node 2, rear at node 4), BLOCK entries each
+P_BRG = 17
+B_Z = 0  # number of balls
+B_KN = 1  # ball stiffness k_n, N/m^1.5
+B_U = 2  # radial clearance, m
+B_WC = 3  # cage angular speed, rad/s
+B_TH0 = 4  # cage start angle, rad
+B_CD = 5  # cos(2 pi / Z)
+B_SD = 6  # sin(2 pi / Z)
+BLOCK = 7
+P_DEF_ON = P_BRG + 2 * BLOCK  # 1.0 when a ball has a defect
+P_DEF_BRG = P_DEF_ON + 1  # 0 front, 1 rear
+P_DEF_R = P_DEF_ON + 2  # ball radius Dw/2, m
+P_DEF_TR = P_DEF_ON + 3  # defect span theta_R, rad
+P_DEF_WB = P_DEF_ON + 4  # ball spin relative to the cage, w_b = 2 pi BSF, rad/s
+P_DEF_PHI0 = P_DEF_ON + 5  # defect start angle, rad
+N_PARAMS = P_DEF_ON + 6
+
+# integrator settings vector
+S_METHOD = 0  # 0 dopri5, 1 rk4
+S_RTOL = 1
+S_ATOL_D = 2
+S_ATOL_V = 3
+S_SUBSTEPS = 4
+S_MAX_STEPS = 5
+N_SETTINGS = 6
+
+# status codes
+OK = 0
+STEP_UNDERFLOW = 1
+TOO_MANY_STEPS = 2
+NOT_FINITE = 3
+DIVERGED = 4
+NO_EQUILIBRIUM = 5
+
+# channel kinds
+CH_DISP = 0
+CH_VEL = 1
+CH_ACC = 2
+
+# a displacement past this (m) means the rotor has left its bearings: stop and report
+DIVERGE_M = 1e-3
+
+
+# ----------------------------------------------------------------------- the defect (eq. 1)
+
+
+@njit(cache=True, nogil=True)
+def defect_displacement(t, p):
+    """Displacement excitation ``u_f`` (m) of the defective ball at time t (MODEL.md 5).
+
+    The defect faces the outer race while ``phi mod 2pi`` is in [0, theta_R] and the inner race
+    while ``(phi - pi) mod 2pi`` is: both are ``phi mod pi`` in [0, theta_R].
+    """
+    if p[P_DEF_ON] == 0.0:
+        return 0.0
+    tr = p[P_DEF_TR]
+    phi = p[P_DEF_PHI0] + p[P_DEF_WB] * t
+    a = phi - math.pi * math.floor(phi / math.pi)
+    if a > tr:
+        return 0.0
+    if a > 0.5 * tr:
+        a = tr - a
+    s = math.sin(0.5 * a)
+    return p[P_DEF_R] * 2.0 * s * s  # Dw/2 (1 - cos a), without cancellation
+
+
+@njit(cache=True, nogil=True)
+def next_breakpoint(t, p):
+    """First defect-window edge (start, middle, end) strictly after t; inf without a defect.
+
+    ``u_f`` has kinks there, so the integrators land their steps on these instants.
+    """
+    if p[P_DEF_ON] == 0.0:
+        return np.inf
+    wb = p[P_DEF_WB]
+    tr = p[P_DEF_TR]
+    phi0 = p[P_DEF_PHI0]
+    n = math.floor((phi0 + wb * t) / math.pi) - 1.0
+    margin = 1e-13 + 1e-15 * abs(t)
+    for k in range(4):
+        base = (n + k) * math.pi - phi0
+        for j in range(3):
+            tb = (base + 0.5 * j * tr) / wb
+            if tb > t + margin:
+                return tb
+    return np.inf
+
+
+# ----------------------------------------------------------------------- contact forces
+
+
+@njit(cache=True, nogil=True)
+def bearing_force(x, y, t, p, b, uf):
+    """Hertz force ``(fx, fy)`` (N) of bearing b (0 front, 1 rear) on its journal at (x, y).
+
+    ``delta_j = x cos(theta_j) + y sin(theta_j) - u - u_f,j`` and ``Q_j = k_n delta_j^1.5`` for
+    ``delta_j > 0``; ``uf`` is the defect's excitation, applied to ball 0 of the bearing.
+    Ball angles advance by the rotation (cos, sin)(2 pi / Z): two trig calls per bearing.
+    """
+    o = P_BRG + b * BLOCK
+    z = int(p[o + B_Z])
+    kn = p[o + B_KN]
+    u = p[o + B_U]
+    cd = p[o + B_CD]
+    sd = p[o + B_SD]
+    th = p[o + B_TH0] + p[o + B_WC] * t
+    c = math.cos(th)
+    s = math.sin(th)
+    fx = 0.0
+    fy = 0.0
+    for j in range(z):
+        d = x * c + y * s - u
+        if j == 0:
+            d -= uf
+        if d > 0.0:
+            q = kn * d * math.sqrt(d)
+            fx += q * c
+            fy += q * s
+        c, s = c * cd - s * sd, s * cd + c * sd
+    return fx, fy
+
+
+@njit(cache=True, nogil=True)
+def bearing_stiffness(x, y, t, p, b, uf):
+    """Tangent stiffness ``(kxx, kxy, kyy)`` (N/m) of bearing b's Hertz forces at (x, y)."""
+    o = P_BRG + b * BLOCK
+    z = int(p[o + B_Z])
+    kn = p[o + B_KN]
+    u = p[o + B_U]
+    cd = p[o + B_CD]
+    sd = p[o + B_SD]
+    th = p[o + B_TH0] + p[o + B_WC] * t
+    c = math.cos(th)
+    s = math.sin(th)
+    kxx = 0.0
+    kxy = 0.0
+    kyy = 0.0
+    for j in range(z):
+        d = x * c + y * s - u
+        if j == 0:
+            d -= uf
+        if d > 0.0:
+            kd = 1.5 * kn * math.sqrt(d)
+            kxx += kd * c * c
+            kxy += kd * c * s
+            kyy += kd * s * s
+        c, s = c * cd - s * sd, s * cd + c * sd
+    return kxx, kxy, kyy
+
+
+# ----------------------------------------------------------------------- equations of motion
+
+
+@njit(cache=True, nogil=True)
+def rhs(t, st, p, dst):
+    """Right-hand side of the ten equations of motion (paper eq. 5) into ``dst``."""
+    w = p[P_W]
+    e = p[P_E]
+    g = p[P_G]
+    cw = math.cos(w * t)
+    sw = math.sin(w * t)
+    ew2 = e * w * w
+    for i in range(5):
+        dst[i] = st[10 + i]
+        dst[5 + i] = st[15 + i]
+        m = p[P_M + i]
+        if i % 2 == 0:  # unbalance at nodes 1, 3, 5
+            dst[10 + i] = m * ew2 * cw
+            dst[15 + i] = m * ew2 * sw - m * g
+        else:
+            dst[10 + i] = 0.0
+            dst[15 + i] = -m * g
+    for i in range(4):  # shaft springs and dampers between node i and i + 1
+        k = p[P_K + i]
+        c = p[P_C + i]
+        fx = k * (st[i] - st[i + 1]) + c * (st[10 + i] - st[11 + i])
+        fy = k * (st[5 + i] - st[6 + i]) + c * (st[15 + i] - st[16 + i])
+        dst[10 + i] -= fx
+        dst[11 + i] += fx
+        dst[15 + i] -= fy
+        dst[16 + i] += fy
+    uf = defect_displacement(t, p)
+    dbrg = int(p[P_DEF_BRG])
+    cn = p[P_CN]
+    for b in range(2):
+        node = 1 + 2 * b
+        fx, fy = bearing_force(st[node], st[5 + node], t, p, b, uf if b == dbrg else 0.0)
+        dst[10 + node] -= fx + cn * st[10 + node]
+        dst[15 + node] -= fy + cn * st[15 + node]
+    for i in range(5):
+        inv = 1.0 / p[P_M + i]
+        dst[10 + i] *= inv
+        dst[15 + i] *= inv
+
+
+# ----------------------------------------------------------------------- static equilibrium
+
+
+@njit(cache=True, nogil=True)
+def _solve_dense(a, r, n):
+    """Solve ``a x = r`` in place (r becomes x) by Gaussian elimination with partial pivoting."""
+    for col in range(n):
+        piv = col
+        for row in range(col + 1, n):
+            if abs(a[row, col]) > abs(a[piv, col]):
+                piv = row
+        if a[piv, col] == 0.0:
+            return False
+        if piv != col:
+            for j in range(n):
+                a[col, j], a[piv, j] = a[piv, j], a[col, j]
+            r[col], r[piv] = r[piv], r[col]
+        for row in range(col + 1, n):
+            f = a[row, col] / a[col, col]
+            for j in range(col, n):
+                a[row, j] -= f * a[col, j]
+            r[row] -= f * r[col]
+    for col in range(n - 1, -1, -1):
+        acc = r[col]
+        for j in range(col + 1, n):
+            acc -= a[col, j] * r[j]
+        r[col] = acc / a[col, col]
+    return True
+
+
+@njit(cache=True, nogil=True)
+def _static_residual(q, p, res):
+    """Static force balance at t = 0 under gravity alone (no unbalance, no defect): res = 0."""
+    for i in range(5):
+        res[i] = 0.0
+        res[5 + i] = p[P_M + i] * p[P_G]
+    for i in range(4):
+        k = p[P_K + i]
+        fx = k * (q[i] - q[i + 1])
+        fy = k * (q[5 + i] - q[6 + i])
+        res[i] += fx
+        res[i + 1] -= fx
+        res[5 + i] += fy
+        res[6 + i] -= fy
+    for b in range(2):
+        node = 1 + 2 * b
+        fx, fy = bearing_force(q[node], q[5 + node], 0.0, p, b, 0.0)
+        res[node] += fx
+        res[5 + node] += fy
+    s = 0.0
+    for i in range(10):
+        s += res[i] * res[i]
+    return math.sqrt(s)
+
+
+@njit(cache=True, nogil=True)
+def static_equilibrium(p, q):
+    """Newton's method for the static equilibrium under gravity; q (10) in and out (m).
+
+    Starts where the caller put q (the driver sags the rotor past the clearance so that balls
+    carry load) and backtracks on the residual norm. Returns a status code.
+    """
+    res = np.empty(10)
+    trial = np.empty(10)
+    jac = np.zeros((10, 10))
+    scale = 0.0
+    for i in range(5):
+        scale += p[P_M + i] * p[P_G]
+    tol = 1e-11 * max(scale, 1.0)
+    r0 = _static_residual(q, p, res)
+    for it in range(100):
+        if r0 < tol:
+            return OK
+        for i in range(10):
+            for j in range(10):
+                jac[i, j] = 0.0
+        for i in range(4):
+            k = p[P_K + i]
+            for a in range(2):
+                o = 5 * a
+                jac[o + i, o + i] += k
+                jac[o + i + 1, o + i + 1] += k
+                jac[o + i, o + i + 1] -= k
+                jac[o + i + 1, o + i] -= k
+        for b in range(2):
+            node = 1 + 2 * b
+            kxx, kxy, kyy = bearing_stiffness(q[node], q[5 + node], 0.0, p, b, 0.0)
+            jac[node, node] += kxx
+            jac[node, 5 + node] += kxy
+            jac[5 + node, node] += kxy
+            jac[5 + node, 5 + node] += kyy
+        for i in range(10):
+            trial[i] = -res[i]
+        if not _solve_dense(jac, trial, 10):
+            return NO_EQUILIBRIUM
+        lam = 1.0
+        for ls in range(40):
+            for i in range(10):
+                res[i] = q[i] + lam * trial[i]
+            # res is reused as the trial point; evaluate its residual into jac's first row
+            r1 = _static_residual(res, p, jac[0])
+            if r1 < r0 or lam < 1e-6:
+                for i in range(10):
+                    q[i] = res[i]
+                for i in range(10):
+                    res[i] = jac[0, i]
+                r0 = r1
+                break
+            lam *= 0.5
+    return OK if r0 < tol else NO_EQUILIBRIUM
+
+
+# ----------------------------------------------------------------------- recording
+
+
+@njit(cache=True, nogil=True)
+def _record(t, st, p, channels, out, i, work):
+    """Write output sample i of every channel from the state st at time t."""
+    need_acc = False
+    for c in range(channels.shape[0]):
+        if channels[c, 0] == CH_ACC:
+            need_acc = True
+    if need_acc:
+        rhs(t, st, p, work)
+    for c in range(channels.shape[0]):
+        kind = channels[c, 0]
+        dof = channels[c, 1]
+        if kind == CH_DISP:
+            out[c, i] = st[dof]
+        elif kind == CH_VEL:
+            out[c, i] = st[10 + dof]
+        else:
+            out[c, i] = work[10 + dof]
+
+
+@njit(cache=True, nogil=True)
+def _state_ok(st):
+    for i in range(20):
+        if not math.isfinite(st[i]):
+            return NOT_FINITE
+    for i in range(10):
+        if abs(st[i]) > DIVERGE_M:
+            return DIVERGED
+    return OK
+
+
+# ----------------------------------------------------------------------- Dormand-Prince 5(4)
+
+
+@njit(cache=True, nogil=True)
+def _dopri5(p, y0, t_first, dt_out, channels, settings, out, counters):
+    """Adaptive Dormand-Prince 5(4) from t = 0, recording at ``t_first + i dt_out``.
+
+    Error per step in the RMS norm of ``err_i / (atol_i + rtol max|y_i|)`` with Hairer's PI
+    step-size control; the continuous extension of order 4 gives the samples; steps never
+    cross a defect-window edge (``next_breakpoint``).
+    """
+    n_out = out.shape[1]
+    rtol = settings[S_RTOL]
+    atol_d = settings[S_ATOL_D]
+    atol_v = settings[S_ATOL_V]
+    max_steps = int(settings[S_MAX_STEPS])
+    t_end = t_first + (n_out - 1) * dt_out
+
+    y = y0.copy()
+    yn = np.empty(20)
+    yt = np.empty(20)
+    k1 = np.empty(20)
+    k2 = np.empty(20)
+    k3 = np.empty(20)
+    k4 = np.empty(20)
+    k5 = np.empty(20)
+    k6 = np.empty(20)
+    k7 = np.empty(20)
+    work = np.empty(20)
+    sc = np.empty(20)
+
+    t = 0.0
+    rhs(t, y, p, k1)
+    h = min(1e-6, dt_out)
+    facold = 1e-4
+    rejected = False
+    i_out = 0
+    if t_first <= 0.0:  # the first sample is the initial state
+        _record(t, y, p, channels, out, 0, work)
+        i_out = 1
+    tb = next_breakpoint(t, p)
+    n_steps = 0
+    n_rej = 0
+    while i_out < n_out:
+        if n_steps + n_rej >= max_steps:
+            counters[0] = n_steps
+            counters[1] = n_rej
+            return TOO_MANY_STEPS
+        h_free = h
+        land = t_end
+        if tb < land:
+            land = tb
+        clipped = False
+        if t + h >= land - 1e-3 * h:
+            h = land - t
+            clipped = True
+        if h <= 1e-14 * max(1.0, abs(t)):
+            counters[0] = n_steps
+            counters[1] = n_rej
+            return STEP_UNDERFLOW
+        for i in range(20):
+            yt[i] = y[i] + h * (0.2 * k1[i])
+        rhs(t + 0.2 * h, yt, p, k2)
+        for i in range(20):
+            yt[i] = y[i] + h * (3.0 / 40.0 * k1[i] + 9.0 / 40.0 * k2[i])
+        rhs(t + 0.3 * h, yt, p, k3)
+        for i in range(20):
+            yt[i] = y[i] + h * (44.0 / 45.0 * k1[i] - 56.0 / 15.0 * k2[i] + 32.0 / 9.0 * k3[i])
+        rhs(t + 0.8 * h, yt, p, k4)
+        for i in range(20):
+            yt[i] = y[i] + h * (19372.0 / 6561.0 * k1[i] - 25360.0 / 2187.0 * k2[i]
+                                + 64448.0 / 6561.0 * k3[i] - 212.0 / 729.0 * k4[i])
+        rhs(t + 8.0 / 9.0 * h, yt, p, k5)
+        for i in range(20):
+            yt[i] = y[i] + h * (9017.0 / 3168.0 * k1[i] - 355.0 / 33.0 * k2[i]
+                                + 46732.0 / 5247.0 * k3[i] + 49.0 / 176.0 * k4[i]
+                                - 5103.0 / 18656.0 * k5[i])
+        t_new = land if clipped else t + h
+        rhs(t_new, yt, p, k6)
+        for i in range(20):
+            yn[i] = y[i] + h * (35.0 / 384.0 * k1[i] + 500.0 / 1113.0 * k3[i]
+                                + 125.0 / 192.0 * k4[i] - 2187.0 / 6784.0 * k5[i]
+                                + 11.0 / 84.0 * k6[i])
+        rhs(t_new, yn, p, k7)
+        err = 0.0
+        for i in range(20):
+            atol = atol_d if i < 10 else atol_v
+            sc[i] = atol + rtol * max(abs(y[i]), abs(yn[i]))
+            e = h * (71.0 / 57600.0 * k1[i] - 71.0 / 16695.0 * k3[i] + 71.0 / 1920.0 * k4[i]
+                     - 17253.0 / 339200.0 * k5[i] + 22.0 / 525.0 * k6[i] - 1.0 / 40.0 * k7[i])
+            err += (e / sc[i]) ** 2
+        err = math.sqrt(err / 20.0)
+        if not math.isfinite(err):
+            err = 1e10
+        fac11 = err ** 0.17
+        if err <= 1.0:
+            fac = fac11 / facold ** 0.04
+            fac = max(0.1, min(5.0, fac / 0.9))
+            h_next = h / fac
+            if rejected:
+                h_next = min(h_next, h)
+            if clipped:
+                h_next = max(h_next, h_free)
+            facold = max(err, 1e-4)
+            # samples that fall in (t, t_new]: Hairer's dense output of order 4
+            if t_first + i_out * dt_out <= t_new:
+                for i in range(20):
+                    r2 = yn[i] - y[i]
+                    r3 = h * k1[i] - r2
+                    r4 = r2 - h * k7[i] - r3
+                    r5 = h * (-12715105075.0 / 11282082432.0 * k1[i]
+                              + 87487479700.0 / 32700410799.0 * k3[i]
+                              - 10690763975.0 / 1880347072.0 * k4[i]
+                              + 701980252875.0 / 199316789632.0 * k5[i]
+                              - 1453857185.0 / 822651844.0 * k6[i]
+                              + 69997945.0 / 29380423.0 * k7[i])
+                    k2[i] = r2  # reuse stage storage for the interpolant's coefficients
+                    k3[i] = r3
+                    k4[i] = r4
+                    k5[i] = r5
+                while i_out < n_out:
+                    ts = t_first + i_out * dt_out
+                    if ts > t_new:
+                        break
+                    th = (ts - t) / h
+                    th1 = 1.0 - th
+                    for i in range(20):
+                        yt[i] = y[i] + th * (k2[i] + th1 * (k3[i] + th * (k4[i] + th1 * k5[i])))
+                    _record(ts, yt, p, channels, out, i_out, work)
+                    i_out += 1
+            t = t_new
+            for i in range(20):
+                y[i] = yn[i]
+                k1[i] = k7[i]
+            status = _state_ok(y)
+            if status != OK:
+                counters[0] = n_steps
+                counters[1] = n_rej
+                return status
+            if clipped and t == tb:
+                tb = next_breakpoint(t, p)
+            h = h_next
+            rejected = False
+            n_steps += 1
+        else:
+            h = h / min(5.0, fac11 / 0.9)
+            rejected = True
+            n_rej += 1
+    counters[0] = n_steps
+    counters[1] = n_rej
+    return OK
+
+
+# ----------------------------------------------------------------------- classical RK4
+
+
+@njit(cache=True, nogil=True)
+def _rk4_step(t, h, y, p, k1, k2, k3, k4, yt):
+    rhs(t, y, p, k1)
+    for i in range(20):
+        yt[i] = y[i] + 0.5 * h * k1[i]
+    rhs(t + 0.5 * h, yt, p, k2)
+    for i in range(20):
+        yt[i] = y[i] + 0.5 * h * k2[i]
+    rhs(t + 0.5 * h, yt, p, k3)
+    for i in range(20):
+        yt[i] = y[i] + h * k3[i]
+    rhs(t + h, yt, p, k4)
+    for i in range(20):
+        y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True, nogil=True)
+def _rk4(p, y0, t_first, dt_out, channels, settings, out, counters):
+    """Fixed-step RK4, ``substeps`` steps per sample interval, split at defect-window edges."""
+    n_out = out.shape[1]
+    sub = int(settings[S_SUBSTEPS])
+    h = dt_out / sub
+    y = y0.copy()
+    k1 = np.empty(20)
+    k2 = np.empty(20)
+    k3 = np.empty(20)
+    k4 = np.empty(20)
+    yt = np.empty(20)
+    work = np.empty(20)
+    t = 0.0
+    tb = next_breakpoint(t, p)
+    n_steps = 0
+    for i_out in range(n_out):
+        target = t_first + i_out * dt_out
+        while t < target:
+            t_next = t + h
+            if t_next > target - 1e-6 * h:
+                t_next = target
+            if tb < t_next:
+                t_next = tb
+            _rk4_step(t, t_next - t, y, p, k1, k2, k3, k4, yt)
+            if t_next == tb:
+                tb = next_breakpoint(t_next, p)
+            t = t_next
+            n_steps += 1
+            status = _state_ok(y)
+            if status != OK:
+                counters[0] = n_steps
+                return status
+        _record(t, y, p, channels, out, i_out, work)
+    counters[0] = n_steps
+    counters[1] = 0
+    return OK
+
+
+# ----------------------------------------------------------------------- drivers' entry points
+
+
+@njit(cache=True, nogil=True)
+def simulate_one(p, y0, t_first, dt_out, channels, settings, out, counters):
+    """Integrate one case from state y0 at t = 0 and record ``out[c, i]`` at
+    ``t_first + i dt_out``. Returns a status code (0 = ok); counters gets (steps, rejections)."""
+    if settings[S_METHOD] == 0.0:
+        return _dopri5(p, y0, t_first, dt_out, channels, settings, out, counters)
+    return _rk4(p, y0, t_first, dt_out, channels, settings, out, counters)
+
+
+@njit(cache=True, parallel=True)
+def simulate_batch(params, y0, t_first, dt_out, channels, settings, out, status, counters):
+    """Many independent cases over the cores; case k's output depends on case k alone."""
+    for k in prange(params.shape[0]):
+        status[k] = simulate_one(params[k], y0[k], t_first, dt_out, channels, settings,
+                                 out[k], counters[k])

@@ -1,0 +1,504 @@
+"""The simulator's driver: validate -> pack arrays -> kernels -> channels, decimation, noise.
+
+``simulate`` runs one case, ``simulate_batch`` many in parallel over cores. Every input is
+checked here, in Python, with an error that names the key, the value and the fix; the numba
+kernels in ``_kernels.py`` only compute. Random draws (cage and defect start angles, noise) come
+from ``np.random.SeedSequence(seed)`` of each case, so a case's output does not depend on the
+thread count, the batch size or its place in the batch.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+from scipy.signal import resample_poly
+
+from brsbench.config import IntegratorConfig, RotorConfig, SimulateConfig
+
+from . import _kernels as K
+from .geometry import Bearing, ball_stiffness, characteristic_frequencies, get_bearing
+
+CHANNEL_RE = re.compile(r"^(disp|vel|acc)_([xy])([1-5])$")
+_KINDS = {"disp": K.CH_DISP, "vel": K.CH_VEL, "acc": K.CH_ACC}
+_METHODS = {"dopri5": 0.0, "rk4": 1.0}
+_STATUS = {
+    K.STEP_UNDERFLOW: "the step size fell below round-off",
+    K.TOO_MANY_STEPS: "integrator.max_steps was reached",
+    K.NOT_FINITE: "the state became NaN or infinite",
+    K.DIVERGED: f"a displacement exceeded {K.DIVERGE_M * 1e3:g} mm (the rotor left its bearings)",
+    K.NO_EQUILIBRIUM: "Newton's method found no static equilibrium under gravity",
+}
+#: Per-case keys that may differ within a batch (the rest must be shared).
+CASE_KEYS = ("speed_rpm", "defect_mm", "clearance_um", "snr_db", "seed", "rotor")
+#: Extra samples each side of the record (output samples), for the decimation filter's edges.
+_EDGE = 10
+
+
+class SimulationError(RuntimeError):
+    """A case whose integration failed; the message names the case, its seed and parameters."""
+
+
+@dataclass
+class Simulation:
+    """A simulated record.
+
+    ``signals``: float32, shape ``(n_channels, n_samples)``, in m, m/s or m/s^2 by channel kind.
+    ``params``: the case (speed, defect, clearance, SNR, seed) and its random draws.
+    ``config``: the fully resolved :class:`~brsbench.config.SimulateConfig` as a dict.
+    """
+
+    signals: np.ndarray
+    channels: tuple
+    sample_rate_hz: float
+    params: dict
+    config: dict = field(repr=False)
+    stats: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def t(self) -> np.ndarray:
+        """Sample times in s, from the end of the settling time."""
+        return np.arange(self.signals.shape[1]) / self.sample_rate_hz
+
+    def __getitem__(self, channel: str) -> np.ndarray:
+        try:
+            return self.signals[self.channels.index(channel)]
+        except ValueError:
+            raise KeyError(f"no channel {channel!r}; this record has {list(self.channels)}") from None
+
+    @property
+    def frequencies(self) -> dict:
+        """Characteristic frequencies (Hz) of the defective bearing at this speed."""
+        return dict(self.params["frequencies"])
+
+
+# --------------------------------------------------------------------------- validation
+
+
+def _bad(key: str, value: Any, expected: str, fix: str) -> ValueError:
+    return ValueError(f"{key} must be {expected}, got {value!r}; {fix}")
+
+
+def _number(key: str, value: Any, *, lo: float | None = None, lo_open: bool = False,
+            hi: float | None = None, hi_open: bool = True, allow_inf: bool = False,
+            unit: str = "", fix: str = "") -> float:
+    expected = "a number"
+    if lo is not None or hi is not None:
+        lb = "-inf" if lo is None else f"{lo:g}"
+        ub = "inf" if hi is None else f"{hi:g}"
+        expected = f"in {'(' if lo_open else '['}{lb}, {ub}{')' if hi_open else ']'}"
+        if unit:
+            expected += f" {unit}"
+    fix = fix or f"pass a value {expected}"
+    if isinstance(value, bool):
+        raise _bad(key, value, expected, fix)
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise _bad(key, value, expected, fix) from None
+    if math.isnan(v) or (math.isinf(v) and not allow_inf):
+        raise _bad(key, value, expected + (" (inf allowed)" if allow_inf else ", finite"), fix)
+    if lo is not None and (v < lo or (lo_open and v == lo)):
+        raise _bad(key, value, expected, fix)
+    if hi is not None and (v > hi or (hi_open and v == hi)):
+        raise _bad(key, value, expected, fix)
+    return v
+
+
+def parse_channels(channels: Iterable[str]) -> tuple[tuple[str, ...], np.ndarray]:
+    """Channel names (``acc_y4``) -> (names, int64 codes ``(n, 2)``: kind, degree of freedom)."""
+    if isinstance(channels, str):
+        channels = [channels]
+    names = tuple(channels)
+    if not names:
+        raise ValueError("channels must name at least one channel, got []; e.g. "
+                         "channels=['acc_x4', 'acc_y4']")
+    codes = np.empty((len(names), 2), dtype=np.int64)
+    for i, name in enumerate(names):
+        m = CHANNEL_RE.match(str(name))
+        if not m:
+            raise ValueError(
+                f"channels[{i}] = {name!r} is not a channel; expected <disp|vel|acc>_<x|y><node "
+                "1-5>, such as 'acc_y4' (acceleration, vertical, node 4) or 'vel_x2'")
+        kind, axis, node = m.groups()
+        codes[i] = (_KINDS[kind], (0 if axis == "x" else 5) + int(node) - 1)
+    if len(set(names)) != len(names):
+        raise ValueError(f"channels must name each channel once, got {list(names)}; drop the "
+                         "duplicates")
+    return names, codes
+
+
+_NESTED = {"rotor": RotorConfig, "integrator": IntegratorConfig}
+
+
+def _plain(value: Any) -> Any:
+    """Dataclasses and OmegaConf nodes as plain dicts and lists; tuples as lists."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return dataclasses.asdict(value)
+    if type(value).__module__.startswith("omegaconf"):
+        from omegaconf import OmegaConf
+
+        return OmegaConf.to_container(value, resolve=True)
+    if isinstance(value, tuple):
+        return list(value)
+    return value
+
+
+def _merge(base: dict, update: Any, where: str) -> dict:
+    update = _plain(update)
+    if not isinstance(update, Mapping):
+        raise ValueError(f"{where.rstrip('.') or 'config'} must be a mapping of keys to values, "
+                         f"got {update!r}; see brsbench.config.SimulateConfig for the keys")
+    out = dict(base)
+    for key, value in update.items():
+        if key not in base:
+            raise ValueError(
+                f"{where}{key} is not a key of the simulator's config, got it with value "
+                f"{value!r}; the keys are {sorted(base)} (see brsbench.config)")
+        if key in _NESTED and where == "":
+            out[key] = _merge(base[key], value, f"{key}.")
+        else:
+            out[key] = _plain(value)
+    return out
+
+
+def _to_config(config: Any, overrides: Mapping[str, Any]) -> SimulateConfig:
+    """Merge a config (dataclass, mapping or OmegaConf node) and keyword overrides, keeping
+    the schema's keys: a misspelt key is refused with its name, not ignored."""
+    merged = dataclasses.asdict(SimulateConfig())
+    if config is not None:
+        merged = _merge(merged, config, "")
+    merged = _merge(merged, overrides, "")
+    nested = {k: cls(**merged.pop(k)) for k, cls in _NESTED.items()}
+    return SimulateConfig(**merged, **nested)
+
+
+@lru_cache(maxsize=256)
+def _kn(bearing: Bearing, series: str) -> float:
+    return ball_stiffness(bearing, series)
+
+
+def _validate_rotor(r: RotorConfig) -> tuple[Bearing, Bearing]:
+    fix = "check rotor.* (SI units: kg, N/m, N s/m)"
+    masses = list(r.masses_kg)
+    if len(masses) != 5:
+        raise _bad("rotor.masses_kg", masses, "a list of 5 masses", fix)
+    for i, m in enumerate(masses):
+        _number(f"rotor.masses_kg[{i}]", m, lo=0.0, lo_open=True, hi=None, unit="kg", fix=fix)
+    for key in ("k12", "k23", "k34", "k45"):
+        _number(f"rotor.{key}", getattr(r, key), lo=0.0, lo_open=True, unit="N/m", fix=fix)
+    for key in ("c12", "c23", "c34", "c45", "c_n"):
+        _number(f"rotor.{key}", getattr(r, key), lo=0.0, unit="N s/m", fix=fix)
+    _number("rotor.e_um", r.e_um, lo=0.0, unit="um", fix=fix)
+    _number("rotor.g", r.g, lo=0.0, unit="m/s^2", fix=fix)
+    if r.defect_bearing not in ("front", "rear"):
+        raise _bad("rotor.defect_bearing", r.defect_bearing, "'front' or 'rear'",
+                   "the front bearing sits at node 2, the rear at node 4")
+    if r.series not in ("harris", "paper_eq3"):
+        raise _bad("rotor.series", r.series, "'harris' or 'paper_eq3'",
+                   "use harris (default) or paper_eq3 (the paper's eq. 3 as printed)")
+    front = get_bearing(r.front_bearing, "rotor.front_bearing")
+    rear = get_bearing(r.rear_bearing, "rotor.rear_bearing")
+    return front, rear
+
+
+def _validate_integrator(it: IntegratorConfig) -> None:
+    if it.method not in _METHODS:
+        raise _bad("integrator.method", it.method, f"one of {sorted(_METHODS)}",
+                   "dopri5 is the adaptive default, rk4 the fixed-step reference")
+    _number("integrator.rtol", it.rtol, lo=1e-14, hi=1e-1, hi_open=False)
+    _number("integrator.atol_disp_m", it.atol_disp_m, lo=0.0, lo_open=True, unit="m")
+    _number("integrator.atol_vel_m_s", it.atol_vel_m_s, lo=0.0, lo_open=True, unit="m/s")
+    if not (isinstance(it.substeps, int) and it.substeps >= 1):
+        raise _bad("integrator.substeps", it.substeps, "an integer >= 1",
+                   "rk4 takes this many steps per internal sample interval")
+    if not (isinstance(it.max_steps, int) and it.max_steps >= 1):
+        raise _bad("integrator.max_steps", it.max_steps, "an integer >= 1", "raise it")
+
+
+def _validate_recording(c: SimulateConfig) -> None:
+    _number("duration_s", c.duration_s, lo=0.0, lo_open=True, unit="s")
+    _number("settle_s", c.settle_s, lo=0.0, unit="s")
+    _number("sample_rate_hz", c.sample_rate_hz, lo=0.0, lo_open=True, unit="Hz",
+            fix="pass the output sampling rate in Hz, e.g. 25600")
+    if not (isinstance(c.oversample, int) and c.oversample >= 1):
+        raise _bad("oversample", c.oversample, "an integer >= 1",
+                   "the record is made at oversample x sample_rate_hz and decimated (default 4)")
+    if round(c.duration_s * c.sample_rate_hz) < 1:
+        raise _bad("duration_s", c.duration_s, f">= one sample (1/{c.sample_rate_hz:g} s)",
+                   "lengthen the record")
+    parse_channels(c.channels)
+
+
+def _validate_case(c: SimulateConfig, defect_brg: Bearing, where: str = "") -> None:
+    _number(f"{where}speed_rpm", c.speed_rpm, lo=0.0, lo_open=True, unit="rpm",
+            fix="pass the shaft speed in rpm, e.g. 4000")
+    _number(f"{where}defect_mm", c.defect_mm, lo=0.0, hi=defect_brg.ball_mm, unit="mm",
+            fix=f"the defect width must stay below the ball diameter of the "
+                f"{defect_brg.name} ({defect_brg.ball_mm:g} mm); 0 means healthy")
+    _number(f"{where}clearance_um", c.clearance_um, lo=0.0, unit="um",
+            fix="pass the radial internal clearance in micrometres, e.g. 1.0")
+    _number(f"{where}snr_db", c.snr_db, allow_inf=True, fix="pass a number in dB, or inf for no noise")
+    if isinstance(c.seed, bool) or not isinstance(c.seed, int) or c.seed < 0:
+        raise _bad(f"{where}seed", c.seed, "an integer >= 0", "seeds are non-negative integers")
+
+
+# --------------------------------------------------------------------------- packing
+
+
+def case_draws(seed: int) -> dict[str, float]:
+    """The case's random start angles (rad), from the first child of ``SeedSequence(seed)``."""
+    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[0])
+    a = rng.uniform(0.0, 2.0 * np.pi, size=3)
+    return {"theta0_front": float(a[0]), "theta0_rear": float(a[1]), "phi0": float(a[2])}
+
+
+def pack_params(c: SimulateConfig, front: Bearing, rear: Bearing, draws: Mapping[str, float]
+                ) -> np.ndarray:
+    """The kernel's float64 parameter vector of one case (layout in ``_kernels.py``)."""
+    r = c.rotor
+    p = np.zeros(K.N_PARAMS)
+    w = 2.0 * np.pi * c.speed_rpm / 60.0
+    p[K.P_W] = w
+    p[K.P_G] = r.g
+    p[K.P_E] = r.e_um * 1e-6
+    p[K.P_M:K.P_M + 5] = r.masses_kg
+    p[K.P_K:K.P_K + 4] = (r.k12, r.k23, r.k34, r.k45)
+    p[K.P_C:K.P_C + 4] = (r.c12, r.c23, r.c34, r.c45)
+    p[K.P_CN] = r.c_n
+    for b, (brg, th0) in enumerate(((front, draws["theta0_front"]), (rear, draws["theta0_rear"]))):
+        o = K.P_BRG + b * K.BLOCK
+        f = characteristic_frequencies(brg, c.speed_rpm)
+        p[o + K.B_Z] = brg.n_balls
+        p[o + K.B_KN] = _kn(brg, r.series)
+        p[o + K.B_U] = c.clearance_um * 1e-6
+        p[o + K.B_WC] = 2.0 * np.pi * f["fc"]
+        p[o + K.B_TH0] = th0
+        p[o + K.B_CD] = math.cos(2.0 * math.pi / brg.n_balls)
+        p[o + K.B_SD] = math.sin(2.0 * math.pi / brg.n_balls)
+    dbrg = 0 if r.defect_bearing == "front" else 1
+    defective = front if dbrg == 0 else rear
+    p[K.P_DEF_BRG] = dbrg
+    if c.defect_mm > 0:
+        p[K.P_DEF_ON] = 1.0
+        p[K.P_DEF_R] = 0.5 * defective.ball_m
+        p[K.P_DEF_TR] = 2.0 * math.asin(c.defect_mm / defective.ball_mm)
+        p[K.P_DEF_WB] = 2.0 * np.pi * characteristic_frequencies(defective, c.speed_rpm)["bsf"]
+        p[K.P_DEF_PHI0] = draws["phi0"]
+    return p
+
+
+def static_state(p: np.ndarray) -> np.ndarray:
+    """The static equilibrium under gravity as a 20-state (zero velocities), in m."""
+    u = max(p[K.P_BRG + K.B_U], p[K.P_BRG + K.BLOCK + K.B_U])
+    q = np.zeros(10)
+    q[5:] = -(u + 2e-6)  # sag past the clearance so that balls carry load from the start
+    status = K.static_equilibrium(p, q)
+    if status != K.OK:
+        raise SimulationError(f"static equilibrium: {_STATUS[status]}")
+    y0 = np.zeros(20)
+    y0[:10] = q
+    return y0
+
+
+def _settings(it: IntegratorConfig) -> np.ndarray:
+    s = np.zeros(K.N_SETTINGS)
+    s[K.S_METHOD] = _METHODS[it.method]
+    s[K.S_RTOL] = it.rtol
+    s[K.S_ATOL_D] = it.atol_disp_m
+    s[K.S_ATOL_V] = it.atol_vel_m_s
+    s[K.S_SUBSTEPS] = it.substeps
+    s[K.S_MAX_STEPS] = it.max_steps
+    return s
+
+
+def _timing(c: SimulateConfig) -> tuple[float, float, int, int, int]:
+    """(t_first, dt_internal, n_internal, n_out, edge_before) of a record."""
+    ov = c.oversample
+    n_out = int(round(c.duration_s * c.sample_rate_hz))
+    dt_int = 1.0 / (c.sample_rate_hz * ov)
+    edge_before = min(_EDGE, int(math.floor(c.settle_s * c.sample_rate_hz + 1e-9))) if ov > 1 else 0
+    edge_after = _EDGE if ov > 1 else 0
+    n_int = (n_out + edge_before + edge_after) * ov
+    t_first = c.settle_s - edge_before * ov * dt_int
+    return max(t_first, 0.0), dt_int, n_int, n_out, edge_before
+
+
+def _decimate(raw: np.ndarray, ov: int, n_out: int, edge_before: int) -> np.ndarray:
+    """Anti-aliasing low-pass and downsampling by ``ov`` (linear phase, scipy's resample_poly)."""
+    if ov == 1:
+        return raw[..., :n_out]
+    dec = resample_poly(raw, 1, ov, axis=-1)
+    return dec[..., edge_before:edge_before + n_out]
+
+
+# --------------------------------------------------------------------------- noise
+
+
+def add_noise(signals: np.ndarray, snr_db: float, seed: int) -> np.ndarray:
+    """White Gaussian measurement noise at ``snr_db = 10 log10(P_signal / P_noise)`` per channel.
+
+    ``P_signal`` is the channel's variance (its mean, such as the static sag of a displacement,
+    carries no information a sensor would keep). The unit noise comes from the second child of
+    ``SeedSequence(seed)`` and is the same at every SNR, so one clean record can be written at
+    many SNRs. ``inf`` returns the input unchanged.
+    """
+    snr = float(snr_db)
+    if math.isnan(snr):
+        raise ValueError("snr_db must be a number in dB or inf, got nan")
+    if math.isinf(snr) and snr > 0:
+        return signals
+    x = np.asarray(signals, dtype=np.float64)
+    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[1])
+    unit = rng.standard_normal(x.shape)
+    sigma = np.sqrt(x.var(axis=-1, keepdims=True) / 10.0 ** (snr / 10.0))
+    return (x + sigma * unit).astype(signals.dtype)
+
+
+# --------------------------------------------------------------------------- public API
+
+
+@dataclass
+class _Prepared:
+    cfg: SimulateConfig
+    params: np.ndarray
+    y0: np.ndarray
+    draws: dict
+    freqs: dict
+
+
+def _prepare(cfg: SimulateConfig, where: str = "") -> _Prepared:
+    front, rear = _validate_rotor(cfg.rotor)
+    defective = front if cfg.rotor.defect_bearing == "front" else rear
+    _validate_case(cfg, defective, where)
+    draws = case_draws(cfg.seed)
+    p = pack_params(cfg, front, rear, draws)
+    try:
+        y0 = static_state(p)
+    except SimulationError as err:
+        raise SimulationError(f"{where or 'case'} {_describe(cfg)}: {err}") from None
+    freqs = characteristic_frequencies(defective, cfg.speed_rpm)
+    return _Prepared(cfg, p, y0, draws, freqs)
+
+
+def _describe(c: SimulateConfig) -> str:
+    return (f"(seed={c.seed}, speed_rpm={c.speed_rpm:g}, defect_mm={c.defect_mm:g}, "
+            f"clearance_um={c.clearance_um:g}, defect_bearing={c.rotor.defect_bearing})")
+
+
+def _finish(prep: _Prepared, raw: np.ndarray, names: tuple, counters: np.ndarray) -> Simulation:
+    c = prep.cfg
+    _, _, _, n_out, edge_before = _timing(c)
+    sig = _decimate(raw, c.oversample, n_out, edge_before).astype(np.float32)
+    sig = add_noise(sig, c.snr_db, c.seed)
+    params = {"speed_rpm": float(c.speed_rpm), "defect_mm": float(c.defect_mm),
+              "clearance_um": float(c.clearance_um), "snr_db": float(c.snr_db),
+              "seed": int(c.seed), "defect": bool(c.defect_mm > 0), **prep.draws,
+              "frequencies": prep.freqs}
+    stats = {"steps": int(counters[0]), "rejected": int(counters[1])}
+    return Simulation(signals=np.ascontiguousarray(sig), channels=names,
+                      sample_rate_hz=float(c.sample_rate_hz), params=params,
+                      config=dataclasses.asdict(c), stats=stats)
+
+
+def _raise_status(status: int, c: SimulateConfig, index: int | None = None) -> None:
+    where = "case" if index is None else f"case {index}"
+    raise SimulationError(
+        f"{where} {_describe(c)} failed: {_STATUS.get(status, f'status {status}')} "
+        f"(integrator.method={c.integrator.method}, rtol={c.integrator.rtol:g}); "
+        "try a smaller integrator.rtol or rk4 with more substeps, or check the rotor parameters")
+
+
+def resolve_config(config: Any = None, **overrides: Any) -> SimulateConfig:
+    """The validated :class:`SimulateConfig` that ``simulate`` would run."""
+    cfg = _to_config(config, overrides)
+    _validate_recording(cfg)
+    _validate_integrator(cfg.integrator)
+    _prepare(cfg)
+    return cfg
+
+
+def simulate(config: Any = None, **kwargs: Any) -> Simulation:
+    """Simulate one case of the bearing-rotor model (MODEL.md) and record its channels.
+
+    Keyword arguments are the fields of :class:`brsbench.config.SimulateConfig`
+    (``speed_rpm``, ``defect_mm``, ``clearance_um``, ``snr_db``, ``seed``, ``duration_s``,
+    ``settle_s``, ``sample_rate_hz``, ``oversample``, ``channels``, ``rotor``, ``integrator``);
+    ``config`` (a SimulateConfig, a mapping or a Hydra/OmegaConf node) gives the base they
+    override. ``rotor`` and ``integrator`` may be dataclasses or mappings of their fields.
+
+    Returns a :class:`Simulation` with ``signals`` of shape ``(n_channels, n_samples)``.
+    Raises ``ValueError`` for bad input and :class:`SimulationError` if the integration fails.
+    """
+    cfg = _to_config(config, kwargs)
+    _validate_recording(cfg)
+    _validate_integrator(cfg.integrator)
+    prep = _prepare(cfg)
+    names, codes = parse_channels(cfg.channels)
+    t_first, dt_int, n_int, _, _ = _timing(cfg)
+    raw = np.empty((len(names), n_int))
+    counters = np.zeros(2, dtype=np.int64)
+    status = K.simulate_one(prep.params, prep.y0, t_first, dt_int, codes,
+                            _settings(cfg.integrator), raw, counters)
+    if status != K.OK:
+        _raise_status(status, cfg)
+    return _finish(prep, raw, names, counters)
+
+
+def simulate_batch(cases: Sequence[Mapping[str, Any]], config: Any = None, *,
+                   n_threads: int | None = None, **common: Any) -> list[Simulation]:
+    """Simulate many cases in parallel over cores (numba ``prange``).
+
+    ``cases``: mappings of per-case keys (``speed_rpm``, ``defect_mm``, ``clearance_um``,
+    ``snr_db``, ``seed``, ``rotor``); ``config`` and ``common`` set everything else, as for
+    :func:`simulate`, and must agree across the batch. Each case's output equals
+    ``simulate(**case, **common)`` bit for bit, whatever the thread count or batch size.
+    """
+    import numba
+
+    if isinstance(cases, Mapping):
+        raise ValueError("cases must be a sequence of mappings, got a single mapping; wrap it "
+                         "in a list")
+    cases = list(cases)
+    if not cases:
+        return []
+    base = _to_config(config, common)
+    _validate_recording(base)
+    _validate_integrator(base.integrator)
+    preps = []
+    for i, case in enumerate(cases):
+        unknown = sorted(set(case) - set(CASE_KEYS))
+        if unknown:
+            raise ValueError(f"cases[{i}] has key(s) {unknown} that cannot vary within a batch; "
+                             f"per-case keys are {list(CASE_KEYS)}, set the others once")
+        preps.append(_prepare(_to_config(base, case), where=f"cases[{i}].")
+                     if case else _prepare(base, where=f"cases[{i}]."))
+    names, codes = parse_channels(base.channels)
+    t_first, dt_int, n_int, _, _ = _timing(base)
+    n = len(preps)
+    params = np.ascontiguousarray(np.stack([p.params for p in preps]))
+    y0 = np.ascontiguousarray(np.stack([p.y0 for p in preps]))
+    raw = np.empty((n, len(names), n_int))
+    status = np.zeros(n, dtype=np.int64)
+    counters = np.zeros((n, 2), dtype=np.int64)
+    old = numba.get_num_threads()
+    if n_threads is not None:
+        if not (isinstance(n_threads, int) and 1 <= n_threads <= numba.config.NUMBA_NUM_THREADS):
+            raise _bad("n_threads", n_threads,
+                       f"an integer in [1, {numba.config.NUMBA_NUM_THREADS}]",
+                       "pass None to use every core")
+        numba.set_num_threads(n_threads)
+    try:
+        K.simulate_batch(params, y0, t_first, dt_int, codes, _settings(base.integrator), raw,
+                         status, counters)
+    finally:
+        numba.set_num_threads(old)
+    for i, s in enumerate(status):
+        if s != K.OK:
+            _raise_status(int(s), preps[i].cfg, i)
+    return [_finish(p, raw[i], names, counters[i]) for i, p in enumerate(preps)]

@@ -1,0 +1,93 @@
+"""Spectra of generated signals: amplitude spectrum, envelope spectrum, and peaks near a line.
+
+The same routines serve the physics tests (MODEL.md section 7), the analysis scripts and the
+feature extractors, so that "the amplitude at fb" means one thing across the project.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import butter, hilbert, sosfiltfilt
+
+
+def amplitude_spectrum(x: np.ndarray, sample_rate_hz: float, window: str = "hann"
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """Single-sided amplitude spectrum along the last axis: a sine of amplitude A reads A.
+
+    The mean is removed first; ``window`` is ``hann`` (amplitude-corrected) or ``boxcar``.
+    Returns ``(freqs_hz, amplitude)``, bin width ``sample_rate_hz / n``.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    n = x.shape[-1]
+    if n < 2:
+        raise ValueError(f"a spectrum needs at least 2 samples, got {n}")
+    x = x - x.mean(axis=-1, keepdims=True)
+    if window == "hann":
+        w = np.hanning(n)
+    elif window == "boxcar":
+        w = np.ones(n)
+    else:
+        raise ValueError(f"window must be 'hann' or 'boxcar', got {window!r}")
+    amp = np.abs(np.fft.rfft(x * w, axis=-1)) * (2.0 / w.sum())
+    return np.fft.rfftfreq(n, 1.0 / sample_rate_hz), amp
+
+
+def envelope(x: np.ndarray, sample_rate_hz: float, band_hz: tuple[float, float] | None = None,
+             order: int = 4) -> np.ndarray:
+    """Hilbert envelope along the last axis, of the signal band-passed to ``band_hz``.
+
+    The band-pass is a Butterworth of ``order``, run forward and backward (zero phase). With
+    ``band_hz=None`` the raw signal's envelope is taken.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    x = x - x.mean(axis=-1, keepdims=True)
+    if band_hz is not None:
+        lo, hi = float(band_hz[0]), float(band_hz[1])
+        nyq = 0.5 * sample_rate_hz
+        if not (0 < lo < hi):
+            raise ValueError(f"band_hz must be (low, high) with 0 < low < high, got {band_hz!r}")
+        hi = min(hi, 0.98 * nyq)
+        if lo >= hi:
+            raise ValueError(f"band_hz={band_hz!r} lies above the Nyquist frequency {nyq:g} Hz; "
+                             "pick a band below it")
+        sos = butter(order, [lo, hi], btype="bandpass", fs=sample_rate_hz, output="sos")
+        x = sosfiltfilt(sos, x, axis=-1)
+    return np.abs(hilbert(x, axis=-1))
+
+
+def envelope_spectrum(x: np.ndarray, sample_rate_hz: float,
+                      band_hz: tuple[float, float] | None = None, order: int = 4
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Amplitude spectrum of the (band-passed) Hilbert envelope, mean removed."""
+    return amplitude_spectrum(envelope(x, sample_rate_hz, band_hz, order), sample_rate_hz)
+
+
+def peak_near(freqs: np.ndarray, amp: np.ndarray, f0: float, search_bins: int = 3
+              ) -> tuple[float, float]:
+    """The largest line within ``search_bins`` bins of ``f0``: ``(frequency_hz, amplitude)``.
+
+    Works on the last axis of ``amp``; with several rows, returns arrays.
+    """
+    df = freqs[1] - freqs[0]
+    i0 = int(round(f0 / df))
+    lo, hi = max(i0 - search_bins, 0), min(i0 + search_bins + 1, freqs.size)
+    if lo >= hi:
+        raise ValueError(f"f0={f0:g} Hz is outside the spectrum (0-{freqs[-1]:g} Hz)")
+    seg = np.asarray(amp)[..., lo:hi]
+    k = np.argmax(seg, axis=-1)
+    return freqs[lo + k], np.take_along_axis(seg, np.expand_dims(k, -1), -1)[..., 0]
+
+
+def line_prominence(freqs: np.ndarray, amp: np.ndarray, f0: float, search_bins: int = 1,
+                    context_hz: float | None = None) -> float:
+    """Amplitude of the line at ``f0`` over the median of the spectrum around it (ratio).
+
+    The context is ``+- context_hz`` (default: 10 bins or 2 % of f0, whichever is wider)
+    without the line's own bins; a value well above 1 means a line stands out of the floor.
+    """
+    df = freqs[1] - freqs[0]
+    ctx = context_hz if context_hz is not None else max(10 * df, 0.02 * f0)
+    _, a = peak_near(freqs, amp, f0, search_bins)
+    sel = (np.abs(freqs - f0) <= ctx) & (np.abs(freqs - f0) > (search_bins + 1.5) * df)
+    floor = np.median(np.asarray(amp)[..., sel], axis=-1)
+    return a / floor

@@ -1,0 +1,95 @@
+"""Simulator speed, printed in one run (figures for the README).
+
+1. Simulated seconds per CPU-second on one thread at the default case (4000 rpm, 0.3 mm defect,
+   1 um clearance, 25,600 Hz, channels acc_x4 and acc_y4, default dopri5 tolerances), counting
+   the recorded second only and counting everything integrated (settling included).
+2. The speed-up of a batch on two threads over one.
+3. The ratio against the scipy oracle (tests/oracle.py: the same equations in numpy, solved by
+   solve_ivp's RK45, the same Dormand-Prince pair, at the same tolerances, restarted at each
+   defect-window edge), timed on a short run and scaled per simulated second.
+
+Every figure is a median of several runs; speed is reported as ratios where it is compared, as
+this machine's absolute timings drift. Usage: python scripts/bench_simulator.py [--repeats N]
+"""
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
+from brsbench.generator import simulate, simulate_batch  # noqa: E402
+from brsbench.config import IntegratorConfig, SimulateConfig  # noqa: E402
+from oracle import Oracle  # noqa: E402
+
+DEFAULT = dict(speed_rpm=4000.0, defect_mm=0.3, clearance_um=1.0, sample_rate_hz=25600.0,
+               channels=["acc_x4", "acc_y4"])
+
+
+def _median_time(fn, repeats, clock=time.perf_counter):
+    out = []
+    for _ in range(repeats):
+        t0 = clock()
+        fn()
+        out.append(clock() - t0)
+    return statistics.median(out)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--batch", type=int, default=8)
+    args = ap.parse_args()
+    cfg = SimulateConfig(**DEFAULT)
+    it = IntegratorConfig()
+    print(f"cores seen by numba: {numba.config.NUMBA_NUM_THREADS}")
+    simulate(**DEFAULT, duration_s=0.01)  # compile or load the cache
+    simulate_batch([dict(seed=0)], **DEFAULT, duration_s=0.01)
+
+    # 1. one thread
+    numba.set_num_threads(1)
+    cpu = _median_time(lambda: simulate(**DEFAULT), args.repeats, time.process_time)
+    rec, total = cfg.duration_s, cfg.duration_s + cfg.settle_s
+    print(f"[1] one thread, default case: {cpu:.3f} CPU-s per record -> "
+          f"{rec / cpu:.1f} recorded s per CPU-s ({total / cpu:.1f} integrated s per CPU-s)"
+          f"   target >= 8")
+
+    # 2. batch scaling
+    cases = [dict(seed=s) for s in range(args.batch)]
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    t1 = _median_time(lambda: simulate_batch(cases, **DEFAULT, n_threads=1), 3)
+    t2 = _median_time(lambda: simulate_batch(cases, **DEFAULT, n_threads=2), 3)
+    print(f"[2] batch of {args.batch}: {t1:.2f} s on 1 thread, {t2:.2f} s on 2 threads -> "
+          f"speed-up {t1 / t2:.2f}x   target >= 1.8")
+
+    # 3. against the scipy oracle, same tolerances, short run
+    numba.set_num_threads(1)
+    short = 0.01  # simulated seconds for the oracle (settle 0, record 10 ms at 102,400 Hz)
+    sim = simulate(**DEFAULT, duration_s=short, settle_s=0.0)
+    p = sim.params
+    o = Oracle(speed_rpm=4000.0, defect_mm=0.3, clearance_um=1.0,
+               theta0_front=p["theta0_front"], theta0_rear=p["theta0_rear"], phi0=p["phi0"])
+    t_eval = np.arange(int(short * 102400)) / 102400.0
+    atol = np.r_[np.full(10, it.atol_disp_m), np.full(10, it.atol_vel_m_s)]
+
+    def run_oracle():
+        s = o.solve(t_eval, rtol=it.rtol, atol=atol, method="RK45")
+        for i, t in enumerate(t_eval):  # the recorded accelerations, as the kernel makes them
+            o.accel(t, s[:, i])
+
+    t_or = _median_time(run_oracle, 3, time.process_time) / short
+    t_ours = _median_time(lambda: simulate(**DEFAULT, duration_s=short, settle_s=0.0),
+                          args.repeats, time.process_time) / short
+    t_full = cpu / total
+    print(f"[3] scipy oracle: {t_or:.1f} CPU-s per simulated s; ours {t_ours:.3f} on the same "
+          f"short run, {t_full:.3f} over the default record -> {t_or / t_ours:.0f}x "
+          f"(short run), {t_or / t_full:.0f}x (default record)   target >= 200")
+
+
+if __name__ == "__main__":
+    main()

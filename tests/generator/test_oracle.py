@@ -1,0 +1,48 @@
+"""Do the numba kernels solve the same equations as an independent scipy implementation?"""
+
+import numpy as np
+import pytest
+
+from brsbench.generator import simulate
+from oracle import Oracle
+
+FS = 102_400.0
+CHANNELS = ["disp_y4", "disp_x2", "vel_y4", "vel_x4", "acc_y4", "acc_x4", "acc_y2", "acc_x1"]
+TIGHT = dict(rtol=1e-10, atol_disp_m=1e-16, atol_vel_m_s=1e-13)
+
+
+def _oracle_channels(sim, case, settle, **rotor):
+    p = sim.params
+    from brsbench.config import RotorConfig
+
+    o = Oracle(**case, theta0_front=p["theta0_front"], theta0_rear=p["theta0_rear"],
+               phi0=p["phi0"], rotor=RotorConfig(**rotor))
+    t = settle + np.arange(sim.signals.shape[1]) / FS
+    s = o.solve(t)
+    a = np.array([o.accel(ti, s[:, i]) for i, ti in enumerate(t)]).T
+    out = {}
+    for name in sim.channels:
+        kind, axis, node = name[:-2].rstrip("_"), name[-2], int(name[-1])
+        dof = (0 if axis == "x" else 5) + node - 1
+        out[name] = {"disp": s[dof], "vel": s[10 + dof], "acc": a[dof]}[kind]
+    return out
+
+
+@pytest.mark.parametrize("case, rotor", [
+    (dict(speed_rpm=4000.0, defect_mm=0.6, clearance_um=1.0), {}),
+    (dict(speed_rpm=6000.0, defect_mm=0.3, clearance_um=3.0),
+     dict(defect_bearing="front", series="paper_eq3")),
+    (dict(speed_rpm=20000.0, defect_mm=0.0, clearance_um=0.0), {}),
+])
+def test_kernels_agree_with_scipy(case, rotor):
+    settle = 0.004
+    sim = simulate(**case, seed=3, settle_s=settle, duration_s=0.008, sample_rate_hz=FS,
+                   oversample=1, channels=CHANNELS, rotor=rotor, integrator=TIGHT)
+    ref = _oracle_channels(sim, case, settle, **rotor)
+    for name in CHANNELS:
+        got = sim[name].astype(np.float64)
+        want = ref[name]
+        # float32 output: allow its rounding of the static offset on displacement channels
+        tol = 2e-6 * max(np.abs(want).max(), 1e-300)
+        assert np.max(np.abs(got - want)) <= tol, name
+        assert np.std(want) > 0

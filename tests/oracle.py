@@ -1,0 +1,153 @@
+"""An independent implementation of the model's equations with scipy, for checking the kernels.
+
+Written plainly from MODEL.md, sharing nothing with ``brsbench.generator._kernels``: matrices
+instead of loops for the rotor, every ball angle from its own cosine, the defect windows of
+eq. 1 by their outer-race and inner-race definitions, the static equilibrium by
+``scipy.optimize.fsolve`` and the integration by ``scipy.integrate.solve_ivp`` (DOP853),
+restarted at each defect-window edge so that no step straddles a kink.
+Only the bearing constants (k_n, frequencies) come from ``brsbench.generator.geometry``, which
+has its own tests against closed forms.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import fsolve
+
+from brsbench.generator.geometry import ball_stiffness, characteristic_frequencies, get_bearing
+
+
+class Oracle:
+    def __init__(self, *, speed_rpm, defect_mm, clearance_um, theta0_front, theta0_rear, phi0,
+                 rotor=None):
+        from brsbench.config import RotorConfig
+
+        r = rotor or RotorConfig()
+        self.m = np.array(r.masses_kg, float)
+        ks = [r.k12, r.k23, r.k34, r.k45]
+        cs = [r.c12, r.c23, r.c34, r.c45]
+        self.Ks = self._chain(ks)
+        self.Cs = self._chain(cs)
+        self.cn = r.c_n
+        self.e = r.e_um * 1e-6
+        self.g = r.g
+        self.w = 2 * math.pi * speed_rpm / 60
+        self.u = clearance_um * 1e-6
+        self.bearings = []
+        for name, th0 in ((r.front_bearing, theta0_front), (r.rear_bearing, theta0_rear)):
+            b = get_bearing(name)
+            f = characteristic_frequencies(b, speed_rpm)
+            self.bearings.append(dict(z=b.n_balls, kn=ball_stiffness(b, r.series),
+                                      wc=2 * math.pi * f["fc"], th0=th0))
+        self.defect_b = 0 if r.defect_bearing == "front" else 1
+        db = get_bearing(r.front_bearing if self.defect_b == 0 else r.rear_bearing)
+        self.has_defect = defect_mm > 0
+        self.dw = db.ball_m
+        self.theta_r = 2 * math.asin(defect_mm / db.ball_mm) if self.has_defect else 0.0
+        self.wb = 2 * math.pi * characteristic_frequencies(db, speed_rpm)["bsf"]
+        self.phi0 = phi0
+
+    @staticmethod
+    def _chain(vals):
+        a = np.zeros((5, 5))
+        for i, v in enumerate(vals):
+            a[i, i] += v
+            a[i + 1, i + 1] += v
+            a[i, i + 1] -= v
+            a[i + 1, i] -= v
+        return a
+
+    def u_f(self, t):
+        """Eq. 1: the defect's displacement excitation, outer- and inner-race windows apart."""
+        if not self.has_defect:
+            return 0.0
+        phi = self.phi0 + self.wb * t
+        tr = self.theta_r
+        for theta in (phi % (2 * math.pi), (phi - math.pi) % (2 * math.pi)):
+            if 0 <= theta <= tr / 2:
+                return self.dw / 2 * (1 - math.cos(theta))
+            if tr / 2 < theta <= tr:
+                return self.dw / 2 * (1 - math.cos(tr - theta))
+        return 0.0
+
+    def hertz(self, b, x, y, t, uf):
+        p = self.bearings[b]
+        j = np.arange(p["z"])
+        th = p["th0"] + 2 * math.pi * j / p["z"] + p["wc"] * t
+        d = x * np.cos(th) + y * np.sin(th) - self.u
+        d[0] -= uf
+        q = np.where(d > 0, p["kn"] * np.clip(d, 0, None) ** 1.5, 0.0)
+        return np.sum(q * np.cos(th)), np.sum(q * np.sin(th))
+
+    def accel(self, t, s):
+        x, y, vx, vy = s[:5], s[5:10], s[10:15], s[15:20]
+        unb = np.array([1, 0, 1, 0, 1.0]) * self.m * self.e * self.w ** 2
+        fx = unb * math.cos(self.w * t) - self.Ks @ x - self.Cs @ vx
+        fy = unb * math.sin(self.w * t) - self.m * self.g - self.Ks @ y - self.Cs @ vy
+        uf = self.u_f(t)
+        for b, node in ((0, 1), (1, 3)):
+            hx, hy = self.hertz(b, x[node], y[node], t, uf if b == self.defect_b else 0.0)
+            fx[node] -= hx + self.cn * vx[node]
+            fy[node] -= hy + self.cn * vy[node]
+        return np.concatenate([fx, fy]) / np.concatenate([self.m, self.m])
+
+    def rhs(self, t, s):
+        return np.concatenate([s[10:], self.accel(t, s)])
+
+    def static(self):
+        def res(q_um):
+            q = q_um * 1e-6
+            x, y = q[:5], q[5:]
+            rx = self.Ks @ x
+            ry = self.Ks @ y + self.m * self.g
+            for b, node in ((0, 1), (1, 3)):
+                hx, hy = self.hertz(b, x[node], y[node], 0.0, 0.0)
+                rx[node] += hx
+                ry[node] += hy
+            return np.concatenate([rx, ry])
+
+        q0 = np.zeros(10)
+        q0[5:] = -(self.u + 2e-6) * 1e6
+        q_um, info, ok, msg = fsolve(res, q0, full_output=True, xtol=1e-13)
+        assert ok == 1, msg
+        return q_um * 1e-6
+
+    def breakpoints(self, t0, t1):
+        """Times in (t0, t1) where phi mod pi is 0, theta_R / 2 or theta_R."""
+        if not self.has_defect:
+            return []
+        out = []
+        k0 = math.floor((self.phi0 + self.wb * t0) / math.pi) - 1
+        k = k0
+        while True:
+            for off in (0.0, self.theta_r / 2, self.theta_r):
+                t = (k * math.pi + off - self.phi0) / self.wb
+                if t0 < t < t1:
+                    out.append(t)
+            if (k * math.pi - self.phi0) / self.wb > t1:
+                break
+            k += 1
+        return sorted(out)
+
+    def solve(self, t_eval, rtol=1e-11, atol=1e-16, method="DOP853"):
+        """States at ``t_eval`` (s), from the static equilibrium at t = 0.
+
+        ``atol`` may be one number or one per state component (20).
+        """
+        s = np.zeros(20)
+        s[:10] = self.static()
+        t_end = float(t_eval[-1])
+        edges = [0.0] + self.breakpoints(0.0, t_end) + [t_end]
+        out = np.empty((20, len(t_eval)))
+        for a, b in zip(edges[:-1], edges[1:]):
+            sol = solve_ivp(self.rhs, (a, b), s, method=method, rtol=rtol, atol=atol,
+                            dense_output=True)
+            assert sol.success, sol.message
+            sel = (t_eval >= a) & (t_eval <= b)
+            if sel.any():
+                out[:, sel] = sol.sol(t_eval[sel])
+            s = sol.y[:, -1]
+        return out

@@ -1,0 +1,90 @@
+"""Does every shipped config compose, match its schema, and run?"""
+
+import dataclasses
+from importlib import resources
+
+import pytest
+import yaml
+from hydra import compose, initialize_config_module
+from omegaconf import OmegaConf
+
+from brsbench.config import IntegratorConfig, RotorConfig, register_configs
+from brsbench.generator import bearing_names, get_bearing, simulate
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _schemas():
+    register_configs()
+
+
+def _compose(overrides=()):
+    with initialize_config_module(config_module="brsbench.conf", version_base="1.3"):
+        return compose(config_name="simulate", overrides=list(overrides))
+
+
+def _group(name):
+    root = resources.files("brsbench.conf") / name
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".yaml"))
+
+
+def test_simulate_composes_and_runs():
+    cfg = _compose(["duration_s=0.02", "settle_s=0.01"])
+    conf = OmegaConf.to_container(cfg, resolve=True)
+    conf.pop("out")
+    sim = simulate(conf)
+    assert sim.signals.shape == (2, 512)
+
+
+@pytest.mark.parametrize("integrator", _group("integrator"))
+def test_every_integrator_composes(integrator):
+    cfg = _compose([f"integrator={integrator}", "duration_s=0.01", "settle_s=0.005"])
+    assert cfg.integrator.method == integrator
+    conf = OmegaConf.to_container(cfg, resolve=True)
+    conf.pop("out")
+    assert simulate(conf).stats["steps"] > 0
+
+
+@pytest.mark.parametrize("rotor", _group("rotor"))
+def test_every_rotor_composes(rotor):
+    cfg = _compose([f"rotor={rotor}"])
+    get_bearing(cfg.rotor.front_bearing)
+    get_bearing(cfg.rotor.rear_bearing)
+
+
+def test_default_yaml_equals_the_schema_defaults():
+    # the YAML files are what users read; the dataclasses are what the Python API uses
+    cfg = _compose()
+    assert OmegaConf.to_container(cfg.rotor) == dataclasses.asdict(RotorConfig())
+    assert OmegaConf.to_container(cfg.integrator) == dataclasses.asdict(IntegratorConfig())
+
+
+@pytest.mark.parametrize("name", bearing_names())
+def test_every_bearing_file_loads_and_composes(name):
+    text = (resources.files("brsbench.conf") / "bearing" / f"{name}.yaml").read_text()
+    assert text.startswith("#")
+    data = yaml.safe_load(text)
+    assert str(data["name"]) == name
+    b = get_bearing(name)
+    assert b.n_balls >= 3
+
+
+def test_override_bearing_by_name():
+    cfg = _compose(["rotor.rear_bearing=6205", "defect_mm=0.3", "duration_s=0.02",
+                    "settle_s=0.01"])
+    conf = OmegaConf.to_container(cfg, resolve=True)
+    conf.pop("out")
+    sim = simulate(conf)
+    assert sim.frequencies["fb"] == pytest.approx(4.7135 * 4000 / 60, rel=1e-3)
+
+
+def test_typo_in_override_is_refused():
+    with pytest.raises(Exception, match="rotor.cn"):
+        _compose(["rotor.cn=5"])
+
+
+def test_every_experiment_file_begins_with_its_command():
+    root = resources.files("brsbench.conf")
+    for p in root.iterdir():
+        if p.name.endswith(".yaml"):
+            first = p.read_text().splitlines()[0]
+            assert first.startswith("# brsbench-"), p.name
