@@ -76,7 +76,7 @@ class IntegratorConfig:
     """
 
     method: str = "dopri5"
-    rtol: float = 1.0e-7
+    rtol: float = 1.0e-8
     atol_disp_m: float = 1.0e-12
     atol_vel_m_s: float = 1.0e-9
     substeps: int = 2

@@ -372,8 +372,9 @@ def _state_ok(st):
 def _dopri5(p, y0, t_first, dt_out, channels, settings, out, counters):
     """Adaptive Dormand-Prince 5(4) from t = 0, recording at ``t_first + i dt_out``.
 
-    Error per step in the RMS norm of ``err_i / (atol_i + rtol max|y_i|)`` with Hairer's PI
-    step-size control; the continuous extension of order 4 gives the samples; steps never
+    Error per step in the max norm of ``err_i / (atol_i + rtol max|y_i|)`` (every component
+    within its tolerance: the RMS norm lets the defective journal's error hide among the other
+    nineteen) with Hairer's PI step-size control; the continuous extension of order 4 gives the samples; steps never
     cross a defect-window edge (``next_breakpoint``).
     """
     n_out = out.shape[1]
@@ -455,8 +456,7 @@ def _dopri5(p, y0, t_first, dt_out, channels, settings, out, counters):
             sc[i] = atol + rtol * max(abs(y[i]), abs(yn[i]))
             e = h * (71.0 / 57600.0 * k1[i] - 71.0 / 16695.0 * k3[i] + 71.0 / 1920.0 * k4[i]
                      - 17253.0 / 339200.0 * k5[i] + 22.0 / 525.0 * k6[i] - 1.0 / 40.0 * k7[i])
-            err += (e / sc[i]) ** 2
-        err = math.sqrt(err / 20.0)
+            err = max(err, abs(e) / sc[i])
         if not math.isfinite(err):
             err = 1e10
         fac11 = err ** 0.17

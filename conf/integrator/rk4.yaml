@@ -4,7 +4,7 @@ defaults:
   - base_integrator
   - _self_
 method: rk4
-rtol: 1.0e-7
+rtol: 1.0e-8
 atol_disp_m: 1.0e-12
 atol_vel_m_s: 1.0e-9
 substeps: 2

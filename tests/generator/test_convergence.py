@@ -6,8 +6,9 @@ speed extremes the raw spectrum's line at fb is 1e-5 of the signal RMS, well bel
 sensor's dynamic range, while the envelope line is what a detector reads.
 
 The default tier checks four speeds over 0.5 s; the slow tier the whole 1,000-50,000 rpm range
-over 1 s. Speeds where the default model's motion is chaotic (about 13,000 rpm) are checked on
-statistics only: a chaotic trajectory does not converge under refinement, its RMS does.
+over 1 s. Speeds where the default model's motion is chaotic (about 12,000-15,000 rpm) are
+checked on statistics only: a chaotic trajectory does not converge under refinement, its RMS
+over a long record does.
 """
 
 import numpy as np
@@ -17,7 +18,7 @@ from brsbench.generator import simulate
 from brsbench.generator.spectra import envelope_spectrum, peak_near
 
 BAND = (2000.0, 10000.0)
-DEFAULT = dict(rtol=1e-7, atol_disp_m=1e-12, atol_vel_m_s=1e-9)
+DEFAULT = dict(rtol=1e-8, atol_disp_m=1e-12, atol_vel_m_s=1e-9)
 HALF = {k: v / 2 for k, v in DEFAULT.items()}
 
 
@@ -50,7 +51,8 @@ def test_converges(speed):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("speed", [1000.0, 2000.0, 4000.0, 6000.0, 9000.0, 11000.0, 16000.0,
-                                   20000.0, 24000.0, 30000.0, 37000.0, 45000.0, 50000.0])
+                                   20000.0, 24000.0, 30000.0, 37000.0, 40000.0, 41000.0,
+                                   45000.0, 50000.0])
 def test_converges_over_the_whole_range(speed):
     _check(speed, 1.0)
 
