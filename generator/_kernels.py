@@ -116,6 +116,15 @@ def next_breakpoint(t, p):
 
 
 @njit(cache=True, nogil=True)
+def _ball_frame(p, b, t):
+    """Bearing b's ``(Z, k_n, u, cos(2pi/Z), sin(2pi/Z), cos(theta_0), sin(theta_0))`` at t."""
+    o = P_BRG + b * BLOCK
+    th = p[o + B_TH0] + p[o + B_WC] * t
+    return (int(p[o + B_Z]), p[o + B_KN], p[o + B_U], p[o + B_CD], p[o + B_SD],
+            math.cos(th), math.sin(th))
+
+
+@njit(cache=True, nogil=True)
 def bearing_force(x, y, t, p, b, uf):
     """Hertz force ``(fx, fy)`` (N) of bearing b (0 front, 1 rear) on its journal at (x, y).
 
@@ -123,15 +132,7 @@ def bearing_force(x, y, t, p, b, uf):
     ``delta_j > 0``; ``uf`` is the defect's excitation, applied to ball 0 of the bearing.
     Ball angles advance by the rotation (cos, sin)(2 pi / Z): two trig calls per bearing.
     """
-    o = P_BRG + b * BLOCK
-    z = int(p[o + B_Z])
-    kn = p[o + B_KN]
-    u = p[o + B_U]
-    cd = p[o + B_CD]
-    sd = p[o + B_SD]
-    th = p[o + B_TH0] + p[o + B_WC] * t
-    c = math.cos(th)
-    s = math.sin(th)
+    z, kn, u, cd, sd, c, s = _ball_frame(p, b, t)
     fx = 0.0
     fy = 0.0
     for j in range(z):
@@ -149,15 +150,7 @@ def bearing_force(x, y, t, p, b, uf):
 @njit(cache=True, nogil=True)
 def bearing_stiffness(x, y, t, p, b, uf):
     """Tangent stiffness ``(kxx, kxy, kyy)`` (N/m) of bearing b's Hertz forces at (x, y)."""
-    o = P_BRG + b * BLOCK
-    z = int(p[o + B_Z])
-    kn = p[o + B_KN]
-    u = p[o + B_U]
-    cd = p[o + B_CD]
-    sd = p[o + B_SD]
-    th = p[o + B_TH0] + p[o + B_WC] * t
-    c = math.cos(th)
-    s = math.sin(th)
+    z, kn, u, cd, sd, c, s = _ball_frame(p, b, t)
     kxx = 0.0
     kxy = 0.0
     kyy = 0.0
@@ -335,12 +328,16 @@ def static_equilibrium(p, q):
 
 
 @njit(cache=True, nogil=True)
-def _record(t, st, p, channels, out, i, work):
-    """Write output sample i of every channel from the state st at time t."""
-    need_acc = False
+def _any_acc(channels):
     for c in range(channels.shape[0]):
         if channels[c, 0] == CH_ACC:
-            need_acc = True
+            return True
+    return False
+
+
+@njit(cache=True, nogil=True)
+def _record(t, st, p, channels, need_acc, out, i, work):
+    """Write output sample i of every channel from the state st at time t."""
     if need_acc:
         rhs(t, st, p, work)
     for c in range(channels.shape[0]):
@@ -383,6 +380,7 @@ def _dopri5(p, y0, t_first, dt_out, channels, settings, out, counters):
     atol_v = settings[S_ATOL_V]
     max_steps = int(settings[S_MAX_STEPS])
     t_end = t_first + (n_out - 1) * dt_out
+    need_acc = _any_acc(channels)
 
     y = y0.copy()
     yn = np.empty(20)
@@ -404,7 +402,7 @@ def _dopri5(p, y0, t_first, dt_out, channels, settings, out, counters):
     rejected = False
     i_out = 0
     if t_first <= 0.0:  # the first sample is the initial state
-        _record(t, y, p, channels, out, 0, work)
+        _record(t, y, p, channels, need_acc, out, 0, work)
         i_out = 1
     tb = next_breakpoint(t, p)
     n_steps = 0
@@ -493,7 +491,7 @@ def _dopri5(p, y0, t_first, dt_out, channels, settings, out, counters):
                     th1 = 1.0 - th
                     for i in range(20):
                         yt[i] = y[i] + th * (k2[i] + th1 * (k3[i] + th * (k4[i] + th1 * k5[i])))
-                    _record(ts, yt, p, channels, out, i_out, work)
+                    _record(ts, yt, p, channels, need_acc, out, i_out, work)
                     i_out += 1
             t = t_new
             for i in range(20):
@@ -543,6 +541,7 @@ def _rk4(p, y0, t_first, dt_out, channels, settings, out, counters):
     n_out = out.shape[1]
     sub = int(settings[S_SUBSTEPS])
     h = dt_out / sub
+    need_acc = _any_acc(channels)
     y = y0.copy()
     k1 = np.empty(20)
     k2 = np.empty(20)
@@ -570,7 +569,7 @@ def _rk4(p, y0, t_first, dt_out, channels, settings, out, counters):
             if status != OK:
                 counters[0] = n_steps
                 return status
-        _record(t, y, p, channels, out, i_out, work)
+        _record(t, y, p, channels, need_acc, out, i_out, work)
     counters[0] = n_steps
     counters[1] = 0
     return OK
