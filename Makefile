@@ -21,10 +21,10 @@ run: $(STAMP)
 	$(VENV)/bin/brsbench-simulate
 
 test: $(STAMP)
-	$(PY) -m pytest
+	$(VENV)/bin/pytest
 
 test-slow: $(STAMP)
-	$(PY) -m pytest -m slow
+	$(VENV)/bin/pytest -m slow
 
 bench: $(STAMP)
 	$(PY) scripts/bench_simulator.py

@@ -67,3 +67,48 @@ def simulate_main(argv=None) -> None:
     if argv is not None:
         sys.argv = [sys.argv[0], *argv]
     _app()
+
+
+def _overrides_command(name: str, shard_count: int | None = None) -> str:
+    """The command line that makes this output. A job of a multirun over shards stands for the
+    whole multirun: its own ``shard.index=N`` becomes ``-m 'shard.index=range(0,count)'``."""
+    import shlex
+
+    from hydra.core.hydra_config import HydraConfig
+
+    task = list(HydraConfig.get().overrides.task)
+    per_shard = any(o.startswith("shard.index=") for o in task)
+    task = [o for o in task if not o.startswith("shard.index=")]
+    if per_shard and shard_count is not None:
+        return " ".join([name, "-m", *(shlex.quote(o) for o in task),
+                         shlex.quote(f"shard.index=range(0,{shard_count})")])
+    return " ".join([name, *(shlex.quote(o) for o in task)])
+
+
+def generate_main(argv=None) -> None:
+    """``brsbench-generate``: write a dataset, or one shard of it (``shard.index=``)."""
+    import hydra
+    from omegaconf import OmegaConf
+
+    register_configs()
+
+    @hydra.main(config_path="pkg://brsbench.conf", config_name="generate", version_base="1.3")
+    def _app(cfg) -> None:
+        from brsbench.datasets import write_dataset
+
+        try:
+            report = write_dataset(OmegaConf.to_container(cfg, resolve=True),
+                                   command=_overrides_command("brsbench-generate",
+                                                              cfg.shard.count))
+        except ValueError as err:  # bad input: one clear line, not a traceback
+            print(f"error: {err}", file=sys.stderr)
+            raise SystemExit(2) from None
+        done = "complete: manifest.json and README.md written" if report.complete else \
+            "waiting for the other shards"
+        print(f"{report.out_dir}: shards written {report.written}, verified and skipped "
+              f"{report.skipped}; {report.rows} rows in {report.seconds:.1f} s "
+              f"({report.simulate_seconds:.1f} s simulating); {done}")
+
+    if argv is not None:
+        sys.argv = [sys.argv[0], *argv]
+    _app()

@@ -8,9 +8,12 @@ checking for free. Units live in field names wherever a number crosses a boundar
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
+import typing
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import Any, Mapping, Optional
 
 
 @dataclass
@@ -98,11 +101,86 @@ class SimulateConfig:
     clearance_um: float = 1.0
     snr_db: float = math.inf
     seed: int = 0
+    slip_pct: float = 0.0  # cage and balls run this much slower than pure rolling (0 = none)
     duration_s: float = 1.0
     settle_s: float = 0.2
     sample_rate_hz: float = 25600.0
     oversample: int = 4
     channels: list = field(default_factory=lambda: ["acc_x4", "acc_y4"])
+    rotor: RotorConfig = field(default_factory=RotorConfig)
+    integrator: IntegratorConfig = field(default_factory=IntegratorConfig)
+
+
+@dataclass
+class SweepConfig:
+    """The simulations of a dataset: axes crossed as a grid, some of them drawn within ranges.
+
+    ``speed_rpm``, ``defect_mm`` and ``clearance_um`` are lists of values, crossed as a grid.
+    An axis named in ``drawn`` is a range instead, its list ``[low, high]``: the drawn axes are
+    sampled together, ``n_draws`` points by ``draw`` (``random``: independent uniform draws;
+    ``lhs``: a Latin hypercube), and crossed with the grid axes. Every point is simulated
+    ``replicates`` times with fresh random phases. ``snr_db`` is applied at write time: each
+    clean simulation is written once per SNR, without being simulated again. ``defect_mm`` 0
+    means healthy.
+    """
+
+    speed_rpm: list = field(default_factory=lambda: [4000.0])
+    defect_mm: list = field(default_factory=lambda: [0.0, 0.15, 0.3, 0.6])
+    clearance_um: list = field(default_factory=lambda: [1.0])
+    snr_db: list = field(default_factory=lambda: [math.inf])
+    drawn: list = field(default_factory=list)
+    draw: str = "lhs"
+    n_draws: int = 0
+    replicates: int = 1
+
+
+@dataclass
+class NoiseConfig:
+    """Optional realism, off by default and labelled in every row when on.
+
+    ``speed_fluctuation_pct``: each simulation runs at its nominal speed times ``1 + d``, with
+    ``d`` uniform in +-pct/100 (rows keep the nominal ``speed_rpm``; ``speed_actual_rpm`` holds
+    the truth). ``slip_pct``: each simulation's cage and balls run slower than pure rolling by a
+    slip drawn uniformly in [0, pct] percent (column ``slip_pct``). Measurement noise itself is
+    the sweep's ``snr_db`` axis.
+    """
+
+    speed_fluctuation_pct: float = 0.0
+    slip_pct: float = 0.0
+
+
+@dataclass
+class ShardConfig:
+    """``index``: the one shard this job writes (None: every shard, in this process)."""
+
+    index: Optional[int] = None
+    count: int = 4
+
+
+@dataclass
+class GenerateConfig:
+    """``brsbench-generate``: a dataset of labelled windows in Parquet shards under ``out_dir``.
+
+    The recording keys (``duration_s`` ... ``channels``) are those of :class:`SimulateConfig`;
+    ``window`` cuts each record into non-overlapping windows of that many samples.
+    """
+
+    name: str = "custom"
+    out_dir: str = "???"
+    overwrite: bool = False
+    seed: int = 0
+    window: int = 2048
+    duration_s: float = 1.0
+    settle_s: float = 0.2
+    sample_rate_hz: float = 25600.0
+    oversample: int = 4
+    channels: list = field(default_factory=lambda: ["acc_x4", "acc_y4"])
+    batch_size: int = 8
+    n_threads: Optional[int] = None
+    progress: bool = True
+    shard: ShardConfig = field(default_factory=ShardConfig)
+    sweep: SweepConfig = field(default_factory=SweepConfig)
+    noise: NoiseConfig = field(default_factory=NoiseConfig)
     rotor: RotorConfig = field(default_factory=RotorConfig)
     integrator: IntegratorConfig = field(default_factory=IntegratorConfig)
 
@@ -114,6 +192,64 @@ class SimulateAppConfig(SimulateConfig):
     out: Optional[str] = None  # .npz path for the signals; None prints the summary only
 
 
+def _plain(value: Any) -> Any:
+    """Dataclasses and OmegaConf nodes as plain dicts and lists; tuples as lists."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return dataclasses.asdict(value)
+    if type(value).__module__.startswith("omegaconf"):
+        from omegaconf import OmegaConf
+
+        return OmegaConf.to_container(value, resolve=True)
+    if isinstance(value, tuple):
+        return list(value)
+    return value
+
+
+@functools.lru_cache(maxsize=None)
+def _nested(cls: type) -> dict[str, type]:
+    hints = typing.get_type_hints(cls)
+    return {f.name: hints[f.name] for f in dataclasses.fields(cls)
+            if dataclasses.is_dataclass(hints[f.name])}
+
+
+def _merge_dict(cls: type, base: dict, update: Any, where: str) -> dict:
+    update = _plain(update)
+    if not isinstance(update, Mapping):
+        raise ValueError(f"{where.rstrip('.') or 'config'} must be a mapping of keys to values, "
+                         f"got {update!r}; see brsbench.config.{cls.__name__} for the keys")
+    nested = _nested(cls)
+    out = dict(base)
+    for key, value in update.items():
+        if key not in base:
+            raise ValueError(
+                f"{where}{key} is not a key of {cls.__name__}, got it with value {value!r}; "
+                f"the keys are {sorted(base)} (see brsbench.config)")
+        if key in nested:
+            out[key] = _merge_dict(nested[key], base[key], value, f"{where}{key}.")
+        else:
+            out[key] = _plain(value)
+    return out
+
+
+def _build(cls: type, values: dict) -> Any:
+    nested = _nested(cls)
+    return cls(**{k: _build(nested[k], v) if k in nested else v for k, v in values.items()})
+
+
+def merge(cls: type, *parts: Any) -> Any:
+    """An instance of the schema ``cls`` from its defaults updated by each part in turn.
+
+    A part is a mapping, a dataclass or an OmegaConf node; nested schemas merge key by key and
+    a key the schema lacks is refused with its full name (a misspelt key is never ignored).
+    Values are not converted: the consumers validate them with messages of their own.
+    """
+    values = dataclasses.asdict(cls())
+    for part in parts:
+        if part is not None:
+            values = _merge_dict(cls, values, part, "")
+    return _build(cls, values)
+
+
 def register_configs() -> None:
     """Register the schemas with Hydra's ConfigStore (``base_simulate``, ``rotor/base_rotor``...)."""
     from hydra.core.config_store import ConfigStore
@@ -121,6 +257,9 @@ def register_configs() -> None:
     cs = ConfigStore.instance()
     cs.store(name="base_simulate", node=SimulateConfig)
     cs.store(name="base_simulate_app", node=SimulateAppConfig)
+    cs.store(name="base_generate", node=GenerateConfig)
+    cs.store(group="sweep", name="base_sweep", node=SweepConfig)
+    cs.store(group="noise", name="base_noise", node=NoiseConfig)
     cs.store(group="rotor", name="base_rotor", node=RotorConfig)
     cs.store(group="integrator", name="base_integrator", node=IntegratorConfig)
     cs.store(group="bearing", name="base_bearing", node=BearingConfig)

@@ -26,6 +26,7 @@ from .simulate import (  # noqa: E402
     resolve_config,
     simulate,
     simulate_batch,
+    unit_noise,
 )
 
 __all__ = [
@@ -43,4 +44,5 @@ __all__ = [
     "resolve_config",
     "simulate",
     "simulate_batch",
+    "unit_noise",
 ]

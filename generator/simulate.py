@@ -19,7 +19,7 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 from scipy.signal import resample_poly
 
-from brsbench.config import IntegratorConfig, RotorConfig, SimulateConfig
+from brsbench.config import IntegratorConfig, RotorConfig, SimulateConfig, merge
 
 from . import _kernels as K
 from .geometry import Bearing, ball_stiffness, characteristic_frequencies, get_bearing
@@ -35,7 +35,7 @@ _STATUS = {
     K.NO_EQUILIBRIUM: "Newton's method found no static equilibrium under gravity",
 }
 #: Per-case keys that may differ within a batch (the rest must be shared).
-CASE_KEYS = ("speed_rpm", "defect_mm", "clearance_um", "snr_db", "seed", "rotor")
+CASE_KEYS = ("speed_rpm", "defect_mm", "clearance_um", "snr_db", "seed", "slip_pct", "rotor")
 #: Extra samples each side of the record (output samples), for the decimation filter's edges.
 _EDGE = 10
 
@@ -73,7 +73,9 @@ class Simulation:
 
     @property
     def frequencies(self) -> dict:
-        """Characteristic frequencies (Hz) of the defective bearing at this speed."""
+        """Kinematic (pure-rolling) frequencies (Hz) of the defective bearing at this speed.
+
+        With ``slip_pct`` > 0 the true fc, bsf and fb lie that many percent lower."""
         return dict(self.params["frequencies"])
 
 
@@ -133,49 +135,10 @@ def parse_channels(channels: Iterable[str]) -> tuple[tuple[str, ...], np.ndarray
     return names, codes
 
 
-_NESTED = {"rotor": RotorConfig, "integrator": IntegratorConfig}
-
-
-def _plain(value: Any) -> Any:
-    """Dataclasses and OmegaConf nodes as plain dicts and lists; tuples as lists."""
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return dataclasses.asdict(value)
-    if type(value).__module__.startswith("omegaconf"):
-        from omegaconf import OmegaConf
-
-        return OmegaConf.to_container(value, resolve=True)
-    if isinstance(value, tuple):
-        return list(value)
-    return value
-
-
-def _merge(base: dict, update: Any, where: str) -> dict:
-    update = _plain(update)
-    if not isinstance(update, Mapping):
-        raise ValueError(f"{where.rstrip('.') or 'config'} must be a mapping of keys to values, "
-                         f"got {update!r}; see brsbench.config.SimulateConfig for the keys")
-    out = dict(base)
-    for key, value in update.items():
-        if key not in base:
-            raise ValueError(
-                f"{where}{key} is not a key of the simulator's config, got it with value "
-                f"{value!r}; the keys are {sorted(base)} (see brsbench.config)")
-        if key in _NESTED and where == "":
-            out[key] = _merge(base[key], value, f"{key}.")
-        else:
-            out[key] = _plain(value)
-    return out
-
-
 def _to_config(config: Any, overrides: Mapping[str, Any]) -> SimulateConfig:
     """Merge a config (dataclass, mapping or OmegaConf node) and keyword overrides, keeping
     the schema's keys: a misspelt key is refused with its name, not ignored."""
-    merged = dataclasses.asdict(SimulateConfig())
-    if config is not None:
-        merged = _merge(merged, config, "")
-    merged = _merge(merged, overrides, "")
-    nested = {k: cls(**merged.pop(k)) for k, cls in _NESTED.items()}
-    return SimulateConfig(**merged, **nested)
+    return merge(SimulateConfig, config, overrides)
 
 
 @lru_cache(maxsize=256)
@@ -244,6 +207,8 @@ def _validate_case(c: SimulateConfig, defect_brg: Bearing, where: str = "") -> N
     _number(f"{where}clearance_um", c.clearance_um, lo=0.0, unit="um",
             fix="pass the radial internal clearance in micrometres, e.g. 1.0")
     _number(f"{where}snr_db", c.snr_db, allow_inf=True, fix="pass a number in dB, or inf for no noise")
+    _number(f"{where}slip_pct", c.slip_pct, lo=0.0, hi=20.0, unit="%",
+            fix="ball slip is a few percent at most; 0 means pure rolling")
     if isinstance(c.seed, bool) or not isinstance(c.seed, int) or c.seed < 0:
         raise _bad(f"{where}seed", c.seed, "an integer >= 0", "seeds are non-negative integers")
 
@@ -271,13 +236,14 @@ def pack_params(c: SimulateConfig, front: Bearing, rear: Bearing, draws: Mapping
     p[K.P_K:K.P_K + 4] = (r.k12, r.k23, r.k34, r.k45)
     p[K.P_C:K.P_C + 4] = (r.c12, r.c23, r.c34, r.c45)
     p[K.P_CN] = r.c_n
+    rolling = 1.0 - c.slip_pct / 100.0  # slip slows the cage and the balls' spin alike
     for b, (brg, th0) in enumerate(((front, draws["theta0_front"]), (rear, draws["theta0_rear"]))):
         o = K.P_BRG + b * K.BLOCK
         f = characteristic_frequencies(brg, c.speed_rpm)
         p[o + K.B_Z] = brg.n_balls
         p[o + K.B_KN] = _kn(brg, r.series)
         p[o + K.B_U] = c.clearance_um * 1e-6
-        p[o + K.B_WC] = 2.0 * np.pi * f["fc"]
+        p[o + K.B_WC] = 2.0 * np.pi * f["fc"] * rolling
         p[o + K.B_TH0] = th0
         p[o + K.B_CD] = math.cos(2.0 * math.pi / brg.n_balls)
         p[o + K.B_SD] = math.sin(2.0 * math.pi / brg.n_balls)
@@ -288,7 +254,8 @@ def pack_params(c: SimulateConfig, front: Bearing, rear: Bearing, draws: Mapping
         p[K.P_DEF_ON] = 1.0
         p[K.P_DEF_R] = 0.5 * defective.ball_m
         p[K.P_DEF_TR] = 2.0 * math.asin(c.defect_mm / defective.ball_mm)
-        p[K.P_DEF_WB] = 2.0 * np.pi * characteristic_frequencies(defective, c.speed_rpm)["bsf"]
+        p[K.P_DEF_WB] = (2.0 * np.pi * rolling
+                         * characteristic_frequencies(defective, c.speed_rpm)["bsf"])
         p[K.P_DEF_PHI0] = draws["phi0"]
     return p
 
@@ -340,24 +307,35 @@ def _decimate(raw: np.ndarray, ov: int, n_out: int, edge_before: int) -> np.ndar
 # --------------------------------------------------------------------------- noise
 
 
-def add_noise(signals: np.ndarray, snr_db: float, seed: int) -> np.ndarray:
+def unit_noise(shape: tuple[int, ...], seed: int) -> np.ndarray:
+    """The case's standard-normal measurement noise (float32, the signals' precision), from
+    the second child of its seed."""
+    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[1])
+    return rng.standard_normal(shape, dtype=np.float32)
+
+
+def add_noise(signals: np.ndarray, snr_db: float, seed: int,
+              unit: np.ndarray | None = None, power: np.ndarray | None = None) -> np.ndarray:
     """White Gaussian measurement noise at ``snr_db = 10 log10(P_signal / P_noise)`` per channel.
 
     ``P_signal`` is the channel's variance (its mean, such as the static sag of a displacement,
     carries no information a sensor would keep). The unit noise comes from the second child of
-    ``SeedSequence(seed)`` and is the same at every SNR, so one clean record can be written at
-    many SNRs. ``inf`` returns the input unchanged.
+    ``SeedSequence(seed)`` (``unit_noise``; pass it as ``unit`` to draw it once for many SNRs)
+    and is the same at every SNR, so one clean record can be written at many SNRs; ``power``
+    may pass the channels' variances, shape ``(n_channels, 1)``, computed once for them all.
+    ``inf`` returns the input unchanged.
     """
     snr = float(snr_db)
     if math.isnan(snr):
         raise ValueError("snr_db must be a number in dB or inf, got nan")
     if math.isinf(snr) and snr > 0:
         return signals
-    x = np.asarray(signals, dtype=np.float64)
-    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[1])
-    unit = rng.standard_normal(x.shape)
-    sigma = np.sqrt(x.var(axis=-1, keepdims=True) / 10.0 ** (snr / 10.0))
-    return (x + sigma * unit).astype(signals.dtype)
+    x = np.asarray(signals)
+    if unit is None:
+        unit = unit_noise(x.shape, seed)
+    var = x.var(axis=-1, keepdims=True, dtype=np.float64) if power is None else power
+    sigma = np.sqrt(var / 10.0 ** (snr / 10.0)).astype(x.dtype)
+    return (x + sigma * unit).astype(x.dtype, copy=False)
 
 
 # --------------------------------------------------------------------------- public API
@@ -398,7 +376,8 @@ def _finish(prep: _Prepared, raw: np.ndarray, names: tuple, counters: np.ndarray
     sig = add_noise(sig, c.snr_db, c.seed)
     params = {"speed_rpm": float(c.speed_rpm), "defect_mm": float(c.defect_mm),
               "clearance_um": float(c.clearance_um), "snr_db": float(c.snr_db),
-              "seed": int(c.seed), "defect": bool(c.defect_mm > 0), **prep.draws,
+              "seed": int(c.seed), "slip_pct": float(c.slip_pct),
+              "defect": bool(c.defect_mm > 0), **prep.draws,
               "frequencies": prep.freqs}
     stats = {"steps": int(counters[0]), "rejected": int(counters[1])}
     return Simulation(signals=np.ascontiguousarray(sig), channels=names,

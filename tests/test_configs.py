@@ -82,9 +82,52 @@ def test_typo_in_override_is_refused():
         _compose(["rotor.cn=5"])
 
 
-def test_every_experiment_file_begins_with_its_command():
+def _experiment_files():
     root = resources.files("brsbench.conf")
-    for p in root.iterdir():
-        if p.name.endswith(".yaml"):
-            first = p.read_text().splitlines()[0]
-            assert first.startswith("# brsbench-"), p.name
+    files = [p for p in root.iterdir() if p.name.endswith(".yaml")]
+    for group in ("sweep", "noise", "dataset"):
+        files += [p for p in (root / group).iterdir() if p.name.endswith(".yaml")]
+    return files
+
+
+def test_every_experiment_file_begins_with_its_command():
+    files = _experiment_files()
+    assert len(files) >= 11
+    for p in files:
+        head = [ln for ln in p.read_text().splitlines()[:2] if not ln.startswith("# @package")]
+        assert head[0].startswith("# brsbench-"), p.name
+
+
+def _compose_generate(overrides):
+    with initialize_config_module(config_module="brsbench.conf", version_base="1.3"):
+        return compose(config_name="generate", overrides=["out_dir=unused", *overrides])
+
+
+@pytest.mark.parametrize("preset", _group("dataset"))
+def test_every_dataset_preset_composes_and_validates(preset):
+    from brsbench.datasets.write import to_generate_config, validate
+
+    cfg = to_generate_config(OmegaConf.to_container(_compose_generate([f"dataset={preset}"]),
+                                                    resolve=True))
+    assert cfg.name == preset
+    points, snrs = validate(cfg)
+    assert len(points) >= cfg.shard.count
+    if preset == "benchmark":
+        assert len(points) >= 1000 and cfg.noise.slip_pct > 0
+    if preset == "paper":
+        assert {0.15, 0.3, 0.6} <= {p.defect_mm for p in points}
+        assert {4000.0, 6000.0} <= {p.speed_rpm for p in points}
+        assert max(p.speed_rpm for p in points) == 50000.0
+
+
+@pytest.mark.parametrize("group", ["sweep", "noise"])
+def test_every_sweep_and_noise_option_composes_and_validates(group):
+    from brsbench.datasets.write import to_generate_config, validate
+
+    for option in _group(group):
+        cfg = to_generate_config(OmegaConf.to_container(
+            _compose_generate([f"{group}={option}", "shard.count=2"]), resolve=True))
+        points, _ = validate(cfg)
+        drawn = cfg.sweep.drawn
+        assert len(points) == (cfg.sweep.n_draws if drawn else 1) * len(cfg.sweep.defect_mm) * \
+            (1 if drawn else len(cfg.sweep.speed_rpm) * len(cfg.sweep.clearance_um))

@@ -106,3 +106,19 @@ def test_shaft_line_is_the_unbalance(records):
         freqs, amp = amplitude_spectrum(sim["vel_y4"], sim.sample_rate_hz)
         v[speed] = peak_near(freqs, amp, speed / 60, 1)[1]
     assert v[6000.0] > v[4000.0]
+
+
+def test_slip_lowers_the_cage_and_ball_lines():
+    slip = 3.0
+    sim = simulate(speed_rpm=6000.0, defect_mm=0.3, seed=7, slip_pct=slip, channels=["acc_y4"])
+    f = sim.frequencies  # kinematic, without slip
+    freqs, env = _env(sim)
+    df = freqs[1] - freqs[0]
+    for key in ("fc", "fb"):
+        slipped = f[key] * (1 - slip / 100)
+        fp, _ = peak_near(freqs, env, slipped, search_bins=1)
+        assert abs(fp - slipped) <= df, key
+        assert line_prominence(freqs, env, slipped) > PROMINENT
+    # fb moves 20 Hz: nothing is left at the kinematic frequency (fc moves 1.3 Hz, within the
+    # window's main lobe, so only fb can show this)
+    assert line_prominence(freqs, env, f["fb"]) < 3.0

@@ -1,0 +1,92 @@
+"""The dataset card: ``README.md`` beside the shards, with YAML metadata for the Hub's loader."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import pyarrow.parquet as pq
+import yaml
+
+from . import shards as S
+from .schema import LABELS
+
+_COUNT_COLUMNS = ["sim_id", "defect_mm", "speed_rpm", "clearance_um", "snr_db"]
+
+
+def _counts(loc: S.Location, manifest: dict) -> tuple[Counter, Counter, Counter, Counter]:
+    """Windows and simulations per defect size, and per (speed, clearance, SNR)."""
+    windows, cond_w = Counter(), Counter()
+    sims, cond_s = set(), set()
+    for shard in manifest["shards"]:
+        with loc.fs.open_input_file(loc.path(shard["file"])) as f:
+            t = pq.read_table(f, columns=_COUNT_COLUMNS).to_pydict()
+        for sid, d, sp, cl, snr in zip(*(t[c] for c in _COUNT_COLUMNS)):
+            windows[d] += 1
+            cond_w[(sp, cl, snr)] += 1
+            sims.add((d, sid))
+            cond_s.add(((sp, cl, snr), sid))
+    return windows, Counter(d for d, _ in sims), cond_w, Counter(k for k, _ in cond_s)
+
+
+def _fmt(x: float) -> str:
+    return "inf" if x == float("inf") else f"{x:g}"
+
+
+def render(manifest: dict, counts) -> str:
+    windows, sims, cond_w, cond_s = counts
+    cfg = manifest["config"]
+    meta = {
+        "configs": [{"config_name": "default",
+                     "data_files": [{"split": "train", "path": f"{S.DATA_DIR}/*.parquet"}]}],
+        "license": "mit",
+        "tags": ["vibration", "bearing", "fault-diagnosis", "synthetic", "brsbench"],
+        "brsbench": {k: manifest[k] for k in ("name", "dataset_hash", "schema_version",
+                                              "generator_version", "n_shards", "rows",
+                                              "simulations")},
+    }
+    lines = ["---", yaml.safe_dump(meta, sort_keys=False).rstrip(), "---", "",
+             f"# brsbench dataset `{manifest['name']}`", "",
+             "Synthetic vibration of a bearing-rotor system with a ball defect, from the "
+             "brsbench simulator (the five-mass nonlinear model of Wang et al., *Nonlinear "
+             "Vibration Analysis of Bearing-Rotor Systems with Ball Defects Considering "
+             "Time-Varying Displacement Excitation*). Each row is one window of "
+             f"{cfg['window']} samples at {cfg['sample_rate_hz']:g} Hz of the channels "
+             f"{', '.join('`' + c + '`' for c in cfg['channels'])}, with its labels. Rows of one "
+             "clean simulation share a `sim_id` (also across SNRs): split by it, never by row.",
+             "",
+             f"- {manifest['rows']} windows from {manifest['simulations']} simulations in "
+             f"{manifest['n_shards']} shards; dataset hash `{manifest['dataset_hash']}`, schema "
+             f"{manifest['schema_version']}, brsbench {manifest['generator_version']}.",
+             f"- Defective bearing: the {cfg['rotor']['defect_bearing']} one "
+             f"(front {cfg['rotor']['front_bearing']}, rear {cfg['rotor']['rear_bearing']}).",
+             f"- Realism: speed fluctuation {cfg['noise']['speed_fluctuation_pct']:g} %, ball "
+             f"slip up to {cfg['noise']['slip_pct']:g} %"
+             + (" (off)." if not (cfg['noise']['speed_fluctuation_pct'] or cfg['noise']['slip_pct'])
+                else " (on: see `speed_actual_rpm` and `slip_pct`)."),
+             "", "## How it was made", "", "```bash",
+             manifest.get("command") or "brsbench.datasets.write_dataset(...)  # from Python",
+             "```", "", "<details><summary>Resolved config</summary>", "", "```yaml",
+             yaml.safe_dump(cfg, sort_keys=False).rstrip(), "```", "", "</details>", "",
+             "## Counts per class", "", "| defect_mm | simulations | windows |",
+             "|---|---|---|"]
+    for d in sorted(windows):
+        lines.append(f"| {_fmt(d)}{' (healthy)' if d == 0 else ''} | {sims[d]} | {windows[d]} |")
+    lines += ["", "## Counts per condition", "",
+              "| speed_rpm | clearance_um | snr_db | simulations | windows |", "|---|---|---|---|---|"]
+    for key in sorted(cond_w):
+        sp, cl, snr = key
+        lines.append(f"| {_fmt(sp)} | {_fmt(cl)} | {_fmt(snr)} | {cond_s[key]} | {cond_w[key]} |")
+    lines += ["", "## Columns", "", "| column | type | meaning |", "|---|---|---|"]
+    for c in cfg["channels"]:
+        lines.append(f"| `{c}` | list<float32>[{cfg['window']}] | signal, SI units "
+                     "(m, m/s or m/s^2 by prefix) |")
+    for name, typ, desc in LABELS:
+        lines.append(f"| `{name}` | {typ} | {desc} |")
+    lines += ["", "Read it with `brsbench.datasets.open_dataset(path)` (checks the schema and the "
+              "shards), `pyarrow.dataset.dataset(path + '/data')`, polars, duckdb or "
+              "`datasets.load_dataset('parquet', data_files=path + '/data/*.parquet')`.", ""]
+    return "\n".join(lines)
+
+
+def write_card(loc: S.Location, manifest: dict) -> None:
+    S.write_bytes_atomic(loc, loc.path(S.CARD), render(manifest, _counts(loc, manifest)).encode())

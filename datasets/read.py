@@ -1,0 +1,137 @@
+"""Read a dataset: checked against its manifest and schema, corrupt shards named.
+
+``open_dataset(path)`` returns a ``pyarrow.dataset.Dataset`` over the shards; projecting label
+columns reads no signal (each channel is its own column). Page checksums, written with every
+shard, are verified on read, so flipped bytes fail loudly; ``read_table`` and the torch reader
+name the shard that failed.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.dataset as pads
+import pyarrow.parquet as pq
+
+from . import shards as S
+from .schema import check_schema
+
+
+class CorruptShardError(RuntimeError):
+    """A shard is missing, truncated or corrupted; the message names it."""
+
+
+def read_manifest(path: str) -> tuple[S.Location, dict]:
+    loc = S.locate(path)
+    man = loc.path(S.MANIFEST)
+    if not S.exists(loc, man):
+        recs = S.records(loc)
+        raise FileNotFoundError(
+            f"{path!r} has no {S.MANIFEST}: it is not a finished brsbench dataset "
+            f"({len(recs)} shard(s) recorded so far); rerun brsbench-generate with the same "
+            "config to finish it")
+    return loc, S.read_json(loc, man)
+
+
+def _format() -> pads.ParquetFileFormat:
+    opts = pads.ParquetFragmentScanOptions(page_checksum_verification=True)
+    return pads.ParquetFileFormat(default_fragment_scan_options=opts)
+
+
+def verify_shards(loc: S.Location, manifest: dict, checksum: bool = False) -> None:
+    """Every shard of the manifest is there, of its size, with a readable footer (and sha256)."""
+    for shard in manifest["shards"]:
+        path = loc.path(shard["file"])
+        if not S.exists(loc, path):
+            raise CorruptShardError(f"shard {shard['file']} is missing from {loc.uri}; rerun "
+                                    "brsbench-generate with the same config to rewrite it")
+        size = S.size_of(loc, path)
+        if size != shard["bytes"]:
+            raise CorruptShardError(
+                f"shard {shard['file']} is {size} bytes, its manifest says {shard['bytes']}: it "
+                "is truncated or was replaced; delete it and rerun brsbench-generate")
+        try:
+            with loc.fs.open_input_file(path) as f:
+                pq.read_metadata(f)
+        except (pa.ArrowException, OSError) as err:
+            raise CorruptShardError(f"shard {shard['file']} cannot be read ({err}); delete it "
+                                    "and rerun brsbench-generate") from None
+        if checksum and S.sha256_of(loc, path) != shard["sha256"]:
+            raise CorruptShardError(f"shard {shard['file']} does not match its sha256 in the "
+                                    "manifest; delete it and rerun brsbench-generate")
+
+
+def open_dataset(path: str, *, checksum: bool = False) -> pads.Dataset:
+    """The dataset at ``path`` (local or URI) as a ``pyarrow.dataset.Dataset``.
+
+    Checks the manifest, each shard's size and footer (``checksum=True`` also its sha256) and
+    the schema, raising an error that names any bad shard.
+    """
+    loc, manifest = read_manifest(path)
+    verify_shards(loc, manifest, checksum)
+    files = [loc.path(s["file"]) for s in manifest["shards"]]
+    ds = pads.dataset(files, filesystem=loc.fs, format=_format())
+    meta = check_schema(ds.schema, where=path)
+    if meta["dataset_hash"] != manifest["dataset_hash"]:
+        raise CorruptShardError(f"{path}: the shards' dataset hash {meta['dataset_hash']} is not "
+                                f"the manifest's {manifest['dataset_hash']}")
+    return ds
+
+
+def dataset_meta(ds: pads.Dataset) -> dict:
+    """The ``brsbench`` metadata (config, class names, channels, window) of an open dataset."""
+    return check_schema(ds.schema, where="dataset")
+
+
+def read_table(ds: pads.Dataset, columns: Sequence[str] | None = None,
+               filter: Any = None) -> pa.Table:
+    """Read columns (and rows matching ``filter``, a ``pyarrow.dataset`` expression) shard by
+    shard, naming the shard if one fails."""
+    parts = []
+    for frag in ds.get_fragments(filter=filter):
+        try:
+            parts.append(frag.to_table(columns=columns, filter=filter, schema=ds.schema))
+        except (pa.ArrowException, OSError) as err:
+            raise CorruptShardError(f"shard {frag.path} failed to read: {err}") from None
+    if not parts:
+        return ds.schema.empty_table().select(list(columns) if columns else ds.schema.names)
+    return pa.concat_tables(parts)
+
+
+def read_labels(ds: pads.Dataset, filter: Any = None) -> pa.Table:
+    """Every label column (no signal) of the rows matching ``filter``."""
+    meta = dataset_meta(ds)
+    return read_table(ds, [n for n in ds.schema.names if n not in meta["channels"]], filter)
+
+
+def windows_array(table: pa.Table, channels: Sequence[str]) -> np.ndarray:
+    """Signals of a table as float32 ``(n_rows, n_channels, window)``; one copy, no per-row work."""
+    n = table.num_rows
+    if n == 0:
+        w = table.schema.field(channels[0]).type.list_size
+        return np.empty((0, len(channels), w), np.float32)
+    out = None
+    for c, name in enumerate(channels):
+        col = table.column(name).combine_chunks()
+        w = col.type.list_size
+        flat = col.values.to_numpy(zero_copy_only=True)  # the list's child buffer: no copy
+        if out is None:
+            out = np.empty((n, len(channels), w), np.float32)
+        out[:, c, :] = flat[col.offset * w:(col.offset + n) * w].reshape(n, w)
+    return out
+
+
+def load_windows(path_or_ds: Any, channels: Sequence[str] | None = None, filter: Any = None
+                 ) -> tuple[np.ndarray, pa.Table]:
+    """``(signals (n, n_channels, window), labels table)`` of the rows matching ``filter``."""
+    ds = open_dataset(path_or_ds) if isinstance(path_or_ds, str) else path_or_ds
+    meta = dataset_meta(ds)
+    channels = list(channels or meta["channels"])
+    unknown = sorted(set(channels) - set(meta["channels"]))
+    if unknown:
+        raise ValueError(f"channels {unknown} are not in this dataset; it has {meta['channels']}")
+    table = read_table(ds, None, filter)
+    labels = table.select([n for n in table.schema.names if n not in meta["channels"]])
+    return windows_array(table, channels), labels

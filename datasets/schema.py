@@ -1,0 +1,85 @@
+"""The Arrow schema of a brsbench dataset: one row per window, labels beside the signals.
+
+Signals are one fixed-size ``list<float32>`` column per channel, named by the channel
+(``acc_y4``), so a reader can take a channel without the others and filter on labels without
+reading any signal. The schema's metadata (key ``brsbench``) holds the schema version, the
+generator version, the class names, the fully resolved config and its hash.
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any, Sequence
+
+import pyarrow as pa
+
+SCHEMA_VERSION = "1.0"
+META_KEY = b"brsbench"
+
+#: label columns, in order, with their types and meaning (the README's schema table)
+LABELS: tuple[tuple[str, pa.DataType, str], ...] = (
+    ("sim_id", pa.int32(), "the clean simulation the window comes from: the group no split may cut"),
+    ("window_index", pa.int32(), "place of the window in its record, from 0"),
+    ("seed", pa.int64(), "the simulation's seed (start angles and measurement noise)"),
+    ("defect", pa.bool_(), "true when the ball has a defect"),
+    ("defect_mm", pa.float64(), "defect width, mm (0 = healthy)"),
+    ("size_class", pa.int16(), "index into the class names of the metadata (-1: sizes drawn from a range)"),
+    ("speed_rpm", pa.float64(), "nominal shaft speed, rpm"),
+    ("speed_actual_rpm", pa.float64(), "simulated speed (differs from nominal with noise.speed_fluctuation_pct)"),
+    ("slip_pct", pa.float64(), "ball and cage slip of this simulation, percent (0 = pure rolling)"),
+    ("clearance_um", pa.float64(), "radial internal clearance, um"),
+    ("snr_db", pa.float64(), "measurement noise, dB (inf = none)"),
+    ("sample_rate_hz", pa.float64(), "sampling rate, Hz"),
+    ("front_bearing", pa.string(), "bearing at node 2"),
+    ("rear_bearing", pa.string(), "bearing at node 4"),
+    ("defect_bearing", pa.string(), "which bearing has the defective ball: front or rear"),
+    ("fs_hz", pa.float64(), "shaft frequency at the nominal speed, Hz"),
+    ("fc_hz", pa.float64(), "cage frequency of the defective bearing, Hz"),
+    ("fb_hz", pa.float64(), "ball-defect frequency (2 x ball spin) of the defective bearing, Hz"),
+    ("bpfo_hz", pa.float64(), "outer-race ball-pass frequency of the defective bearing, Hz"),
+    ("bpfi_hz", pa.float64(), "inner-race ball-pass frequency of the defective bearing, Hz"),
+)
+LABEL_NAMES = tuple(name for name, _, _ in LABELS)
+
+
+def class_names(defect_sizes_mm: Sequence[float] | None) -> list[str]:
+    """Class names of the size task: ``healthy`` for 0, then ``0.15mm``... in ascending order."""
+    if defect_sizes_mm is None:
+        return []
+    return ["healthy" if s == 0 else f"{s:g}mm" for s in sorted(defect_sizes_mm)]
+
+
+def build_schema(channels: Sequence[str], window: int, meta: dict[str, Any] | None = None
+                 ) -> pa.Schema:
+    fields = [pa.field(c, pa.list_(pa.float32(), window), nullable=False) for c in channels]
+    fields += [pa.field(name, typ, nullable=False) for name, typ, _ in LABELS]
+    schema = pa.schema(fields)
+    if meta is not None:
+        schema = schema.with_metadata({META_KEY: json.dumps(meta, sort_keys=True).encode()})
+    return schema
+
+
+def schema_meta(schema: pa.Schema) -> dict[str, Any]:
+    """The ``brsbench`` metadata of a schema; ValueError if it has none."""
+    raw = (schema.metadata or {}).get(META_KEY)
+    if raw is None:
+        raise ValueError("this Parquet data has no brsbench metadata: it was not written by "
+                         "brsbench-generate (or its schema metadata was stripped)")
+    return json.loads(raw)
+
+
+def check_schema(schema: pa.Schema, where: str) -> dict[str, Any]:
+    """Check a schema against the one its own metadata describes; return the metadata."""
+    meta = schema_meta(schema)
+    if meta.get("schema_version") != SCHEMA_VERSION:
+        raise ValueError(f"{where}: schema version {meta.get('schema_version')!r}, this brsbench "
+                         f"reads {SCHEMA_VERSION!r}; regenerate the dataset or install the "
+                         "brsbench version that wrote it")
+    want = build_schema(meta["channels"], meta["window"])
+    for f in want:
+        if f.name not in schema.names:
+            raise ValueError(f"{where}: column {f.name!r} is missing")
+        got = schema.field(f.name).type
+        if got != f.type:
+            raise ValueError(f"{where}: column {f.name!r} has type {got}, expected {f.type}")
+    return meta

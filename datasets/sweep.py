@@ -1,0 +1,159 @@
+"""The simulations of a dataset: sweep axes to points, points to seeds and shards.
+
+A point is one clean simulation; its ``sim_id`` is its place in the enumeration, which depends
+on the sweep alone, and its seed is drawn from ``SeedSequence([config seed, sim_id])``. So the
+set of rows of a dataset depends on neither the shard count nor the machine that writes a shard.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+from scipy.stats import qmc
+
+from brsbench.config import GenerateConfig
+from brsbench.generator.geometry import get_bearing
+
+AXES = ("speed_rpm", "defect_mm", "clearance_um")
+_UNITS = {"speed_rpm": "rpm", "defect_mm": "mm", "clearance_um": "um", "snr_db": "dB"}
+
+
+@dataclass(frozen=True)
+class SimPoint:
+    """One clean simulation of the sweep, with its labels and realism draws."""
+
+    sim_id: int
+    speed_rpm: float  # nominal, the label
+    defect_mm: float
+    clearance_um: float
+    replicate: int
+    seed: int
+    speed_actual_rpm: float  # what was simulated (differs with noise.speed_fluctuation_pct)
+    slip_pct: float
+
+
+def _fix(key: str) -> str:
+    return (f"set sweep.{key} to a list of values in {_UNITS.get(key, '')} ([low, high] when "
+            "the axis is in sweep.drawn); see conf/sweep/ and conf/dataset/")
+
+
+def _check_value(key: str, i: int, v: Any, lo: float, hi: float | None, lo_open: bool,
+                 allow_inf: bool = False) -> float:
+    where = f"sweep.{key}[{i}]"
+    ub = "inf" if hi is None else f"{hi:g}"
+    expected = f"in {'(' if lo_open else '['}{lo:g}, {ub}) {_UNITS[key]}"
+    try:
+        if isinstance(v, bool):
+            raise TypeError
+        x = float(v)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where} must be a number {expected}, got {v!r}; {_fix(key)}") from None
+    ok = not math.isnan(x) and (allow_inf or math.isfinite(x))
+    ok = ok and (x > lo if lo_open else x >= lo)
+    if hi is not None and not math.isinf(x):
+        ok = ok and x < hi
+    if not ok:
+        raise ValueError(f"{where} must be {expected}, got {v!r}; {_fix(key)}")
+    return x
+
+
+def _values(key: str, spec: Any, lo: float, hi: float | None, lo_open: bool,
+            allow_inf: bool = False) -> list[float]:
+    if not isinstance(spec, (list, tuple)):
+        raise ValueError(f"sweep.{key} must be a list, got {spec!r}; {_fix(key)}")
+    if not spec:
+        raise ValueError(f"sweep.{key} is empty; give at least one value. {_fix(key)}")
+    out = [_check_value(key, i, v, lo, hi, lo_open, allow_inf) for i, v in enumerate(spec)]
+    if len(set(out)) != len(out):
+        raise ValueError(f"sweep.{key} repeats a value: {out}; use sweep.replicates for repeats")
+    return out
+
+
+def snr_levels(cfg: GenerateConfig) -> list[float]:
+    """The SNRs (dB) every clean simulation is written at; inf = noise-free."""
+    return _values("snr_db", cfg.sweep.snr_db, -math.inf, None, False, allow_inf=True)
+
+
+def _design(kind: str, n: int, d: int, rng: np.random.Generator) -> np.ndarray:
+    if kind == "random":
+        return rng.random((n, d))
+    if kind == "lhs":
+        return qmc.LatinHypercube(d=d, seed=rng).random(n)
+    raise ValueError(f"sweep.draw must be 'random' or 'lhs', got {kind!r}")
+
+
+def sim_seed(base_seed: int, sim_id: int) -> int:
+    """The seed of simulation ``sim_id``: phases and measurement noise come from it."""
+    return int(np.random.SeedSequence([base_seed, sim_id]).generate_state(1, np.uint32)[0])
+
+
+def build_points(cfg: GenerateConfig) -> list[SimPoint]:
+    """Every simulation of the sweep, validated, in ``sim_id`` order."""
+    sw, noise = cfg.sweep, cfg.noise
+    rotor = cfg.rotor
+    if rotor.defect_bearing not in ("front", "rear"):
+        raise ValueError(f"rotor.defect_bearing must be 'front' or 'rear', got "
+                         f"{rotor.defect_bearing!r}")
+    defective = get_bearing(rotor.front_bearing if rotor.defect_bearing == "front"
+                            else rotor.rear_bearing,
+                            f"rotor.{rotor.defect_bearing}_bearing")
+    bounds = {"speed_rpm": (0.0, None, True), "defect_mm": (0.0, defective.ball_mm, False),
+              "clearance_um": (0.0, None, False)}
+    axes = {k: _values(k, getattr(sw, k), *bounds[k]) for k in AXES}
+    snr_levels(cfg)
+    drawn = list(sw.drawn)
+    for i, k in enumerate(drawn):
+        if k not in AXES:
+            raise ValueError(f"sweep.drawn[{i}] = {k!r} is not a drawable axis; expected some of "
+                             f"{list(AXES)}")
+        if len(axes[k]) != 2 or not axes[k][0] < axes[k][1]:
+            raise ValueError(f"sweep.{k} is drawn (in sweep.drawn), so it must be [low, high] "
+                             f"with low < high, got {axes[k]}")
+    if len(set(drawn)) != len(drawn):
+        raise ValueError(f"sweep.drawn repeats an axis: {drawn}")
+    if not (isinstance(sw.replicates, int) and sw.replicates >= 1):
+        raise ValueError(f"sweep.replicates must be an integer >= 1, got {sw.replicates!r}")
+    for key in ("speed_fluctuation_pct", "slip_pct"):
+        v = getattr(noise, key)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= v < 20:
+            raise ValueError(f"noise.{key} must be in [0, 20) %, got {v!r}; 0 turns it off")
+    ranged = [k for k in AXES if k in drawn]
+    if ranged:
+        if not (isinstance(sw.n_draws, int) and sw.n_draws >= 1):
+            raise ValueError(f"sweep.n_draws must be an integer >= 1 when an axis is a range "
+                             f"({', '.join('sweep.' + k for k in ranged)}), got {sw.n_draws!r}")
+        rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 0x5EE9]))
+        u = _design(sw.draw, sw.n_draws, len(ranged), rng)
+        draws = [{k: axes[k][0] + row[j] * (axes[k][1] - axes[k][0])
+                  for j, k in enumerate(ranged)} for row in u]
+    else:
+        draws = [{}]
+    grid_keys = [k for k in AXES if k not in drawn]
+    combos = list(itertools.product(*(axes[k] for k in grid_keys)))
+    points = []
+    for drawn in draws:
+        for combo in combos:
+            values = {**dict(zip(grid_keys, combo)), **drawn}
+            for rep in range(sw.replicates):
+                sim_id = len(points)
+                seed = sim_seed(cfg.seed, sim_id)
+                rr = np.random.default_rng(np.random.SeedSequence([cfg.seed, sim_id, 1]))
+                fluct, slip = rr.uniform(-1.0, 1.0), rr.uniform(0.0, 1.0)
+                speed = float(values["speed_rpm"])
+                points.append(SimPoint(
+                    sim_id=sim_id, speed_rpm=speed, defect_mm=float(values["defect_mm"]),
+                    clearance_um=float(values["clearance_um"]), replicate=rep, seed=seed,
+                    speed_actual_rpm=speed * (1.0 + fluct * noise.speed_fluctuation_pct / 100.0),
+                    slip_pct=float(slip * noise.slip_pct)))
+    return points
+
+
+def shard_points(points: Sequence[SimPoint], index: int, count: int) -> list[SimPoint]:
+    """The points of shard ``index`` of ``count``: every count-th, so costs stay balanced."""
+    return [p for p in points if p.sim_id % count == index]
+
+

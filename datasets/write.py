@@ -1,0 +1,421 @@
+"""Write a dataset: sweep -> simulations (in parallel) -> noise at every SNR -> windows -> shards.
+
+``write_dataset(cfg)`` writes one shard (``shard.index``) or all of them. Each shard is one job
+under a Hydra launcher; whichever job finds every shard present writes the manifest and the
+card. Everything is validated before the first simulation.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+import brsbench
+from brsbench.config import GenerateConfig, merge
+from brsbench.generator import characteristic_frequencies, get_bearing, resolve_config
+from brsbench.generator.simulate import add_noise, simulate_batch, unit_noise
+
+from . import shards as S
+from .card import write_card
+from .schema import LABELS, SCHEMA_VERSION, build_schema, class_names
+from .sweep import SimPoint, build_points, shard_points, snr_levels
+
+#: keys that do not change a dataset's content (where and how it is written)
+_RUN_KEYS = ("out_dir", "overwrite", "batch_size", "n_threads", "progress", "shard")
+
+
+class DatasetExistsError(ValueError):
+    """The output directory holds a dataset made from another config."""
+
+
+@dataclass
+class WriteReport:
+    out_dir: str
+    dataset_hash: str
+    written: list = field(default_factory=list)
+    skipped: list = field(default_factory=list)
+    complete: bool = False
+    rows: int = 0
+    seconds: float = 0.0
+    simulate_seconds: float = 0.0
+
+
+def to_generate_config(config: Any = None, **overrides: Any) -> GenerateConfig:
+    """Merge a config (dataclass, mapping, OmegaConf node) and overrides into GenerateConfig."""
+    return merge(GenerateConfig, config, overrides)
+
+
+def content_config(cfg: GenerateConfig) -> dict:
+    """The config as it determines the rows: without where and how it is written."""
+    d = dataclasses.asdict(cfg)
+    for k in _RUN_KEYS:
+        d.pop(k)
+    return d
+
+
+def dataset_hash(cfg: GenerateConfig) -> str:
+    blob = json.dumps(content_config(cfg), sort_keys=True, default=str).encode()
+    return hashlib.sha256(blob).hexdigest()[:16]
+
+
+def _simulate_kwargs(cfg: GenerateConfig) -> dict:
+    return {"duration_s": cfg.duration_s, "settle_s": cfg.settle_s,
+            "sample_rate_hz": cfg.sample_rate_hz, "oversample": cfg.oversample,
+            "channels": list(cfg.channels), "rotor": cfg.rotor, "integrator": cfg.integrator,
+            "snr_db": math.inf}
+
+
+def validate(cfg: GenerateConfig) -> tuple[list[SimPoint], list[float]]:
+    """Everything a run needs, checked before any simulation: the points and the SNRs."""
+    if not isinstance(cfg.out_dir, str) or cfg.out_dir in ("", "???"):
+        raise ValueError(f"out_dir must be a path or URI, got {cfg.out_dir!r}; pass "
+                         "out_dir=<path or URI>, e.g. out_dir=data/tiny")
+    for key in ("overwrite", "progress"):
+        if not isinstance(getattr(cfg, key), bool):
+            raise ValueError(f"{key} must be true or false, got {getattr(cfg, key)!r}")
+    if not isinstance(cfg.name, str) or not cfg.name:
+        raise ValueError(f"name must be a non-empty string, got {cfg.name!r}")
+    if isinstance(cfg.seed, bool) or not isinstance(cfg.seed, int) or cfg.seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {cfg.seed!r}")
+    points = build_points(cfg)
+    snrs = snr_levels(cfg)
+    resolve_config(**_simulate_kwargs(cfg), speed_rpm=points[0].speed_actual_rpm)
+    n_samples = int(round(cfg.duration_s * cfg.sample_rate_hz))
+    if not (isinstance(cfg.window, int) and 16 <= cfg.window <= n_samples):
+        raise ValueError(f"window must be an integer in [16, {n_samples}] (the samples of one "
+                         f"record: duration_s x sample_rate_hz), got {cfg.window!r}")
+    sh = cfg.shard
+    if not (isinstance(sh.count, int) and sh.count >= 1):
+        raise ValueError(f"shard.count must be an integer >= 1, got {sh.count!r}")
+    if sh.index is not None and not (isinstance(sh.index, int) and 0 <= sh.index < sh.count):
+        raise ValueError(f"shard.index must be in [0, {sh.count - 1}] or null (every shard), got "
+                         f"{sh.index!r}; a multirun writes shard.index=range(0,{sh.count})")
+    if sh.count > len(points):
+        raise ValueError(f"shard.count={sh.count} exceeds the {len(points)} simulations of the "
+                         f"sweep: some shards would be empty; use shard.count<={len(points)}")
+    if not (isinstance(cfg.batch_size, int) and cfg.batch_size >= 1):
+        raise ValueError(f"batch_size must be an integer >= 1, got {cfg.batch_size!r}")
+    return points, snrs
+
+
+def _metadata(cfg: GenerateConfig, h: str) -> dict:
+    sizes = None if "defect_mm" in cfg.sweep.drawn else cfg.sweep.defect_mm
+    return {"schema_version": SCHEMA_VERSION, "generator_version": brsbench.__version__,
+            "name": cfg.name, "dataset_hash": h, "channels": list(cfg.channels),
+            "window": cfg.window, "class_names": class_names(sizes),
+            "class_sizes_mm": sorted(float(s) for s in sizes) if sizes else [],
+            "realism": {"speed_fluctuation_pct": cfg.noise.speed_fluctuation_pct,
+                        "slip_pct": cfg.noise.slip_pct,
+                        "on": bool(cfg.noise.speed_fluctuation_pct or cfg.noise.slip_pct)},
+            "config": content_config(cfg)}
+
+
+def _check_target(loc: S.Location, cfg: GenerateConfig, h: str) -> None:
+    """Refuse a directory holding another config's dataset, unless overwrite=true."""
+    found = {rec["dataset_hash"] for rec in S.records(loc).values()}
+    man = loc.path(S.MANIFEST)
+    if S.exists(loc, man):
+        m = S.read_json(loc, man)
+        found.add(m.get("dataset_hash"))
+        if m.get("n_shards") != cfg.shard.count:
+            found.add(f"{m.get('dataset_hash')} in {m.get('n_shards')} shards")
+    stale = sorted(x for x in found if x != h)
+    if stale and not cfg.overwrite:
+        raise DatasetExistsError(
+            f"out_dir={loc.uri!r} holds a dataset made from another config ({', '.join(stale)}; "
+            f"this one is {h} in {cfg.shard.count} shards); pick another out_dir, or pass "
+            "overwrite=true to replace it")
+
+
+class _Rows:
+    """Builds the rows of one row group from many simulations, with one numpy op per column."""
+
+    def __init__(self, cfg: GenerateConfig, schema: pa.Schema, sizes: list[float] | None):
+        self.cfg, self.schema = cfg, schema
+        self.sizes = sizes
+        self.blocks: list[dict] = []  # the labels of each (simulation, SNR)
+        self.counts: list[int] = []  # and its number of windows
+        self.signals: dict[str, list] = {c: [] for c in cfg.channels}
+        r = cfg.rotor
+        self.defective = get_bearing(r.front_bearing if r.defect_bearing == "front"
+                                     else r.rear_bearing)
+        self.names = (get_bearing(r.front_bearing).name, get_bearing(r.rear_bearing).name)
+
+    @property
+    def n(self) -> int:
+        return sum(self.counts)
+
+    def add(self, point: SimPoint, clean: np.ndarray, snrs: Sequence[float]) -> None:
+        w = self.cfg.window
+        nw = clean.shape[1] // w
+        unit = unit_noise(clean.shape, point.seed)
+        power = clean.var(axis=-1, keepdims=True, dtype=np.float64)
+        freqs = characteristic_frequencies(self.defective, point.speed_rpm)
+        size_class = self.sizes.index(point.defect_mm) if self.sizes is not None else -1
+        for snr in snrs:
+            sig = add_noise(clean, snr, point.seed, unit, power)
+            for c, name in enumerate(self.cfg.channels):
+                self.signals[name].append(sig[c, :nw * w])
+            self.blocks.append({
+                "sim_id": point.sim_id, "seed": point.seed, "defect": point.defect_mm > 0,
+                "defect_mm": point.defect_mm, "size_class": size_class,
+                "speed_rpm": point.speed_rpm, "speed_actual_rpm": point.speed_actual_rpm,
+                "slip_pct": point.slip_pct, "clearance_um": point.clearance_um,
+                "snr_db": snr, "sample_rate_hz": self.cfg.sample_rate_hz,
+                "front_bearing": self.names[0], "rear_bearing": self.names[1],
+                "defect_bearing": self.cfg.rotor.defect_bearing, "fs_hz": freqs["fs"],
+                "fc_hz": freqs["fc"], "fb_hz": freqs["fb"], "bpfo_hz": freqs["bpfo"],
+                "bpfi_hz": freqs["bpfi"]})
+            self.counts.append(nw)
+
+    def table(self) -> pa.Table:
+        w = self.cfg.window
+        counts = np.asarray(self.counts)
+        cols = []
+        for name in self.cfg.channels:
+            flat = np.concatenate(self.signals[name])
+            cols.append(pa.FixedSizeListArray.from_arrays(pa.array(flat), w))
+        for name, typ, _ in LABELS:
+            if name == "window_index":
+                vals = np.concatenate([np.arange(c, dtype=np.int32) for c in counts])
+            else:
+                per_block = [b[name] for b in self.blocks]
+                dtype = object if pa.types.is_string(typ) else typ.to_pandas_dtype()
+                vals = np.repeat(np.array(per_block, dtype=dtype), counts)
+            cols.append(pa.array(vals, type=typ))
+        return pa.Table.from_arrays(cols, schema=self.schema)
+
+
+class _HashingSink:
+    """A file-like sink that hashes and counts the bytes it passes to a pyarrow stream, so a
+    shard's sha256 needs no second read."""
+
+    def __init__(self, inner):
+        self.inner, self.sha, self.size, self.closed = inner, hashlib.sha256(), 0, False
+
+    def write(self, data) -> int:
+        view = memoryview(data)
+        self.sha.update(view)
+        self.size += view.nbytes
+        self.inner.write(view)
+        return view.nbytes
+
+    def tell(self) -> int:
+        return self.size
+
+    def flush(self) -> None:
+        self.inner.flush()
+
+    def close(self) -> None:
+        if not self.closed:
+            self.inner.close()
+            self.closed = True
+
+    def writable(self) -> bool:
+        return True
+
+
+#: label columns worth a dictionary (few distinct strings)
+_STRINGS = ["front_bearing", "rear_bearing", "defect_bearing"]
+
+
+def _compression(cfg: GenerateConfig) -> dict:
+    """zstd for the labels; none for the signals, whose float32 mantissas do not compress
+    (zstd saved under 1 % of their size and cost a fifth of the simulation time)."""
+    return {**{c: "none" for c in cfg.channels}, **{n: "zstd" for n, _, _ in LABELS}}
+
+
+class _ShardFile:
+    """One shard being written: a hidden temporary file, hashed as it is written."""
+
+    def __init__(self, cfg: GenerateConfig, loc: S.Location, index: int, schema: pa.Schema,
+                 n_sims: int):
+        self.cfg, self.loc, self.index, self.n_sims = cfg, loc, index, n_sims
+        self.final = S.shard_path(loc, index, cfg.shard.count)
+        self.tmp = S.temp_path(self.final)
+        self.rows = 0
+        S.remove_stale_temps(loc, index, cfg.shard.count)
+        loc.fs.create_dir(loc.path(S.DATA_DIR), recursive=True)
+        self.sink = _HashingSink(loc.fs.open_output_stream(self.tmp))
+        self.writer = pq.ParquetWriter(self.sink, schema, compression=_compression(cfg),
+                                       write_page_checksum=True, use_dictionary=_STRINGS,
+                                       write_statistics=[n for n, _, _ in LABELS])
+
+    def finish(self, h: str) -> None:
+        """Close, record, then move into place: a shard never stands unrecorded."""
+        self.writer.close()
+        self.sink.close()
+        count = self.cfg.shard.count
+        rec = {"file": f"{S.DATA_DIR}/{S.shard_name(self.index, count)}", "index": self.index,
+               "n_shards": count, "rows": self.rows, "simulations": self.n_sims,
+               "bytes": self.sink.size, "sha256": self.sha(), "dataset_hash": h}
+        S.write_json_atomic(self.loc, S.record_path(self.loc, self.index, count), rec)
+        self.loc.fs.move(self.tmp, self.final)
+
+    def sha(self) -> str:
+        return self.sink.sha.hexdigest()
+
+    def discard(self) -> None:
+        try:
+            self.writer.close()
+        finally:
+            self.sink.close()
+            if S.exists(self.loc, self.tmp):
+                self.loc.fs.delete_file(self.tmp)
+
+
+def _verified(cfg: GenerateConfig, loc: S.Location, index: int, h: str) -> bool:
+    """A shard already written by this config whose file matches its record's sha256."""
+    rec_path = S.record_path(loc, index, cfg.shard.count)
+    if cfg.overwrite or not S.exists(loc, rec_path):
+        return False
+    rec = S.read_json(loc, rec_path)
+    return rec.get("dataset_hash") == h and S.verify_record(loc, rec, checksum=True)
+
+
+def _write_shards(cfg: GenerateConfig, loc: S.Location, indices: Sequence[int],
+                  points: list[SimPoint], snrs: list[float], schema: pa.Schema, h: str,
+                  report: WriteReport) -> None:
+    """Simulate and write the shards ``indices`` (skipping verified ones).
+
+    Noise, windows and the Parquet write of one batch run on a second thread while the next
+    batch (of this shard or the next) simulates. That thread takes its tasks in order, so the
+    bytes are those of a sequential run.
+    """
+    from tqdm.auto import tqdm
+
+    todo = []
+    for i in indices:
+        if _verified(cfg, loc, i, h):
+            report.skipped.append(i)
+        else:
+            todo.append(i)
+    sizes = None if "defect_mm" in cfg.sweep.drawn else sorted(cfg.sweep.defect_mm)
+    kwargs = _simulate_kwargs(cfg)
+    work = {i: shard_points(points, i, cfg.shard.count) for i in todo}
+    bar = tqdm(total=sum(len(w) for w in work.values()), unit="sim", leave=False,
+               desc=f"{len(todo)} shard(s) of {cfg.shard.count}", disable=not cfg.progress)
+
+    def write_group(shard: _ShardFile, batch, sims) -> None:
+        group = _Rows(cfg, schema, sizes)
+        for p, sim in zip(batch, sims):
+            group.add(p, sim.signals, snrs)
+        shard.writer.write_table(group.table())
+        shard.rows += group.n
+        bar.update(len(batch))
+
+    def finish(shard: _ShardFile) -> None:
+        shard.finish(h)
+        report.written.append(shard.index)
+        report.rows += shard.rows
+
+    failed: list[BaseException] = []
+
+    def guarded(fn, *args) -> None:
+        """Once a task has failed, the later ones (a shard's finish above all) do nothing."""
+        if failed:
+            return
+        try:
+            fn(*args)
+        except BaseException as err:
+            failed.append(err)
+            raise
+
+    pool = ThreadPoolExecutor(max_workers=1)
+    pending, open_files = None, []
+    try:
+        for i in todo:
+            shard = _ShardFile(cfg, loc, i, schema, len(work[i]))
+            open_files.append(shard)
+            mine = work[i]
+            for start in range(0, len(mine), cfg.batch_size):
+                batch = mine[start:start + cfg.batch_size]
+                t0 = time.perf_counter()
+                sims = simulate_batch(
+                    [dict(speed_rpm=p.speed_actual_rpm, defect_mm=p.defect_mm,
+                          clearance_um=p.clearance_um, seed=p.seed, slip_pct=p.slip_pct)
+                     for p in batch], n_threads=cfg.n_threads, **kwargs)
+                report.simulate_seconds += time.perf_counter() - t0
+                if pending is not None:
+                    pending.result()  # at most one batch waits: memory stays bounded
+                pending = pool.submit(guarded, write_group, shard, batch, sims)
+            pool.submit(guarded, finish, shard)
+        pool.shutdown(wait=True)
+        if failed:
+            raise failed[0]
+        for shard in open_files:
+            if shard.index not in report.written:
+                raise RuntimeError(f"shard {shard.index} was not finished")
+    except BaseException:
+        failed.append(RuntimeError("interrupted"))  # stop the writer thread's queue
+        pool.shutdown(wait=True, cancel_futures=True)
+        for shard in open_files:
+            if shard.index not in report.written:
+                shard.discard()
+        raise
+    finally:
+        bar.close()
+
+
+def finalize(cfg: GenerateConfig, loc: S.Location, h: str, command: str | None) -> bool:
+    """Write the manifest and the card if every shard is present; remove other layouts' files."""
+    count = cfg.shard.count
+    recs = S.records(loc)
+    mine = []
+    for i in range(count):
+        rec = recs.get(S.shard_name(i, count))
+        if rec is None or rec.get("dataset_hash") != h or not S.verify_record(loc, rec, False):
+            return False
+        mine.append(rec)
+    keep = {r["file"].rsplit("/", 1)[1] for r in mine}
+    for p in S.list_files(loc, S.DATA_DIR):  # shards of an overwritten dataset
+        name = p.rsplit("/", 1)[1]
+        if name.endswith(".parquet") and not name.startswith(".") and name not in keep:
+            loc.fs.delete_file(p)
+    for name in set(recs) - keep:
+        loc.fs.delete_file(S.record_path(loc, *_index_count(name)))
+    manifest = {"format": S.FORMAT, "schema_version": SCHEMA_VERSION,
+                "generator_version": brsbench.__version__, "name": cfg.name,
+                "dataset_hash": h, "n_shards": count,
+                "rows": sum(r["rows"] for r in mine),
+                "simulations": sum(r["simulations"] for r in mine),
+                "shards": [{k: r[k] for k in ("file", "rows", "simulations", "bytes", "sha256")}
+                           for r in mine],
+                "command": command, "config": content_config(cfg)}
+    S.write_json_atomic(loc, loc.path(S.MANIFEST), manifest)
+    write_card(loc, manifest)
+    return True
+
+
+def _index_count(name: str) -> tuple[int, int]:
+    stem = name[len("part-"):-len(".parquet")]
+    i, n = stem.split("-of-")
+    return int(i), int(n)
+
+
+def write_dataset(config: Any = None, *, command: str | None = None, **overrides: Any
+                  ) -> WriteReport:
+    """Generate a dataset (or its shard ``shard.index``) under ``out_dir``; see GenerateConfig."""
+    t0 = time.perf_counter()
+    cfg = to_generate_config(config, **overrides)
+    points, snrs = validate(cfg)
+    loc = S.locate(cfg.out_dir)
+    h = dataset_hash(cfg)
+    _check_target(loc, cfg, h)
+    schema = build_schema(cfg.channels, cfg.window, _metadata(cfg, h))
+    report = WriteReport(out_dir=loc.uri, dataset_hash=h)
+    indices = range(cfg.shard.count) if cfg.shard.index is None else [cfg.shard.index]
+    _write_shards(cfg, loc, indices, points, snrs, schema, h, report)
+    report.complete = finalize(cfg, loc, h, command)
+    report.seconds = time.perf_counter() - t0
+    return report

@@ -1,0 +1,12 @@
+"""The tiny dataset, written once per test session."""
+
+import pytest
+
+from tinyset import tiny
+
+
+@pytest.fixture(scope="session")
+def tiny_dir(tmp_path_factory):
+    path = tmp_path_factory.mktemp("tiny")
+    tiny(path)
+    return str(path)

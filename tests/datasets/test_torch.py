@@ -1,0 +1,76 @@
+"""Does the torch reader yield every window once, across workers, with its labels?"""
+
+import pyarrow.compute as pc
+import pytest
+import torch
+from torch.utils.data import DataLoader
+
+from brsbench.datasets import load_windows, open_dataset
+from brsbench.datasets.torch import ShardedWindows
+
+
+def _key(lab, i=None):
+    get = (lambda v: v.item()) if i is None else (lambda v: v[i].item())
+    return (get(lab["sim_id"]), get(lab["snr_db"]), get(lab["window_index"]))
+
+
+LABELS = ("sim_id", "snr_db", "window_index", "defect")
+
+
+def _all(tiny_dir):
+    x, lab = load_windows(tiny_dir)
+    lab = lab.to_pydict()
+    return {(s, n, w): x[i] for i, (s, n, w) in
+            enumerate(zip(lab["sim_id"], lab["snr_db"], lab["window_index"]))}
+
+
+def test_items_are_windows_with_labels(tiny_dir):
+    ref = _all(tiny_dir)
+    items = list(ShardedWindows(tiny_dir, labels=LABELS))
+    assert len(items) == len(ref) == 32
+    x, lab = items[0]
+    assert x.shape == (2, 2048) and x.dtype == torch.float32
+    assert lab["defect"].dtype == torch.bool
+    for x, lab in items:
+        assert torch.equal(x, torch.from_numpy(ref[_key(lab)]))
+
+
+@pytest.mark.filterwarnings("ignore:This DataLoader will create")
+@pytest.mark.parametrize("workers", [2, 3])
+def test_workers_share_the_shards_without_overlap(tiny_dir, workers):
+    dl = DataLoader(ShardedWindows(tiny_dir, labels=LABELS), batch_size=5, num_workers=workers)
+    seen = [_key(lab, i) for _, lab in dl for i in range(len(lab["sim_id"]))]
+    assert len(seen) == len(set(seen)) == 32
+
+
+def test_batches_filter_channels_and_shuffle(tiny_dir):
+    ds = ShardedWindows(tiny_dir, channels=["acc_y4"], labels=LABELS, batch_size=4,
+                        filter=pc.field("snr_db") == 0.0, shuffle=True, seed=3)
+    batches = list(ds)
+    assert all(b[0].shape[1:] == (1, 2048) for b in batches)
+    keys = [_key(lab, i) for _, lab in batches for i in range(len(lab["sim_id"]))]
+    assert len(keys) == 16 and {k[1] for k in keys} == {0.0}
+    again = [_key(lab, i) for _, lab in ShardedWindows(
+        tiny_dir, channels=["acc_y4"], labels=LABELS, batch_size=4,
+        filter=pc.field("snr_db") == 0.0, shuffle=True, seed=3) for i in range(len(lab["sim_id"]))]
+    assert keys == again  # reproducible
+    ds.set_epoch(1)
+    other = [_key(lab, i) for _, lab in ds for i in range(len(lab["sim_id"]))]
+    assert sorted(other) == sorted(keys) and other != keys
+    ref = _all(tiny_dir)
+    for x, lab in batches:
+        for i in range(x.shape[0]):
+            assert torch.equal(x[i, 0], torch.from_numpy(ref[_key(lab, i)][1]))
+    assert len(ds) == 4
+
+
+def test_bad_arguments(tiny_dir):
+    with pytest.raises(ValueError, match="acc_z9"):
+        ShardedWindows(tiny_dir, channels=["acc_z9"])
+    with pytest.raises(ValueError, match="colour"):
+        ShardedWindows(tiny_dir, labels=["colour"])
+
+
+def test_open_dataset_checks_the_schema(tiny_dir):
+    ds = open_dataset(tiny_dir)
+    assert ds.count_rows() == 32
