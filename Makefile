@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 run: $(STAMP)
-	$(VENV)/bin/brsbench-simulate
+	$(VENV)/bin/brsbench-generate dataset=small out_dir=data/small
 
 test: $(STAMP)
 	$(VENV)/bin/pytest

@@ -108,6 +108,8 @@ def generate_main(argv=None) -> None:
         print(f"{report.out_dir}: shards written {report.written}, verified and skipped "
               f"{report.skipped}; {report.rows} rows in {report.seconds:.1f} s "
               f"({report.simulate_seconds:.1f} s simulating); {done}")
+        if report.summary:
+            print(report.summary)
 
     if argv is not None:
         sys.argv = [sys.argv[0], *argv]

@@ -67,10 +67,7 @@ def render(manifest: dict, counts) -> str:
              manifest.get("command") or "brsbench.datasets.write_dataset(...)  # from Python",
              "```", "", "<details><summary>Resolved config</summary>", "", "```yaml",
              yaml.safe_dump(cfg, sort_keys=False).rstrip(), "```", "", "</details>", "",
-             "## Counts per class", "", "| defect_mm | simulations | windows |",
-             "|---|---|---|"]
-    for d in sorted(windows):
-        lines.append(f"| {_fmt(d)}{' (healthy)' if d == 0 else ''} | {sims[d]} | {windows[d]} |")
+             "## Counts per class", "", *class_table(windows, sims)]
     lines += ["", "## Counts per condition", "",
               "| speed_rpm | clearance_um | snr_db | simulations | windows |", "|---|---|---|---|---|"]
     for key in sorted(cond_w):
@@ -88,5 +85,15 @@ def render(manifest: dict, counts) -> str:
     return "\n".join(lines)
 
 
-def write_card(loc: S.Location, manifest: dict) -> None:
-    S.write_bytes_atomic(loc, loc.path(S.CARD), render(manifest, _counts(loc, manifest)).encode())
+def class_table(windows: Counter, sims: Counter) -> list[str]:
+    lines = ["| defect_mm | simulations | windows |", "|---|---|---|"]
+    for d in sorted(windows):
+        lines.append(f"| {_fmt(d)}{' (healthy)' if d == 0 else ''} | {sims[d]} | {windows[d]} |")
+    return lines
+
+
+def write_card(loc: S.Location, manifest: dict) -> str:
+    """Write README.md beside the shards; returns the per-class count table, for printing."""
+    counts = _counts(loc, manifest)
+    S.write_bytes_atomic(loc, loc.path(S.CARD), render(manifest, counts).encode())
+    return "\n".join(class_table(counts[0], counts[1]))

@@ -45,6 +45,7 @@ class WriteReport:
     written: list = field(default_factory=list)
     skipped: list = field(default_factory=list)
     complete: bool = False
+    summary: str | None = None  # windows and simulations per class, once complete
     rows: int = 0
     seconds: float = 0.0
     simulate_seconds: float = 0.0
@@ -367,15 +368,16 @@ def _write_shards(cfg: GenerateConfig, loc: S.Location, indices: Sequence[int],
         bar.close()
 
 
-def finalize(cfg: GenerateConfig, loc: S.Location, h: str, command: str | None) -> bool:
-    """Write the manifest and the card if every shard is present; remove other layouts' files."""
+def finalize(cfg: GenerateConfig, loc: S.Location, h: str, command: str | None) -> str | None:
+    """Write the manifest and the card if every shard is present (returning the card's count
+    table), and remove an overwritten layout's files; None while shards are missing."""
     count = cfg.shard.count
     recs = S.records(loc)
     mine = []
     for i in range(count):
         rec = recs.get(S.shard_name(i, count))
         if rec is None or rec.get("dataset_hash") != h or not S.verify_record(loc, rec, False):
-            return False
+            return None
         mine.append(rec)
     keep = {r["file"].rsplit("/", 1)[1] for r in mine}
     for p in S.list_files(loc, S.DATA_DIR):  # shards of an overwritten dataset
@@ -393,8 +395,7 @@ def finalize(cfg: GenerateConfig, loc: S.Location, h: str, command: str | None) 
                            for r in mine],
                 "command": command, "config": content_config(cfg)}
     S.write_json_atomic(loc, loc.path(S.MANIFEST), manifest)
-    write_card(loc, manifest)
-    return True
+    return write_card(loc, manifest)
 
 
 def _index_count(name: str) -> tuple[int, int]:
@@ -416,6 +417,7 @@ def write_dataset(config: Any = None, *, command: str | None = None, **overrides
     report = WriteReport(out_dir=loc.uri, dataset_hash=h)
     indices = range(cfg.shard.count) if cfg.shard.index is None else [cfg.shard.index]
     _write_shards(cfg, loc, indices, points, snrs, schema, h, report)
-    report.complete = finalize(cfg, loc, h, command)
+    report.summary = finalize(cfg, loc, h, command)
+    report.complete = report.summary is not None
     report.seconds = time.perf_counter() - t0
     return report

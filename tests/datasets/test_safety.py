@@ -223,3 +223,13 @@ def test_a_failed_write_leaves_no_shard(tmp_path, monkeypatch):
     assert list((tmp_path / "ds" / "data").iterdir()) == []
     assert not (tmp_path / "ds" / "_shards").exists() or \
         list((tmp_path / "ds" / "_shards").iterdir()) == []
+
+
+def test_ray_launcher_gives_the_same_rows(tiny_dir, tmp_path):
+    pytest.importorskip("hydra_plugins.hydra_ray_launcher")
+    out = tmp_path / "ray"
+    r = _cli(["-m", "dataset=tiny", f"out_dir={out}", "shard.index=0,1", "hydra/launcher=ray",
+              "+hydra.launcher.ray.init.num_cpus=2", "n_threads=1", "progress=false",
+              f"hydra.sweep.dir={tmp_path / 'mr'}"], cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert _shard_bytes(out) == _shard_bytes(tiny_dir)

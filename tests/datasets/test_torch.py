@@ -74,3 +74,19 @@ def test_bad_arguments(tiny_dir):
 def test_open_dataset_checks_the_schema(tiny_dir):
     ds = open_dataset(tiny_dir)
     assert ds.count_rows() == 32
+
+
+def test_arrow_cache_gives_the_same_windows(tiny_dir, tmp_path):
+    plain = list(ShardedWindows(tiny_dir, labels=LABELS, batch_size=3))
+    cached = list(ShardedWindows(tiny_dir, labels=LABELS, batch_size=3,
+                                 cache_dir=str(tmp_path / "cache")))
+    again = list(ShardedWindows(tiny_dir, labels=LABELS, batch_size=3,  # now mapped
+                                cache_dir=str(tmp_path / "cache"),
+                                filter=pc.field("defect")))
+    files = sorted(p.name for p in (tmp_path / "cache").rglob("*.arrow"))
+    assert files == ["part-00000-of-00002.arrow", "part-00001-of-00002.arrow"]
+    assert len(plain) == len(cached)
+    for (xa, la), (xb, lb) in zip(plain, cached):
+        assert torch.equal(xa, xb) and all(torch.equal(la[k], lb[k]) for k in LABELS)
+    assert sum(x.shape[0] for x, _ in again) == 24
+    assert all(bool(lab["defect"].all()) for _, lab in again)
