@@ -1,0 +1,140 @@
+"""Leakage-free splits: every part holds whole simulations, never a window of one on two sides.
+
+All windows of one clean simulation (all its windows, at all its SNRs) share a ``sim_id``; a
+split assigns simulations, not rows, to ``train``, ``val`` and ``test``. Model selection (early
+stopping, hyper-parameters) uses ``val`` only, which is always drawn from the training
+distribution; ``test`` is the shifted one.
+
+``iid``: random simulations, stratified by defect size. ``speed_shift``: the highest speeds are
+unseen in training. ``clearance_shift``: the largest clearances likewise. ``noise_shift``: train
+and validate at high SNR, test at low SNR (on simulations held out of training).
+``size_shift`` (detection): train on the larger defects, test on smaller, unseen ones (healthy
+simulations are split at random across the parts).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+SPLITS = ("iid", "speed_shift", "noise_shift", "clearance_shift", "size_shift")
+PARTS = ("train", "val", "test")
+
+
+@dataclass(frozen=True)
+class Split:
+    """Row indices of each part, and what the split held out (for the results' record)."""
+
+    name: str
+    train: np.ndarray
+    val: np.ndarray
+    test: np.ndarray
+    held_out: str
+
+    def part(self, name: str) -> np.ndarray:
+        return getattr(self, name)
+
+
+def _groups(labels: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Unique sim_ids and the row index of each one's first row."""
+    sim = np.asarray(labels["sim_id"])
+    uniq, first = np.unique(sim, return_index=True)
+    return uniq, first
+
+
+def _stratified(ids: np.ndarray, strata: np.ndarray, fractions, rng) -> list[np.ndarray]:
+    """Split ids into len(fractions) parts with each stratum spread evenly across them.
+
+    Every id gets a position in [0, 1): its rank within its (shuffled) stratum, centred.
+    Cutting the ids sorted by position at the cumulative fractions keeps each stratum's share
+    in every part, and leaves no part empty while there are at least as many ids as parts.
+    """
+    pos = np.empty(len(ids))
+    for s in np.unique(strata):
+        idx = np.flatnonzero(strata == s)
+        pos[idx[rng.permutation(len(idx))]] = (np.arange(len(idx)) + 0.5) / len(idx)
+    order = ids[np.lexsort((rng.random(len(ids)), pos))]
+    n = len(ids)
+    cuts = np.round(np.cumsum(fractions) / np.sum(fractions) * n).astype(int)
+    if n >= len(fractions):  # at least one id per part
+        for k in range(len(cuts) - 1):
+            cuts[k] = min(max(cuts[k], (cuts[k - 1] if k else 0) + 1), n - (len(cuts) - 1 - k))
+    bounds = np.r_[0, cuts]
+    return [np.sort(order[bounds[k]:bounds[k + 1]]) for k in range(len(fractions))]
+
+
+def _by_value(ids: np.ndarray, values: np.ndarray, what: str, rng, val_fraction: float
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+    """Test: the simulations whose ``values`` lie in the top quarter of distinct values (at
+    least one value); the rest split into train and val at random."""
+    distinct = np.unique(values)
+    if len(distinct) < 2:
+        raise ValueError(f"a {what} shift needs at least two distinct {what} values in the "
+                         f"dataset, got {distinct.tolist()}; use a dataset that sweeps {what}")
+    n_test = max(1, int(round(len(distinct) / 4)))
+    threshold = distinct[-n_test]
+    test = ids[values >= threshold]
+    rest = ids[values < threshold]
+    rest = rng.permutation(rest)
+    n_val = max(1, int(round(val_fraction * len(rest))))
+    held = f"{what} >= {threshold:g}"
+    return np.sort(rest[n_val:]), np.sort(rest[:n_val]), np.sort(test), held
+
+
+def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
+               fractions: tuple[float, float, float] = (0.6, 0.2, 0.2),
+               high_snr_db: float = 10.0, low_snr_db: float = 0.0) -> Split:
+    """Rows of each part for split ``name`` over the label columns ``labels``.
+
+    ``labels`` maps column names to arrays (``sim_id``, ``defect_mm``, ``speed_rpm``,
+    ``clearance_um``, ``snr_db``: ``read_labels(ds).to_pydict()`` or a pandas frame).
+    """
+    if name not in SPLITS:
+        raise ValueError(f"split must be one of {list(SPLITS)}, got {name!r}")
+    rng = np.random.default_rng([seed, SPLITS.index(name)])
+    ids, first = _groups(labels)
+    per_sim = {k: np.asarray(labels[k])[first] for k in ("defect_mm", "speed_rpm",
+                                                           "clearance_um")}
+    sim = np.asarray(labels["sim_id"])
+    snr = np.asarray(labels["snr_db"], dtype=np.float64)
+    val_fraction = fractions[1] / (fractions[0] + fractions[1])
+
+    if name == "iid":
+        train, val, test = _stratified(ids, per_sim["defect_mm"], fractions, rng)
+        held = "random simulations"
+    elif name in ("speed_shift", "clearance_shift"):
+        key = "speed_rpm" if name == "speed_shift" else "clearance_um"
+        train, val, test, held = _by_value(ids, per_sim[key], key, rng, val_fraction)
+    elif name == "size_shift":
+        sizes = np.unique(per_sim["defect_mm"][per_sim["defect_mm"] > 0])
+        if len(sizes) < 2:
+            raise ValueError(f"size_shift needs at least two defect sizes, got {sizes.tolist()}")
+        n_small = max(1, int(round(len(sizes) / 3)))
+        small = sizes[:n_small]
+        healthy = ids[per_sim["defect_mm"] == 0]
+        h_train, h_val, h_test = _stratified(healthy, np.zeros(len(healthy)), fractions, rng)
+        large = ids[per_sim["defect_mm"] > small[-1]]
+        large = rng.permutation(large)
+        n_val = max(1, int(round(val_fraction * len(large))))
+        train = np.sort(np.r_[h_train, large[n_val:]])
+        val = np.sort(np.r_[h_val, large[:n_val]])
+        test = np.sort(np.r_[h_test, ids[np.isin(per_sim["defect_mm"], small)]])
+        held = f"defect_mm <= {small[-1]:g} (and healthy)"
+    else:  # noise_shift: simulations split at random; rows by SNR
+        train, val, test = _stratified(ids, per_sim["defect_mm"], fractions, rng)
+        high, low = snr >= high_snr_db, snr <= low_snr_db
+        if not high.any() or not low.any():
+            raise ValueError(f"noise_shift needs rows at SNR >= {high_snr_db:g} dB and <= "
+                             f"{low_snr_db:g} dB; this dataset has {np.unique(snr).tolist()}")
+        rows = {
+            "train": np.flatnonzero(np.isin(sim, train) & high),
+            "val": np.flatnonzero(np.isin(sim, val) & high),
+            "test": np.flatnonzero(np.isin(sim, test) & low),
+        }
+        return Split(name, **rows, held_out=f"train/val SNR >= {high_snr_db:g} dB, "
+                                            f"test SNR <= {low_snr_db:g} dB")
+    rows = {p: np.flatnonzero(np.isin(sim, ids_)) for p, ids_ in
+            (("train", train), ("val", val), ("test", test))}
+    return Split(name, **rows, held_out=held)

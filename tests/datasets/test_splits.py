@@ -1,0 +1,88 @@
+"""Do the splits hold whole simulations on one side only, and shift what they say they shift?"""
+
+import numpy as np
+import pytest
+
+from brsbench.datasets import open_dataset, read_labels
+from brsbench.datasets.splits import SPLITS, make_split
+
+
+def _labels(n_speeds=6, sizes=(0.0, 0.1, 0.15, 0.3, 0.6), clearances=(0.5, 1.0, 2.0, 4.0),
+            snrs=(np.inf, 10.0, 4.0, 0.0, -4.0), windows=3):
+    rows = {k: [] for k in ("sim_id", "defect_mm", "speed_rpm", "clearance_um", "snr_db")}
+    sim = 0
+    for sp in range(n_speeds):
+        for d in sizes:
+            for c in clearances:
+                for snr in snrs:
+                    for _ in range(windows):
+                        rows["sim_id"].append(sim)
+                        rows["defect_mm"].append(d)
+                        rows["speed_rpm"].append(2000.0 + 1000 * sp)
+                        rows["clearance_um"].append(c)
+                        rows["snr_db"].append(snr)
+                sim += 1
+    return {k: np.asarray(v) for k, v in rows.items()}
+
+
+@pytest.mark.parametrize("name", SPLITS)
+@pytest.mark.parametrize("seed", [0, 1])
+def test_no_simulation_crosses_parts(name, seed):
+    lab = _labels()
+    sp = make_split(lab, name, seed)
+    sims = {p: set(lab["sim_id"][sp.part(p)]) for p in ("train", "val", "test")}
+    assert sims["train"] and sims["val"] and sims["test"]
+    assert not sims["train"] & sims["val"]
+    assert not sims["train"] & sims["test"]
+    assert not sims["val"] & sims["test"]
+    rows = np.concatenate([sp.train, sp.val, sp.test])
+    assert len(rows) == len(set(rows))
+
+
+def test_iid_is_stratified_and_covers_every_row():
+    lab = _labels()
+    sp = make_split(lab, "iid", 0)
+    assert len(sp.train) + len(sp.val) + len(sp.test) == len(lab["sim_id"])
+    for part in (sp.train, sp.val, sp.test):
+        assert set(lab["defect_mm"][part]) == {0.0, 0.1, 0.15, 0.3, 0.6}
+
+
+@pytest.mark.parametrize("name, key", [("speed_shift", "speed_rpm"),
+                                       ("clearance_shift", "clearance_um")])
+def test_shifted_values_are_unseen_in_training(name, key):
+    lab = _labels()
+    sp = make_split(lab, name, 0)
+    test_values = set(lab[key][sp.test])
+    assert test_values and not test_values & set(lab[key][sp.train])
+    assert not test_values & set(lab[key][sp.val])
+    assert min(test_values) > max(lab[key][sp.train])
+
+
+def test_noise_shift_trains_high_and_tests_low():
+    lab = _labels()
+    sp = make_split(lab, "noise_shift", 0)
+    assert lab["snr_db"][sp.train].min() >= 10 and lab["snr_db"][sp.val].min() >= 10
+    assert lab["snr_db"][sp.test].max() <= 0
+
+
+def test_size_shift_tests_smaller_unseen_defects():
+    lab = _labels()
+    sp = make_split(lab, "size_shift", 0)
+    train_sizes = set(lab["defect_mm"][sp.train]) - {0.0}
+    test_sizes = set(lab["defect_mm"][sp.test]) - {0.0}
+    assert test_sizes and not test_sizes & train_sizes
+    assert max(test_sizes) < min(train_sizes)
+    assert 0.0 in set(lab["defect_mm"][sp.test]) and 0.0 in set(lab["defect_mm"][sp.train])
+
+
+def test_on_a_real_dataset(tiny_dir):
+    lab = read_labels(open_dataset(tiny_dir)).to_pydict()
+    for name in ("iid", "speed_shift", "noise_shift", "size_shift"):
+        sp = make_split(lab, name, 0)
+        sims = [set(np.asarray(lab["sim_id"])[sp.part(p)]) for p in ("train", "val", "test")]
+        assert all(sims), name  # even 8 simulations fill every part
+        assert not (sims[0] & sims[1] or sims[0] & sims[2] or sims[1] & sims[2])
+    with pytest.raises(ValueError, match="clearance_um"):
+        make_split(lab, "clearance_shift", 0)  # tiny has one clearance
+    with pytest.raises(ValueError, match="split must be one of"):
+        make_split(lab, "random", 0)
