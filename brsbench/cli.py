@@ -114,3 +114,66 @@ def generate_main(argv=None) -> None:
     if argv is not None:
         sys.argv = [sys.argv[0], *argv]
     _app()
+
+
+def bench_main(argv=None) -> None:
+    """``brsbench-bench``: train and evaluate one (model, task, split, seed); -m sweeps them."""
+    import hydra
+    from hydra.utils import instantiate
+    from omegaconf import OmegaConf
+
+    register_configs()
+
+    @hydra.main(config_path="pkg://brsbench.conf", config_name="bench", version_base="1.3")
+    def _app(cfg) -> None:
+        from brsbench.datasets import dataset_meta, open_dataset
+        from brsbench.models.benchmark import result_path, run
+        from brsbench.models.training import TorchClassifier
+
+        conf = OmegaConf.to_container(cfg, resolve=True)
+        try:
+            meta = dataset_meta(open_dataset(cfg.data_dir))
+            estimator = instantiate(cfg.model.estimator, seed=cfg.seed,
+                                    sample_rate_hz=meta["config"]["sample_rate_hz"])
+            split = dict(conf["split"])
+            name = split.pop("name")
+            if isinstance(estimator, TorchClassifier):
+                estimator.checkpoint_path = result_path(
+                    cfg.results_dir, cfg.task.name, name, cfg.model.name, cfg.seed)[:-5] + ".pt"
+                estimator.progress = True
+            rec = run(cfg.model.name, estimator, data_dir=cfg.data_dir,
+                      results_dir=cfg.results_dir, task=cfg.task.name, split=name,
+                      seed=cfg.seed, split_kwargs=split, config=conf)
+        except (ValueError, FileNotFoundError) as err:
+            print(f"error: {err}", file=sys.stderr)
+            raise SystemExit(2) from None
+        m = rec["metrics"]
+        print(f"{rec['model']:>14} {rec['task']:>6} {rec['split']:>15} seed {rec['seed']}: "
+              f"accuracy {m['accuracy']:.3f}, macro-F1 {m['macro_f1']:.3f}"
+              + (f", AUROC {m['auroc']:.3f}" if "auroc" in m else f", MAE {m['mae_mm']:.3f} mm")
+              + f" ({rec['train_seconds']:.1f} s training)")
+
+    if argv is not None:
+        sys.argv = [sys.argv[0], *argv]
+    _app()
+
+
+def leaderboard_main(argv=None) -> None:
+    """``brsbench-leaderboard RESULTS_DIR``: print the leaderboard and write its files."""
+    import argparse
+
+    from brsbench.models.leaderboard import build
+
+    ap = argparse.ArgumentParser(prog="brsbench-leaderboard",
+                                 description="Aggregate brsbench-bench results over seeds.")
+    ap.add_argument("results_dir")
+    ap.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    args = ap.parse_args(argv)
+    try:
+        md, _, written = build(args.results_dir, plots=not args.no_plots)
+    except (ValueError, FileNotFoundError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+    print(md)
+    print(f"wrote {args.results_dir}/leaderboard.md, leaderboard.csv"
+          + (f" and {len(written)} plots" if written else ""))

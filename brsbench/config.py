@@ -186,6 +186,23 @@ class GenerateConfig:
 
 
 @dataclass
+class BenchConfig:
+    """``brsbench-bench``: train and evaluate one model on one task and split, with one seed.
+
+    ``model``: ``{name, estimator}`` where ``estimator`` has a ``_target_`` (``conf/model/``);
+    ``task.name``: ``detect`` or ``size``; ``split``: ``{name, ...}`` with the keyword
+    arguments of ``brsbench.datasets.splits.make_split`` (``conf/split/``).
+    """
+
+    data_dir: str = "???"
+    results_dir: str = "results"
+    seed: int = 0
+    model: Any = None
+    task: Any = None
+    split: Any = None
+
+
+@dataclass
 class SimulateAppConfig(SimulateConfig):
     """``brsbench-simulate``: a :class:`SimulateConfig` plus where to save the record."""
 
@@ -258,6 +275,7 @@ def register_configs() -> None:
     cs.store(name="base_simulate", node=SimulateConfig)
     cs.store(name="base_simulate_app", node=SimulateAppConfig)
     cs.store(name="base_generate", node=GenerateConfig)
+    cs.store(name="base_bench", node=BenchConfig)
     cs.store(group="sweep", name="base_sweep", node=SweepConfig)
     cs.store(group="noise", name="base_noise", node=NoiseConfig)
     cs.store(group="rotor", name="base_rotor", node=RotorConfig)

@@ -1,0 +1,6 @@
+# brsbench-bench model=envelope_rule data_dir=data/small
+# Baseline: the physics rule, thresholds on the envelope line at fb over its floor.
+name: envelope_rule
+estimator:
+  _target_: brsbench.models.classical.make_envelope_rule
+  band_hz: [2000.0, 10000.0]

@@ -1,0 +1,170 @@
+"""Feature-based classifiers: scikit-learn pipelines over the 3D feature transformers, and the
+baselines (majority class; a physics rule on the envelope line at fb).
+
+Each ``make_*`` function is a Hydra ``_target_`` (``conf/model/*.yaml``): a new model needs a
+config, not harness code.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.base import BaseEstimator, ClassifierMixin, clone
+from sklearn.calibration import CalibratedClassifierCV
+from sklearn.dummy import DummyClassifier
+from sklearn.ensemble import HistGradientBoostingClassifier, RandomForestClassifier
+from sklearn.linear_model import LogisticRegression
+from sklearn.neighbors import KNeighborsClassifier
+from sklearn.pipeline import FeatureUnion, Pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+from sklearn.utils.multiclass import unique_labels
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from .features import BandEnergies, EnvelopeAmplitudes, TimeStats
+
+#: the characteristic-frequency columns EnvelopeAmplitudes reads, in its default line order
+LINE_COLUMNS = ("fs_hz", "fc_hz", "fb_hz", "bpfo_hz")
+
+
+def features(sample_rate_hz: float = 25600.0, n_bands: int = 16,
+             band_hz: tuple = (2000.0, 10000.0)) -> FeatureUnion:
+    """Time statistics, band energies and envelope lines at fs, fc, fb and bpfo, per channel."""
+    return FeatureUnion([
+        ("time", TimeStats()),
+        ("bands", BandEnergies(n_bands=n_bands)),
+        ("envelope", EnvelopeAmplitudes(sample_rate_hz=sample_rate_hz, band_hz=tuple(band_hz))),
+    ])
+
+
+def _pipeline(clf, sample_rate_hz: float, scale: bool = True) -> Pipeline:
+    steps = [("features", features(sample_rate_hz))]
+    if scale:
+        steps.append(("scale", StandardScaler()))
+    steps.append(("clf", clf))
+    return Pipeline(steps)
+
+
+def make_random_forest(sample_rate_hz=25600.0, n_estimators=300, seed=0) -> Pipeline:
+    return _pipeline(RandomForestClassifier(n_estimators=n_estimators, random_state=seed,
+                                            n_jobs=1), sample_rate_hz, scale=False)
+
+
+def make_svm(sample_rate_hz=25600.0, C=10.0, seed=0) -> Pipeline:
+    """RBF SVM with Platt-scaled probabilities, fitted by 3-fold cross-validation on the
+    training rows (``SVC(probability=True)`` is deprecated from scikit-learn 1.9)."""
+    svc = SVC(C=C, kernel="rbf", gamma="scale", random_state=seed)
+    return _pipeline(CalibratedClassifierCV(svc, method="sigmoid", cv=3, ensemble=False),
+                     sample_rate_hz)
+
+
+def make_knn(sample_rate_hz=25600.0, n_neighbors=5, seed=0) -> Pipeline:
+    return _pipeline(KNeighborsClassifier(n_neighbors=n_neighbors), sample_rate_hz)
+
+
+def make_gboost(sample_rate_hz=25600.0, max_iter=200, seed=0) -> Pipeline:
+    return _pipeline(HistGradientBoostingClassifier(max_iter=max_iter, random_state=seed,
+                                                    early_stopping=False), sample_rate_hz,
+                     scale=False)
+
+
+def make_logreg(sample_rate_hz=25600.0, C=1.0, seed=0) -> Pipeline:
+    return _pipeline(LogisticRegression(C=C, max_iter=2000, random_state=seed), sample_rate_hz)
+
+
+def make_majority(sample_rate_hz=25600.0, seed=0) -> Pipeline:
+    """The most frequent training class, whatever the input."""
+    return Pipeline([("features", TimeStats()), ("clf", DummyClassifier(strategy="prior"))])
+
+
+class EnvelopeRule(ClassifierMixin, BaseEstimator):
+    """Thresholds on one score per row: the largest of its feature columns (the envelope line
+    at fb over the spectrum's floor, on each channel).
+
+    Two classes: one threshold, the one that maximises balanced accuracy on the training rows.
+    More classes (defect sizes) are taken as ordered by their median score: thresholds between
+    neighbouring classes, each the midpoint of their medians. ``predict_proba`` is a logistic
+    of the distance to the threshold(s), scaled by the training scores' spread, and ``predict``
+    its most probable class.
+    """
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.classifier_tags.poor_score = True  # one score, by design: not a general learner
+        return tags
+
+    def fit(self, X, y):
+        X, y = validate_data(self, X, y)
+        self.classes_ = unique_labels(y)
+        score = X.max(axis=1)
+        self.scale_ = float(np.std(score)) or 1.0
+        if len(self.classes_) == 1:
+            self.order_, self.thresholds_ = self.classes_.copy(), np.array([])
+            return self
+        medians = np.array([np.median(score[y == c]) for c in self.classes_])
+        self.order_ = self.classes_[np.argsort(medians, kind="stable")]
+        if len(self.classes_) == 2:
+            lo, hi = self.order_
+            cands = np.unique(score)
+            best, best_t = -1.0, cands[0]
+            pos, neg = score[y == hi], score[y == lo]
+            for t in np.r_[cands, cands[-1] + 1]:
+                bacc = 0.5 * ((pos >= t).mean() + (neg < t).mean())
+                if bacc > best:
+                    best, best_t = bacc, t
+            self.thresholds_ = np.array([best_t])
+        else:
+            sorted_medians = np.sort(medians)
+            self.thresholds_ = 0.5 * (sorted_medians[1:] + sorted_medians[:-1])
+        return self
+
+    def _scores(self, X):
+        check_is_fitted(self, "thresholds_")
+        X = validate_data(self, X, reset=False)
+        return X.max(axis=1)
+
+    def predict(self, X):
+        """The most probable class: above a threshold, the next class up."""
+        check_is_fitted(self, "thresholds_")
+        return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
+
+    def predict_proba(self, X):
+        s = self._scores(X)
+        if len(self.thresholds_) == 0:
+            return np.ones((len(s), 1))
+        # P(class >= k) for each threshold, then differences: ordinal probabilities
+        above = 1.0 / (1.0 + np.exp(-(s[:, None] - self.thresholds_[None, :]) / self.scale_))
+        cum = np.hstack([np.ones((len(s), 1)), above, np.zeros((len(s), 1))])
+        p_ordered = np.clip(cum[:, :-1] - cum[:, 1:], 0.0, 1.0)
+        p_ordered /= p_ordered.sum(axis=1, keepdims=True)
+        out = np.empty_like(p_ordered)
+        idx = np.searchsorted(self.classes_, self.order_)
+        out[:, idx] = p_ordered
+        return out
+
+
+def make_envelope_rule(sample_rate_hz=25600.0, band_hz=(2000.0, 10000.0), seed=0) -> Pipeline:
+    """The physics rule: the envelope line at fb (over its floor) against learned thresholds."""
+    env = EnvelopeAmplitudes(sample_rate_hz=sample_rate_hz, band_hz=tuple(band_hz),
+                             lines=("fb",))
+    return Pipeline([("envelope", env), ("clf", EnvelopeRule())])
+
+
+def needs_frequencies(model) -> tuple[str, ...]:
+    """The label columns a model's EnvelopeAmplitudes stages read, in their line order."""
+    lines = None
+    for est in _walk(model):
+        if isinstance(est, EnvelopeAmplitudes):
+            lines = tuple(est.lines)
+    return () if lines is None else tuple(f"{name}_hz" for name in lines)
+
+
+def _walk(est):
+    yield est
+    for attr in ("steps", "transformer_list"):
+        for _, sub in getattr(est, attr, []):
+            yield from _walk(sub)
+
+
+__all__ = ["EnvelopeRule", "features", "make_envelope_rule", "make_gboost", "make_knn",
+           "make_logreg", "make_majority", "make_random_forest", "make_svm",
+           "needs_frequencies", "clone"]

@@ -1,0 +1,177 @@
+"""Feature extractors as scikit-learn transformers over ``(n_cases, n_channels, n_timepoints)``.
+
+The array axes are those of ``torch.nn.Conv1d``. Each transformer maps the 3D signals to a 2D
+``(n_cases, n_features)`` table, per channel, so they compose with ``FeatureUnion`` and any
+2D scikit-learn stage. ``EnvelopeAmplitudes`` needs each row's characteristic frequencies;
+they arrive as the ``freqs`` metadata (``(n_cases, len(lines))`` in Hz), routed by
+scikit-learn's metadata routing (``sklearn.config_context(enable_metadata_routing=True)``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import butter, hilbert, sosfiltfilt
+from sklearn.base import BaseEstimator, TransformerMixin
+from sklearn.utils.validation import check_is_fitted
+
+_EPS = 1e-30
+
+
+def check_3d(X, where: str) -> np.ndarray:
+    X = np.asarray(X)
+    if X.ndim != 3:
+        raise ValueError(f"{where} takes X of shape (n_cases, n_channels, n_timepoints), got "
+                         f"an array of shape {X.shape}")
+    if not np.issubdtype(X.dtype, np.floating):
+        X = X.astype(np.float64)
+    if not np.all(np.isfinite(X)):
+        raise ValueError(f"{where}: X contains NaN or infinity")
+    return X
+
+
+class _Signal3D(TransformerMixin, BaseEstimator):
+    """Shared fit: remember the input's channel count and time length."""
+
+    def fit(self, X, y=None, **fit_params):
+        X = check_3d(X, type(self).__name__)
+        self.n_channels_, self.n_timepoints_ = X.shape[1], X.shape[2]
+        return self
+
+    def _check(self, X) -> np.ndarray:
+        check_is_fitted(self, "n_channels_")
+        X = check_3d(X, type(self).__name__)
+        if X.shape[1:] != (self.n_channels_, self.n_timepoints_):
+            raise ValueError(f"{type(self).__name__} was fitted on (n, {self.n_channels_}, "
+                             f"{self.n_timepoints_}) and got {X.shape}")
+        return X
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.two_d_array = False
+        tags.input_tags.three_d_array = True
+        return tags
+
+
+class TimeStats(_Signal3D):
+    """Time-domain statistics per channel: RMS, kurtosis, skewness, crest, shape, impulse and
+    clearance factors, peak-to-peak (8 features per channel)."""
+
+    NAMES = ("rms", "kurtosis", "skewness", "crest", "shape", "impulse", "clearance",
+             "peak_to_peak")
+
+    def transform(self, X):
+        X = self._check(X).astype(np.float64, copy=False)
+        mean = X.mean(-1, keepdims=True)
+        xc = X - mean
+        var = (xc ** 2).mean(-1)
+        rms = np.sqrt((X ** 2).mean(-1))
+        std = np.sqrt(var) + _EPS
+        skew = (xc ** 3).mean(-1) / std ** 3
+        kurt = (xc ** 4).mean(-1) / std ** 4
+        absx = np.abs(X)
+        peak = absx.max(-1)
+        mean_abs = absx.mean(-1) + _EPS
+        crest = peak / (rms + _EPS)
+        shape = rms / mean_abs
+        impulse = peak / mean_abs
+        clearance = peak / (np.sqrt(absx).mean(-1) ** 2 + _EPS)
+        p2p = X.max(-1) - X.min(-1)
+        feats = np.stack([rms, kurt, skew, crest, shape, impulse, clearance, p2p], axis=-1)
+        return feats.reshape(len(X), -1)
+
+    def get_feature_names_out(self, input_features=None):
+        check_is_fitted(self, "n_channels_")
+        return np.array([f"ch{c}_{n}" for c in range(self.n_channels_) for n in self.NAMES])
+
+
+class BandEnergies(_Signal3D):
+    """Log energy of each of ``n_bands`` equal-width frequency bands per channel, relative to
+    the channel's total (a spectral shape, independent of the signal's scale)."""
+
+    def __init__(self, n_bands: int = 16):
+        self.n_bands = n_bands
+
+    def fit(self, X, y=None, **fit_params):
+        super().fit(X, y)
+        if not (isinstance(self.n_bands, (int, np.integer)) and
+                1 <= self.n_bands <= self.n_timepoints_ // 2):
+            raise ValueError(f"n_bands must be an integer in [1, {self.n_timepoints_ // 2}], "
+                             f"got {self.n_bands!r}")
+        return self
+
+    def transform(self, X):
+        X = self._check(X)
+        power = np.abs(np.fft.rfft(X - X.mean(-1, keepdims=True), axis=-1)) ** 2
+        edges = np.linspace(1, power.shape[-1], self.n_bands + 1).astype(int)
+        bands = np.stack([power[..., a:b].sum(-1) for a, b in zip(edges[:-1], edges[1:])], -1)
+        rel = bands / (bands.sum(-1, keepdims=True) + _EPS)
+        return np.log10(rel + 1e-12).reshape(len(X), -1)
+
+    def get_feature_names_out(self, input_features=None):
+        check_is_fitted(self, "n_channels_")
+        return np.array([f"ch{c}_band{b}" for c in range(self.n_channels_)
+                         for b in range(self.n_bands)])
+
+
+class EnvelopeAmplitudes(_Signal3D):
+    """Envelope-spectrum lines at each row's characteristic frequencies, per channel.
+
+    The signal is band-passed to ``band_hz`` (Butterworth, zero phase), its Hilbert envelope's
+    spectrum taken, and for each line (``freqs[:, j]`` Hz) the largest amplitude within one bin
+    is divided by the spectrum's median: ``log10`` of that ratio is the feature (0 = no line).
+    """
+
+    __metadata_request__fit = {"freqs": True}
+    __metadata_request__transform = {"freqs": True}
+
+    def __init__(self, sample_rate_hz: float = 25600.0, band_hz: tuple = (2000.0, 10000.0),
+                 lines: tuple = ("fs", "fc", "fb", "bpfo")):
+        self.sample_rate_hz = sample_rate_hz
+        self.band_hz = band_hz
+        self.lines = lines
+
+    def fit(self, X, y=None, freqs=None):
+        super().fit(X, y)
+        self._sos()
+        return self
+
+    def fit_transform(self, X, y=None, freqs=None):
+        return self.fit(X, y, freqs).transform(X, freqs)
+
+    def _sos(self):
+        lo, hi = self.band_hz
+        nyq = 0.5 * self.sample_rate_hz
+        if not (0 < lo < hi):
+            raise ValueError(f"band_hz must be (low, high) with 0 < low < high, got {self.band_hz}")
+        return butter(4, [lo, min(hi, 0.98 * nyq)], btype="bandpass", fs=self.sample_rate_hz,
+                      output="sos")
+
+    def transform(self, X, freqs=None):
+        X = self._check(X)
+        if freqs is None:
+            raise ValueError("EnvelopeAmplitudes needs freqs, the rows' characteristic "
+                             "frequencies (n_cases, n_lines) in Hz, passed as metadata: "
+                             "pipeline.fit(X, y, freqs=F) under "
+                             "sklearn.config_context(enable_metadata_routing=True)")
+        freqs = np.asarray(freqs, dtype=np.float64)
+        if freqs.shape != (len(X), len(self.lines)):
+            raise ValueError(f"freqs must have shape ({len(X)}, {len(self.lines)}) for lines "
+                             f"{list(self.lines)}, got {freqs.shape}")
+        env = np.abs(hilbert(sosfiltfilt(self._sos(), X, axis=-1), axis=-1))
+        env -= env.mean(-1, keepdims=True)
+        spec = np.abs(np.fft.rfft(env * np.hanning(X.shape[-1]), axis=-1))
+        df = self.sample_rate_hz / X.shape[-1]
+        floor = np.median(spec[..., 1:], axis=-1) + _EPS  # (n, ch)
+        n_bins = spec.shape[-1]
+        out = np.empty((len(X), self.n_channels_, len(self.lines)))
+        rows = np.arange(len(X))
+        for j in range(len(self.lines)):
+            k0 = np.clip(np.round(freqs[:, j] / df).astype(int), 1, n_bins - 2)
+            best = np.maximum(np.maximum(spec[rows, :, k0 - 1], spec[rows, :, k0]),
+                              spec[rows, :, k0 + 1])
+            out[:, :, j] = np.log10(best / floor + 1e-12)
+        return out.reshape(len(X), -1)
+
+    def get_feature_names_out(self, input_features=None):
+        check_is_fitted(self, "n_channels_")
+        return np.array([f"ch{c}_env_{n}" for c in range(self.n_channels_) for n in self.lines])

@@ -1,0 +1,183 @@
+"""The leaderboard: results JSONs -> mean +- std over seeds, ranked per task and split.
+
+``build(results_dir)`` refuses results from different datasets (by dataset hash), writes
+``leaderboard.md`` and ``leaderboard.csv`` beside them, and the plots: the confusion matrices of
+the size task, and accuracy against SNR for every model.
+"""
+
+from __future__ import annotations
+
+import csv
+import glob
+import json
+import math
+import os
+from collections import defaultdict
+
+import numpy as np
+
+from .tasks import PRIMARY
+
+METRICS = {"detect": ("accuracy", "macro_f1", "auroc"), "size": ("accuracy", "macro_f1", "mae_mm")}
+WDCNN_SNRS = (-4, -2, 0, 2, 4, 6, 8, 10)  # the WDCNN noise protocol, dB
+
+
+class MixedDatasetsError(ValueError):
+    """Results of different datasets cannot share a leaderboard."""
+
+
+def load_results(results_dir: str) -> list[dict]:
+    paths = sorted(glob.glob(os.path.join(results_dir, "*", "*", "*", "seed*.json")))
+    if not paths:
+        raise FileNotFoundError(f"no results under {results_dir!r} (expected "
+                                "<task>/<split>/<model>/seed<k>.json); run brsbench-bench first")
+    records = []
+    for p in paths:
+        with open(p) as f:
+            records.append(json.load(f))
+    hashes = defaultdict(list)
+    for r, p in zip(records, paths):
+        hashes[r["dataset"]["dataset_hash"]].append(p)
+    if len(hashes) > 1:
+        desc = "; ".join(f"{h}: {len(v)} results, e.g. {v[0]}" for h, v in hashes.items())
+        raise MixedDatasetsError(f"{results_dir!r} mixes results from {len(hashes)} datasets "
+                                 f"({desc}); keep each dataset's results in their own directory")
+    return records
+
+
+def _mean_std(values):
+    v = np.array([x for x in values if x is not None and not (isinstance(x, float)
+                                                              and math.isnan(x))], float)
+    if v.size == 0:
+        return math.nan, math.nan
+    return float(v.mean()), float(v.std(ddof=1)) if v.size > 1 else 0.0
+
+
+def aggregate(records: list[dict]) -> list[dict]:
+    """One row per (task, split, model): mean and std over seeds of every metric, ranked."""
+    groups = defaultdict(list)
+    for r in records:
+        groups[(r["task"], r["split"], r["model"])].append(r)
+    rows = []
+    for (task, split, model), rs in groups.items():
+        row = {"task": task, "split": split, "model": model, "seeds": len(rs),
+               "seed_list": sorted(r["seed"] for r in rs)}
+        for m in METRICS[task]:
+            row[m], row[m + "_std"] = _mean_std(r["metrics"].get(m) for r in rs)
+        row["train_seconds"], _ = _mean_std(r["train_seconds"] for r in rs)
+        row["inference_windows_per_second"], _ = _mean_std(
+            r["inference_windows_per_second"] for r in rs)
+        row["train_windows_per_second"], _ = _mean_std(
+            r.get("train_windows_per_second") for r in rs)
+        row["n_params"] = rs[0].get("n_params")
+        rows.append(row)
+    rows.sort(key=lambda r: (r["task"], r["split"], -r[PRIMARY]))
+    rank = defaultdict(int)
+    for r in rows:
+        rank[(r["task"], r["split"])] += 1
+        r["rank"] = rank[(r["task"], r["split"])]
+    return rows
+
+
+def _fmt(mean, std, digits=3):
+    if mean is None or (isinstance(mean, float) and math.isnan(mean)):
+        return "-"
+    return f"{mean:.{digits}f} ± {std:.{digits}f}"
+
+
+def to_markdown(rows: list[dict], dataset: dict) -> str:
+    lines = [f"# Leaderboard: dataset `{dataset['name']}` ({dataset['dataset_hash']}, "
+             f"{dataset['rows']} windows)", "",
+             "Mean ± standard deviation over seeds, on the test part of each split; ranked by "
+             "accuracy.", ""]
+    for task in sorted({r["task"] for r in rows}):
+        ms = METRICS[task]
+        for split in sorted({r["split"] for r in rows if r["task"] == task}):
+            lines += [f"## {task} / {split}", "",
+                      "| rank | model | " + " | ".join(ms) + " | seeds | train s | "
+                      "inference windows/s |",
+                      "|---|---|" + "---|" * len(ms) + "---|---|---|"]
+            for r in rows:
+                if r["task"] == task and r["split"] == split:
+                    cells = [_fmt(r[m], r[m + "_std"]) for m in ms]
+                    lines.append(f"| {r['rank']} | {r['model']} | " + " | ".join(cells) +
+                                 f" | {r['seeds']} | {r['train_seconds']:.1f} | "
+                                 f"{r['inference_windows_per_second']:,.0f} |")
+            lines.append("")
+    return "\n".join(lines)
+
+
+def _plots(records: list[dict], out_dir: str) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    written = []
+    size = [r for r in records if r["task"] == "size"]
+    for split in sorted({r["split"] for r in size}):
+        rs = [r for r in size if r["split"] == split]
+        models = sorted({r["model"] for r in rs})
+        fig, axes = plt.subplots(1, len(models), figsize=(3.2 * len(models), 3.4), squeeze=False)
+        for ax, model in zip(axes[0], models):
+            mats = [np.array(r["metrics"]["confusion"], float) for r in rs if r["model"] == model]
+            cm = np.mean(mats, axis=0)
+            cm = cm / np.maximum(cm.sum(axis=1, keepdims=True), 1)
+            ax.imshow(cm, vmin=0, vmax=1, cmap="Blues")
+            names = rs[0]["class_names"]
+            ax.set_xticks(range(len(names)), names, rotation=90, fontsize=7)
+            ax.set_yticks(range(len(names)), names, fontsize=7)
+            ax.set_title(model, fontsize=9)
+            for i in range(len(names)):
+                for j in range(len(names)):
+                    ax.text(j, i, f"{cm[i, j]:.2f}", ha="center", va="center", fontsize=6,
+                            color="white" if cm[i, j] > 0.5 else "black")
+        fig.suptitle(f"size / {split}: confusion matrices (rows: true, normalised)")
+        fig.tight_layout()
+        path = os.path.join(out_dir, f"confusion_size_{split}.png")
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    for task in sorted({r["task"] for r in records}):
+        for split in sorted({r["split"] for r in records if r["task"] == task}):
+            rs = [r for r in records if r["task"] == task and r["split"] == split]
+            fig, ax = plt.subplots(figsize=(6, 4))
+            for model in sorted({r["model"] for r in rs}):
+                per = defaultdict(list)
+                for r in rs:
+                    if r["model"] == model:
+                        for k, v in r["metrics"]["accuracy_by_snr"].items():
+                            if k != "inf":
+                                per[float(k)].append(v)
+                snrs = sorted(s for s in per if -4 <= s <= 10)
+                if snrs:
+                    ax.plot(snrs, [np.mean(per[s]) for s in snrs], marker="o", label=model)
+            ax.set_xticks(WDCNN_SNRS)
+            ax.set_xlabel("SNR (dB)")
+            ax.set_ylabel("test accuracy")
+            ax.set_title(f"{task} / {split}: accuracy against SNR")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+            fig.tight_layout()
+            path = os.path.join(out_dir, f"accuracy_vs_snr_{task}_{split}.png")
+            fig.savefig(path, dpi=110)
+            plt.close(fig)
+            written.append(path)
+    return written
+
+
+def build(results_dir: str, plots: bool = True) -> tuple[str, list[dict], list[str]]:
+    """Aggregate ``results_dir``; write leaderboard.md/.csv (and plots); return the markdown."""
+    records = load_results(results_dir)
+    rows = aggregate(records)
+    md = to_markdown(rows, records[0]["dataset"])
+    with open(os.path.join(results_dir, "leaderboard.md"), "w") as f:
+        f.write(md + "\n")
+    fields = ["task", "split", "rank", "model", "seeds"] + sorted(
+        {k for r in rows for k in r} - {"task", "split", "rank", "model", "seeds", "seed_list"})
+    with open(os.path.join(results_dir, "leaderboard.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    written = _plots(records, results_dir) if plots else []
+    return md, rows, written

@@ -1,0 +1,59 @@
+"""The benchmark's tasks: their targets, and their metrics.
+
+``detect``: healthy (0) against defective (1); accuracy, macro-F1, AUROC. ``size``: the
+defect-size class, healthy included; accuracy, macro-F1, the confusion matrix, and the size
+error in mm (MAE) of the expected size under the predicted class probabilities. Both report
+accuracy per SNR level of the evaluated rows.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping, Sequence
+
+import numpy as np
+from sklearn.metrics import accuracy_score, confusion_matrix, f1_score, roc_auc_score
+
+TASKS = ("detect", "size")
+PRIMARY = "accuracy"
+
+
+def targets(task: str, labels: Mapping[str, np.ndarray], meta: Mapping
+            ) -> tuple[np.ndarray, list[str], np.ndarray | None]:
+    """``(y, class_names, class_sizes_mm)`` of every row for ``task``."""
+    if task == "detect":
+        return np.asarray(labels["defect"]).astype(np.int64), ["healthy", "defective"], None
+    if task == "size":
+        names = list(meta.get("class_names") or [])
+        if not names:
+            raise ValueError("task=size needs defect-size classes, and this dataset draws its "
+                             "sizes from a range (size_class = -1); generate a dataset whose "
+                             "sweep.defect_mm is a list")
+        return (np.asarray(labels["size_class"]).astype(np.int64), names,
+                np.asarray(meta["class_sizes_mm"], dtype=np.float64))
+    raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
+
+
+def evaluate(task: str, y_true: np.ndarray, proba: np.ndarray, classes: Sequence[int],
+             n_classes: int, sizes_mm: np.ndarray | None, snr_db: np.ndarray) -> dict:
+    """Metrics of predictions ``proba`` (rows x ``classes``, the model's class order)."""
+    classes = np.asarray(classes)
+    full = np.zeros((len(y_true), n_classes))  # every class, even one unseen in training
+    full[:, classes] = proba
+    pred = full.argmax(axis=1)
+    out = {"n": int(len(y_true)),
+           "accuracy": float(accuracy_score(y_true, pred)),
+           "macro_f1": float(f1_score(y_true, pred, average="macro",
+                                      labels=np.unique(y_true), zero_division=0))}
+    if task == "detect":
+        out["auroc"] = (float(roc_auc_score(y_true, full[:, 1]))
+                        if len(np.unique(y_true)) == 2 else math.nan)
+    else:
+        out["confusion"] = confusion_matrix(y_true, pred, labels=range(n_classes)).tolist()
+        out["mae_mm"] = float(np.abs(full @ sizes_mm - sizes_mm[y_true]).mean())
+    by_snr = {}
+    for snr in np.unique(snr_db):
+        sel = snr_db == snr
+        by_snr["inf" if math.isinf(snr) else f"{snr:g}"] = float((pred[sel] == y_true[sel]).mean())
+    out["accuracy_by_snr"] = by_snr
+    return out

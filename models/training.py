@@ -1,0 +1,174 @@
+"""Training torch models as classifiers: seeded, early-stopped on validation, checkpointed.
+
+``TorchClassifier`` has the scikit-learn classifier surface the harness uses (``fit``,
+``predict_proba``, ``predict``, ``classes_``), so CNNs and pipelines are benchmarked alike.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import time
+from typing import Any, Callable
+
+import numpy as np
+import torch
+from torch import nn
+
+from .cnn import ResNet1D, WDCNN, n_parameters
+
+MODULES: dict[str, Callable[..., nn.Module]] = {"wdcnn": WDCNN, "resnet1d": ResNet1D}
+
+
+def standardize(x: np.ndarray) -> np.ndarray:
+    """Each window and channel to zero mean and unit variance (speeds span decades of scale)."""
+    x = np.asarray(x, dtype=np.float32)
+    mean = x.mean(axis=-1, keepdims=True)
+    std = x.std(axis=-1, keepdims=True) + 1e-12
+    return (x - mean) / std
+
+
+class TorchClassifier:
+    """A torch module trained by Adam with cross-entropy, early-stopped on validation loss.
+
+    ``module``: ``wdcnn`` or ``resnet1d`` (or a callable ``(n_channels, n_classes,
+    n_timepoints) -> nn.Module``). Training is deterministic on CPU for a given ``seed``; CUDA
+    is used when ``device='auto'`` finds it. The best epoch's weights are kept (and saved to
+    ``checkpoint_path`` when given, loaded back with ``weights_only=True``). ``max_steps``
+    stops after that many optimiser steps (for smoke tests).
+    """
+
+    def __init__(self, module: Any = "wdcnn", module_kwargs: dict | None = None,
+                 epochs: int = 30, batch_size: int = 64, lr: float = 1e-3,
+                 weight_decay: float = 1e-4, patience: int = 5, seed: int = 0,
+                 device: str = "auto", max_steps: int | None = None,
+                 checkpoint_path: str | None = None, progress: bool = False,
+                 sample_rate_hz: float | None = None):
+        self.module = module
+        self.module_kwargs = module_kwargs
+        self.epochs = epochs
+        self.batch_size = batch_size
+        self.lr = lr
+        self.weight_decay = weight_decay
+        self.patience = patience
+        self.seed = seed
+        self.device = device
+        self.max_steps = max_steps
+        self.checkpoint_path = checkpoint_path
+        self.progress = progress
+        self.sample_rate_hz = sample_rate_hz
+
+    def _device(self) -> torch.device:
+        if self.device == "auto":
+            return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+        return torch.device(self.device)
+
+    def _build(self, n_channels: int, n_classes: int, n_timepoints: int) -> nn.Module:
+        factory = MODULES.get(self.module, self.module) if isinstance(self.module, str) \
+            else self.module
+        if isinstance(factory, str):
+            raise ValueError(f"module must be one of {sorted(MODULES)} or a callable, got "
+                             f"{self.module!r}")
+        return factory(n_channels=n_channels, n_classes=n_classes, n_timepoints=n_timepoints,
+                       **(self.module_kwargs or {}))
+
+    def fit(self, X, y, X_val=None, y_val=None):
+        from tqdm.auto import tqdm
+
+        X = standardize(X)
+        y = np.asarray(y)
+        self.classes_ = np.unique(y)
+        index = {c: i for i, c in enumerate(self.classes_)}
+        yi = np.array([index[c] for c in y], dtype=np.int64)
+        has_val = X_val is not None and len(X_val) > 0
+        if has_val:
+            Xv = torch.from_numpy(standardize(X_val))
+            keep = np.isin(y_val, self.classes_)  # classes unseen in training cannot be scored
+            Xv = Xv[torch.from_numpy(keep)]
+            yv = torch.from_numpy(np.array([index[c] for c in np.asarray(y_val)[keep]],
+                                           dtype=np.int64))
+        dev = self._device()
+        torch.manual_seed(self.seed)
+        gen = torch.Generator().manual_seed(self.seed)
+        deterministic = torch.are_deterministic_algorithms_enabled()
+        torch.use_deterministic_algorithms(True, warn_only=True)
+        try:
+            net = self._build(X.shape[1], len(self.classes_), X.shape[2]).to(dev)
+            self.n_params_ = n_parameters(net)
+            opt = torch.optim.Adam(net.parameters(), lr=self.lr, weight_decay=self.weight_decay)
+            loss_fn = nn.CrossEntropyLoss()
+            Xt, yt = torch.from_numpy(X), torch.from_numpy(yi)
+            best, best_state, bad, steps = np.inf, None, 0, 0
+            self.history_ = []
+            t0 = time.perf_counter()
+            seen = 0
+            bar = tqdm(range(self.epochs), desc=f"{self.module}", disable=not self.progress,
+                       leave=False)
+            for epoch in bar:
+                net.train()
+                order = torch.randperm(len(Xt), generator=gen)
+                total = 0.0
+                for s in range(0, len(order), self.batch_size):
+                    idx = order[s:s + self.batch_size]
+                    if len(idx) < 2:  # batch norm needs two windows
+                        continue
+                    xb, yb = Xt[idx].to(dev), yt[idx].to(dev)
+                    opt.zero_grad()
+                    loss = loss_fn(net(xb), yb)
+                    loss.backward()
+                    opt.step()
+                    total += loss.item() * len(idx)
+                    seen += len(idx)
+                    steps += 1
+                    if self.max_steps is not None and steps >= self.max_steps:
+                        break
+                val_loss = self._loss(net, Xv, yv, loss_fn, dev) if has_val and len(yv) else \
+                    total / max(len(Xt), 1)
+                self.history_.append({"epoch": epoch, "train_loss": total / max(len(Xt), 1),
+                                      "val_loss": val_loss})
+                bar.set_postfix(val_loss=f"{val_loss:.4f}")
+                if val_loss < best - 1e-6:
+                    best, best_state, bad = val_loss, copy.deepcopy(net.state_dict()), 0
+                else:
+                    bad += 1
+                if bad >= self.patience or (self.max_steps is not None and
+                                            steps >= self.max_steps):
+                    break
+            self.train_seconds_ = time.perf_counter() - t0
+            self.train_windows_per_second_ = seen / max(self.train_seconds_, 1e-9)
+            self.epochs_run_ = len(self.history_)
+            if best_state is not None:
+                net.load_state_dict(best_state)
+            if self.checkpoint_path:
+                os.makedirs(os.path.dirname(os.path.abspath(self.checkpoint_path)), exist_ok=True)
+                tmp = f"{self.checkpoint_path}.tmp-{os.getpid()}"
+                torch.save(net.state_dict(), tmp)
+                os.replace(tmp, self.checkpoint_path)
+                net.load_state_dict(torch.load(self.checkpoint_path, weights_only=True,
+                                               map_location=dev))
+            self.net_ = net.eval()
+        finally:
+            torch.use_deterministic_algorithms(deterministic)
+        return self
+
+    @staticmethod
+    def _loss(net, Xv, yv, loss_fn, dev) -> float:
+        net.eval()
+        total = 0.0
+        with torch.no_grad():
+            for s in range(0, len(Xv), 512):
+                total += float(loss_fn(net(Xv[s:s + 512].to(dev)), yv[s:s + 512].to(dev))) * \
+                    len(yv[s:s + 512])
+        return total / len(yv)
+
+    def predict_proba(self, X) -> np.ndarray:
+        Xt = torch.from_numpy(standardize(X))
+        dev = self._device()
+        out = []
+        with torch.no_grad():
+            for s in range(0, len(Xt), 512):
+                out.append(torch.softmax(self.net_(Xt[s:s + 512].to(dev)), dim=1).cpu().numpy())
+        return np.concatenate(out) if out else np.empty((0, len(self.classes_)))
+
+    def predict(self, X) -> np.ndarray:
+        return self.classes_[self.predict_proba(X).argmax(axis=1)]

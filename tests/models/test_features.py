@@ -1,0 +1,95 @@
+"""Do the 3D feature transformers keep their contract and equal closed forms; do the 2D
+stages pass scikit-learn's estimator checks?"""
+
+import numpy as np
+import pytest
+import sklearn
+from sklearn.base import clone
+from sklearn.utils.estimator_checks import parametrize_with_checks
+
+from brsbench.models.classical import EnvelopeRule
+from brsbench.models.features import BandEnergies, EnvelopeAmplitudes, TimeStats
+
+FS = 25600.0
+
+
+@parametrize_with_checks([EnvelopeRule()])
+def test_sklearn_checks_on_the_2d_stages(estimator, check):
+    check(estimator)
+
+
+def _sine(n=4, ch=2, t=2048, f=400.0, amp=2.0):
+    tt = np.arange(t) / FS
+    return np.tile(amp * np.sin(2 * np.pi * f * tt), (n, ch, 1))
+
+
+def test_time_stats_of_a_sine():
+    x = _sine(f=400.0 * 2048 / FS * FS / 2048 * 0 + FS / 2048 * 32)  # a whole number of periods
+    out = TimeStats().fit(x).transform(x).reshape(4, 2, 8)
+    rms, kurt, skew, crest, shape, impulse, clearance, p2p = out[0, 0]
+    assert rms == pytest.approx(2 / np.sqrt(2), rel=1e-6)
+    assert kurt == pytest.approx(1.5, rel=1e-6)
+    assert abs(skew) < 1e-6
+    assert crest == pytest.approx(np.sqrt(2), rel=1e-3)
+    assert shape == pytest.approx(np.pi / (2 * np.sqrt(2)), rel=1e-3)
+    assert impulse == pytest.approx(np.pi / 2, rel=1e-3)
+    assert p2p == pytest.approx(4.0, rel=1e-3)
+
+
+def test_band_energies_find_the_tone():
+    x = _sine(f=FS / 2048 * 200)  # bin 200 of 1025: in band 3 of 16
+    out = BandEnergies(n_bands=16).fit(x).transform(x).reshape(4, 2, 16)
+    assert np.argmax(out[0, 0]) == 200 * 16 // 1025
+    assert BandEnergies(4).fit(x).get_feature_names_out()[0] == "ch0_band0"
+
+
+def test_envelope_amplitudes_find_the_modulation():
+    t = np.arange(2048) / FS
+    fb = 437.5  # 35 bins of 12.5 Hz
+    carrier = np.sin(2 * np.pi * 4000 * t)
+    x = np.stack([(1 + 0.5 * np.cos(2 * np.pi * fb * t)) * carrier] * 3)[:, None, :]
+    freqs = np.array([[fb, 100.0]] * 3)
+    env = EnvelopeAmplitudes(sample_rate_hz=FS, lines=("fb", "other"))
+    out = env.fit(x, freqs=freqs).transform(x, freqs=freqs)
+    assert out.shape == (3, 2)
+    assert out[0, 0] > 2.0  # the modulation line stands > 100x above the floor
+    assert out[0, 1] < out[0, 0] - 1.5
+    with pytest.raises(ValueError, match="needs freqs"):
+        env.transform(x)
+    with pytest.raises(ValueError, match="shape"):
+        env.transform(x, freqs=freqs[:, :1])
+
+
+@pytest.mark.parametrize("est", [TimeStats(), BandEnergies(8), EnvelopeAmplitudes()])
+def test_3d_contract(est):
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal((5, 2, 2048)).astype(np.float32)
+    kw = {"freqs": np.full((5, 4), 100.0)} if isinstance(est, EnvelopeAmplitudes) else {}
+    a = clone(est).fit(x, **kw).transform(x, **kw)
+    b = clone(est).fit(x, **kw).transform(x, **kw)
+    assert a.shape[0] == 5 and a.ndim == 2 and np.all(np.isfinite(a))
+    np.testing.assert_array_equal(a, b)  # deterministic
+    np.testing.assert_allclose(clone(est).fit(x, **kw).transform(x[:2], **{
+        k: v[:2] for k, v in kw.items()}), a[:2], rtol=1e-10)  # row-wise
+    fitted = clone(est).fit(x, **kw)
+    assert len(fitted.get_feature_names_out()) == a.shape[1]
+    with pytest.raises(ValueError, match="n_cases, n_channels, n_timepoints"):
+        clone(est).fit(x[:, 0, :])
+    with pytest.raises(ValueError, match="fitted on"):
+        fitted.transform(x[:, :1, :], **kw)
+    bad = x.copy()
+    bad[0, 0, 0] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        fitted.transform(bad, **kw)
+
+
+def test_metadata_routing_through_a_pipeline():
+    from brsbench.models.classical import make_logreg
+
+    rng = np.random.default_rng(1)
+    x = rng.standard_normal((20, 2, 2048))
+    y = np.r_[np.zeros(10), np.ones(10)]
+    freqs = np.full((20, 4), 100.0)
+    with sklearn.config_context(enable_metadata_routing=True):
+        model = make_logreg().fit(x, y, freqs=freqs)
+        assert model.predict_proba(x, freqs=freqs).shape == (20, 2)

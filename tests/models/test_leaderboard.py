@@ -1,0 +1,57 @@
+"""Does the leaderboard average seeds right, rank, refuse mixed datasets, and plot?"""
+
+import json
+import math
+
+import pytest
+
+from brsbench.models.leaderboard import MixedDatasetsError, build
+
+
+def _write(root, model, seed, acc, task="detect", split="iid", dataset_hash="abc"):
+    metrics = {"accuracy": acc, "macro_f1": acc - 0.1, "n": 10,
+               "accuracy_by_snr": {"-4": acc - 0.2, "0": acc - 0.1, "10": acc, "inf": acc}}
+    if task == "detect":
+        metrics["auroc"] = acc + 0.05
+    else:
+        metrics.update(mae_mm=1 - acc, confusion=[[3, 1], [0, 4]])
+    rec = {"model": model, "task": task, "split": split, "seed": seed, "metrics": metrics,
+           "class_names": ["healthy", "0.3mm"], "train_seconds": 1.0 + seed,
+           "inference_seconds": 0.1, "inference_windows_per_second": 100.0,
+           "dataset": {"path": "x", "name": "toy", "dataset_hash": dataset_hash, "rows": 10}}
+    path = root / task / split / model / f"seed{seed}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(rec))
+
+
+def test_means_over_two_seeds_and_ranks(tmp_path):
+    _write(tmp_path, "a", 0, 0.80)
+    _write(tmp_path, "a", 1, 0.90)
+    _write(tmp_path, "b", 0, 0.95)
+    _write(tmp_path, "b", 1, 0.97)
+    _write(tmp_path, "b", 0, 0.6, task="size")
+    md, rows, plots = build(str(tmp_path))
+    a = next(r for r in rows if r["model"] == "a" and r["task"] == "detect")
+    b = next(r for r in rows if r["model"] == "b" and r["task"] == "detect")
+    assert a["accuracy"] == pytest.approx(0.85) and a["seeds"] == 2
+    assert a["accuracy_std"] == pytest.approx(math.sqrt(0.005))  # sample std of 0.8, 0.9
+    assert a["auroc"] == pytest.approx(0.90) and a["train_seconds"] == pytest.approx(1.5)
+    assert b["rank"] == 1 and a["rank"] == 2
+    assert "| 1 | b | 0.960 ± 0.014 |" in md
+    assert (tmp_path / "leaderboard.md").exists() and (tmp_path / "leaderboard.csv").exists()
+    names = sorted(p.rsplit("/", 1)[1] for p in plots)
+    assert names == ["accuracy_vs_snr_detect_iid.png", "accuracy_vs_snr_size_iid.png",
+                     "confusion_size_iid.png"]
+    assert (tmp_path / "confusion_size_iid.png").stat().st_size > 1000
+
+
+def test_mixed_datasets_are_refused(tmp_path):
+    _write(tmp_path, "a", 0, 0.8, dataset_hash="one")
+    _write(tmp_path, "a", 1, 0.8, dataset_hash="two")
+    with pytest.raises(MixedDatasetsError, match="2 datasets"):
+        build(str(tmp_path))
+
+
+def test_empty_results_dir_says_what_to_run(tmp_path):
+    with pytest.raises(FileNotFoundError, match="brsbench-bench"):
+        build(str(tmp_path))

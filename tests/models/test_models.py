@@ -1,0 +1,77 @@
+"""Does every model config train on the tiny dataset and predict, through the real harness?"""
+
+import json
+from importlib import resources
+
+import numpy as np
+import pytest
+import torch
+from hydra import compose, initialize_config_module
+from hydra.utils import instantiate
+
+from brsbench.config import register_configs
+from brsbench.models.benchmark import run
+from brsbench.models.cnn import ResNet1D, WDCNN, n_parameters
+from brsbench.models.training import TorchClassifier
+
+MODELS = sorted(p.name[:-5] for p in (resources.files("brsbench.conf") / "model").iterdir()
+                if p.name.endswith(".yaml"))
+
+
+def _compose(overrides):
+    register_configs()
+    with initialize_config_module(config_module="brsbench.conf", version_base="1.3"):
+        return compose(config_name="bench", overrides=["data_dir=unused", *overrides])
+
+
+def test_every_model_named_in_the_issue_has_a_config():
+    assert set(MODELS) >= {"wdcnn", "resnet1d", "random_forest", "svm", "knn", "gboost",
+                           "logreg", "majority", "envelope_rule"}
+
+
+@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("task", ["detect", "size"])
+def test_model_trains_and_predicts_on_tiny(model, task, tiny_dir, tmp_path):
+    cfg = _compose([f"model={model}", f"task={task}"])
+    est = instantiate(cfg.model.estimator, seed=0, sample_rate_hz=25600.0)
+    if isinstance(est, TorchClassifier):
+        est.max_steps, est.epochs, est.batch_size = 3, 2, 4
+    rec = run(model, est, data_dir=tiny_dir, results_dir=str(tmp_path), task=task, split="iid",
+              seed=0)
+    m = rec["metrics"]
+    assert 0.0 <= m["accuracy"] <= 1.0 and m["n"] == rec["n_test"] > 0
+    assert set(m["accuracy_by_snr"]) == {"inf", "0"}
+    saved = json.loads((tmp_path / task / "iid" / model / "seed0.json").read_text())
+    assert saved["dataset"]["dataset_hash"] and saved["model"] == model
+    if task == "size":
+        assert len(m["confusion"]) == 4 and m["mae_mm"] >= 0
+    else:
+        assert "auroc" in m
+
+
+def test_wdcnn_as_published():
+    assert n_parameters(WDCNN(n_channels=1, n_classes=10)) == 54_510
+    net = WDCNN(n_channels=2, n_classes=5)
+    assert net(torch.randn(3, 2, 2048)).shape == (3, 5)
+    first = net.features[0][0]
+    assert (first.out_channels, first.kernel_size, first.stride, first.padding) == \
+        (16, (64,), (16,), (24,))
+    with pytest.raises(ValueError, match="2048"):
+        WDCNN(n_timepoints=1024)
+    assert ResNet1D(n_channels=2, n_classes=3)(torch.randn(2, 2, 1024)).shape == (2, 3)
+
+
+def test_training_is_seeded_and_checkpoints_load_safely(tmp_path):
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal((40, 1, 2048)).astype(np.float32)
+    y = np.r_[np.zeros(20), np.ones(20)].astype(int)
+    x[y == 1, 0, ::64] += 5.0  # a learnable difference
+    kw = dict(module="wdcnn", epochs=3, batch_size=8, seed=3, device="cpu")
+    a = TorchClassifier(**kw, checkpoint_path=str(tmp_path / "a.pt")).fit(x[:30], y[:30],
+                                                                           x[30:], y[30:])
+    b = TorchClassifier(**kw).fit(x[:30], y[:30], x[30:], y[30:])
+    np.testing.assert_array_equal(a.predict_proba(x), b.predict_proba(x))
+    state = torch.load(tmp_path / "a.pt", weights_only=True)
+    assert set(state) == set(a.net_.state_dict())
+    assert a.n_params_ == 54_510 - 10 * 101 + 2 * 101  # two classes instead of ten
+    assert 1 <= a.epochs_run_ <= 3 and a.train_windows_per_second_ > 0
