@@ -17,8 +17,14 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# the main job: generate the small dataset, train and evaluate a fast subset of models on both
+# tasks, print the leaderboard (scripts/run_leaderboard.sh runs every model, split and seed)
+MAIN_MODELS ?= random_forest,logreg,envelope_rule,majority,wdcnn
 run: $(STAMP)
-	$(VENV)/bin/brsbench-generate dataset=small out_dir=data/small
+	$(VENV)/bin/brsbench-generate dataset=small out_dir=data/small progress=false
+	$(VENV)/bin/brsbench-bench -m data_dir=data/small results_dir=results/main \
+	    model=$(MAIN_MODELS) task=detect,size split=iid seed=0
+	$(VENV)/bin/brsbench-leaderboard results/main --no-plots
 
 test: $(STAMP)
 	$(VENV)/bin/pytest

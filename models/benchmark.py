@@ -25,7 +25,8 @@ from brsbench.datasets import dataset_meta, load_windows, open_dataset
 from brsbench.datasets.read import read_manifest
 from brsbench.datasets.splits import make_split
 
-from .classical import needs_frequencies
+from .classical import iter_estimators, needs_frequencies
+from .features import _Signal3D
 from .tasks import evaluate, targets
 from .training import TorchClassifier
 
@@ -63,6 +64,14 @@ def _compute_features(data_dir: str, step) -> tuple[np.ndarray, float]:
     with sklearn.config_context(enable_metadata_routing=True):
         feats = step.fit(x[:2], None, **{k: v[:2] for k, v in kw.items()}).transform(x, **kw)
     return feats, (time.perf_counter() - t0) / len(x)
+
+
+def _stateless(step) -> bool:
+    """A stage built only of the 3D feature transformers, which learn nothing but shapes:
+    its output for a row depends on that row alone, so it can be computed once for all."""
+    leaves = [e for e in iter_estimators(step) if not hasattr(e, "steps")
+              and not hasattr(e, "transformer_list")]
+    return bool(leaves) and all(isinstance(e, _Signal3D) for e in leaves)
 
 
 def git_commit() -> str | None:
@@ -107,7 +116,7 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
                  "train_windows_per_second": estimator.train_windows_per_second_}
         classes = estimator.classes_
     else:
-        if isinstance(estimator, Pipeline) and estimator.steps[0][0] in ("features", "envelope"):
+        if isinstance(estimator, Pipeline) and _stateless(estimator.steps[0][1]):
             step = estimator.steps[0][1]
             feats, per_row = _features(data_dir, step)
             head = estimator[1:]

@@ -8,7 +8,7 @@ config, not harness code.
 from __future__ import annotations
 
 import numpy as np
-from sklearn.base import BaseEstimator, ClassifierMixin, clone
+from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.calibration import CalibratedClassifierCV
 from sklearn.dummy import DummyClassifier
 from sklearn.ensemble import HistGradientBoostingClassifier, RandomForestClassifier
@@ -152,19 +152,20 @@ def make_envelope_rule(sample_rate_hz=25600.0, band_hz=(2000.0, 10000.0), seed=0
 def needs_frequencies(model) -> tuple[str, ...]:
     """The label columns a model's EnvelopeAmplitudes stages read, in their line order."""
     lines = None
-    for est in _walk(model):
+    for est in iter_estimators(model):
         if isinstance(est, EnvelopeAmplitudes):
             lines = tuple(est.lines)
     return () if lines is None else tuple(f"{name}_hz" for name in lines)
 
 
-def _walk(est):
+def iter_estimators(est):
+    """The estimator and, depth first, every step of its pipelines and feature unions."""
     yield est
     for attr in ("steps", "transformer_list"):
         for _, sub in getattr(est, attr, []):
-            yield from _walk(sub)
+            yield from iter_estimators(sub)
 
 
 __all__ = ["EnvelopeRule", "features", "make_envelope_rule", "make_gboost", "make_knn",
            "make_logreg", "make_majority", "make_random_forest", "make_svm",
-           "needs_frequencies", "clone"]
+           "iter_estimators", "needs_frequencies"]

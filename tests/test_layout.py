@@ -62,3 +62,30 @@ def test_simulate_command_refuses_bad_input_in_one_line():
                        text=True, timeout=300)
     assert r.returncode == 2
     assert "defect_mm" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_main_job_commands_run_end_to_end(tmp_path):
+    """The README's main job (Makefile `run`) on the tiny preset: generate, bench, leaderboard."""
+    data, results = tmp_path / "data", tmp_path / "results"
+    r = subprocess.run([_command("brsbench-generate"), "dataset=tiny", f"out_dir={data}",
+                        "progress=false"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run([_command("brsbench-bench"), "-m", f"data_dir={data}",
+                        f"results_dir={results}", "model=random_forest,logreg,envelope_rule,majority",
+                        "task=detect,size", "split=iid", "seed=0", f"hydra.sweep.dir={tmp_path / 'mr'}"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run([_command("brsbench-bench"), f"data_dir={data}", f"results_dir={results}",
+                        "model=wdcnn", "model.estimator.epochs=1", "task=detect"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "wdcnn detect" in r.stdout.replace("  ", " ").replace("  ", " ")
+    r = subprocess.run([_command("brsbench-leaderboard"), str(results)], capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "## detect / iid" in r.stdout and "| 1 |" in r.stdout and "wdcnn" in r.stdout
+    assert (results / "leaderboard.csv").exists()
+    r = subprocess.run([_command("brsbench-bench"), f"data_dir={data}", f"results_dir={results}",
+                        "task=size", "split=size_shift"], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 2 and "detection split" in r.stderr

@@ -18,7 +18,6 @@ from brsbench.datasets import (
     DatasetExistsError,
     open_dataset,
     read_table,
-    write_dataset,
 )
 from brsbench.datasets.torch import ShardedWindows
 
