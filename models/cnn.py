@@ -59,14 +59,16 @@ class _Residual(nn.Module):
 
 
 class ResNet1D(nn.Module):
-    """A 1D ResNet: a strided stem, ``len(widths)`` stages of two residual blocks (the first of
-    each stage halves the length), global average pooling and a linear layer. Any input length."""
+    """A 1D ResNet: a wide strided stem (kernel 32, stride 8, like WDCNN's first layer: the
+    defect's pulses are a few samples long but recur every few hundred), ``len(widths)``
+    stages of two residual blocks (the first of each stage halves the length), global average
+    pooling and a linear layer. Any input length."""
 
     def __init__(self, n_channels: int = 1, n_classes: int = 10, n_timepoints: int = 2048,
                  widths: tuple = (16, 32, 64, 64)):
         super().__init__()
         widths = tuple(widths)
-        self.stem = nn.Sequential(nn.Conv1d(n_channels, widths[0], 15, stride=4, padding=7,
+        self.stem = nn.Sequential(nn.Conv1d(n_channels, widths[0], 32, stride=8, padding=12,
                                             bias=False), nn.BatchNorm1d(widths[0]), nn.ReLU())
         stages, c = [], widths[0]
         for w in widths:
