@@ -85,11 +85,32 @@ def _fmt(mean, std, digits=3):
     return f"{mean:.{digits}f} ± {std:.{digits}f}"
 
 
+def summary_matrix(rows: list[dict]) -> list[str]:
+    """The ranking metric (macro-F1, mean ± std over seeds): a row per model, a column per
+    task and split."""
+    cols = sorted({(r["task"], r["split"]) for r in rows})
+    models = sorted({r["model"] for r in rows},
+                    key=lambda m: -np.nanmean([r[PRIMARY] for r in rows if r["model"] == m]))
+    cell = {(r["model"], r["task"], r["split"]): r for r in rows}
+    lines = ["| model | " + " | ".join(f"{t} / {s}" for t, s in cols) + " |",
+             "|---|" + "---|" * len(cols)]
+    for m in models:
+        cells = []
+        for t, s in cols:
+            r = cell.get((m, t, s))
+            cells.append("-" if r is None else
+                         (f"**{_fmt(r[PRIMARY], r[PRIMARY + '_std'], 2)}**" if r["rank"] == 1
+                          else _fmt(r[PRIMARY], r[PRIMARY + "_std"], 2)))
+        lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def to_markdown(rows: list[dict], dataset: dict) -> str:
     lines = [f"# Leaderboard: dataset `{dataset['name']}` ({dataset['dataset_hash']}, "
              f"{dataset['rows']} windows)", "",
              "Mean ± standard deviation over seeds, on the test part of each split; ranked by "
-             "accuracy.", ""]
+             "macro-F1.", "", "## Macro-F1 by model and split (best in bold)", "",
+             *summary_matrix(rows), ""]
     for task in sorted({r["task"] for r in rows}):
         ms = METRICS[task]
         for split in sorted({r["split"] for r in rows if r["task"] == task}):

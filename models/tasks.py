@@ -15,7 +15,8 @@ import numpy as np
 from sklearn.metrics import accuracy_score, confusion_matrix, f1_score, roc_auc_score
 
 TASKS = ("detect", "size")
-PRIMARY = "accuracy"
+PRIMARY = "macro_f1"  # ranks the leaderboard: accuracy flatters the majority class on
+# imbalanced test sets (size_shift tests 24 defective simulations against 5 healthy ones)
 
 
 def targets(task: str, labels: Mapping[str, np.ndarray], meta: Mapping
