@@ -20,12 +20,20 @@ from .cnn import ResNet1D, WDCNN, n_parameters
 MODULES: dict[str, Callable[..., nn.Module]] = {"wdcnn": WDCNN, "resnet1d": ResNet1D}
 
 
-def standardize(x: np.ndarray) -> np.ndarray:
-    """Each window and channel to zero mean and unit variance (speeds span decades of scale)."""
+def standardize(x: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
+    """Each window and channel to zero mean; then divided by ``scale`` (per channel, from the
+    training windows), or by its own standard deviation when ``scale`` is None."""
     x = np.asarray(x, dtype=np.float32)
-    mean = x.mean(axis=-1, keepdims=True)
-    std = x.std(axis=-1, keepdims=True) + 1e-12
-    return (x - mean) / std
+    x = x - x.mean(axis=-1, keepdims=True)
+    if scale is None:
+        return x / (x.std(axis=-1, keepdims=True) + 1e-12)
+    return x / scale
+
+
+def _log_rms_scale(x: np.ndarray) -> np.ndarray:
+    """Per channel: the geometric mean of the training windows' RMS, shape (1, n_channels, 1)."""
+    rms = np.sqrt((np.asarray(x, np.float64) ** 2).mean(axis=-1)) + 1e-30
+    return np.exp(np.log(rms).mean(axis=0))[None, :, None].astype(np.float32)
 
 
 class TorchClassifier:
@@ -35,7 +43,9 @@ class TorchClassifier:
     n_timepoints) -> nn.Module``). Training is deterministic on CPU for a given ``seed``; CUDA
     is used when ``device='auto'`` finds it. The best epoch's weights are kept (and saved to
     ``checkpoint_path`` when given, loaded back with ``weights_only=True``). ``max_steps``
-    stops after that many optimiser steps (for smoke tests).
+    stops after that many optimiser steps (for smoke tests). ``normalize``: ``dataset`` divides
+    every window by one scale per channel from the training windows, keeping the amplitude
+    that grows with defect size; ``window`` scales each window to unit variance.
     """
 
     def __init__(self, module: Any = "wdcnn", module_kwargs: dict | None = None,
@@ -43,7 +53,7 @@ class TorchClassifier:
                  weight_decay: float = 1e-4, patience: int = 5, seed: int = 0,
                  device: str = "auto", max_steps: int | None = None,
                  checkpoint_path: str | None = None, progress: bool = False,
-                 sample_rate_hz: float | None = None):
+                 normalize: str = "dataset", sample_rate_hz: float | None = None):
         self.module = module
         self.module_kwargs = module_kwargs
         self.epochs = epochs
@@ -56,6 +66,7 @@ class TorchClassifier:
         self.max_steps = max_steps
         self.checkpoint_path = checkpoint_path
         self.progress = progress
+        self.normalize = normalize
         self.sample_rate_hz = sample_rate_hz
 
     def _device(self) -> torch.device:
@@ -75,14 +86,17 @@ class TorchClassifier:
     def fit(self, X, y, X_val=None, y_val=None):
         from tqdm.auto import tqdm
 
-        X = standardize(X)
+        if self.normalize not in ("dataset", "window"):
+            raise ValueError(f"normalize must be 'dataset' or 'window', got {self.normalize!r}")
+        self.scale_ = _log_rms_scale(X) if self.normalize == "dataset" else None
+        X = standardize(X, self.scale_)
         y = np.asarray(y)
         self.classes_ = np.unique(y)
         index = {c: i for i, c in enumerate(self.classes_)}
         yi = np.array([index[c] for c in y], dtype=np.int64)
         has_val = X_val is not None and len(X_val) > 0
         if has_val:
-            Xv = torch.from_numpy(standardize(X_val))
+            Xv = torch.from_numpy(standardize(X_val, self.scale_))
             keep = np.isin(y_val, self.classes_)  # classes unseen in training cannot be scored
             Xv = Xv[torch.from_numpy(keep)]
             yv = torch.from_numpy(np.array([index[c] for c in np.asarray(y_val)[keep]],
@@ -162,7 +176,7 @@ class TorchClassifier:
         return total / len(yv)
 
     def predict_proba(self, X) -> np.ndarray:
-        Xt = torch.from_numpy(standardize(X))
+        Xt = torch.from_numpy(standardize(X, self.scale_))
         dev = self._device()
         out = []
         with torch.no_grad():
