@@ -9,3 +9,4 @@ estimator:
   lr: 1.0e-3
   weight_decay: 1.0e-4
   patience: 5
+  normalize: window   # each window to unit variance (see the README's results)
