@@ -11,6 +11,8 @@ import dataclasses
 import hashlib
 import json
 import math
+import os
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -275,6 +277,15 @@ class _ShardFile:
                 self.loc.fs.delete_file(self.tmp)
 
 
+def _lower_priority() -> None:
+    """Run the writer thread at the lowest priority (Linux: a thread's own nice value), so it
+    takes the cores the simulation leaves idle instead of stalling its parallel batch."""
+    try:
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 19)
+    except (AttributeError, OSError):  # not Linux, or not permitted: run at normal priority
+        pass
+
+
 def _verified(cfg: GenerateConfig, loc: S.Location, index: int, h: str) -> bool:
     """A shard already written by this config whose file matches its record's sha256."""
     rec_path = S.record_path(loc, index, cfg.shard.count)
@@ -332,7 +343,7 @@ def _write_shards(cfg: GenerateConfig, loc: S.Location, indices: Sequence[int],
             failed.append(err)
             raise
 
-    pool = ThreadPoolExecutor(max_workers=1)
+    pool = ThreadPoolExecutor(max_workers=1, initializer=_lower_priority)
     pending, open_files = None, []
     try:
         for i in todo:

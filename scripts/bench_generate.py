@@ -64,19 +64,23 @@ def main():
                                          clearance_um=p.clearance_um, seed=p.seed)
                                     for p in mine[s:s + cfg.batch_size]], **kwargs)
 
-        t_sim, t_gen = [], []
+        t_sim, t_gen, c_sim, c_gen = [], [], [], []
         for r in range(args.repeats):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             bare()
             t_sim.append(time.perf_counter() - t0)
+            c_sim.append(time.process_time() - c0)
             out = os.path.join(tmp, f"run{r}")
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             report = write_dataset(**_config(out, args.sims))
             t_gen.append(time.perf_counter() - t0)
+            c_gen.append(time.process_time() - c0)
         ts, tg = statistics.median(t_sim), statistics.median(t_gen)
+        cs, cg = statistics.median(c_sim), statistics.median(c_gen)
         print(f"[1] {len(points)} simulations x 5 SNRs = {report.rows} windows: simulate_batch "
-              f"{ts:.2f} s, write_dataset {tg:.2f} s -> writing, noise and windowing cost "
-              f"{100 * (tg - ts) / ts:.1f} % of simulation time   target < 10 %")
+              f"{ts:.2f} s ({cs:.2f} CPU-s), write_dataset {tg:.2f} s ({cg:.2f} CPU-s) -> "
+              f"writing, noise and windowing cost {100 * (cg - cs) / cs:.1f} % of the simulation's "
+              f"CPU time, {100 * (tg - ts) / ts:.1f} % of its wall time   target < 10 %")
 
         torch.set_num_threads(1)
         pa.set_cpu_count(1)
