@@ -50,7 +50,7 @@ def _mean_std(values):
                                                               and math.isnan(x))], float)
     if v.size == 0:
         return math.nan, math.nan
-    return float(v.mean()), float(v.std(ddof=1)) if v.size > 1 else 0.0
+    return float(v.mean()), float(v.std(ddof=1)) if v.size > 1 else math.nan  # one seed: no spread
 
 
 def aggregate(records: list[dict]) -> list[dict]:
@@ -82,6 +82,8 @@ def aggregate(records: list[dict]) -> list[dict]:
 def _fmt(mean, std, digits=3):
     if mean is None or (isinstance(mean, float) and math.isnan(mean)):
         return "-"
+    if std is None or math.isnan(std):
+        return f"{mean:.{digits}f}"
     return f"{mean:.{digits}f} ± {std:.{digits}f}"
 
 
