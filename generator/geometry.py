@@ -51,10 +51,6 @@ class Bearing:
     def ball_m(self) -> float:
         return self.ball_mm * 1e-3
 
-    def max_defect_mm(self) -> float:
-        """A defect of width L spans ``2 asin(L / Dw)``: L must stay below the ball diameter."""
-        return self.ball_mm
-
 
 def _validate_bearing(b: Bearing, where: str) -> None:
     def bad(key: str, value: Any, expected: str) -> ValueError:

@@ -108,7 +108,9 @@ def test_bad_settings_are_refused(overrides, key, tmp_path):
         write_dataset(**kw)
 
 
-def test_schema_defaults_are_the_grid_yaml():
+def test_default_yaml_equals_the_schema_defaults():
+    # conf/generate.yaml, conf/sweep/grid.yaml and conf/noise/clean.yaml are what users read;
+    # the dataclasses are what write_dataset uses from Python: they must agree
     import dataclasses
 
     from hydra import compose, initialize_config_module
@@ -118,10 +120,10 @@ def test_schema_defaults_are_the_grid_yaml():
 
     register_configs()
     with initialize_config_module(config_module="brsbench.conf", version_base="1.3"):
-        cfg = compose(config_name="generate", overrides=["out_dir=x", "dataset=tiny",
-                                                         "sweep=grid", "noise=clean"])
-        grid = compose(config_name="generate", overrides=["out_dir=x"])
-    assert OmegaConf.to_container(cfg.noise) == dataclasses.asdict(NoiseConfig())
-    assert isinstance(OmegaConf.to_object(grid), GenerateConfig)
-    assert dataclasses.asdict(SweepConfig())["drawn"] == []
-    assert math.isinf(SweepConfig().snr_db[0])
+        cfg = compose(config_name="generate", overrides=["out_dir=x"])
+    composed = OmegaConf.to_container(cfg, resolve=True)
+    defaults = dataclasses.asdict(GenerateConfig(out_dir="x"))
+    assert composed == defaults
+    assert composed["sweep"] == dataclasses.asdict(SweepConfig())
+    assert composed["noise"] == dataclasses.asdict(NoiseConfig())
+    assert math.isinf(composed["sweep"]["snr_db"][0])
