@@ -30,7 +30,20 @@ def check_3d(X, where: str) -> np.ndarray:
 
 
 class _Signal3D(TransformerMixin, BaseEstimator):
-    """Shared fit: remember the input's channel count and time length."""
+    """Shared fit (remember the input's channel count and time length) and a transform that
+    works through the rows in blocks, so that float64 and complex temporaries stay a few
+    hundred megabytes whatever the number of rows."""
+
+    _BLOCK = 2048  # rows per block
+
+    def _transform_rows(self, X, freqs=None):  # one block
+        raise NotImplementedError
+
+    def transform(self, X):
+        X = self._check(X)
+        return np.concatenate([self._transform_rows(X[s:s + self._BLOCK])
+                               for s in range(0, len(X), self._BLOCK)]) if len(X) else \
+            self._transform_rows(X)
 
     def fit(self, X, y=None, **fit_params):
         X = check_3d(X, type(self).__name__)
@@ -59,8 +72,8 @@ class TimeStats(_Signal3D):
     NAMES = ("rms", "kurtosis", "skewness", "crest", "shape", "impulse", "clearance",
              "peak_to_peak")
 
-    def transform(self, X):
-        X = self._check(X).astype(np.float64, copy=False)
+    def _transform_rows(self, X):
+        X = X.astype(np.float64, copy=False)
         mean = X.mean(-1, keepdims=True)
         xc = X - mean
         var = (xc ** 2).mean(-1)
@@ -99,8 +112,7 @@ class BandEnergies(_Signal3D):
                              f"got {self.n_bands!r}")
         return self
 
-    def transform(self, X):
-        X = self._check(X)
+    def _transform_rows(self, X):
         power = np.abs(np.fft.rfft(X - X.mean(-1, keepdims=True), axis=-1)) ** 2
         edges = np.linspace(1, power.shape[-1], self.n_bands + 1).astype(int)
         bands = np.stack([power[..., a:b].sum(-1) for a, b in zip(edges[:-1], edges[1:])], -1)
@@ -157,7 +169,12 @@ class EnvelopeAmplitudes(_Signal3D):
         if freqs.shape != (len(X), len(self.lines)):
             raise ValueError(f"freqs must have shape ({len(X)}, {len(self.lines)}) for lines "
                              f"{list(self.lines)}, got {freqs.shape}")
-        env = np.abs(hilbert(sosfiltfilt(self._sos(), X, axis=-1), axis=-1))
+        sos = self._sos()
+        return np.concatenate([self._lines(X[s:s + self._BLOCK], freqs[s:s + self._BLOCK], sos)
+                               for s in range(0, max(len(X), 1), self._BLOCK)])
+
+    def _lines(self, X, freqs, sos):
+        env = np.abs(hilbert(sosfiltfilt(sos, X, axis=-1), axis=-1))
         env -= env.mean(-1, keepdims=True)
         spec = np.abs(np.fft.rfft(env * np.hanning(X.shape[-1]), axis=-1))
         df = self.sample_rate_hz / X.shape[-1]

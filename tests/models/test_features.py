@@ -72,6 +72,9 @@ def test_3d_contract(est):
     np.testing.assert_allclose(clone(est).fit(x, **kw).transform(x[:2], **{
         k: v[:2] for k, v in kw.items()}), a[:2], rtol=1e-10)  # row-wise
     fitted = clone(est).fit(x, **kw)
+    fitted._BLOCK = 2  # rows go through in blocks: the same features as in one go
+    np.testing.assert_array_equal(fitted.transform(x, **kw), a)
+    fitted._BLOCK = type(fitted)._BLOCK
     assert len(fitted.get_feature_names_out()) == a.shape[1]
     with pytest.raises(ValueError, match="n_cases, n_channels, n_timepoints"):
         clone(est).fit(x[:, 0, :])
