@@ -126,13 +126,12 @@ def bench_main(argv=None) -> None:
 
     @hydra.main(config_path="pkg://brsbench.conf", config_name="bench", version_base="1.3")
     def _app(cfg) -> None:
-        from brsbench.datasets import dataset_meta, open_dataset
-        from brsbench.models.benchmark import result_path, run
+        from brsbench.models.benchmark import load, result_path, run
         from brsbench.models.training import TorchClassifier
 
         conf = OmegaConf.to_container(cfg, resolve=True)
         try:
-            meta = dataset_meta(open_dataset(cfg.data_dir))
+            _, _, meta, _ = load(cfg.data_dir)  # opened once: run() reads the same cache
             estimator = instantiate(cfg.model.estimator, seed=cfg.seed,
                                     sample_rate_hz=meta["config"]["sample_rate_hz"])
             split = dict(conf["split"])

@@ -32,7 +32,8 @@ from .training import TorchClassifier
 
 
 @lru_cache(maxsize=2)
-def _load(data_dir: str):
+def load(data_dir: str):
+    """``(windows, labels, metadata, manifest)`` of a dataset, read once per process."""
     ds = open_dataset(data_dir)
     meta = dataset_meta(ds)
     x, labels = load_windows(ds)
@@ -57,7 +58,7 @@ def _features(data_dir: str, step):
 
 def _compute_features(data_dir: str, step) -> tuple[np.ndarray, float]:
     """(features of every row, seconds per row it took)."""
-    x, labels, _, _ = _load(data_dir)
+    x, labels, _, _ = load(data_dir)
     cols = needs_frequencies(step)
     kw = {"freqs": np.stack([labels[c] for c in cols], axis=1)} if cols else {}
     t0 = time.perf_counter()
@@ -96,7 +97,7 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
         raise ValueError("split=size_shift is a detection split: its test defects are sizes "
                          "unseen in training, so a size classifier cannot name them; use "
                          "task=detect, or another split for task=size")
-    x, labels, meta, manifest = _load(data_dir)
+    x, labels, meta, manifest = load(data_dir)
     sp = make_split(labels, split, seed, **(split_kwargs or {}))
     y, class_names, sizes = targets(task, labels, meta)
     for part in ("train", "test"):

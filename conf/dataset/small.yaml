@@ -1,7 +1,7 @@
 # @package _global_
 # brsbench-generate dataset=small out_dir=data/small
 # The README's main job: 120 simulations of 0.96 s (12 windows each) over speed, defect size and
-# clearance, each written at five SNRs: 7,200 windows (110 MiB), about 10 s on two cores.
+# clearance, each written at five SNRs: 7,200 windows (113 MiB), about 10 s on two cores.
 name: small
 duration_s: 0.96
 sweep:
