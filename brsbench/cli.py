@@ -157,6 +157,39 @@ def bench_main(argv=None) -> None:
     _app()
 
 
+def bifurcation_main(argv=None) -> None:
+    """``brsbench-bifurcation out_dir=DIR``: Poincare sections over speeds, motion classes and
+    the diagram (the paper's figure 3)."""
+    import hydra
+    from omegaconf import OmegaConf
+
+    register_configs()
+
+    @hydra.main(config_path="pkg://brsbench.conf", config_name="bifurcation",
+                version_base="1.3")
+    def _app(cfg) -> None:
+        import time
+
+        from brsbench.generator.bifurcation import write_bifurcation
+        from brsbench.generator.simulate import SimulationError
+
+        t = time.perf_counter()
+        try:
+            res = write_bifurcation(OmegaConf.to_container(cfg, resolve=True))
+        except (ValueError, SimulationError) as err:
+            print(f"error: {err}", file=sys.stderr)
+            raise SystemExit(2) from None
+        s = res["sections"]
+        print(f"{len(s.speeds_rpm)} speeds x {s.section.shape[2]} revolutions in "
+              f"{time.perf_counter() - t:.1f} s\n")
+        print(res["ranges"])
+        print("\nwrote " + ", ".join(res["paths"].values()))
+
+    if argv is not None:
+        sys.argv = [sys.argv[0], *argv]
+    _app()
+
+
 def leaderboard_main(argv=None) -> None:
     """``brsbench-leaderboard RESULTS_DIR``: print the leaderboard and write its files."""
     import argparse

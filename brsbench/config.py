@@ -203,6 +203,54 @@ class BenchConfig:
 
 
 @dataclass
+class SpeedGridConfig:
+    """``n`` speeds evenly from ``start_rpm`` to ``stop_rpm``, both included."""
+
+    start_rpm: float = 1000.0
+    stop_rpm: float = 50000.0
+    n: int = 99
+
+
+@dataclass
+class BifurcationConfig:
+    """``brsbench-bifurcation``: Poincare sections over a grid of speeds (the paper's fig. 3).
+
+    Each speed settles for ``settle_s`` seconds or ``settle_revolutions`` revolutions, whichever
+    is longer, then the ``channels`` (displacements) are sampled once per revolution, at shaft
+    angle 0, for ``revolutions`` revolutions. A speed is period-n (n <= ``max_period``) when
+    every point repeats after n revolutions within ``period_atol_m + period_rtol`` times the
+    orbit's peak-to-peak; otherwise it is chaotic when its largest Lyapunov exponent, measured
+    over ``lyapunov_revolutions`` revolutions from a companion ``lyapunov_d0_m`` away, exceeds
+    ``chaos_lyapunov`` per revolution, else quasi-periodic (with ``lyapunov_revolutions=0``
+    the 0-1 test decides: chaotic when K > ``chaos_k``). The case is the paper's: a 0.15 mm
+    defect on the rear 7009C.
+    """
+
+    out_dir: str = "???"
+    speeds: SpeedGridConfig = field(default_factory=SpeedGridConfig)
+    revolutions: int = 400
+    settle_revolutions: int = 100
+    settle_s: float = 0.2
+    points_per_revolution: int = 16
+    channels: list = field(default_factory=lambda: ["disp_x4", "disp_y4"])
+    defect_mm: float = 0.15
+    clearance_um: float = 1.0
+    seed: int = 0
+    max_period: int = 8
+    period_rtol: float = 1.0e-3
+    period_atol_m: float = 1.0e-11
+    lyapunov_revolutions: int = 100
+    lyapunov_d0_m: float = 1.0e-9
+    chaos_lyapunov: float = 0.01
+    chaos_k: float = 0.5
+    batch_size: int = 8
+    n_threads: Optional[int] = None
+    progress: bool = True
+    rotor: RotorConfig = field(default_factory=RotorConfig)
+    integrator: IntegratorConfig = field(default_factory=IntegratorConfig)
+
+
+@dataclass
 class SimulateAppConfig(SimulateConfig):
     """``brsbench-simulate``: a :class:`SimulateConfig` plus where to save the record."""
 
@@ -276,6 +324,7 @@ def register_configs() -> None:
     cs.store(name="base_simulate_app", node=SimulateAppConfig)
     cs.store(name="base_generate", node=GenerateConfig)
     cs.store(name="base_bench", node=BenchConfig)
+    cs.store(name="base_bifurcation", node=BifurcationConfig)
     cs.store(group="sweep", name="base_sweep", node=SweepConfig)
     cs.store(group="noise", name="base_noise", node=NoiseConfig)
     cs.store(group="rotor", name="base_rotor", node=RotorConfig)

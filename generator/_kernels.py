@@ -366,8 +366,9 @@ def _state_ok(st):
 
 
 @njit(cache=True, nogil=True)
-def _dopri5(p, y0, t_first, dt_out, channels, settings, out, counters):
-    """Adaptive Dormand-Prince 5(4) from t = 0, recording at ``t_first + i dt_out``.
+def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
+    """Adaptive Dormand-Prince 5(4) from the state y0 at t0, recording at ``t_first + i dt_out``
+    (``t_first >= t0``).
 
     Error per step in the max norm of ``err_i / (atol_i + rtol max|y_i|)`` (every component
     within its tolerance: the RMS norm lets the defective journal's error hide among the other
@@ -395,13 +396,13 @@ def _dopri5(p, y0, t_first, dt_out, channels, settings, out, counters):
     work = np.empty(20)
     sc = np.empty(20)
 
-    t = 0.0
+    t = t0
     rhs(t, y, p, k1)
     h = min(1e-6, dt_out)
     facold = 1e-4
     rejected = False
     i_out = 0
-    if t_first <= 0.0:  # the first sample is the initial state
+    if t_first <= t0:  # the first sample is the initial state
         _record(t, y, p, channels, need_acc, out, 0, work)
         i_out = 1
     tb = next_breakpoint(t, p)
@@ -536,7 +537,7 @@ def _rk4_step(t, h, y, p, k1, k2, k3, k4, yt):
 
 
 @njit(cache=True, nogil=True)
-def _rk4(p, y0, t_first, dt_out, channels, settings, out, counters):
+def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
     """Fixed-step RK4, ``substeps`` steps per sample interval, split at defect-window edges."""
     n_out = out.shape[1]
     sub = int(settings[S_SUBSTEPS])
@@ -549,7 +550,7 @@ def _rk4(p, y0, t_first, dt_out, channels, settings, out, counters):
     k4 = np.empty(20)
     yt = np.empty(20)
     work = np.empty(20)
-    t = 0.0
+    t = t0
     tb = next_breakpoint(t, p)
     n_steps = 0
     for i_out in range(n_out):
@@ -582,9 +583,17 @@ def _rk4(p, y0, t_first, dt_out, channels, settings, out, counters):
 def simulate_one(p, y0, t_first, dt_out, channels, settings, out, counters):
     """Integrate one case from state y0 at t = 0 and record ``out[c, i]`` at
     ``t_first + i dt_out``. Returns a status code (0 = ok); counters gets (steps, rejections)."""
+    return simulate_from(p, y0, 0.0, t_first, dt_out, channels, settings, out, counters)
+
+
+@njit(cache=True, nogil=True)
+def simulate_from(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
+    """``simulate_one`` from the state y0 at time t0 (the excitations' phases follow the
+    absolute time, so a run continued from its own state at t0 follows the unbroken run,
+    within the integrator's tolerance)."""
     if settings[S_METHOD] == 0.0:
-        return _dopri5(p, y0, t_first, dt_out, channels, settings, out, counters)
-    return _rk4(p, y0, t_first, dt_out, channels, settings, out, counters)
+        return _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters)
+    return _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters)
 
 
 @njit(cache=True, parallel=True)
@@ -593,3 +602,14 @@ def simulate_batch(params, y0, t_first, dt_out, channels, settings, out, status,
     for k in prange(params.shape[0]):
         status[k] = simulate_one(params[k], y0[k], t_first, dt_out, channels, settings,
                                  out[k], counters[k])
+
+
+@njit(cache=True, parallel=True)
+def sample_batch(params, y0, t0, t_first, dt_out, channels, settings, out, status, counters):
+    """Like ``simulate_batch``, with a start (``y0[k]`` at ``t0[k]``), a recording grid
+    (``t_first[k]``, ``dt_out[k]``) and integrator settings (``settings[k]``) per case: the
+    Poincare sections of a speed sweep, where each speed has its own revolution period, and
+    the pairs of nearby trajectories of a Lyapunov exponent."""
+    for k in prange(params.shape[0]):
+        status[k] = simulate_from(params[k], y0[k], t0[k], t_first[k], dt_out[k], channels,
+                                  settings[k], out[k], counters[k])

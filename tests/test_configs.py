@@ -131,3 +131,15 @@ def test_every_sweep_and_noise_option_composes_and_validates(group):
         drawn = cfg.sweep.drawn
         assert len(points) == (cfg.sweep.n_draws if drawn else 1) * len(cfg.sweep.defect_mm) * \
             (1 if drawn else len(cfg.sweep.speed_rpm) * len(cfg.sweep.clearance_um))
+
+
+def test_bifurcation_yaml_equals_the_schema_defaults():
+    import dataclasses as dc
+
+    from brsbench.config import BifurcationConfig
+
+    with initialize_config_module(config_module="brsbench.conf", version_base="1.3"):
+        cfg = compose(config_name="bifurcation", overrides=["out_dir=unused"])
+    conf = OmegaConf.to_container(cfg, resolve=True)
+    expected = dc.asdict(BifurcationConfig(out_dir="unused"))
+    assert conf == expected  # the documented YAML and the Python API run the same sweep
