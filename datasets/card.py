@@ -9,6 +9,7 @@ import yaml
 
 from . import shards as S
 from .schema import LABELS
+from .stats import STATS, card_table
 
 _COUNT_COLUMNS = ["sim_id", "defect_mm", "speed_rpm", "clearance_um", "snr_db"]
 
@@ -32,7 +33,7 @@ def _fmt(x: float) -> str:
     return "inf" if x == float("inf") else f"{x:g}"
 
 
-def render(manifest: dict, counts) -> str:
+def render(manifest: dict, counts, summary: dict | None = None) -> str:
     windows, sims, cond_w, cond_s = counts
     cfg = manifest["config"]
     meta = {
@@ -73,6 +74,14 @@ def render(manifest: dict, counts) -> str:
     for key in sorted(cond_w):
         sp, cl, snr = key
         lines.append(f"| {_fmt(sp)} | {_fmt(cl)} | {_fmt(snr)} | {cond_s[key]} | {cond_w[key]} |")
+    if summary is not None:
+        lines += ["", "## Signal statistics", "",
+                  "Means over windows per defect size and SNR (pooled over speeds and "
+                  "clearances); RMS in the channel's SI unit, kurtosis 3 for a Gaussian, the "
+                  "envelope-spectrum amplitude at fb (2-10 kHz band). Every condition group, with "
+                  "skewness, crest factor, peak-to-peak, band energies and the fs, fc and fb "
+                  f"lines, is in `{STATS}` (`brsbench-stats summarize`); `brsbench-stats compare "
+                  f"{STATS} <other dataset>` lists what moved.", "", *card_table(summary)]
     lines += ["", "## Columns", "", "| column | type | meaning |", "|---|---|---|"]
     for c in cfg["channels"]:
         lines.append(f"| `{c}` | list<float32>[{cfg['window']}] | signal, SI units "
@@ -92,8 +101,9 @@ def class_table(windows: Counter, sims: Counter) -> list[str]:
     return lines
 
 
-def write_card(loc: S.Location, manifest: dict) -> str:
-    """Write README.md beside the shards; returns the per-class count table, for printing."""
+def write_card(loc: S.Location, manifest: dict, summary: dict | None = None) -> str:
+    """Write README.md beside the shards (with the signal statistics of ``summary``, from
+    ``brsbench.datasets.stats``); returns the per-class count table, for printing."""
     counts = _counts(loc, manifest)
-    S.write_bytes_atomic(loc, loc.path(S.CARD), render(manifest, counts).encode())
+    S.write_bytes_atomic(loc, loc.path(S.CARD), render(manifest, counts, summary).encode())
     return "\n".join(class_table(counts[0], counts[1]))

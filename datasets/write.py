@@ -30,6 +30,7 @@ from brsbench.generator.simulate import add_noise, simulate_batch, unit_noise
 from . import shards as S
 from .card import write_card
 from .schema import LABELS, SCHEMA_VERSION, build_schema, class_names
+from .stats import STATS, summarize_shards
 from .sweep import SimPoint, build_points, shard_points, snr_levels
 
 #: keys that do not change a dataset's content (where and how it is written)
@@ -406,7 +407,9 @@ def finalize(cfg: GenerateConfig, loc: S.Location, h: str, command: str | None) 
                            for r in mine],
                 "command": command, "config": content_config(cfg)}
     S.write_json_atomic(loc, loc.path(S.MANIFEST), manifest)
-    return write_card(loc, manifest)
+    summary = summarize_shards(loc, manifest)
+    S.write_json_atomic(loc, loc.path(STATS), summary)
+    return write_card(loc, manifest, summary)
 
 
 def _index_count(name: str) -> tuple[int, int]:

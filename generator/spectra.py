@@ -1,7 +1,9 @@
-"""Spectra of generated signals: amplitude spectrum, envelope spectrum, and peaks near a line.
+"""Spectra and statistics of generated signals: amplitude and envelope spectra, peaks near a
+line, time-domain statistics and band energies.
 
-The same routines serve the physics tests (MODEL.md section 7), the analysis scripts and the
-feature extractors, so that "the amplitude at fb" means one thing across the project.
+The same routines serve the physics tests (MODEL.md section 7), the analysis scripts, the
+dataset statistics and the feature extractors, so that "the amplitude at fb" or "the crest
+factor" means one thing across the project.
 """
 
 from __future__ import annotations
@@ -91,3 +93,40 @@ def line_prominence(freqs: np.ndarray, amp: np.ndarray, f0: float, search_bins: 
     sel = (np.abs(freqs - f0) <= ctx) & (np.abs(freqs - f0) > (search_bins + 1.5) * df)
     floor = np.median(np.asarray(amp)[..., sel], axis=-1)
     return a / floor
+
+
+#: The time-domain statistics of ``time_statistics``, in order.
+TIME_STATISTICS = ("rms", "kurtosis", "skewness", "crest", "shape", "impulse", "clearance",
+                   "peak_to_peak")
+_EPS = 1e-30
+
+
+def time_statistics(x: np.ndarray) -> dict[str, np.ndarray]:
+    """Statistics along the last axis: RMS, kurtosis (3 for a Gaussian), skewness, crest
+    (peak / RMS), shape (RMS / mean |x|), impulse (peak / mean |x|) and clearance
+    (peak / mean(sqrt |x|)^2) factors, and peak-to-peak; the keys of ``TIME_STATISTICS``."""
+    x = np.asarray(x, dtype=np.float64)
+    xc = x - x.mean(-1, keepdims=True)
+    xc2 = xc * xc  # products, not powers: numpy's pow is several times slower
+    var = xc2.mean(-1)
+    std = np.sqrt(var) + _EPS
+    rms = np.sqrt(np.einsum("...i,...i->...", x, x) / x.shape[-1])
+    absx = np.abs(x)
+    peak = absx.max(-1)
+    mean_abs = absx.mean(-1) + _EPS
+    return {"rms": rms, "kurtosis": (xc2 * xc2).mean(-1) / std ** 4,
+            "skewness": (xc2 * xc).mean(-1) / std ** 3, "crest": peak / (rms + _EPS),
+            "shape": rms / mean_abs, "impulse": peak / mean_abs,
+            "clearance": peak / (np.sqrt(absx).mean(-1) ** 2 + _EPS),
+            "peak_to_peak": x.max(-1) - x.min(-1)}
+
+
+def band_energies(x: np.ndarray, n_bands: int) -> np.ndarray:
+    """The share of the (mean-removed) signal's energy in each of ``n_bands`` equal-width
+    bands from the first bin to Nyquist, along the last axis: shape ``(..., n_bands)``, summing
+    to 1 (0 for a constant signal)."""
+    x = np.asarray(x, dtype=np.float64)
+    power = np.abs(np.fft.rfft(x - x.mean(-1, keepdims=True), axis=-1)) ** 2
+    edges = np.linspace(1, power.shape[-1], n_bands + 1).astype(int)
+    bands = np.stack([power[..., a:b].sum(-1) for a, b in zip(edges[:-1], edges[1:])], -1)
+    return bands / (bands.sum(-1, keepdims=True) + _EPS)

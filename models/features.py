@@ -14,6 +14,8 @@ from scipy.signal import butter, hilbert, sosfiltfilt
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted
 
+from brsbench.generator.spectra import TIME_STATISTICS, band_energies, time_statistics
+
 _EPS = 1e-30
 
 
@@ -69,28 +71,11 @@ class TimeStats(_Signal3D):
     """Time-domain statistics per channel: RMS, kurtosis, skewness, crest, shape, impulse and
     clearance factors, peak-to-peak (8 features per channel)."""
 
-    NAMES = ("rms", "kurtosis", "skewness", "crest", "shape", "impulse", "clearance",
-             "peak_to_peak")
+    NAMES = TIME_STATISTICS
 
     def _transform_rows(self, X):
-        X = X.astype(np.float64, copy=False)
-        mean = X.mean(-1, keepdims=True)
-        xc = X - mean
-        var = (xc ** 2).mean(-1)
-        rms = np.sqrt((X ** 2).mean(-1))
-        std = np.sqrt(var) + _EPS
-        skew = (xc ** 3).mean(-1) / std ** 3
-        kurt = (xc ** 4).mean(-1) / std ** 4
-        absx = np.abs(X)
-        peak = absx.max(-1)
-        mean_abs = absx.mean(-1) + _EPS
-        crest = peak / (rms + _EPS)
-        shape = rms / mean_abs
-        impulse = peak / mean_abs
-        clearance = peak / (np.sqrt(absx).mean(-1) ** 2 + _EPS)
-        p2p = X.max(-1) - X.min(-1)
-        feats = np.stack([rms, kurt, skew, crest, shape, impulse, clearance, p2p], axis=-1)
-        return feats.reshape(len(X), -1)
+        st = time_statistics(X)
+        return np.stack([st[n] for n in self.NAMES], axis=-1).reshape(len(X), -1)
 
     def get_feature_names_out(self, input_features=None):
         check_is_fitted(self, "n_channels_")
@@ -113,11 +98,7 @@ class BandEnergies(_Signal3D):
         return self
 
     def _transform_rows(self, X):
-        power = np.abs(np.fft.rfft(X - X.mean(-1, keepdims=True), axis=-1)) ** 2
-        edges = np.linspace(1, power.shape[-1], self.n_bands + 1).astype(int)
-        bands = np.stack([power[..., a:b].sum(-1) for a, b in zip(edges[:-1], edges[1:])], -1)
-        rel = bands / (bands.sum(-1, keepdims=True) + _EPS)
-        return np.log10(rel + 1e-12).reshape(len(X), -1)
+        return np.log10(band_energies(X, self.n_bands) + 1e-12).reshape(len(X), -1)
 
     def get_feature_names_out(self, input_features=None):
         check_is_fitted(self, "n_channels_")

@@ -1,0 +1,341 @@
+"""Signal statistics of a dataset per condition, and a regression check against a baseline.
+
+``summarize`` reads a dataset shard by shard and gives, per condition group (speed, defect
+size, clearance, SNR) and channel: the mean and standard deviation over windows of the RMS,
+kurtosis, skewness, crest factor and peak-to-peak; the share of energy in ``N_BANDS`` equal
+bands (log10); and from the group's mean envelope spectrum (band-passed 2-10 kHz, Hilbert) the
+amplitudes at fs, fc and fb and the frequency of the fb peak. ``compare`` lists what moved
+beyond the tolerances of ``TOLERANCES``. ``brsbench-stats summarize|compare`` runs both.
+
+Why these tolerances hold across machines while a small physics change breaks them
+-------------------------------------------------------------------------------------
+A dataset is a deterministic function of its config: the same machine and library versions
+give the same bytes, and the measurement noise is the same everywhere (numpy's generators are
+bit-stable across platforms). Another machine may differ in the last bits of libm and of the
+FFT; the adaptive integrator may then accept a step the other rejected, after which the two
+runs differ by about the integrator's own error (every step within ``rtol = 1e-8``). Changing
+the integrator itself is a larger perturbation of the same kind, so it bounds what a machine
+can do: on the ``tiny`` preset, halving the tolerances, doubling them or switching to rk4
+used at most 1.4 % of the RMS tolerance, 4.3 % of peak-to-peak's, 1.4 % of kurtosis', 2 % of
+the band shares' and 14 % of the envelope lines' (lines near the noise floor move most). A 5 %
+change of one physics parameter exceeds them: the bearing damping ``c_n`` moves the RMS by
+3.1 times its tolerance, the shaft stiffness ``k34`` by 6.1 times (2 % of ``c_n`` still 1.3
+times). The tests repeat both measurements. Two regimes need care: in a chaotic speed band
+(12,000-15,000 rpm with the default rotor) round-off grows to the attractor's size and only
+statistics pooled over many windows stay put, so a baseline there needs long records; and
+statistics near zero (skewness of a symmetric signal, lines at the noise floor) carry
+absolute floors, listed beside them. The fb peak frequency is compared where the baseline's
+fb line stands out of its spectrum (``FB_PROMINENCE``), to a quarter of a bin.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import defaultdict
+from typing import Any
+
+import numpy as np
+import pyarrow.parquet as pq
+
+from brsbench.generator.spectra import band_energies, envelope_spectrum, time_statistics
+
+from . import shards as S
+from .read import open_dataset, read_manifest, windows_array
+
+FORMAT = "brsbench-stats"
+#: The summary's file name beside a dataset's manifest (written when the dataset completes).
+STATS = "stats.json"
+VERSION = 1
+#: The condition of a group: windows that share these labels are pooled.
+GROUP_BY = ("speed_rpm", "defect_mm", "clearance_um", "snr_db")
+#: Time statistics summarised (mean and std over windows).
+TIME_KEYS = ("rms", "kurtosis", "skewness", "crest", "peak_to_peak")
+N_BANDS = 8
+ENVELOPE_BAND_HZ = (2000.0, 10000.0)
+LINES = ("fs", "fc", "fb")
+
+#: (rtol, atol) per statistic: drift when ``|new - base| > atol + rtol |base|``. The envelope
+#: lines' ``atol`` is a fraction of the group's channel RMS; the fb peak's, of a bin.
+TOLERANCES: dict[str, tuple[float, float]] = {
+    "rms": (0.005, 0.0),
+    "peak_to_peak": (0.005, 0.0),
+    "kurtosis": (0.02, 0.0),
+    "crest": (0.02, 0.0),
+    "skewness": (0.02, 0.05),  # near 0 for symmetric signals: an absolute floor
+    "band_share_log10": (0.0, 0.05),  # log10 of the energy share of each band
+    "env_fs": (0.02, 5e-4),  # envelope line amplitudes; atol x the channel's RMS
+    "env_fc": (0.02, 5e-4),
+    "env_fb": (0.02, 5e-4),
+    "fb_peak_hz": (0.0, 0.25),  # x the envelope spectrum's bin width
+}
+#: The fb peak frequency is compared only where the baseline's fb line stands this far
+#: (amplitude ratio) above the median of its envelope spectrum: elsewhere it is noise.
+FB_PROMINENCE = 3.0
+
+
+def _key(values: tuple) -> str:
+    return " ".join(f"{k}={_num(v)}" for k, v in zip(GROUP_BY, values))
+
+
+def _num(v: float) -> str:
+    return "inf" if v == math.inf else f"{v:g}"
+
+
+def _json_num(v: float) -> float | str:
+    return "inf" if v == math.inf else ("-inf" if v == -math.inf else float(v))
+
+
+def _parabolic(freqs: np.ndarray, amp: np.ndarray, k: int) -> float:
+    """The peak's frequency from a parabola through the log amplitudes of bins k-1, k, k+1."""
+    if k <= 0 or k >= len(amp) - 1:
+        return float(freqs[k])
+    a, b, c = np.log(amp[k - 1:k + 2] + 1e-300)
+    den = a - 2 * b + c
+    off = 0.0 if den == 0 else 0.5 * (a - c) / den
+    return float(freqs[k] + max(-0.5, min(0.5, off)) * (freqs[1] - freqs[0]))
+
+
+class _Group:
+    __slots__ = ("n", "sims", "sums", "sq", "bands", "env", "lines")
+
+    def __init__(self, n_ch: int, n_bins: int):
+        self.n = 0
+        self.sims: set = set()
+        self.sums = np.zeros((len(TIME_KEYS), n_ch))
+        self.sq = np.zeros((len(TIME_KEYS), n_ch))
+        self.bands = np.zeros((n_ch, N_BANDS))
+        self.env = np.zeros((n_ch, n_bins))
+        self.lines = None
+
+
+def _accumulate(groups: dict, table, channels: list[str], rate: float) -> None:
+    labels = {k: table.column(k).to_numpy() for k in (*GROUP_BY, "sim_id", "fs_hz", "fc_hz",
+                                                      "fb_hz")}
+    keys = list(zip(*(labels[k].tolist() for k in GROUP_BY)))
+    x = windows_array(table, channels)
+    for lo in range(0, len(x), 1024):  # blocks keep the float64 temporaries small
+        blk = x[lo:lo + 1024]
+        st = time_statistics(blk)
+        tvals = np.stack([st[k] for k in TIME_KEYS])  # (keys, rows, ch)
+        bands = band_energies(blk, N_BANDS)  # (rows, ch, bands)
+        _, env = envelope_spectrum(blk, rate, ENVELOPE_BAND_HZ)  # (rows, ch, bins)
+        for r in range(len(blk)):
+            i = lo + r
+            g = groups.get(keys[i])
+            if g is None:
+                g = groups[keys[i]] = _Group(len(channels), env.shape[-1])
+                g.lines = {n: float(labels[f"{n}_hz"][i]) for n in LINES}
+            g.n += 1
+            g.sims.add(int(labels["sim_id"][i]))
+            g.sums += tvals[:, r]
+            g.sq += tvals[:, r] ** 2
+            g.bands += bands[r]
+            g.env += env[r]
+
+
+def summarize(path: str) -> dict:
+    """The statistics of the dataset at ``path`` (local or URI), as a JSON-ready dict."""
+    open_dataset(path)  # checks the manifest, the shards and the schema
+    loc, manifest = read_manifest(path)
+    return summarize_shards(loc, manifest)
+
+
+def _shard_groups(loc: S.Location, file: str, channels: list[str], rate: float) -> dict:
+    groups: dict = {}
+    cols = [*channels, *GROUP_BY, "sim_id", "fs_hz", "fc_hz", "fb_hz"]
+    with loc.fs.open_input_file(loc.path(file)) as f:
+        pf = pq.ParquetFile(f)
+        for rg in range(pf.num_row_groups):
+            _accumulate(groups, pf.read_row_group(rg, columns=cols), channels, rate)
+    return groups
+
+
+def _merge(into: dict, part: dict) -> None:
+    for key, g in part.items():
+        h = into.get(key)
+        if h is None:
+            into[key] = g
+            continue
+        h.n += g.n
+        h.sims |= g.sims
+        for name in ("sums", "sq", "bands", "env"):
+            setattr(h, name, getattr(h, name) + getattr(g, name))
+
+
+def summarize_shards(loc: S.Location, manifest: dict, n_threads: int | None = None) -> dict:
+    """``summarize`` over the shards a manifest lists (the dataset writer's entry point).
+    Shards are read and reduced on ``n_threads`` threads (default: every core; numpy, scipy
+    and Arrow release the GIL) and merged in the manifest's order, so the sums, and the
+    summary's bytes, do not depend on the thread count."""
+    import os
+    from concurrent.futures import ThreadPoolExecutor
+
+    cfg = manifest["config"]
+    channels, rate, window = list(cfg["channels"]), float(cfg["sample_rate_hz"]), int(cfg["window"])
+    groups: dict = {}
+    files = [shard["file"] for shard in manifest["shards"]]
+    with ThreadPoolExecutor(max_workers=n_threads or os.cpu_count() or 1) as pool:
+        for part in pool.map(lambda f: _shard_groups(loc, f, channels, rate), files):
+            _merge(groups, part)
+    freqs = np.fft.rfftfreq(window, 1.0 / rate)
+    df = float(freqs[1])
+    out = []
+    for values in sorted(groups):
+        g = groups[values]
+        mean = g.sums / g.n
+        std = np.sqrt(np.maximum(g.sq / g.n - mean ** 2, 0.0))
+        env = g.env / g.n
+        per_ch = {}
+        for c, name in enumerate(channels):
+            d: dict[str, Any] = {k: {"mean": float(mean[j, c]), "std": float(std[j, c])}
+                                 for j, k in enumerate(TIME_KEYS)}
+            d["band_share_log10"] = [float(v) for v in np.log10(g.bands[c] / g.n + 1e-12)]
+            floor = float(np.median(env[c, 1:])) or 1e-300
+            for line in LINES:
+                k = int(round(g.lines[line] / df))
+                k = int(np.clip(k, 1, len(freqs) - 2))
+                d[f"env_{line}"] = float(env[c, k - 1:k + 2].max())
+            fb = g.lines["fb"]
+            lo, hi = int(math.floor(0.97 * fb / df)), int(math.ceil(1.03 * fb / df)) + 1
+            lo, hi = max(lo, 1), min(hi, len(freqs) - 1)
+            kp = lo + int(np.argmax(env[c, lo:hi]))
+            d["fb_peak_hz"] = _parabolic(freqs, env[c], kp)
+            d["fb_prominence"] = float(env[c, kp] / floor)
+            per_ch[name] = d
+        out.append({"key": _key(values),
+                    "condition": {k: _json_num(v) for k, v in zip(GROUP_BY, values)},
+                    "windows": g.n, "simulations": len(g.sims),
+                    "lines_hz": g.lines, "channels": per_ch})
+    return {"format": FORMAT, "version": VERSION,
+            "dataset": {k: manifest.get(k) for k in ("name", "dataset_hash", "rows",
+                                                     "simulations", "generator_version")},
+            "sample_rate_hz": rate, "window": window, "channels": channels,
+            "group_by": list(GROUP_BY), "n_bands": N_BANDS, "bin_hz": df,
+            "envelope_band_hz": list(ENVELOPE_BAND_HZ), "groups": out}
+
+
+def write_summary(summary: dict, path: str) -> None:
+    """Write a summary as JSON (atomically where the path is local)."""
+    from pathlib import Path
+
+    p = Path(path)
+    tmp = p.with_name(f".{p.name}.tmp")
+    tmp.write_text(json.dumps(summary, indent=1) + "\n")
+    tmp.replace(p)
+
+
+def load_summary(path: str) -> dict:
+    """A summary written by ``brsbench-stats summarize`` (or a dataset's ``stats.json``)."""
+    with open(path) as f:
+        d = json.load(f)
+    if d.get("format") != FORMAT:
+        raise ValueError(f"{path} is not a brsbench-stats summary (format {d.get('format')!r}); "
+                         "make one with brsbench-stats summarize DATASET --out FILE")
+    if d.get("version") != VERSION:
+        raise ValueError(f"{path} is a version {d.get('version')} summary, this brsbench reads "
+                         f"version {VERSION}; summarize the baseline dataset again")
+    return d
+
+
+def _values(ch: dict, rms: float) -> dict[str, tuple[list, float, float]]:
+    """statistic -> (values, rtol, atol) of one channel of one group."""
+    out = {}
+    for k in TIME_KEYS:
+        rt, at = TOLERANCES[k]
+        out[k] = ([ch[k]["mean"]], rt, at)
+    rt, at = TOLERANCES["band_share_log10"]
+    out["band_share_log10"] = (ch["band_share_log10"], rt, at)
+    for line in LINES:
+        rt, at = TOLERANCES[f"env_{line}"]
+        out[f"env_{line}"] = ([ch[f"env_{line}"]], rt, at * rms)
+    return out
+
+
+def compare(baseline: dict, current: dict) -> list[dict]:
+    """What drifted from ``baseline`` to ``current``: one dict per statistic out of tolerance
+    (group, channel, statistic, band index, baseline, current, tolerance), and one per group or
+    channel present on one side only. Empty when they agree."""
+    drift: list[dict] = []
+    if baseline["channels"] != current["channels"] or \
+            baseline["sample_rate_hz"] != current["sample_rate_hz"] or \
+            baseline["window"] != current["window"]:
+        drift.append({"group": "*", "channel": "*", "statistic": "layout",
+                      "baseline": f"{baseline['channels']} @ {baseline['sample_rate_hz']:g} Hz x "
+                                  f"{baseline['window']}",
+                      "current": f"{current['channels']} @ {current['sample_rate_hz']:g} Hz x "
+                                 f"{current['window']}", "tolerance": "equal"})
+        return drift
+    base_groups = {g["key"]: g for g in baseline["groups"]}
+    cur_groups = {g["key"]: g for g in current["groups"]}
+    for key in sorted(set(base_groups) ^ set(cur_groups)):
+        drift.append({"group": key, "channel": "*", "statistic": "group",
+                      "baseline": "present" if key in base_groups else "absent",
+                      "current": "present" if key in cur_groups else "absent",
+                      "tolerance": "same groups"})
+    bin_hz = baseline["bin_hz"]
+    for key in sorted(set(base_groups) & set(cur_groups)):
+        bg, cg = base_groups[key], cur_groups[key]
+        if bg["windows"] != cg["windows"]:
+            drift.append({"group": key, "channel": "*", "statistic": "windows",
+                          "baseline": bg["windows"], "current": cg["windows"],
+                          "tolerance": "equal"})
+        for ch in baseline["channels"]:
+            b, c = bg["channels"][ch], cg["channels"][ch]
+            rms = abs(b["rms"]["mean"])
+            bv, cv = _values(b, rms), _values(c, rms)
+            if b["fb_prominence"] >= FB_PROMINENCE:
+                rt, at = TOLERANCES["fb_peak_hz"]
+                bv["fb_peak_hz"] = ([b["fb_peak_hz"]], rt, at * bin_hz)
+                cv["fb_peak_hz"] = ([c["fb_peak_hz"]], rt, at * bin_hz)
+            for stat, (vals, rt, at) in bv.items():
+                for i, (x0, x1) in enumerate(zip(vals, cv[stat][0])):
+                    tol = at + rt * abs(x0)
+                    if not abs(x1 - x0) <= tol:
+                        drift.append({"group": key, "channel": ch,
+                                      "statistic": stat + (f"[{i}]" if len(vals) > 1 else ""),
+                                      "baseline": x0, "current": x1, "tolerance": tol})
+    return drift
+
+
+def drift_table(drift: list[dict]) -> str:
+    """The drift as a Markdown table (``no drift`` when empty)."""
+    if not drift:
+        return "no drift: every statistic within its tolerance"
+    lines = ["| group | channel | statistic | baseline | current | change | tolerance |",
+             "|---|---|---|---|---|---|---|"]
+    for d in drift:
+        b, c, t = d["baseline"], d["current"], d["tolerance"]
+        if isinstance(b, float) and isinstance(c, float):
+            rel = f"{(c - b) / abs(b):+.2%}" if b else f"{c - b:+.3g}"
+            lines.append(f"| {d['group']} | {d['channel']} | {d['statistic']} | {b:.6g} | "
+                         f"{c:.6g} | {rel} | {t:.3g} |")
+        else:
+            lines.append(f"| {d['group']} | {d['channel']} | {d['statistic']} | {b} | {c} | | "
+                         f"{t} |")
+    return "\n".join(lines)
+
+
+def card_table(summary: dict) -> list[str]:
+    """The summary for the dataset card: per defect size and SNR (pooled over the other
+    conditions, weighted by windows), each channel's RMS and kurtosis and the fb line."""
+    pooled: dict = defaultdict(lambda: defaultdict(lambda: np.zeros(4)))
+    for g in summary["groups"]:
+        cond = (g["condition"]["defect_mm"], g["condition"]["snr_db"])
+        for ch, d in g["channels"].items():
+            pooled[cond][ch] += g["windows"] * np.array(
+                [d["rms"]["mean"], d["kurtosis"]["mean"], d["env_fb"], 1.0])
+    chans = summary["channels"]
+    head = "| defect_mm | snr_db | " + " | ".join(
+        f"{c} RMS | {c} kurtosis | {c} envelope at fb" for c in chans) + " |"
+    lines = [head, "|---|---|" + "---|" * (3 * len(chans))]
+    order = sorted(pooled, key=lambda k: (float(k[0]), -float(k[1]) if k[1] != "inf"
+                                          else -math.inf))
+    for cond in order:
+        cells = []
+        for ch in chans:
+            s = pooled[cond][ch]
+            cells += [f"{s[0] / s[3]:.4g}", f"{s[1] / s[3]:.2f}", f"{s[2] / s[3]:.3g}"]
+        lines.append(f"| {_num(float(cond[0]))} | {cond[1] if cond[1] == 'inf' else _num(cond[1])}"
+                     f" | " + " | ".join(cells) + " |")
+    return lines
