@@ -252,3 +252,32 @@ def stats_main(argv=None) -> None:
     if drift:
         print(f"\n{len(drift)} statistics drifted from {args.baseline}", file=sys.stderr)
         raise SystemExit(1)
+
+
+def paper_main(argv=None) -> None:
+    """``brsbench-paper --out DIR``: the paper's figure 4 and table 2 from this simulator."""
+    import argparse
+
+    from brsbench.generator.paper import write_paper
+
+    ap = argparse.ArgumentParser(prog="brsbench-paper",
+                                 description="The source paper's figure 4 (responses for "
+                                             "0.15/0.3/0.6 mm at 4000 rpm) and table 2 "
+                                             "(frequencies at 6000 rpm), side by side with "
+                                             "the paper's numbers.")
+    ap.add_argument("--out", default="results/paper", help="output folder (results/paper)")
+    ap.add_argument("--duration", type=float, default=1.0,
+                    help="record length of figure 4, s (1.0)")
+    ap.add_argument("--table-duration", type=float, default=4.0,
+                    help="record length of table 2, s (4.0: 0.25 Hz bins)")
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    try:
+        res = write_paper(args.out, duration_s=args.duration,
+                          table_duration_s=args.table_duration, seed=args.seed)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+    print("Figure 4 (4000 rpm, acc_y4):\n" + res["figure4_md"])
+    print("\nTable 2 (6000 rpm):\n" + res["table2_md"])
+    print("\nwrote " + ", ".join(res["paths"].values()))
