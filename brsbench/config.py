@@ -178,6 +178,7 @@ class GenerateConfig:
     batch_size: int = 8
     n_threads: Optional[int] = None
     progress: bool = True
+    stats: bool = True  # stats.json and the card's statistics, when the dataset completes
     shard: ShardConfig = field(default_factory=ShardConfig)
     sweep: SweepConfig = field(default_factory=SweepConfig)
     noise: NoiseConfig = field(default_factory=NoiseConfig)

@@ -19,6 +19,7 @@ window: 2048
 batch_size: 8
 n_threads: null
 progress: true
+stats: true      # write stats.json and the card's signal statistics when the dataset completes
 shard:
   index: null
   count: 4

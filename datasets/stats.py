@@ -47,8 +47,15 @@ FORMAT = "brsbench-stats"
 #: The summary's file name beside a dataset's manifest (written when the dataset completes).
 STATS = "stats.json"
 VERSION = 1
-#: The condition of a group: windows that share these labels are pooled.
+#: The condition of a group: windows that share these labels are pooled. Axes a sweep draws
+#: from a range (``sweep.drawn``) are left out: every simulation would be its own group.
 GROUP_BY = ("speed_rpm", "defect_mm", "clearance_um", "snr_db")
+
+
+def group_by(config: dict) -> tuple[str, ...]:
+    """The grouping labels of a dataset: ``GROUP_BY`` without its drawn axes."""
+    drawn = set(config.get("sweep", {}).get("drawn") or ())
+    return tuple(k for k in GROUP_BY if k not in drawn)
 #: Time statistics summarised (mean and std over windows).
 TIME_KEYS = ("rms", "kurtosis", "skewness", "crest", "peak_to_peak")
 N_BANDS = 8
@@ -74,8 +81,8 @@ TOLERANCES: dict[str, tuple[float, float]] = {
 FB_PROMINENCE = 3.0
 
 
-def _key(values: tuple) -> str:
-    return " ".join(f"{k}={_num(v)}" for k, v in zip(GROUP_BY, values))
+def _key(keys: tuple, values: tuple) -> str:
+    return " ".join(f"{k}={_num(v)}" for k, v in zip(keys, values))
 
 
 def _num(v: float) -> str:
@@ -97,7 +104,7 @@ def _parabolic(freqs: np.ndarray, amp: np.ndarray, k: int) -> float:
 
 
 class _Group:
-    __slots__ = ("n", "sims", "sums", "sq", "bands", "env", "lines")
+    __slots__ = ("n", "sims", "sums", "sq", "bands", "env", "line_sums", "lines")
 
     def __init__(self, n_ch: int, n_bins: int):
         self.n = 0
@@ -106,13 +113,13 @@ class _Group:
         self.sq = np.zeros((len(TIME_KEYS), n_ch))
         self.bands = np.zeros((n_ch, N_BANDS))
         self.env = np.zeros((n_ch, n_bins))
+        self.line_sums = np.zeros((len(LINES), n_ch))
         self.lines = None
 
 
-def _accumulate(groups: dict, table, channels: list[str], rate: float) -> None:
-    labels = {k: table.column(k).to_numpy() for k in (*GROUP_BY, "sim_id", "fs_hz", "fc_hz",
-                                                      "fb_hz")}
-    keys = list(zip(*(labels[k].tolist() for k in GROUP_BY)))
+def _accumulate(groups: dict, table, channels: list[str], rate: float, by: tuple) -> None:
+    labels = {k: table.column(k).to_numpy() for k in (*by, "sim_id", "fs_hz", "fc_hz", "fb_hz")}
+    keys = list(zip(*(labels[k].tolist() for k in by)))
     x = windows_array(table, channels)
     for lo in range(0, len(x), 1024):  # blocks keep the float64 temporaries small
         blk = x[lo:lo + 1024]
@@ -120,18 +127,28 @@ def _accumulate(groups: dict, table, channels: list[str], rate: float) -> None:
         tvals = np.stack([st[k] for k in TIME_KEYS])  # (keys, rows, ch)
         bands = band_energies(blk, N_BANDS)  # (rows, ch, bands)
         _, env = envelope_spectrum(blk, rate, ENVELOPE_BAND_HZ)  # (rows, ch, bins)
+        rows = np.arange(len(blk))
+        amps = np.empty((len(LINES), len(blk), len(channels)))
+        for j, line in enumerate(LINES):  # each window's own line, the largest of 3 bins
+            k = np.clip(np.round(labels[f"{line}_hz"][lo:lo + len(blk)] * blk.shape[-1] / rate)
+                        .astype(int), 1, env.shape[-1] - 2)
+            amps[j] = np.maximum(np.maximum(env[rows, :, k - 1], env[rows, :, k]),
+                                 env[rows, :, k + 1])
         for r in range(len(blk)):
             i = lo + r
             g = groups.get(keys[i])
             if g is None:
                 g = groups[keys[i]] = _Group(len(channels), env.shape[-1])
                 g.lines = {n: float(labels[f"{n}_hz"][i]) for n in LINES}
+            elif g.lines is not None and g.lines["fb"] != labels["fb_hz"][i]:
+                g.lines = None  # speeds differ within the group: no common lines
             g.n += 1
             g.sims.add(int(labels["sim_id"][i]))
             g.sums += tvals[:, r]
             g.sq += tvals[:, r] ** 2
             g.bands += bands[r]
             g.env += env[r]
+            g.line_sums += amps[:, r]
 
 
 def summarize(path: str) -> dict:
@@ -141,13 +158,14 @@ def summarize(path: str) -> dict:
     return summarize_shards(loc, manifest)
 
 
-def _shard_groups(loc: S.Location, file: str, channels: list[str], rate: float) -> dict:
+def _shard_groups(loc: S.Location, file: str, channels: list[str], rate: float,
+                  by: tuple) -> dict:
     groups: dict = {}
-    cols = [*channels, *GROUP_BY, "sim_id", "fs_hz", "fc_hz", "fb_hz"]
+    cols = [*channels, *by, "sim_id", "fs_hz", "fc_hz", "fb_hz"]
     with loc.fs.open_input_file(loc.path(file)) as f:
         pf = pq.ParquetFile(f)
         for rg in range(pf.num_row_groups):
-            _accumulate(groups, pf.read_row_group(rg, columns=cols), channels, rate)
+            _accumulate(groups, pf.read_row_group(rg, columns=cols), channels, rate, by)
     return groups
 
 
@@ -159,12 +177,17 @@ def _merge(into: dict, part: dict) -> None:
             continue
         h.n += g.n
         h.sims |= g.sims
-        for name in ("sums", "sq", "bands", "env"):
+        if h.lines != g.lines:
+            h.lines = None
+        for name in ("sums", "sq", "bands", "env", "line_sums"):
             setattr(h, name, getattr(h, name) + getattr(g, name))
 
 
 def summarize_shards(loc: S.Location, manifest: dict, n_threads: int | None = None) -> dict:
     """``summarize`` over the shards a manifest lists (the dataset writer's entry point).
+    Conditions are ``group_by(config)``; the envelope lines are each window's own (at its
+    fs, fc, fb), averaged; the fb peak is that of the group's mean envelope spectrum, where
+    the group has one speed (None otherwise).
     Shards are read and reduced on ``n_threads`` threads (default: every core; numpy, scipy
     and Arrow release the GIL) and merged in the manifest's order, so the sums, and the
     summary's bytes, do not depend on the thread count."""
@@ -173,10 +196,11 @@ def summarize_shards(loc: S.Location, manifest: dict, n_threads: int | None = No
 
     cfg = manifest["config"]
     channels, rate, window = list(cfg["channels"]), float(cfg["sample_rate_hz"]), int(cfg["window"])
+    by = group_by(cfg)
     groups: dict = {}
     files = [shard["file"] for shard in manifest["shards"]]
     with ThreadPoolExecutor(max_workers=n_threads or os.cpu_count() or 1) as pool:
-        for part in pool.map(lambda f: _shard_groups(loc, f, channels, rate), files):
+        for part in pool.map(lambda f: _shard_groups(loc, f, channels, rate, by), files):
             _merge(groups, part)
     freqs = np.fft.rfftfreq(window, 1.0 / rate)
     df = float(freqs[1])
@@ -191,27 +215,27 @@ def summarize_shards(loc: S.Location, manifest: dict, n_threads: int | None = No
             d: dict[str, Any] = {k: {"mean": float(mean[j, c]), "std": float(std[j, c])}
                                  for j, k in enumerate(TIME_KEYS)}
             d["band_share_log10"] = [float(v) for v in np.log10(g.bands[c] / g.n + 1e-12)]
-            floor = float(np.median(env[c, 1:])) or 1e-300
-            for line in LINES:
-                k = int(round(g.lines[line] / df))
-                k = int(np.clip(k, 1, len(freqs) - 2))
-                d[f"env_{line}"] = float(env[c, k - 1:k + 2].max())
-            fb = g.lines["fb"]
-            lo, hi = int(math.floor(0.97 * fb / df)), int(math.ceil(1.03 * fb / df)) + 1
-            lo, hi = max(lo, 1), min(hi, len(freqs) - 1)
-            kp = lo + int(np.argmax(env[c, lo:hi]))
-            d["fb_peak_hz"] = _parabolic(freqs, env[c], kp)
-            d["fb_prominence"] = float(env[c, kp] / floor)
+            for j, line in enumerate(LINES):
+                d[f"env_{line}"] = float(g.line_sums[j, c] / g.n)
+            d["fb_peak_hz"] = d["fb_prominence"] = None
+            if g.lines is not None:  # one speed: the peak of the group's mean spectrum
+                floor = float(np.median(env[c, 1:])) or 1e-300
+                fb = g.lines["fb"]
+                lo, hi = int(math.floor(0.97 * fb / df)), int(math.ceil(1.03 * fb / df)) + 1
+                lo, hi = max(lo, 1), min(hi, len(freqs) - 1)
+                kp = lo + int(np.argmax(env[c, lo:hi]))
+                d["fb_peak_hz"] = _parabolic(freqs, env[c], kp)
+                d["fb_prominence"] = float(env[c, kp] / floor)
             per_ch[name] = d
-        out.append({"key": _key(values),
-                    "condition": {k: _json_num(v) for k, v in zip(GROUP_BY, values)},
+        out.append({"key": _key(by, values),
+                    "condition": {k: _json_num(v) for k, v in zip(by, values)},
                     "windows": g.n, "simulations": len(g.sims),
                     "lines_hz": g.lines, "channels": per_ch})
     return {"format": FORMAT, "version": VERSION,
             "dataset": {k: manifest.get(k) for k in ("name", "dataset_hash", "rows",
                                                      "simulations", "generator_version")},
             "sample_rate_hz": rate, "window": window, "channels": channels,
-            "group_by": list(GROUP_BY), "n_bands": N_BANDS, "bin_hz": df,
+            "group_by": list(by), "n_bands": N_BANDS, "bin_hz": df,
             "envelope_band_hz": list(ENVELOPE_BAND_HZ), "groups": out}
 
 
@@ -257,14 +281,14 @@ def compare(baseline: dict, current: dict) -> list[dict]:
     (group, channel, statistic, band index, baseline, current, tolerance), and one per group or
     channel present on one side only. Empty when they agree."""
     drift: list[dict] = []
-    if baseline["channels"] != current["channels"] or \
-            baseline["sample_rate_hz"] != current["sample_rate_hz"] or \
-            baseline["window"] != current["window"]:
+    def layout(s):
+        return (f"{s['channels']} @ {s['sample_rate_hz']:g} Hz x {s['window']}, by "
+                f"{'/'.join(s['group_by'])}")
+
+    if layout(baseline) != layout(current):
         drift.append({"group": "*", "channel": "*", "statistic": "layout",
-                      "baseline": f"{baseline['channels']} @ {baseline['sample_rate_hz']:g} Hz x "
-                                  f"{baseline['window']}",
-                      "current": f"{current['channels']} @ {current['sample_rate_hz']:g} Hz x "
-                                 f"{current['window']}", "tolerance": "equal"})
+                      "baseline": layout(baseline), "current": layout(current),
+                      "tolerance": "equal"})
         return drift
     base_groups = {g["key"]: g for g in baseline["groups"]}
     cur_groups = {g["key"]: g for g in current["groups"]}
@@ -284,7 +308,8 @@ def compare(baseline: dict, current: dict) -> list[dict]:
             b, c = bg["channels"][ch], cg["channels"][ch]
             rms = abs(b["rms"]["mean"])
             bv, cv = _values(b, rms), _values(c, rms)
-            if b["fb_prominence"] >= FB_PROMINENCE:
+            if b["fb_prominence"] is not None and c["fb_peak_hz"] is not None and \
+                    b["fb_prominence"] >= FB_PROMINENCE:
                 rt, at = TOLERANCES["fb_peak_hz"]
                 bv["fb_peak_hz"] = ([b["fb_peak_hz"]], rt, at * bin_hz)
                 cv["fb_peak_hz"] = ([c["fb_peak_hz"]], rt, at * bin_hz)
@@ -321,7 +346,7 @@ def card_table(summary: dict) -> list[str]:
     conditions, weighted by windows), each channel's RMS and kurtosis and the fb line."""
     pooled: dict = defaultdict(lambda: defaultdict(lambda: np.zeros(4)))
     for g in summary["groups"]:
-        cond = (g["condition"]["defect_mm"], g["condition"]["snr_db"])
+        cond = tuple(g["condition"].get(k, "drawn") for k in ("defect_mm", "snr_db"))
         for ch, d in g["channels"].items():
             pooled[cond][ch] += g["windows"] * np.array(
                 [d["rms"]["mean"], d["kurtosis"]["mean"], d["env_fb"], 1.0])
@@ -329,13 +354,17 @@ def card_table(summary: dict) -> list[str]:
     head = "| defect_mm | snr_db | " + " | ".join(
         f"{c} RMS | {c} kurtosis | {c} envelope at fb" for c in chans) + " |"
     lines = [head, "|---|---|" + "---|" * (3 * len(chans))]
-    order = sorted(pooled, key=lambda k: (float(k[0]), -float(k[1]) if k[1] != "inf"
-                                          else -math.inf))
-    for cond in order:
+
+    def order(cond):  # sizes up; SNR from clean down to the noisiest
+        def num(v):
+            return math.inf if v == "inf" else (-1.0 if v == "drawn" else float(v))
+        return (num(cond[0]), -num(cond[1]))
+
+    for cond in sorted(pooled, key=order):
         cells = []
         for ch in chans:
             s = pooled[cond][ch]
             cells += [f"{s[0] / s[3]:.4g}", f"{s[1] / s[3]:.2f}", f"{s[2] / s[3]:.3g}"]
-        lines.append(f"| {_num(float(cond[0]))} | {cond[1] if cond[1] == 'inf' else _num(cond[1])}"
-                     f" | " + " | ".join(cells) + " |")
+        shown = [v if isinstance(v, str) else _num(v) for v in cond]
+        lines.append(f"| {shown[0]} | {shown[1]} | " + " | ".join(cells) + " |")
     return lines

@@ -20,6 +20,7 @@ from typing import Any, Sequence
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.fs as pafs
 import pyarrow.parquet as pq
 
 import brsbench
@@ -34,7 +35,7 @@ from .stats import STATS, summarize_shards
 from .sweep import SimPoint, build_points, shard_points, snr_levels
 
 #: keys that do not change a dataset's content (where and how it is written)
-_RUN_KEYS = ("out_dir", "overwrite", "batch_size", "n_threads", "progress", "shard")
+_RUN_KEYS = ("out_dir", "overwrite", "batch_size", "n_threads", "progress", "stats", "shard")
 
 
 class DatasetExistsError(ValueError):
@@ -84,7 +85,7 @@ def validate(cfg: GenerateConfig) -> tuple[list[SimPoint], list[float]]:
     if not isinstance(cfg.out_dir, str) or cfg.out_dir in ("", "???"):
         raise ValueError(f"out_dir must be a path or URI, got {cfg.out_dir!r}; pass "
                          "out_dir=<path or URI>, e.g. out_dir=data/tiny")
-    for key in ("overwrite", "progress"):
+    for key in ("overwrite", "progress", "stats"):
         if not isinstance(getattr(cfg, key), bool):
             raise ValueError(f"{key} must be true or false, got {getattr(cfg, key)!r}")
     if not isinstance(cfg.name, str) or not cfg.name:
@@ -407,8 +408,12 @@ def finalize(cfg: GenerateConfig, loc: S.Location, h: str, command: str | None) 
                            for r in mine],
                 "command": command, "config": content_config(cfg)}
     S.write_json_atomic(loc, loc.path(S.MANIFEST), manifest)
-    summary = summarize_shards(loc, manifest)
-    S.write_json_atomic(loc, loc.path(STATS), summary)
+    summary = None
+    if cfg.stats:
+        summary = summarize_shards(loc, manifest, n_threads=cfg.n_threads)
+        S.write_json_atomic(loc, loc.path(STATS), summary)
+    elif loc.fs.get_file_info(loc.path(STATS)).type != pafs.FileType.NotFound:
+        loc.fs.delete_file(loc.path(STATS))  # an overwritten dataset's summary
     return write_card(loc, manifest, summary)
 
 

@@ -150,3 +150,27 @@ def test_thread_count_does_not_change_the_summary(tiny_dir):
     loc, manifest = read_manifest(str(tiny_dir))
     one = json.dumps(summarize_shards(loc, manifest, n_threads=1))
     assert one == json.dumps(summarize_shards(loc, manifest, n_threads=2))
+
+
+def test_drawn_axes_are_not_groups(tmp_path):
+    d = tmp_path / "lhs"
+    tiny(d, sweep={"speed_rpm": [3000.0, 7000.0], "drawn": ["speed_rpm"], "n_draws": 3,
+                   "defect_mm": [0.0, 0.3], "snr_db": [float("inf")]})
+    s = summarize(str(d))
+    assert s["group_by"] == ["defect_mm", "clearance_um", "snr_db"]
+    assert len(s["groups"]) == 2 and {g["simulations"] for g in s["groups"]} == {3}
+    for g in s["groups"]:
+        ch = g["channels"]["acc_y4"]
+        assert g["lines_hz"] is None and ch["fb_peak_hz"] is None  # three speeds pooled
+        assert np.isfinite(ch["env_fb"]) and ch["env_fb"] > 0
+    assert compare(s, s) == []
+    assert "| 0.3 | inf |" in (d / "README.md").read_text()
+
+
+def test_stats_can_be_skipped(tmp_path):
+    d = tmp_path / "nostats"
+    tiny(d, stats=False)
+    assert not (d / STATS).exists()
+    assert "## Signal statistics" not in (d / "README.md").read_text()
+    with pytest.raises(ValueError, match="stats must be true or false"):
+        tiny(tmp_path / "bad", stats="no")
