@@ -9,4 +9,4 @@ estimator:
   lr: 1.0e-3
   weight_decay: 1.0e-4
   patience: 5
-  normalize: window   # each window to unit variance (see the README's results)
+  normalize: dataset  # one scale for the whole dataset, as WDCNN (see the README's results)
