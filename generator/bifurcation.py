@@ -122,10 +122,6 @@ def poincare_sections(cfg: BifurcationConfig | dict | None = None, **overrides: 
     period = 60.0 / speeds
     t_settle = np.maximum(settle_revs, np.ceil(c.settle_s / period - 1e-9)) * period
     settings = np.tile(_settings(c.integrator), (n, 1))
-    if c.integrator.method == "rk4":  # the same step as a dataset's record at 25.6 kHz x 4
-        h = 1.0 / (SimulateConfig().sample_rate_hz * SimulateConfig().oversample
-                   * c.integrator.substeps)
-        settings[:, K.S_SUBSTEPS] = np.ceil(period / m / h)
     params = np.stack([p.params for p in preps])
     runner = _Runner(params, settings, speeds, c)
     with runner:
@@ -172,6 +168,11 @@ class _Runner:
     def __init__(self, params: np.ndarray, settings: np.ndarray, speeds_rpm: np.ndarray,
                  c: BifurcationConfig):
         self.params, self.settings, self.speeds_rpm, self.c = params, settings, speeds_rpm, c
+        # rk4 steps: those of a dataset's record (25.6 kHz x 4 x substeps), whatever the
+        # recording interval of a run; dopri5 chooses its own
+        d = SimulateConfig()
+        self.rk4_h = (1.0 / (d.sample_rate_hz * d.oversample * c.integrator.substeps)
+                      if c.integrator.method == "rk4" else None)
 
     def __enter__(self):
         import numba
@@ -198,6 +199,8 @@ class _Runner:
         reps = 2 if pairs else 1
         params = np.tile(self.params, (reps, 1))
         settings = np.tile(self.settings, (reps, 1))
+        if self.rk4_h is not None:  # rk4 takes `substeps` steps per recording interval
+            settings[:, K.S_SUBSTEPS] = np.maximum(1.0, np.ceil(dt_out / self.rk4_h - 1e-9))
         rpm = np.tile(self.speeds_rpm, reps)
         n = len(order)
         out = np.empty((n, codes.shape[0], n_out))

@@ -98,3 +98,13 @@ def test_out_dir_is_required():
 
 def test_speed_grid_includes_both_ends():
     np.testing.assert_array_equal(speed_grid(1000.0, 50000.0, 50), np.arange(1, 51) * 1000.0)
+
+
+def test_rk4_gives_the_same_sections():
+    kw = dict(speeds={"start_rpm": 30000.0, "stop_rpm": 30000.0, "n": 1}, revolutions=16,
+              lyapunov_revolutions=3, progress=False)
+    a = poincare_sections(**kw)
+    b = poincare_sections(integrator={"method": "rk4", "substeps": 2}, **kw)
+    # RK4 at the dataset's step (1/204,800 s) against dopri5 at rtol 1e-8
+    np.testing.assert_allclose(b.section, a.section, rtol=0, atol=1e-5 * a.orbit_ptp.max())
+    assert b.lyapunov[0] == pytest.approx(a.lyapunov[0], abs=0.02)
