@@ -1,12 +1,20 @@
 """Bifurcation diagrams (the paper's figure 3): Poincare sections over a grid of speeds.
 
-For each speed the rotor settles, then a displacement is sampled once per shaft revolution
-(at shaft angle 0, where the unbalance force points along +x) for N revolutions: the Poincare
-section of the stroboscopic map. The samples are the integrator's own dense output at those
-instants (no decimation filter between them), ``points_per_revolution`` per revolution of
-which every one at angle 0 enters the section and all give the orbit's size, the scale of the
-period test. Speeds run in parallel over the cores (``_kernels.sample_batch``), most expensive
-(slowest) first so that the threads finish together.
+Three phases per speed, all speeds in parallel over the cores (``_kernels.sample_batch``, one
+speed per chunk, the most expensive first so that the threads finish together):
+
+1. settle from the static equilibrium, keeping the whole state at the end;
+2. from there, sample the displacements ``points_per_revolution`` times per revolution for
+   ``revolutions`` revolutions: the samples at shaft angle 0 (where the unbalance force points
+   along +x) are the Poincare section of the stroboscopic map, all of them give the orbit's
+   size, the scale of the period test. They are the integrator's own dense output at those
+   instants, with no decimation filter between them;
+3. from the same settled state, the largest Lyapunov exponent (Benettin): the state and a
+   companion ``lyapunov_d0_m`` away advance one revolution at a time, the companion pulled
+   back after each.
+
+``write_bifurcation`` (the ``brsbench-bifurcation`` app) writes the sections, the motion
+class per speed (``classify``), the ranges and the diagram.
 """
 
 from __future__ import annotations
@@ -55,7 +63,8 @@ def speed_grid(start_rpm: float, stop_rpm: float, n: int) -> np.ndarray:
                    "1,000 to 50,000)")
     for key, v in (("speeds.start_rpm", start_rpm), ("speeds.stop_rpm", stop_rpm)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-            raise _bad(key, v, "a speed > 0 rpm", "e.g. speeds.start_rpm=1000 speeds.stop_rpm=50000")
+            raise _bad(key, v, "a speed > 0 rpm",
+                       "e.g. speeds.start_rpm=1000 speeds.stop_rpm=50000")
     if stop_rpm < start_rpm or (n > 1 and stop_rpm == start_rpm):
         raise _bad("speeds.stop_rpm", stop_rpm, f"> speeds.start_rpm ({start_rpm:g})",
                    "swap them, or pass speeds.n=1 for a single speed")
