@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: install run test test-slow bench clean
+.PHONY: install run test test-slow bench analysis clean
 
 # torch==2.13.0 is the CPU build on these machines' local disk; an unpinned torch would pull a
 # multi-GB CUDA build, so it is installed first wherever no torch is present.
@@ -34,6 +34,14 @@ test-slow: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) scripts/bench_simulator.py
+
+# the figures and tables of the README's analysis section (about 40 s on 2 cores)
+analysis: $(STAMP)
+	$(VENV)/bin/brsbench-bifurcation out_dir=results/bifurcation progress=false
+	mkdir -p docs/results/bifurcation
+	cp results/bifurcation/bifurcation.png results/bifurcation/motion.md \
+	    results/bifurcation/motion.csv docs/results/bifurcation/
+	$(VENV)/bin/brsbench-paper --out docs/paper
 
 clean:
 	rm -rf $(VENV) *.egg-info .pytest_cache
