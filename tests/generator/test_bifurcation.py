@@ -108,3 +108,15 @@ def test_rk4_gives_the_same_sections():
     # RK4 at the dataset's step (1/204,800 s) against dopri5 at rtol 1e-8
     np.testing.assert_allclose(b.section, a.section, rtol=0, atol=1e-5 * a.orbit_ptp.max())
     assert b.lyapunov[0] == pytest.approx(a.lyapunov[0], abs=0.02)
+
+
+@pytest.mark.slow
+def test_the_coarse_default_grid():
+    # the README's coarse setting: every 1,000 rpm, 200 revolutions
+    s = poincare_sections(speeds={"n": 50}, revolutions=200, progress=False)
+    by = {int(r): m for r, m in zip(s.speeds_rpm, classify(s))}
+    assert all(by[r].kind == "quasi-periodic" and by[r].lyapunov < -0.05
+               for r in range(1000, 11001, 1000))
+    assert {by[r].kind for r in (12000, 13000, 14000)} == {"chaotic"}
+    assert all(by[r].kind == "period-1" for r in range(23000, 50001, 1000))
+    assert any(by[r].kind == "period-n" for r in range(18000, 23000, 1000))
