@@ -35,7 +35,7 @@ test-slow: $(STAMP)
 bench: $(STAMP)
 	$(PY) scripts/bench_simulator.py
 
-# the figures and tables of the README's analysis section (about 40 s on 2 cores)
+# the figures and tables of the README's analysis section (33 s on 2 cores)
 analysis: $(STAMP)
 	$(VENV)/bin/brsbench-bifurcation out_dir=results/bifurcation progress=false
 	mkdir -p docs/results/bifurcation

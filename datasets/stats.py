@@ -38,7 +38,8 @@ from typing import Any
 import numpy as np
 import pyarrow.parquet as pq
 
-from brsbench.generator.spectra import band_energies, envelope_spectrum, time_statistics
+from brsbench.generator.spectra import (band_energies, envelope_spectrum, refined_peak,
+                                       time_statistics)
 
 from . import shards as S
 from .read import open_dataset, read_manifest, windows_array
@@ -91,16 +92,6 @@ def _num(v: float) -> str:
 
 def _json_num(v: float) -> float | str:
     return "inf" if v == math.inf else ("-inf" if v == -math.inf else float(v))
-
-
-def _parabolic(freqs: np.ndarray, amp: np.ndarray, k: int) -> float:
-    """The peak's frequency from a parabola through the log amplitudes of bins k-1, k, k+1."""
-    if k <= 0 or k >= len(amp) - 1:
-        return float(freqs[k])
-    a, b, c = np.log(amp[k - 1:k + 2] + 1e-300)
-    den = a - 2 * b + c
-    off = 0.0 if den == 0 else 0.5 * (a - c) / den
-    return float(freqs[k] + max(-0.5, min(0.5, off)) * (freqs[1] - freqs[0]))
 
 
 class _Group:
@@ -220,11 +211,7 @@ def summarize_shards(loc: S.Location, manifest: dict, n_threads: int | None = No
             d["fb_peak_hz"] = d["fb_prominence"] = None
             if g.lines is not None:  # one speed: the peak of the group's mean spectrum
                 floor = float(np.median(env[c, 1:])) or 1e-300
-                fb = g.lines["fb"]
-                lo, hi = int(math.floor(0.97 * fb / df)), int(math.ceil(1.03 * fb / df)) + 1
-                lo, hi = max(lo, 1), min(hi, len(freqs) - 1)
-                kp = lo + int(np.argmax(env[c, lo:hi]))
-                d["fb_peak_hz"] = _parabolic(freqs, env[c], kp)
+                d["fb_peak_hz"], kp = refined_peak(freqs, env[c], g.lines["fb"], 0.03)
                 d["fb_prominence"] = float(env[c, kp] / floor)
             per_ch[name] = d
         out.append({"key": _key(by, values),
@@ -240,13 +227,11 @@ def summarize_shards(loc: S.Location, manifest: dict, n_threads: int | None = No
 
 
 def write_summary(summary: dict, path: str) -> None:
-    """Write a summary as JSON (atomically where the path is local)."""
-    from pathlib import Path
-
-    p = Path(path)
-    tmp = p.with_name(f".{p.name}.tmp")
-    tmp.write_text(json.dumps(summary, indent=1) + "\n")
-    tmp.replace(p)
+    """Write a summary as JSON, atomically, in the format of a dataset's ``stats.json``
+    (``path``: a local path or a URI ``pyarrow.fs`` opens)."""
+    parent, _, name = str(path).rstrip("/").rpartition("/")
+    loc = S.locate(parent or ".")
+    S.write_json_atomic(loc, loc.path(name), summary)
 
 
 def load_summary(path: str) -> dict:

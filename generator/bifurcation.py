@@ -20,7 +20,6 @@ class per speed (``classify``), the ranges and the diagram.
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 import tempfile
 from dataclasses import dataclass, field
@@ -33,7 +32,7 @@ from brsbench.config import BifurcationConfig, SimulateConfig, merge
 
 from . import _kernels as K
 from .motion import Motion, classify_motion, largest_lyapunov
-from .simulate import (_STATUS, SimulationError, _bad, _prepare, _settings,
+from .simulate import (_STATUS, SimulationError, _bad, _number, _prepare, _settings,
                        _validate_integrator, parse_channels)
 
 
@@ -61,14 +60,13 @@ def speed_grid(start_rpm: float, stop_rpm: float, n: int) -> np.ndarray:
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise _bad("speeds.n", n, "an integer >= 1", "e.g. speeds.n=50 (every 1,000 rpm from "
                    "1,000 to 50,000)")
-    for key, v in (("speeds.start_rpm", start_rpm), ("speeds.stop_rpm", stop_rpm)):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-            raise _bad(key, v, "a speed > 0 rpm",
-                       "e.g. speeds.start_rpm=1000 speeds.stop_rpm=50000")
+    fix = "e.g. speeds.start_rpm=1000 speeds.stop_rpm=50000"
+    start_rpm = _number("speeds.start_rpm", start_rpm, lo=0.0, lo_open=True, unit="rpm", fix=fix)
+    stop_rpm = _number("speeds.stop_rpm", stop_rpm, lo=0.0, lo_open=True, unit="rpm", fix=fix)
     if stop_rpm < start_rpm or (n > 1 and stop_rpm == start_rpm):
         raise _bad("speeds.stop_rpm", stop_rpm, f"> speeds.start_rpm ({start_rpm:g})",
                    "swap them, or pass speeds.n=1 for a single speed")
-    return np.linspace(float(start_rpm), float(stop_rpm), int(n))
+    return np.linspace(start_rpm, stop_rpm, int(n))
 
 
 def _positive_int(key: str, v: Any, lo: int, fix: str) -> int:
@@ -106,13 +104,9 @@ def poincare_sections(cfg: BifurcationConfig | dict | None = None, **overrides: 
                                 "e.g. settle_revolutions=100")
     n_lyap = _positive_int("lyapunov_revolutions", c.lyapunov_revolutions, 0,
                            "e.g. lyapunov_revolutions=100; 0 decides by the 0-1 test alone")
-    if isinstance(c.settle_s, bool) or not isinstance(c.settle_s, (int, float)) \
-            or not math.isfinite(c.settle_s) or c.settle_s < 0:
-        raise _bad("settle_s", c.settle_s, "a time >= 0 s", "e.g. settle_s=0.2")
-    if isinstance(c.lyapunov_d0_m, bool) or not isinstance(c.lyapunov_d0_m, (int, float)) \
-            or not 0 < c.lyapunov_d0_m < 1e-6:
-        raise _bad("lyapunov_d0_m", c.lyapunov_d0_m, "a distance in (0, 1e-6) m",
-                   "well above the integrator's error and well below the orbit: e.g. 1e-9")
+    settle_s = _number("settle_s", c.settle_s, lo=0.0, unit="s", fix="e.g. settle_s=0.2")
+    d0 = _number("lyapunov_d0_m", c.lyapunov_d0_m, lo=0.0, lo_open=True, hi=1e-6, unit="m",
+                 fix="well above the integrator's error and well below the orbit: e.g. 1e-9")
     batch = _positive_int("batch_size", c.batch_size, 1, "e.g. batch_size=8")
     names, codes = parse_channels(c.channels)
     for i, name in enumerate(names):
@@ -129,7 +123,7 @@ def poincare_sections(cfg: BifurcationConfig | dict | None = None, **overrides: 
         preps.append(_prepare(sc, where=f"speeds[{k}] "))
     n = len(speeds)
     period = 60.0 / speeds
-    t_settle = np.maximum(settle_revs, np.ceil(c.settle_s / period - 1e-9)) * period
+    t_settle = np.maximum(settle_revs, np.ceil(settle_s / period - 1e-9)) * period
     settings = np.tile(_settings(c.integrator), (n, 1))
     params = np.stack([p.params for p in preps])
     runner = _Runner(params, settings, speeds, c)
@@ -142,7 +136,7 @@ def poincare_sections(cfg: BifurcationConfig | dict | None = None, **overrides: 
         out, steps = runner.run(y_settled, t_settle, t_settle, period / m, codes, revs * m,
                                 np.argsort(-period, kind="stable"), batch, "sections")
         lyap = (np.full(n, np.nan) if n_lyap == 0 else
-                _lyapunov(runner, y_settled, t_settle, period, n_lyap, c.lyapunov_d0_m))
+                _lyapunov(runner, y_settled, t_settle, period, n_lyap, d0))
     orbit = out.reshape(n, len(names), revs, m)
     return Sections(speeds_rpm=speeds, channels=names,
                     section=np.ascontiguousarray(orbit[..., 0]),

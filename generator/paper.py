@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 
 from .simulate import simulate
-from .spectra import amplitude_spectrum, envelope_spectrum, line_prominence, time_statistics
+from .spectra import (amplitude_spectrum, envelope_spectrum, line_prominence, peak_near,
+                      refined_peak, time_statistics)
 
 #: The paper's table 2 (6000 rpm, Hz); None where the paper gives no number.
 PAPER_TABLE2 = {
@@ -27,19 +28,6 @@ PAPER_TABLE2 = {
 }
 FIGURE4_SIZES_MM = (0.15, 0.3, 0.6)
 ENVELOPE_BAND_HZ = (2000.0, 10000.0)
-
-
-def _refined_peak(freqs: np.ndarray, amp: np.ndarray, f0: float, rel: float = 0.03) -> float:
-    """The largest line within ``rel`` of ``f0``, refined between bins by a parabola through
-    the log amplitudes of its bin and the two beside it."""
-    df = freqs[1] - freqs[0]
-    lo = max(int(math.floor(f0 * (1 - rel) / df)), 1)
-    hi = min(int(math.ceil(f0 * (1 + rel) / df)) + 1, len(freqs) - 1)
-    k = lo + int(np.argmax(amp[lo:hi]))
-    a, b, c = np.log(amp[k - 1:k + 2] + 1e-300)
-    den = a - 2 * b + c
-    off = 0.0 if den == 0 else float(np.clip(0.5 * (a - c) / den, -0.5, 0.5))
-    return float(freqs[k] + off * df)
 
 
 def table2(duration_s: float = 4.0, defect_mm: float = 0.15, seed: int = 0,
@@ -56,9 +44,9 @@ def table2(duration_s: float = 4.0, defect_mm: float = 0.15, seed: int = 0,
     theory = sim.frequencies
     fv, av = amplitude_spectrum(sim["vel_y4"], rate)
     fe, ae = envelope_spectrum(sim["acc_y4"], rate, ENVELOPE_BAND_HZ)
-    found = {"fs": _refined_peak(fv, av, theory["fs"]),
-             "fc": _refined_peak(fe, ae, theory["fc"]),
-             "fb": _refined_peak(fe, ae, theory["fb"])}
+    found = {"fs": refined_peak(fv, av, theory["fs"])[0],
+             "fc": refined_peak(fe, ae, theory["fc"])[0],
+             "fb": refined_peak(fe, ae, theory["fb"])[0]}
     rows = []
     for key in ("fs", "fc", "fb"):
         p = PAPER_TABLE2[key]
@@ -100,12 +88,11 @@ def figure4_rows(sims: list) -> list[dict]:
         st = time_statistics(x)
         fe, ae = envelope_spectrum(x, sim.sample_rate_hz, ENVELOPE_BAND_HZ)
         fb = sim.frequencies["fb"]
-        k = int(round(fb / (fe[1] - fe[0])))
         rows.append({"defect_mm": sim.params["defect_mm"], "rms": float(st["rms"]),
                      "peak": float(np.abs(x).max()), "kurtosis": float(st["kurtosis"]),
-                     "env_fb": float(ae[k - 1:k + 2].max()),
+                     "env_fb": float(peak_near(fe, ae, fb, 1)[1]),
                      "fb_prominence": float(line_prominence(fe, ae, fb)),
-                     "fb_found_hz": _refined_peak(fe, ae, fb), "fb_theory_hz": fb})
+                     "fb_found_hz": refined_peak(fe, ae, fb)[0], "fb_theory_hz": fb})
     return rows
 
 

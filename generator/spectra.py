@@ -80,6 +80,23 @@ def peak_near(freqs: np.ndarray, amp: np.ndarray, f0: float, search_bins: int = 
     return freqs[lo + k], np.take_along_axis(seg, np.expand_dims(k, -1), -1)[..., 0]
 
 
+def refined_peak(freqs: np.ndarray, amp: np.ndarray, f0: float, rel: float = 0.03
+                 ) -> tuple[float, int]:
+    """The largest line within ``rel`` (a fraction) of ``f0``: its frequency refined between
+    bins by a parabola through the log amplitudes of its bin and the two beside it, and the
+    bin's index. One spectrum (1-D ``amp``)."""
+    df = freqs[1] - freqs[0]
+    lo = max(int(np.floor(f0 * (1 - rel) / df)), 1)
+    hi = min(int(np.ceil(f0 * (1 + rel) / df)) + 1, len(freqs) - 1)
+    if lo >= hi:
+        raise ValueError(f"f0={f0:g} Hz is outside the spectrum (0-{freqs[-1]:g} Hz)")
+    k = lo + int(np.argmax(amp[lo:hi]))
+    a, b, c = np.log(np.asarray(amp[k - 1:k + 2], dtype=np.float64) + 1e-300)
+    den = a - 2 * b + c
+    off = 0.0 if den == 0 else float(np.clip(0.5 * (a - c) / den, -0.5, 0.5))
+    return float(freqs[k] + off * df), k
+
+
 def line_prominence(freqs: np.ndarray, amp: np.ndarray, f0: float, search_bins: int = 1,
                     context_hz: float | None = None) -> float:
     """Amplitude of the line at ``f0`` over the median of the spectrum around it (ratio).
