@@ -1,19 +1,112 @@
-"""Config schemas: the dataclasses that every YAML file under ``conf/`` is checked against.
+"""Config schemas: the one source of truth for every key, its type, default and range.
 
-Each dataclass mirrors a function signature of the package, and is registered with Hydra's
-ConfigStore as ``base_<name>`` so that a YAML file can name it in its defaults list and get type
-checking for free. Units live in field names wherever a number crosses a boundary (``_mm``,
-``_um``, ``_rpm``, ``_s``, ``_hz``); fields without a unit suffix are SI.
+Each dataclass mirrors a function signature of the package and is registered with Hydra's
+ConfigStore as ``base_<name>``; the YAML files under ``conf/`` name it in their defaults list
+and hold presets and overrides only, never a copy of a default. Units live in field names
+wherever a number crosses a boundary (``_mm``, ``_um``, ``_rpm``, ``_s``, ``_hz``); fields
+without a unit suffix are SI.
+
+A numeric field carries its physical range in its metadata (:class:`Range`). :func:`load`
+merges parts (mappings, dataclasses, OmegaConf nodes, Hydra configs) onto a schema through
+OmegaConf, which converts every value to its declared type (``4000`` and ``"4000"`` become
+``4000.0`` for a float), refuses a misspelt key by its full name, and then checks every range.
+What it returns is the normalised config that everything downstream uses and hashes: two
+spellings of one config are one config.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
-import typing
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Optional
+from typing import Any, List, Optional
+
+# --------------------------------------------------------------------------- ranges
+
+
+@dataclass(frozen=True)
+class Range:
+    """The values a numeric key may take: ``[lo, hi]`` (open ends as flagged), ``inf`` allowed
+    when ``allow_inf``; ``why`` says where the bounds come from, ``fix`` what to pass."""
+
+    lo: Optional[float] = None
+    hi: Optional[float] = None
+    lo_open: bool = False
+    hi_open: bool = False
+    unit: str = ""
+    allow_inf: bool = False
+    integer: bool = False
+    why: str = ""
+    fix: str = ""
+
+    def describe(self) -> str:
+        if self.lo is None and self.hi is None:
+            text = "a finite number"
+        else:
+            lb = "-inf" if self.lo is None else f"{self.lo:g}"
+            ub = "inf" if self.hi is None else f"{self.hi:g}"
+            text = (f"{'an integer' if self.integer else 'a number'} in "
+                    f"{'(' if self.lo_open else '['}{lb}, {ub}{')' if self.hi_open else ']'}")
+        if self.unit:
+            text += f" {self.unit}"
+        if self.allow_inf:
+            text += ", or inf"
+        return text
+
+    def check(self, key: str, value: Any, fix: str = "") -> float | int:
+        """``value`` as a float (an int for ``integer`` ranges), or a ValueError that names the
+        key, the value, the range and the fix."""
+        bad = isinstance(value, bool)
+        v = math.nan
+        if not bad:
+            try:
+                v = float(value)
+            except (TypeError, ValueError):
+                bad = True
+        if not bad and math.isinf(v):
+            bad = not (self.allow_inf and v > 0)
+        elif not bad:
+            bad = (math.isnan(v) or (self.lo is not None and (v < self.lo or
+                                                                (self.lo_open and v == self.lo)))
+                   or (self.hi is not None and (v > self.hi or (self.hi_open and v == self.hi))))
+            bad = bad or (self.integer and v != int(v))
+        if bad:
+            why = f" ({self.why})" if self.why else ""
+            raise ValueError(f"{key} must be {self.describe()}{why}, got {value!r}; "
+                             f"{fix or self.fix or 'pass a value in that range'}")
+        return int(v) if self.integer else v
+
+
+def _num(default: Any, lo=None, hi=None, *, unit: str = "", lo_open: bool = False,
+         hi_open: bool = False, allow_inf: bool = False, why: str = "", fix: str = "",
+         integer: bool = False) -> Any:
+    """A dataclass field with its range; a list default makes every element ranged."""
+    rng = Range(lo, hi, lo_open, hi_open, unit, allow_inf, integer, why, fix)
+    if isinstance(default, list):
+        return field(default_factory=lambda: list(default), metadata={"range": rng})
+    return field(default=default, metadata={"range": rng})
+
+
+def _int(default: Any, lo=None, hi=None, **kw: Any) -> Any:
+    return _num(default, lo, hi, integer=True, **kw)
+
+
+def range_of(cls: type, name: str) -> Range:
+    """The :class:`Range` of field ``name`` of schema ``cls``."""
+    return next(f for f in dataclasses.fields(cls) if f.name == name).metadata["range"]
+
+
+def _like(cls: type, name: str) -> Any:
+    """A field with the default and range of ``cls.name``: one definition for a key that two
+    schemas share."""
+    f = next(f for f in dataclasses.fields(cls) if f.name == name)
+    return field(default=f.default, metadata=f.metadata)
+
+
+_VERIFIED_SPEED = "the model is verified up to 50,000 rpm (docs/model.md section 6)"
+_SEED = dict(why="seeds are non-negative integers", fix="pass e.g. seed=0")
+
+# --------------------------------------------------------------------------- schemas
 
 
 @dataclass
@@ -25,23 +118,28 @@ class BearingConfig:
     """
 
     name: str = "???"
-    ball_mm: float = math.nan
-    n_balls: int = 0
-    contact_angle_deg: float = 0.0
-    inner_raceway_mm: Optional[float] = None
-    outer_raceway_mm: Optional[float] = None
-    pitch_mm: Optional[float] = None
-    bore_mm: Optional[float] = None
-    outer_mm: Optional[float] = None
-    f_i: float = 0.52  # inner groove radius / ball diameter
-    f_o: float = 0.53  # outer groove radius / ball diameter
-    youngs_modulus_pa: float = 2.08e11
-    poisson: float = 0.3
+    ball_mm: float = _num(math.nan, 0.5, 200.0, unit="mm", why="a rolling ball's diameter")
+    n_balls: int = _int(0, 3, 100)
+    contact_angle_deg: float = _num(0.0, 0.0, 60.0, hi_open=True, unit="degrees")
+    inner_raceway_mm: Optional[float] = _num(None, 1.0, 2000.0, unit="mm")
+    outer_raceway_mm: Optional[float] = _num(None, 1.0, 2000.0, unit="mm")
+    pitch_mm: Optional[float] = _num(None, 1.0, 2000.0, unit="mm")
+    bore_mm: Optional[float] = _num(None, 1.0, 2000.0, unit="mm")
+    outer_mm: Optional[float] = _num(None, 1.0, 2000.0, unit="mm")
+    f_i: float = _num(0.52, 0.5, 1.0, lo_open=True,
+                      why="groove radius / ball diameter, above 0.5 for a ball to fit")
+    f_o: float = _num(0.53, 0.5, 1.0, lo_open=True,
+                      why="groove radius / ball diameter, above 0.5 for a ball to fit")
+    youngs_modulus_pa: float = _num(2.08e11, 1e9, 1e12, unit="Pa")
+    poisson: float = _num(0.3, 0.0, 0.5, hi_open=True)
+
+
+_ROTOR_FIX = "check rotor.* (SI units: kg, N/m, N s/m)"
 
 
 @dataclass
 class RotorConfig:
-    """The five-mass rotor of MODEL.md section 2 and the choice of bearings.
+    """The five-mass rotor of docs/model.md section 2 and the choice of bearings.
 
     ``front_bearing``/``rear_bearing`` are names of files in ``conf/bearing/`` (``7012C``), paths
     to such a YAML file, or a mapping with the fields of :class:`BearingConfig`.
@@ -49,18 +147,19 @@ class RotorConfig:
     form, default) or ``paper_eq3`` (the paper's eq. 3 as printed, about 1.7 times stiffer).
     """
 
-    masses_kg: list = field(default_factory=lambda: [1.5, 2.0, 4.0, 1.5, 1.0])
-    k12: float = 1.0e8  # shaft stiffness between nodes 1-2, N/m
-    k23: float = 1.0e8
-    k34: float = 1.0e8
-    k45: float = 1.0e8
-    c12: float = 600.0  # shaft damping, N s/m
-    c23: float = 600.0
-    c34: float = 600.0
-    c45: float = 600.0
-    c_n: float = 500.0  # bearing damping, N s/m
-    e_um: float = 5.0  # unbalance eccentricity at nodes 1, 3, 5
-    g: float = 9.81  # gravity along -y, m/s^2
+    masses_kg: List[float] = _num([1.5, 2.0, 4.0, 1.5, 1.0], 0.01, 1000.0, unit="kg",
+                                  fix=_ROTOR_FIX)
+    k12: float = _num(1.0e8, 1e5, 1e11, unit="N/m", fix=_ROTOR_FIX)  # shaft stiffness, nodes 1-2
+    k23: float = _num(1.0e8, 1e5, 1e11, unit="N/m", fix=_ROTOR_FIX)
+    k34: float = _num(1.0e8, 1e5, 1e11, unit="N/m", fix=_ROTOR_FIX)
+    k45: float = _num(1.0e8, 1e5, 1e11, unit="N/m", fix=_ROTOR_FIX)
+    c12: float = _num(600.0, 0.0, 1e6, unit="N s/m", fix=_ROTOR_FIX)  # shaft damping
+    c23: float = _num(600.0, 0.0, 1e6, unit="N s/m", fix=_ROTOR_FIX)
+    c34: float = _num(600.0, 0.0, 1e6, unit="N s/m", fix=_ROTOR_FIX)
+    c45: float = _num(600.0, 0.0, 1e6, unit="N s/m", fix=_ROTOR_FIX)
+    c_n: float = _num(500.0, 0.0, 1e6, unit="N s/m", fix=_ROTOR_FIX)  # bearing damping
+    e_um: float = _num(5.0, 0.0, 10000.0, unit="um", fix=_ROTOR_FIX)  # unbalance, nodes 1, 3, 5
+    g: float = _num(9.81, 0.0, 100.0, unit="m/s^2", fix=_ROTOR_FIX)  # gravity along -y
     front_bearing: Any = "7012C"  # at node 2
     rear_bearing: Any = "7009C"  # at node 4
     defect_bearing: str = "rear"  # which bearing has the defective ball: front or rear
@@ -79,11 +178,22 @@ class IntegratorConfig:
     """
 
     method: str = "dopri5"
-    rtol: float = 1.0e-8
-    atol_disp_m: float = 1.0e-12
-    atol_vel_m_s: float = 1.0e-9
-    substeps: int = 2
-    max_steps: int = 100_000_000
+    rtol: float = _num(1.0e-8, 1e-14, 1e-1, why="dopri5's relative tolerance")
+    atol_disp_m: float = _num(1.0e-12, 0.0, 1e-3, lo_open=True, unit="m")
+    atol_vel_m_s: float = _num(1.0e-9, 0.0, 1.0, lo_open=True, unit="m/s")
+    substeps: int = _int(2, 1, 10000, fix="rk4 takes this many steps per internal sample "
+                                          "interval")
+    max_steps: int = _int(100_000_000, 1, 10**12, fix="raise it")
+
+
+# Ranges shared by a case and by the sweep axes that produce cases.
+_SPEED = dict(lo=0.0, hi=50000.0, lo_open=True, unit="rpm", why=_VERIFIED_SPEED)
+_CLEARANCE = dict(lo=0.0, hi=50.0, unit="um",
+                  why="a ball bearing's radial internal clearance is a few to tens of um")
+_SNR = dict(lo=-60.0, hi=200.0, unit="dB", allow_inf=True, fix="pass a level in dB, or inf "
+                                                                "for no noise")
+_SLIP = dict(lo=0.0, hi=20.0, hi_open=True, unit="%",
+             why="ball slip is a few percent at most; 0 means pure rolling")
 
 
 @dataclass
@@ -93,22 +203,30 @@ class SimulateConfig:
     Defaults are the project's default case: 4000 rpm, a 0.3 mm ball defect on the rear bearing,
     1 um radial clearance, no noise, accelerations x and y at node 4, 1 s at 25,600 Hz after
     0.2 s of settling, recorded internally at ``oversample`` times the output rate and decimated
-    through a linear-phase anti-aliasing filter.
+    through a linear-phase anti-aliasing filter. ``defect_mm`` must also stay below the ball
+    diameter of the defective bearing (checked where the bearing is known).
     """
 
-    speed_rpm: float = 4000.0
-    defect_mm: float = 0.3
-    clearance_um: float = 1.0
-    snr_db: float = math.inf
-    seed: int = 0
-    slip_pct: float = 0.0  # cage and balls run this much slower than pure rolling (0 = none)
-    duration_s: float = 1.0
-    settle_s: float = 0.2
-    sample_rate_hz: float = 25600.0
-    oversample: int = 4
-    channels: list = field(default_factory=lambda: ["acc_x4", "acc_y4"])
+    speed_rpm: float = _num(4000.0, **_SPEED, fix="pass the shaft speed in rpm, e.g. 4000")
+    defect_mm: float = _num(0.3, 0.0, 200.0, unit="mm", fix="0 means healthy")
+    clearance_um: float = _num(1.0, **_CLEARANCE, fix="pass the radial internal clearance in "
+                                                      "micrometres, e.g. 1.0")
+    snr_db: float = _num(math.inf, **_SNR)
+    seed: int = _int(0, 0, 2**63 - 1, **_SEED)
+    slip_pct: float = _num(0.0, **_SLIP)  # cage and balls this much slower than pure rolling
+    duration_s: float = _num(1.0, 0.0, 3600.0, lo_open=True, unit="s")
+    settle_s: float = _num(0.2, 0.0, 600.0, unit="s")
+    sample_rate_hz: float = _num(25600.0, 100.0, 1e7, unit="Hz",
+                                 fix="pass the output sampling rate in Hz, e.g. 25600")
+    oversample: int = _int(4, 1, 64, fix="the record is made at oversample x sample_rate_hz "
+                                         "and decimated (default 4)")
+    channels: List[str] = field(default_factory=lambda: ["acc_x4", "acc_y4"])
     rotor: RotorConfig = field(default_factory=RotorConfig)
     integrator: IntegratorConfig = field(default_factory=IntegratorConfig)
+
+
+_AXIS_FIX = ("set it to a list of values ([low, high] when the axis is in sweep.drawn); see "
+             "conf/sweep/ and conf/dataset/")
 
 
 @dataclass
@@ -121,17 +239,17 @@ class SweepConfig:
     ``lhs``: a Latin hypercube), and crossed with the grid axes. Every point is simulated
     ``replicates`` times with fresh random phases. ``snr_db`` is applied at write time: each
     clean simulation is written once per SNR, without being simulated again. ``defect_mm`` 0
-    means healthy.
+    means healthy. Each value has the range of its :class:`SimulateConfig` key.
     """
 
-    speed_rpm: list = field(default_factory=lambda: [4000.0])
-    defect_mm: list = field(default_factory=lambda: [0.0, 0.15, 0.3, 0.6])
-    clearance_um: list = field(default_factory=lambda: [1.0])
-    snr_db: list = field(default_factory=lambda: [math.inf])
-    drawn: list = field(default_factory=list)
+    speed_rpm: List[float] = _num([4000.0], **_SPEED, fix=_AXIS_FIX)
+    defect_mm: List[float] = _num([0.0, 0.15, 0.3, 0.6], 0.0, 200.0, unit="mm", fix=_AXIS_FIX)
+    clearance_um: List[float] = _num([1.0], **_CLEARANCE, fix=_AXIS_FIX)
+    snr_db: List[float] = _num([math.inf], **_SNR)
+    drawn: List[str] = field(default_factory=list)
     draw: str = "lhs"
-    n_draws: int = 0
-    replicates: int = 1
+    n_draws: int = _int(0, 0, 10**7)
+    replicates: int = _int(1, 1, 10**6, fix="every point is simulated this many times")
 
 
 @dataclass
@@ -145,16 +263,17 @@ class NoiseConfig:
     the sweep's ``snr_db`` axis.
     """
 
-    speed_fluctuation_pct: float = 0.0
-    slip_pct: float = 0.0
+    speed_fluctuation_pct: float = _num(0.0, 0.0, 20.0, hi_open=True, unit="%",
+                                        fix="0 turns it off")
+    slip_pct: float = _num(0.0, **_SLIP, fix="0 turns it off")
 
 
 @dataclass
 class ShardConfig:
     """``index``: the one shard this job writes (None: every shard, in this process)."""
 
-    index: Optional[int] = None
-    count: int = 4
+    index: Optional[int] = _int(None, 0, 10**6)
+    count: int = _int(4, 1, 10**6)
 
 
 @dataclass
@@ -168,15 +287,15 @@ class GenerateConfig:
     name: str = "custom"
     out_dir: str = "???"
     overwrite: bool = False
-    seed: int = 0
-    window: int = 2048
-    duration_s: float = 1.0
-    settle_s: float = 0.2
-    sample_rate_hz: float = 25600.0
-    oversample: int = 4
-    channels: list = field(default_factory=lambda: ["acc_x4", "acc_y4"])
-    batch_size: int = 8
-    n_threads: Optional[int] = None
+    seed: int = _int(0, 0, 2**63 - 1, **_SEED)
+    window: int = _int(2048, 16, 10**8)
+    duration_s: float = _like(SimulateConfig, "duration_s")
+    settle_s: float = _like(SimulateConfig, "settle_s")
+    sample_rate_hz: float = _like(SimulateConfig, "sample_rate_hz")
+    oversample: int = _like(SimulateConfig, "oversample")
+    channels: List[str] = field(default_factory=lambda: ["acc_x4", "acc_y4"])
+    batch_size: int = _int(8, 1, 4096)
+    n_threads: Optional[int] = _int(None, 1, 4096, fix="pass null to use every core")
     progress: bool = True
     stats: bool = True  # stats.json and the card's statistics, when the dataset completes
     shard: ShardConfig = field(default_factory=ShardConfig)
@@ -197,7 +316,7 @@ class BenchConfig:
 
     data_dir: str = "???"
     results_dir: str = "results"
-    seed: int = 0
+    seed: int = _int(0, 0, 2**63 - 1, **_SEED)
     model: Any = None
     task: Any = None
     split: Any = None
@@ -207,9 +326,9 @@ class BenchConfig:
 class SpeedGridConfig:
     """``n`` speeds evenly from ``start_rpm`` to ``stop_rpm``, both included."""
 
-    start_rpm: float = 1000.0
-    stop_rpm: float = 50000.0
-    n: int = 99
+    start_rpm: float = _num(1000.0, **_SPEED, fix="e.g. speeds.start_rpm=1000")
+    stop_rpm: float = _num(50000.0, **_SPEED, fix="e.g. speeds.stop_rpm=50000")
+    n: int = _int(99, 1, 100000, fix="e.g. speeds.n=50 (every 1,000 rpm from 1,000 to 50,000)")
 
 
 @dataclass
@@ -229,23 +348,28 @@ class BifurcationConfig:
 
     out_dir: str = "???"
     speeds: SpeedGridConfig = field(default_factory=SpeedGridConfig)
-    revolutions: int = 400
-    settle_revolutions: int = 100
-    settle_s: float = 0.2
-    points_per_revolution: int = 16
-    channels: list = field(default_factory=lambda: ["disp_x4", "disp_y4"])
-    defect_mm: float = 0.15
-    clearance_um: float = 1.0
-    seed: int = 0
-    max_period: int = 8
-    period_rtol: float = 1.0e-3
-    period_atol_m: float = 1.0e-11
-    lyapunov_revolutions: int = 100
-    lyapunov_d0_m: float = 1.0e-9
-    chaos_lyapunov: float = 0.01
-    chaos_k: float = 0.5
-    batch_size: int = 8
-    n_threads: Optional[int] = None
+    revolutions: int = _int(400, 2, 10**6, fix="the section needs at least two repeats of the "
+                                              "longest period sought; e.g. revolutions=200")
+    settle_revolutions: int = _int(100, 0, 10**6, fix="e.g. settle_revolutions=100")
+    settle_s: float = _num(0.2, 0.0, 600.0, unit="s", fix="e.g. settle_s=0.2")
+    points_per_revolution: int = _int(16, 1, 10000, fix="16 samples per revolution measure "
+                                                        "the orbit's size well")
+    channels: List[str] = field(default_factory=lambda: ["disp_x4", "disp_y4"])
+    defect_mm: float = _num(0.15, 0.0, 200.0, unit="mm", fix="0 means healthy")
+    clearance_um: float = _num(1.0, **_CLEARANCE)
+    seed: int = _int(0, 0, 2**63 - 1, **_SEED)
+    max_period: int = _int(8, 1, 64)
+    period_rtol: float = _num(1.0e-3, 0.0, 1.0)
+    period_atol_m: float = _num(1.0e-11, 0.0, 1e-3, unit="m")
+    lyapunov_revolutions: int = _int(100, 0, 10**6, fix="e.g. lyapunov_revolutions=100; 0 "
+                                                        "decides by the 0-1 test alone")
+    lyapunov_d0_m: float = _num(1.0e-9, 0.0, 1e-6, lo_open=True, unit="m",
+                                fix="well above the integrator's error and well below the "
+                                    "orbit: e.g. 1e-9")
+    chaos_lyapunov: float = _num(0.01, 0.0, 10.0)
+    chaos_k: float = _num(0.5, 0.0, 1.0)
+    batch_size: int = _int(8, 1, 4096, fix="e.g. batch_size=8")
+    n_threads: Optional[int] = _int(None, 1, 4096, fix="pass null to use every core")
     progress: bool = True
     rotor: RotorConfig = field(default_factory=RotorConfig)
     integrator: IntegratorConfig = field(default_factory=IntegratorConfig)
@@ -258,62 +382,127 @@ class SimulateAppConfig(SimulateConfig):
     out: Optional[str] = None  # .npz path for the signals; None prints the summary only
 
 
+# --------------------------------------------------------------------------- loading
+
+
 def _plain(value: Any) -> Any:
-    """Dataclasses and OmegaConf nodes as plain dicts and lists; tuples as lists."""
+    """Dataclasses and OmegaConf nodes as plain containers; tuples as lists, recursively."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return dataclasses.asdict(value)
     if type(value).__module__.startswith("omegaconf"):
         from omegaconf import OmegaConf
 
         return OmegaConf.to_container(value, resolve=True)
-    if isinstance(value, tuple):
-        return list(value)
+    if isinstance(value, (tuple, list)):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if hasattr(value, "items") and not isinstance(value, (str, bytes)):
+        return {k: _plain(v) for k, v in value.items()}
     return value
 
 
-@functools.lru_cache(maxsize=None)
-def _nested(cls: type) -> dict[str, type]:
-    hints = typing.get_type_hints(cls)
-    return {f.name: hints[f.name] for f in dataclasses.fields(cls)
-            if dataclasses.is_dataclass(hints[f.name])}
+_KINDS = {float: "a number", int: "an integer", bool: "true or false", str: "a string"}
 
 
-def _merge_dict(cls: type, base: dict, update: Any, where: str) -> dict:
-    update = _plain(update)
-    if not isinstance(update, Mapping):
-        raise ValueError(f"{where.rstrip('.') or 'config'} must be a mapping of keys to values, "
-                         f"got {update!r}; see brsbench.config.{cls.__name__} for the keys")
-    nested = _nested(cls)
-    out = dict(base)
-    for key, value in update.items():
-        if key not in base:
-            raise ValueError(
-                f"{where}{key} is not a key of {cls.__name__}, got it with value {value!r}; "
-                f"the keys are {sorted(base)} (see brsbench.config)")
-        if key in nested:
-            out[key] = _merge_dict(nested[key], base[key], value, f"{where}{key}.")
-        else:
-            out[key] = _plain(value)
-    return out
+def _expected(cls: type, key: str) -> str:
+    """What the schema expects at a dotted key (``sweep.speed_rpm[1]``), in words."""
+    import typing
+
+    parent, _, name = key.rpartition(".")
+    schema = _schema_at(cls, parent)
+    item = "[" in name
+    hint = typing.get_type_hints(schema).get(name.split("[")[0])
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin is typing.Union:  # Optional[X]
+        inner = [a for a in args if a is not type(None)]
+        return _KINDS.get(inner[0], "a value") + " or null" if inner else "a value"
+    if origin in (list, List):
+        what = _KINDS.get(args[0], "value") if args else "value"
+        return what if item else f"a list of {what.split(' ', 1)[-1]}s"
+    return _KINDS.get(hint, "a value of its declared type")
+
+
+def _omegaconf_error(cls: type, err: Exception) -> ValueError:
+    """An OmegaConf error as the project's message: the key, the value, what was expected."""
+    from omegaconf.errors import ConfigKeyError
+
+    key = str(getattr(err, "full_key", None) or getattr(err, "key", None) or "config")
+    if isinstance(err, ConfigKeyError):
+        parent = key.rsplit(".", 1)[0] if "." in key else ""
+        schema = _schema_at(cls, parent)
+        keys = sorted(f.name for f in dataclasses.fields(schema))
+        return ValueError(f"{key} is not a key of {schema.__name__}; the keys are {keys} "
+                          "(see brsbench.config)")
+    return ValueError(f"{key} must be {_expected(cls, key)}, got {getattr(err, 'value', None)!r}"
+                      f"; see brsbench.config.{cls.__name__} for its type and unit")
+
+
+def _schema_at(cls: type, dotted: str) -> type:
+    """The schema nested at a dotted path (``rotor``); ``cls`` itself for ``""``."""
+    import typing
+
+    for part in [p for p in dotted.split(".") if p]:
+        nxt = typing.get_type_hints(cls).get(part.split("[")[0])
+        if not dataclasses.is_dataclass(nxt):
+            return cls
+        cls = nxt
+    return cls
+
+
+def check_ranges(cfg: Any, where: str = "") -> None:
+    """Check every ranged field of a schema instance (and of its nested schemas)."""
+    for f in dataclasses.fields(cfg):
+        value = getattr(cfg, f.name)
+        key = f"{where}{f.name}"
+        rng = f.metadata.get("range")
+        if dataclasses.is_dataclass(value):
+            check_ranges(value, key + ".")
+        elif rng is not None and value is not None:
+            if isinstance(value, list):
+                for i, v in enumerate(value):
+                    rng.check(f"{key}[{i}]", v)
+            else:
+                rng.check(key, value)
+
+
+def load(cls: type, *parts: Any) -> Any:
+    """The normalised instance of schema ``cls``: its defaults, updated by each part in turn.
+
+    A part is a mapping, a dataclass or an OmegaConf node; nested schemas merge key by key.
+    Every value is converted to its declared type, a key the schema lacks is refused with its
+    full name, and every range is checked, so a ValueError names the key, the value and the
+    fix. The result is what the rest of the package runs and hashes.
+    """
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        conf = OmegaConf.structured(cls)
+        for part in parts:
+            if part is None:
+                continue
+            plain = _plain(part)
+            if not isinstance(plain, dict):
+                raise ValueError(f"config must be a mapping of keys to values, got {part!r}; "
+                                 f"see brsbench.config.{cls.__name__} for the keys")
+            conf = OmegaConf.merge(conf, plain)
+        # values are converted to their types on merge; "???" (a mandatory key not yet set)
+        # stays a string, for the consumer to name with its fix
+        values = OmegaConf.to_container(conf, resolve=True, throw_on_missing=False)
+    except OmegaConfBaseException as err:
+        raise _omegaconf_error(cls, err) from None
+    obj = _build(cls, values)
+    check_ranges(obj)
+    return obj
 
 
 def _build(cls: type, values: dict) -> Any:
-    nested = _nested(cls)
-    return cls(**{k: _build(nested[k], v) if k in nested else v for k, v in values.items()})
+    import typing
 
-
-def merge(cls: type, *parts: Any) -> Any:
-    """An instance of the schema ``cls`` from its defaults updated by each part in turn.
-
-    A part is a mapping, a dataclass or an OmegaConf node; nested schemas merge key by key and
-    a key the schema lacks is refused with its full name (a misspelt key is never ignored).
-    Values are not converted: the consumers validate them with messages of their own.
-    """
-    values = dataclasses.asdict(cls())
-    for part in parts:
-        if part is not None:
-            values = _merge_dict(cls, values, part, "")
-    return _build(cls, values)
+    hints = typing.get_type_hints(cls)
+    return cls(**{k: _build(hints[k], v) if dataclasses.is_dataclass(hints[k]) else v
+                  for k, v in values.items()})
 
 
 def register_configs() -> None:

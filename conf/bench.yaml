@@ -9,9 +9,6 @@ defaults:
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
 
-data_dir: ???
-results_dir: results
-seed: 0
 
 hydra:
   run:

@@ -15,12 +15,10 @@ import pyarrow as pa
 import pyarrow.dataset as pads
 import pyarrow.parquet as pq
 
+from brsbench.errors import CorruptShardError
+
 from . import shards as S
 from .schema import check_schema
-
-
-class CorruptShardError(RuntimeError):
-    """A shard is missing, truncated or corrupted; the message names it."""
 
 
 def read_manifest(path: str) -> tuple[S.Location, dict]:

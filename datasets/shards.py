@@ -17,11 +17,12 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import uuid
 from dataclasses import dataclass
 from typing import Any
 
 import pyarrow.fs as pafs
+
+from brsbench.files import json_text, temp_name
 
 DATA_DIR = "data"
 RECORDS_DIR = "_shards"
@@ -70,8 +71,8 @@ def record_path(loc: Location, index: int, count: int) -> str:
 
 
 def temp_path(final: str) -> str:
-    head, tail = final.rsplit("/", 1)
-    return f"{head}/.{tail}.tmp-{uuid.uuid4().hex[:12]}"
+    """A hidden, unique temporary name beside ``final`` (``brsbench.files.temp_name``)."""
+    return temp_name(final)
 
 
 def exists(loc: Location, path: str) -> bool:
@@ -96,13 +97,19 @@ def sha256_of(loc: Location, path: str, chunk: int = 1 << 22) -> str:
 def write_bytes_atomic(loc: Location, path: str, data: bytes) -> None:
     loc.fs.create_dir(path.rsplit("/", 1)[0], recursive=True)
     tmp = temp_path(path)
-    with loc.fs.open_output_stream(tmp) as f:
-        f.write(data)
-    loc.fs.move(tmp, path)
+    try:
+        with loc.fs.open_output_stream(tmp) as f:
+            f.write(data)
+        loc.fs.move(tmp, path)
+    except BaseException:
+        if exists(loc, tmp):
+            loc.fs.delete_file(tmp)
+        raise
 
 
 def write_json_atomic(loc: Location, path: str, obj: Any) -> None:
-    write_bytes_atomic(loc, path, (json.dumps(obj, indent=2, sort_keys=True) + "\n").encode())
+    """JSON in the project's layout (``brsbench.files.json_text``), atomically, on any fs."""
+    write_bytes_atomic(loc, path, json_text(obj).encode())
 
 
 def read_json(loc: Location, path: str) -> Any:
@@ -115,6 +122,18 @@ def list_files(loc: Location, sub: str) -> list[str]:
     return sorted(i.path for i in loc.fs.get_file_info(sel) if i.type == pafs.FileType.File)
 
 
+def remove_temps(loc: Location) -> None:
+    """Every shard temporary under ``data/``: once a dataset is complete, none is needed (a
+    job still writing a redundant copy finds its shard in place and skips it)."""
+    for p in list_files(loc, DATA_DIR):
+        name = p.rsplit("/", 1)[1]
+        if name.startswith(".") and ".tmp-" in name:
+            try:
+                loc.fs.delete_file(p)
+            except FileNotFoundError:
+                pass
+
+
 def records(loc: Location) -> dict[str, dict]:
     """Every shard record present, by shard file name."""
     out = {}
@@ -125,12 +144,30 @@ def records(loc: Location) -> dict[str, dict]:
     return out
 
 
-def remove_stale_temps(loc: Location, index: int, count: int) -> None:
-    """Temporary files left by an interrupted writer of this shard."""
+#: A shard's temporary file not written to for this long (s) was left by an interrupted
+#: writer; a live writer appends a row group every few seconds.
+STALE_TEMP_S = 3600.0
+
+
+def remove_stale_temps(loc: Location, index: int, count: int,
+                       older_than_s: float = STALE_TEMP_S) -> None:
+    """Temporary files of this shard left by an interrupted writer: those not modified for
+    ``older_than_s`` seconds. Younger ones may belong to another job writing the same shard
+    right now (a retry, a double submission), and are left to it."""
+    import time
+
     prefix = "." + shard_name(index, count) + ".tmp-"
-    for p in list_files(loc, DATA_DIR):
-        if p.rsplit("/", 1)[1].startswith(prefix):
-            loc.fs.delete_file(p)
+    sel = pafs.FileSelector(loc.path(DATA_DIR), allow_not_found=True)
+    now = time.time()
+    for info in loc.fs.get_file_info(sel):
+        if info.type != pafs.FileType.File or not info.base_name.startswith(prefix):
+            continue
+        mtime = info.mtime.timestamp() if info.mtime is not None else 0.0
+        if now - mtime >= older_than_s:
+            try:
+                loc.fs.delete_file(info.path)
+            except FileNotFoundError:
+                pass
 
 
 def verify_record(loc: Location, rec: dict, checksum: bool = True) -> bool:

@@ -38,8 +38,8 @@ from typing import Any
 import numpy as np
 import pyarrow.parquet as pq
 
-from brsbench.generator.spectra import (band_energies, envelope_spectrum, refined_peak,
-                                       time_statistics)
+from brsbench.analysis.spectra import (ENVELOPE_BAND_HZ, band_energies, envelope_spectrum,
+                                       refined_peak, time_statistics)
 
 from . import shards as S
 from .read import open_dataset, read_manifest, windows_array
@@ -60,7 +60,6 @@ def group_by(config: dict) -> tuple[str, ...]:
 #: Time statistics summarised (mean and std over windows).
 TIME_KEYS = ("rms", "kurtosis", "skewness", "crest", "peak_to_peak")
 N_BANDS = 8
-ENVELOPE_BAND_HZ = (2000.0, 10000.0)
 LINES = ("fs", "fc", "fb")
 
 #: (rtol, atol) per statistic: drift when ``|new - base| > atol + rtol |base|``. The envelope

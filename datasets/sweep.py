@@ -15,7 +15,7 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.stats import qmc
 
-from brsbench.config import GenerateConfig
+from brsbench.config import GenerateConfig, Range
 from brsbench.generator.geometry import get_bearing
 
 AXES = ("speed_rpm", "defect_mm", "clearance_um")
@@ -41,33 +41,12 @@ def _fix(key: str) -> str:
             "the axis is in sweep.drawn); see conf/sweep/ and conf/dataset/")
 
 
-def _check_value(key: str, i: int, v: Any, lo: float, hi: float | None, lo_open: bool,
-                 allow_inf: bool = False) -> float:
-    where = f"sweep.{key}[{i}]"
-    ub = "inf" if hi is None else f"{hi:g}"
-    expected = f"in {'(' if lo_open else '['}{lo:g}, {ub}) {_UNITS[key]}"
-    try:
-        if isinstance(v, bool):
-            raise TypeError
-        x = float(v)
-    except (TypeError, ValueError):
-        raise ValueError(f"{where} must be a number {expected}, got {v!r}; {_fix(key)}") from None
-    ok = not math.isnan(x) and (allow_inf or math.isfinite(x))
-    ok = ok and (x > lo if lo_open else x >= lo)
-    if hi is not None and not math.isinf(x):
-        ok = ok and x < hi
-    if not ok:
-        raise ValueError(f"{where} must be {expected}, got {v!r}; {_fix(key)}")
-    return x
-
-
-def _values(key: str, spec: Any, lo: float, hi: float | None, lo_open: bool,
-            allow_inf: bool = False) -> list[float]:
-    if not isinstance(spec, (list, tuple)):
-        raise ValueError(f"sweep.{key} must be a list, got {spec!r}; {_fix(key)}")
+def _values(key: str, spec: list[float]) -> list[float]:
+    """An axis of the normalised sweep (its values typed and ranged by the schema): non-empty,
+    without repeats."""
     if not spec:
         raise ValueError(f"sweep.{key} is empty; give at least one value. {_fix(key)}")
-    out = [_check_value(key, i, v, lo, hi, lo_open, allow_inf) for i, v in enumerate(spec)]
+    out = [float(v) for v in spec]
     if len(set(out)) != len(out):
         raise ValueError(f"sweep.{key} repeats a value: {out}; use sweep.replicates for repeats")
     return out
@@ -75,7 +54,7 @@ def _values(key: str, spec: Any, lo: float, hi: float | None, lo_open: bool,
 
 def snr_levels(cfg: GenerateConfig) -> list[float]:
     """The SNRs (dB) every clean simulation is written at; inf = noise-free."""
-    return _values("snr_db", cfg.sweep.snr_db, -math.inf, None, False, allow_inf=True)
+    return _values("snr_db", cfg.sweep.snr_db)
 
 
 def _design(kind: str, n: int, d: int, rng: np.random.Generator) -> np.ndarray:
@@ -83,7 +62,8 @@ def _design(kind: str, n: int, d: int, rng: np.random.Generator) -> np.ndarray:
         return rng.random((n, d))
     if kind == "lhs":
         return qmc.LatinHypercube(d=d, seed=rng).random(n)
-    raise ValueError(f"sweep.draw must be 'random' or 'lhs', got {kind!r}")
+    raise ValueError(f"sweep.draw must be 'random' or 'lhs', got {kind!r}; random draws each "
+                     "axis independently, lhs as a Latin hypercube")
 
 
 def sim_seed(base_seed: int, sim_id: int) -> int:
@@ -101,9 +81,12 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
     defective = get_bearing(rotor.front_bearing if rotor.defect_bearing == "front"
                             else rotor.rear_bearing,
                             f"rotor.{rotor.defect_bearing}_bearing")
-    bounds = {"speed_rpm": (0.0, None, True), "defect_mm": (0.0, defective.ball_mm, False),
-              "clearance_um": (0.0, None, False)}
-    axes = {k: _values(k, getattr(sw, k), *bounds[k]) for k in AXES}
+    axes = {k: _values(k, getattr(sw, k)) for k in AXES}
+    for i, v in enumerate(axes["defect_mm"]):
+        Range(0.0, defective.ball_mm, hi_open=True, unit="mm").check(
+            f"sweep.defect_mm[{i}]", v,
+            fix=f"a defect must be narrower than the {defective.name}'s balls "
+                f"({defective.ball_mm:g} mm); 0 means healthy")
     snr_levels(cfg)
     drawn = list(sw.drawn)
     for i, k in enumerate(drawn):
@@ -115,12 +98,6 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
                              f"with low < high, got {axes[k]}")
     if len(set(drawn)) != len(drawn):
         raise ValueError(f"sweep.drawn repeats an axis: {drawn}")
-    if not (isinstance(sw.replicates, int) and sw.replicates >= 1):
-        raise ValueError(f"sweep.replicates must be an integer >= 1, got {sw.replicates!r}")
-    for key in ("speed_fluctuation_pct", "slip_pct"):
-        v = getattr(noise, key)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= v < 20:
-            raise ValueError(f"noise.{key} must be in [0, 20) %, got {v!r}; 0 turns it off")
     ranged = [k for k in AXES if k in drawn]
     if ranged:
         if not (isinstance(sw.n_draws, int) and sw.n_draws >= 1):

@@ -9,7 +9,6 @@ zero-copy views. Per-window items are views into that array.
 from __future__ import annotations
 
 import os
-import uuid
 import warnings
 from typing import Any, Iterator, Sequence
 
@@ -18,8 +17,10 @@ import pyarrow as pa
 import torch
 from torch.utils.data import IterableDataset, get_worker_info
 
-from .read import CorruptShardError, dataset_meta, open_dataset, read_table
-from .read import windows_array as _windows_array
+from brsbench.errors import CorruptShardError
+from brsbench.files import atomic_path
+
+from .read import dataset_meta, open_dataset, read_table, windows_array
 
 DEFAULT_LABELS = ("defect", "defect_mm", "size_class", "speed_rpm", "snr_db", "sim_id")
 
@@ -47,7 +48,7 @@ def _signals(table: pa.Table, channels: Sequence[str]) -> np.ndarray:
         w = col.type.list_size
         flat = col.values.to_numpy(zero_copy_only=True)
         return flat[col.offset * w:(col.offset + table.num_rows) * w].reshape(-1, 1, w)
-    return _windows_array(table, channels)
+    return windows_array(table, channels)
 
 
 class ShardedWindows(IterableDataset):
@@ -134,26 +135,41 @@ class ShardedWindows(IterableDataset):
         return os.path.join(self.cache_dir, name)
 
     def _read_cached(self, file_index: int, row_group: int) -> pa.Table:
+        """Row group ``row_group`` of a shard from its Arrow cache, which holds exactly one
+        record batch per row group. (A row group read from Parquet arrives as several batches
+        above 131,072 rows; batch index and row-group index must not be confused.)"""
         path = self._cache_path(file_index)
-        if not os.path.exists(path):  # decode the whole shard once, one row group a batch
-            frag = self._fragment(file_index)
-            os.makedirs(self.cache_dir, exist_ok=True)
-            tmp = f"{path}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
-            try:
-                with pa.OSFile(tmp, "wb") as sink, \
-                        pa.ipc.new_file(sink, self._ds.schema) as writer:
-                    for rg in range(frag.metadata.num_row_groups):
-                        writer.write_table(frag.subset(row_group_ids=[rg]).to_table(
-                            schema=self._ds.schema))
-                os.replace(tmp, path)  # atomic: a worker never maps a partial file
-            except (pa.ArrowException, OSError) as err:
-                if os.path.exists(tmp):
-                    os.remove(tmp)
-                raise CorruptShardError(f"shard {frag.path} failed to read: {err}") from None
-        reader = pa.ipc.open_file(pa.memory_map(path, "r"))
-        table = pa.Table.from_batches([reader.get_batch(row_group)])
-        table = table.select(self.channels + self.labels)
+        frag = self._fragment(file_index)
+        n_groups = frag.metadata.num_row_groups
+        reader = self._open_cache(path) if os.path.exists(path) else None
+        if reader is None or reader.num_record_batches != n_groups:
+            self._build_cache(frag, path)  # absent, or made by an older layout
+            reader = self._open_cache(path)
+        batch = reader.get_batch(row_group)
+        if batch.num_rows != frag.metadata.row_group(row_group).num_rows:
+            raise CorruptShardError(f"the Arrow cache {path} of shard {frag.path} does not match "
+                                    f"it (row group {row_group}); delete {self.cache_dir}")
+        table = pa.Table.from_batches([batch]).select(self.channels + self.labels)
         return table if self.filter is None else table.filter(self.filter)
+
+    @staticmethod
+    def _open_cache(path: str):
+        return pa.ipc.open_file(pa.memory_map(path, "r"))
+
+    def _build_cache(self, frag, path: str) -> None:
+        """Decode the whole shard once, one row group to one record batch."""
+        os.makedirs(self.cache_dir, exist_ok=True)
+        schema = self._ds.schema
+        try:
+            with atomic_path(path) as tmp:  # a worker never maps a partial file
+                with pa.OSFile(tmp, "wb") as sink, pa.ipc.new_file(sink, schema) as writer:
+                    for rg in range(frag.metadata.num_row_groups):
+                        table = frag.subset(row_group_ids=[rg]).to_table(schema=schema)
+                        batches = table.combine_chunks().to_batches()
+                        writer.write_batch(batches[0] if batches else
+                                           pa.RecordBatch.from_pylist([], schema=schema))
+        except (pa.ArrowException, OSError) as err:
+            raise CorruptShardError(f"shard {frag.path} failed to read: {err}") from None
 
     def __iter__(self) -> Iterator:
         rng = np.random.default_rng([self.seed, self.epoch, 1])

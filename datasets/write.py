@@ -24,7 +24,8 @@ import pyarrow.fs as pafs
 import pyarrow.parquet as pq
 
 import brsbench
-from brsbench.config import GenerateConfig, merge
+from brsbench.config import GenerateConfig, load
+from brsbench.errors import DatasetExistsError, SimulationError
 from brsbench.generator import characteristic_frequencies, get_bearing, resolve_config
 from brsbench.generator.simulate import add_noise, simulate_batch, unit_noise
 
@@ -36,10 +37,6 @@ from .sweep import SimPoint, build_points, shard_points, snr_levels
 
 #: keys that do not change a dataset's content (where and how it is written)
 _RUN_KEYS = ("out_dir", "overwrite", "batch_size", "n_threads", "progress", "stats", "shard")
-
-
-class DatasetExistsError(ValueError):
-    """The output directory holds a dataset made from another config."""
 
 
 @dataclass
@@ -56,8 +53,9 @@ class WriteReport:
 
 
 def to_generate_config(config: Any = None, **overrides: Any) -> GenerateConfig:
-    """Merge a config (dataclass, mapping, OmegaConf node) and overrides into GenerateConfig."""
-    return merge(GenerateConfig, config, overrides)
+    """The normalised GenerateConfig of a config (dataclass, mapping, OmegaConf node) and
+    overrides: every value of its declared type and range (``brsbench.config.load``)."""
+    return load(GenerateConfig, config, overrides)
 
 
 def content_config(cfg: GenerateConfig) -> dict:
@@ -69,48 +67,48 @@ def content_config(cfg: GenerateConfig) -> dict:
 
 
 def dataset_hash(cfg: GenerateConfig) -> str:
+    """The hash of the normalised config's content keys: ``[4000, 6000]`` and
+    ``[4000.0, 6000.0]`` (or ``"4000"``) are one sweep, one hash."""
     blob = json.dumps(content_config(cfg), sort_keys=True, default=str).encode()
     return hashlib.sha256(blob).hexdigest()[:16]
 
 
-def _simulate_kwargs(cfg: GenerateConfig) -> dict:
+def simulate_kwargs(cfg: GenerateConfig) -> dict:
+    """The keywords of ``simulate_batch`` that every simulation of the dataset shares."""
     return {"duration_s": cfg.duration_s, "settle_s": cfg.settle_s,
             "sample_rate_hz": cfg.sample_rate_hz, "oversample": cfg.oversample,
             "channels": list(cfg.channels), "rotor": cfg.rotor, "integrator": cfg.integrator,
             "snr_db": math.inf}
 
 
-def validate(cfg: GenerateConfig) -> tuple[list[SimPoint], list[float]]:
-    """Everything a run needs, checked before any simulation: the points and the SNRs."""
-    if not isinstance(cfg.out_dir, str) or cfg.out_dir in ("", "???"):
+def validate(config: Any = None, **overrides: Any
+             ) -> tuple[GenerateConfig, list[SimPoint], list[float]]:
+    """Everything a run needs, checked before any simulation: the normalised config, its
+    points and its SNRs. Every key is typed and ranged by the schema; this adds what depends
+    on several keys."""
+    cfg = to_generate_config(config, **overrides)
+    if cfg.out_dir in ("", "???"):
         raise ValueError(f"out_dir must be a path or URI, got {cfg.out_dir!r}; pass "
                          "out_dir=<path or URI>, e.g. out_dir=data/tiny")
-    for key in ("overwrite", "progress", "stats"):
-        if not isinstance(getattr(cfg, key), bool):
-            raise ValueError(f"{key} must be true or false, got {getattr(cfg, key)!r}")
-    if not isinstance(cfg.name, str) or not cfg.name:
-        raise ValueError(f"name must be a non-empty string, got {cfg.name!r}")
-    if isinstance(cfg.seed, bool) or not isinstance(cfg.seed, int) or cfg.seed < 0:
-        raise ValueError(f"seed must be an integer >= 0, got {cfg.seed!r}")
+    if not cfg.name:
+        raise ValueError("name must be a non-empty string, got ''; name the dataset, e.g. "
+                         "name=my_sweep")
     points = build_points(cfg)
     snrs = snr_levels(cfg)
-    resolve_config(**_simulate_kwargs(cfg), speed_rpm=points[0].speed_actual_rpm)
+    resolve_config(**simulate_kwargs(cfg), speed_rpm=points[0].speed_actual_rpm)
     n_samples = int(round(cfg.duration_s * cfg.sample_rate_hz))
-    if not (isinstance(cfg.window, int) and 16 <= cfg.window <= n_samples):
+    if cfg.window > n_samples:
         raise ValueError(f"window must be an integer in [16, {n_samples}] (the samples of one "
-                         f"record: duration_s x sample_rate_hz), got {cfg.window!r}")
+                         f"record: duration_s x sample_rate_hz), got {cfg.window!r}; shorten "
+                         "the window or lengthen duration_s")
     sh = cfg.shard
-    if not (isinstance(sh.count, int) and sh.count >= 1):
-        raise ValueError(f"shard.count must be an integer >= 1, got {sh.count!r}")
-    if sh.index is not None and not (isinstance(sh.index, int) and 0 <= sh.index < sh.count):
+    if sh.index is not None and sh.index >= sh.count:
         raise ValueError(f"shard.index must be in [0, {sh.count - 1}] or null (every shard), got "
                          f"{sh.index!r}; a multirun writes shard.index=range(0,{sh.count})")
     if sh.count > len(points):
         raise ValueError(f"shard.count={sh.count} exceeds the {len(points)} simulations of the "
                          f"sweep: some shards would be empty; use shard.count<={len(points)}")
-    if not (isinstance(cfg.batch_size, int) and cfg.batch_size >= 1):
-        raise ValueError(f"batch_size must be an integer >= 1, got {cfg.batch_size!r}")
-    return points, snrs
+    return cfg, points, snrs
 
 
 def _metadata(cfg: GenerateConfig, h: str) -> dict:
@@ -142,6 +140,14 @@ def _check_target(loc: S.Location, cfg: GenerateConfig, h: str) -> None:
             "overwrite=true to replace it")
 
 
+def _retire_stale_manifest(loc: S.Location, h: str) -> None:
+    """An overwritten dataset's manifest goes before any new shard is written: the directory
+    must never read as complete while it holds another config's manifest."""
+    man = loc.path(S.MANIFEST)
+    if S.exists(loc, man) and S.read_json(loc, man).get("dataset_hash") != h:
+        loc.fs.delete_file(man)
+
+
 class _Rows:
     """Builds the rows of one row group from many simulations, with one numpy op per column."""
 
@@ -161,6 +167,13 @@ class _Rows:
         return sum(self.counts)
 
     def add(self, point: SimPoint, clean: np.ndarray, snrs: Sequence[float]) -> None:
+        if not np.isfinite(clean).all():
+            bad = [c for c, x in zip(self.cfg.channels, clean) if not np.isfinite(x).all()]
+            raise SimulationError(
+                f"simulation {point.sim_id} (seed={point.seed}, speed_rpm="
+                f"{point.speed_actual_rpm:g}, defect_mm={point.defect_mm:g}, clearance_um="
+                f"{point.clearance_um:g}) gave non-finite samples on {bad}; nothing of it was "
+                "written. Check the rotor parameters, or try a smaller integrator.rtol")
         w = self.cfg.window
         nw = clean.shape[1] // w
         unit = unit_noise(clean.shape, point.seed)
@@ -249,23 +262,39 @@ class _ShardFile:
         self.final = S.shard_path(loc, index, cfg.shard.count)
         self.tmp = S.temp_path(self.final)
         self.rows = 0
-        S.remove_stale_temps(loc, index, cfg.shard.count)
+        S.remove_stale_temps(loc, index, cfg.shard.count)  # an interrupted writer's, not a live one's
         loc.fs.create_dir(loc.path(S.DATA_DIR), recursive=True)
         self.sink = _HashingSink(loc.fs.open_output_stream(self.tmp))
         self.writer = pq.ParquetWriter(self.sink, schema, compression=_compression(cfg),
                                        write_page_checksum=True, use_dictionary=_STRINGS,
                                        write_statistics=[n for n, _, _ in LABELS])
 
-    def finish(self, h: str) -> None:
-        """Close, record, then move into place: a shard never stands unrecorded."""
+    def finish(self, h: str) -> bool:
+        """Close, record, then move into place: a shard never stands unrecorded.
+
+        Another job may write the same shard at the same time (a cluster retry, a double
+        submission). Whichever comes second finds the shard in place, verified against its
+        record, drops its own copy and returns False (skipped); the bytes are the same, since
+        a shard is a function of the config alone.
+        """
         self.writer.close()
         self.sink.close()
+        if _verified(self.cfg, self.loc, self.index, h):
+            self.discard()
+            return False
         count = self.cfg.shard.count
         rec = {"file": f"{S.DATA_DIR}/{S.shard_name(self.index, count)}", "index": self.index,
                "n_shards": count, "rows": self.rows, "simulations": self.n_sims,
                "bytes": self.sink.size, "sha256": self.sha(), "dataset_hash": h}
         S.write_json_atomic(self.loc, S.record_path(self.loc, self.index, count), rec)
-        self.loc.fs.move(self.tmp, self.final)
+        try:
+            self.loc.fs.move(self.tmp, self.final)
+        except OSError:
+            if _verified(self.cfg, self.loc, self.index, h):  # the other job moved first
+                self.discard()
+                return False
+            raise
+        return True
 
     def sha(self) -> str:
         return self.sink.sha.hexdigest()
@@ -276,7 +305,10 @@ class _ShardFile:
         finally:
             self.sink.close()
             if S.exists(self.loc, self.tmp):
-                self.loc.fs.delete_file(self.tmp)
+                try:
+                    self.loc.fs.delete_file(self.tmp)
+                except FileNotFoundError:  # removed in between by another job's clean-up
+                    pass
 
 
 def _lower_priority() -> None:
@@ -315,7 +347,7 @@ def _write_shards(cfg: GenerateConfig, loc: S.Location, indices: Sequence[int],
         else:
             todo.append(i)
     sizes = None if "defect_mm" in cfg.sweep.drawn else sorted(cfg.sweep.defect_mm)
-    kwargs = _simulate_kwargs(cfg)
+    kwargs = simulate_kwargs(cfg)
     work = {i: shard_points(points, i, cfg.shard.count) for i in todo}
     bar = tqdm(total=sum(len(w) for w in work.values()), unit="sim", leave=False,
                desc=f"{len(todo)} shard(s) of {cfg.shard.count}", disable=not cfg.progress)
@@ -329,9 +361,11 @@ def _write_shards(cfg: GenerateConfig, loc: S.Location, indices: Sequence[int],
         bar.update(len(batch))
 
     def finish(shard: _ShardFile) -> None:
-        shard.finish(h)
-        report.written.append(shard.index)
-        report.rows += shard.rows
+        if shard.finish(h):
+            report.written.append(shard.index)
+            report.rows += shard.rows
+        else:
+            report.skipped.append(shard.index)
 
     failed: list[BaseException] = []
 
@@ -368,13 +402,13 @@ def _write_shards(cfg: GenerateConfig, loc: S.Location, indices: Sequence[int],
         if failed:
             raise failed[0]
         for shard in open_files:
-            if shard.index not in report.written:
+            if shard.index not in report.written + report.skipped:
                 raise RuntimeError(f"shard {shard.index} was not finished")
     except BaseException:
         failed.append(RuntimeError("interrupted"))  # stop the writer thread's queue
         pool.shutdown(wait=True, cancel_futures=True)
         for shard in open_files:
-            if shard.index not in report.written:
+            if shard.index not in report.written + report.skipped:
                 shard.discard()
         raise
     finally:
@@ -399,6 +433,7 @@ def finalize(cfg: GenerateConfig, loc: S.Location, h: str, command: str | None) 
             loc.fs.delete_file(p)
     for name in set(recs) - keep:
         loc.fs.delete_file(S.record_path(loc, *_index_count(name)))
+    S.remove_temps(loc)
     manifest = {"format": S.FORMAT, "schema_version": SCHEMA_VERSION,
                 "generator_version": brsbench.__version__, "name": cfg.name,
                 "dataset_hash": h, "n_shards": count,
@@ -407,14 +442,17 @@ def finalize(cfg: GenerateConfig, loc: S.Location, h: str, command: str | None) 
                 "shards": [{k: r[k] for k in ("file", "rows", "simulations", "bytes", "sha256")}
                            for r in mine],
                 "command": command, "config": content_config(cfg)}
-    S.write_json_atomic(loc, loc.path(S.MANIFEST), manifest)
+    # the manifest marks the dataset complete, so it comes last: a run that fails before it
+    # (in the statistics pass, say) leaves every shard verified and the rerun finishes it
     summary = None
     if cfg.stats:
         summary = summarize_shards(loc, manifest, n_threads=cfg.n_threads)
         S.write_json_atomic(loc, loc.path(STATS), summary)
     elif loc.fs.get_file_info(loc.path(STATS)).type != pafs.FileType.NotFound:
         loc.fs.delete_file(loc.path(STATS))  # an overwritten dataset's summary
-    return write_card(loc, manifest, summary)
+    table = write_card(loc, manifest, summary)
+    S.write_json_atomic(loc, loc.path(S.MANIFEST), manifest)
+    return table
 
 
 def _index_count(name: str) -> tuple[int, int]:
@@ -427,11 +465,11 @@ def write_dataset(config: Any = None, *, command: str | None = None, **overrides
                   ) -> WriteReport:
     """Generate a dataset (or its shard ``shard.index``) under ``out_dir``; see GenerateConfig."""
     t0 = time.perf_counter()
-    cfg = to_generate_config(config, **overrides)
-    points, snrs = validate(cfg)
+    cfg, points, snrs = validate(config, **overrides)
     loc = S.locate(cfg.out_dir)
     h = dataset_hash(cfg)
     _check_target(loc, cfg, h)
+    _retire_stale_manifest(loc, h)
     schema = build_schema(cfg.channels, cfg.window, _metadata(cfg, h))
     report = WriteReport(out_dir=loc.uri, dataset_hash=h)
     indices = range(cfg.shard.count) if cfg.shard.index is None else [cfg.shard.index]

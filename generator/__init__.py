@@ -1,4 +1,4 @@
-"""brsbench.generator: the nonlinear bearing-rotor model with a ball defect (MODEL.md).
+"""brsbench.generator: the nonlinear bearing-rotor model with a ball defect (docs/model.md).
 
 ``simulate`` runs one case, ``simulate_batch`` many in parallel; ``characteristic_frequencies``
 gives a bearing's defect frequencies; ``get_bearing`` reads a bearing from ``conf/bearing/``.

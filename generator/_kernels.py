@@ -72,7 +72,7 @@ DIVERGE_M = 1e-3
 
 @njit(cache=True, nogil=True)
 def defect_displacement(t, p):
-    """Displacement excitation ``u_f`` (m) of the defective ball at time t (MODEL.md 5).
+    """Displacement excitation ``u_f`` (m) of the defective ball at time t (docs/model.md section 5).
 
     The defect faces the outer race while ``phi mod 2pi`` is in [0, theta_R] and the inner race
     while ``(phi - pi) mod 2pi`` is: both are ``phi mod pi`` in [0, theta_R].
@@ -216,6 +216,51 @@ def rhs(t, st, p, dst):
 
 
 @njit(cache=True, nogil=True)
+def _chain(p, base, diag, out):
+    """Add the chain of shaft elements ``p[base..base+3]`` between neighbouring nodes, in x and
+    y, and ``diag`` at each journal (nodes 2 and 4), to the 10 x 10 matrix ``out``."""
+    for i in range(4):
+        k = p[base + i]
+        for a in range(2):
+            o = 5 * a
+            out[o + i, o + i] += k
+            out[o + i + 1, o + i + 1] += k
+            out[o + i, o + i + 1] -= k
+            out[o + i + 1, o + i] -= k
+    for b in range(2):
+        node = 1 + 2 * b
+        out[node, node] += diag
+        out[5 + node, 5 + node] += diag
+
+
+@njit(cache=True, nogil=True)
+def stiffness_matrix(q, p, out):
+    """The tangent stiffness (N/m) of the ten displacements at q, cage at its start angle and
+    no defect: the shaft springs and each bearing's Hertz tangent (docs/model.md section 9).
+    The static equilibrium's Newton step and the linearised model both use it."""
+    for i in range(10):
+        for j in range(10):
+            out[i, j] = 0.0
+    _chain(p, P_K, 0.0, out)
+    for b in range(2):
+        node = 1 + 2 * b
+        kxx, kxy, kyy = bearing_stiffness(q[node], q[5 + node], 0.0, p, b, 0.0)
+        out[node, node] += kxx
+        out[node, 5 + node] += kxy
+        out[5 + node, node] += kxy
+        out[5 + node, 5 + node] += kyy
+
+
+@njit(cache=True, nogil=True)
+def damping_matrix(p, out):
+    """The viscous damping (N s/m) of the ten velocities: shaft dampers and c_n at the journals."""
+    for i in range(10):
+        for j in range(10):
+            out[i, j] = 0.0
+    _chain(p, P_C, p[P_CN], out)
+
+
+@njit(cache=True, nogil=True)
 def _solve_dense(a, r, n):
     """Solve ``a x = r`` in place (r becomes x) by Gaussian elimination with partial pivoting."""
     for col in range(n):
@@ -285,24 +330,7 @@ def static_equilibrium(p, q):
     for it in range(100):
         if r0 < tol:
             return OK
-        for i in range(10):
-            for j in range(10):
-                jac[i, j] = 0.0
-        for i in range(4):
-            k = p[P_K + i]
-            for a in range(2):
-                o = 5 * a
-                jac[o + i, o + i] += k
-                jac[o + i + 1, o + i + 1] += k
-                jac[o + i, o + i + 1] -= k
-                jac[o + i + 1, o + i] -= k
-        for b in range(2):
-            node = 1 + 2 * b
-            kxx, kxy, kyy = bearing_stiffness(q[node], q[5 + node], 0.0, p, b, 0.0)
-            jac[node, node] += kxx
-            jac[node, 5 + node] += kxy
-            jac[5 + node, node] += kxy
-            jac[5 + node, 5 + node] += kyy
+        stiffness_matrix(q, p, jac)
         for i in range(10):
             trial[i] = -res[i]
         if not _solve_dense(jac, trial, 10):

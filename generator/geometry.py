@@ -1,4 +1,4 @@
-"""Bearings: geometry, Hertz contact stiffness and characteristic frequencies (MODEL.md 3-4).
+"""Bearings: geometry, Hertz contact stiffness and characteristic frequencies (docs/model.md sections 3-4).
 
 Bearings are data: one YAML file each in ``conf/bearing/`` (``7009C``, ``7012C``, ``6205``), read
 into a :class:`Bearing`. A user adds a bearing with a new file, a path to one, or a mapping.
@@ -20,7 +20,7 @@ from scipy.special import ellipe, ellipk
 
 from brsbench.config import BearingConfig
 
-#: Ways of combining the inner and outer contact into one ball stiffness k_n (MODEL.md 4).
+#: Ways of combining the inner and outer contact into one ball stiffness k_n (docs/model.md section 4).
 SERIES = ("harris", "paper_eq3")
 
 
@@ -172,7 +172,7 @@ def get_bearing(spec: Any, where: str = "bearing") -> Bearing:
 
 
 def characteristic_frequencies(bearing: Any, speed_rpm: float) -> dict[str, float]:
-    """Characteristic frequencies in Hz with the outer ring fixed (MODEL.md section 3).
+    """Characteristic frequencies in Hz with the outer ring fixed (docs/model.md section 3).
 
     Returns ``fs`` (shaft), ``fc`` (cage, FTF), ``bsf`` (ball spin relative to the cage),
     ``fb`` (ball defect, ``2 bsf``: the defect meets both races once per spin), ``bpfo`` and
@@ -254,6 +254,6 @@ def defect_span(bearing: Any, defect_mm: float) -> float:
 
 
 def defect_depth_m(bearing: Any, defect_mm: float) -> float:
-    """Peak displacement excitation ``Dw/2 (1 - cos(theta_R / 2))`` in m (MODEL.md 5)."""
+    """Peak displacement excitation ``Dw/2 (1 - cos(theta_R / 2))`` in m (docs/model.md section 5)."""
     b = get_bearing(bearing)
     return 0.5 * b.ball_m * (1.0 - math.cos(0.5 * defect_span(b, defect_mm)))

@@ -13,8 +13,10 @@ from typing import Any
 import numpy as np
 from scipy.linalg import eigh
 
+from brsbench.config import SimulateConfig, load
+
 from . import _kernels as K
-from .simulate import _prepare, _to_config
+from .simulate import prepare
 
 
 @dataclass
@@ -40,30 +42,17 @@ class LinearModel:
 
 def linearize(config: Any = None, **kwargs: Any) -> LinearModel:
     """Linearise the model of ``simulate(config, **kwargs)`` about its static equilibrium."""
-    prep = _prepare(_to_config(config, kwargs))
-    p, q0 = prep.params, prep.y0[:10].copy()
+    case = prepare(load(SimulateConfig, config, kwargs))
+    p, q0 = case.params, case.y0[:10].copy()
     m = p[K.P_M:K.P_M + 5]
-    ks = p[K.P_K:K.P_K + 4]
-    cs = p[K.P_C:K.P_C + 4]
-    M = np.diag(np.concatenate([m, m]))
     Kmat = np.zeros((10, 10))
     Cmat = np.zeros((10, 10))
-    for i in range(4):
-        for o in (0, 5):
-            for mat, v in ((Kmat, ks[i]), (Cmat, cs[i])):
-                mat[o + i, o + i] += v
-                mat[o + i + 1, o + i + 1] += v
-                mat[o + i, o + i + 1] -= v
-                mat[o + i + 1, o + i] -= v
+    K.stiffness_matrix(q0, p, Kmat)
+    K.damping_matrix(p, Cmat)
     kb = {}
     for b, name in ((0, "front"), (1, "rear")):
         node = 1 + 2 * b
         kxx, kxy, kyy = K.bearing_stiffness(q0[node], q0[5 + node], 0.0, p, b, 0.0)
-        Kmat[node, node] += kxx
-        Kmat[node, 5 + node] += kxy
-        Kmat[5 + node, node] += kxy
-        Kmat[5 + node, 5 + node] += kyy
-        Cmat[node, node] += p[K.P_CN]
-        Cmat[5 + node, 5 + node] += p[K.P_CN]
         kb[name] = {"kxx": kxx, "kxy": kxy, "kyy": kyy}
-    return LinearModel(M=M, K=Kmat, C=Cmat, q0=q0, bearing_stiffness=kb)
+    return LinearModel(M=np.diag(np.concatenate([m, m])), K=Kmat, C=Cmat, q0=q0,
+                       bearing_stiffness=kb)

@@ -19,15 +19,18 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 from scipy.signal import resample_poly
 
-from brsbench.config import IntegratorConfig, RotorConfig, SimulateConfig, merge
+from brsbench.config import IntegratorConfig, Range, RotorConfig, SimulateConfig, load
+from brsbench.errors import SimulationError, invalid
 
 from . import _kernels as K
-from .geometry import Bearing, ball_stiffness, characteristic_frequencies, get_bearing
+from .geometry import (Bearing, ball_stiffness, characteristic_frequencies, defect_span,
+                       get_bearing)
 
 CHANNEL_RE = re.compile(r"^(disp|vel|acc)_([xy])([1-5])$")
 _KINDS = {"disp": K.CH_DISP, "vel": K.CH_VEL, "acc": K.CH_ACC}
 _METHODS = {"dopri5": 0.0, "rk4": 1.0}
-_STATUS = {
+#: What each kernel status code means, in words.
+STATUS_MESSAGES = {
     K.STEP_UNDERFLOW: "the step size fell below round-off",
     K.TOO_MANY_STEPS: "integrator.max_steps was reached",
     K.NOT_FINITE: "the state became NaN or infinite",
@@ -38,10 +41,6 @@ _STATUS = {
 CASE_KEYS = ("speed_rpm", "defect_mm", "clearance_um", "snr_db", "seed", "slip_pct", "rotor")
 #: Extra samples each side of the record (output samples), for the decimation filter's edges.
 _EDGE = 10
-
-
-class SimulationError(RuntimeError):
-    """A case whose integration failed; the message names the case, its seed and parameters."""
 
 
 @dataclass
@@ -82,36 +81,6 @@ class Simulation:
 # --------------------------------------------------------------------------- validation
 
 
-def _bad(key: str, value: Any, expected: str, fix: str) -> ValueError:
-    return ValueError(f"{key} must be {expected}, got {value!r}; {fix}")
-
-
-def _number(key: str, value: Any, *, lo: float | None = None, lo_open: bool = False,
-            hi: float | None = None, hi_open: bool = True, allow_inf: bool = False,
-            unit: str = "", fix: str = "") -> float:
-    expected = "a number"
-    if lo is not None or hi is not None:
-        lb = "-inf" if lo is None else f"{lo:g}"
-        ub = "inf" if hi is None else f"{hi:g}"
-        expected = f"in {'(' if lo_open else '['}{lb}, {ub}{')' if hi_open else ']'}"
-        if unit:
-            expected += f" {unit}"
-    fix = fix or f"pass a value {expected}"
-    if isinstance(value, bool):
-        raise _bad(key, value, expected, fix)
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise _bad(key, value, expected, fix) from None
-    if math.isnan(v) or (math.isinf(v) and not allow_inf):
-        raise _bad(key, value, expected + (" (inf allowed)" if allow_inf else ", finite"), fix)
-    if lo is not None and (v < lo or (lo_open and v == lo)):
-        raise _bad(key, value, expected, fix)
-    if hi is not None and (v > hi or (hi_open and v == hi)):
-        raise _bad(key, value, expected, fix)
-    return v
-
-
 def parse_channels(channels: Iterable[str]) -> tuple[tuple[str, ...], np.ndarray]:
     """Channel names (``acc_y4``) -> (names, int64 codes ``(n, 2)``: kind, degree of freedom)."""
     if isinstance(channels, str):
@@ -135,82 +104,47 @@ def parse_channels(channels: Iterable[str]) -> tuple[tuple[str, ...], np.ndarray
     return names, codes
 
 
-def _to_config(config: Any, overrides: Mapping[str, Any]) -> SimulateConfig:
-    """Merge a config (dataclass, mapping or OmegaConf node) and keyword overrides, keeping
-    the schema's keys: a misspelt key is refused with its name, not ignored."""
-    return merge(SimulateConfig, config, overrides)
-
-
 @lru_cache(maxsize=256)
 def _kn(bearing: Bearing, series: str) -> float:
     return ball_stiffness(bearing, series)
 
 
 def _validate_rotor(r: RotorConfig) -> tuple[Bearing, Bearing]:
-    fix = "check rotor.* (SI units: kg, N/m, N s/m)"
-    masses = list(r.masses_kg)
-    if len(masses) != 5:
-        raise _bad("rotor.masses_kg", masses, "a list of 5 masses", fix)
-    for i, m in enumerate(masses):
-        _number(f"rotor.masses_kg[{i}]", m, lo=0.0, lo_open=True, hi=None, unit="kg", fix=fix)
-    for key in ("k12", "k23", "k34", "k45"):
-        _number(f"rotor.{key}", getattr(r, key), lo=0.0, lo_open=True, unit="N/m", fix=fix)
-    for key in ("c12", "c23", "c34", "c45", "c_n"):
-        _number(f"rotor.{key}", getattr(r, key), lo=0.0, unit="N s/m", fix=fix)
-    _number("rotor.e_um", r.e_um, lo=0.0, unit="um", fix=fix)
-    _number("rotor.g", r.g, lo=0.0, unit="m/s^2", fix=fix)
+    """The choices of a rotor its schema cannot range-check, and its two bearings."""
+    if len(r.masses_kg) != 5:
+        raise invalid("rotor.masses_kg", list(r.masses_kg), "a list of 5 masses",
+                      "give m1..m5 in kg, e.g. [1.5, 2.0, 4.0, 1.5, 1.0]")
     if r.defect_bearing not in ("front", "rear"):
-        raise _bad("rotor.defect_bearing", r.defect_bearing, "'front' or 'rear'",
-                   "the front bearing sits at node 2, the rear at node 4")
+        raise invalid("rotor.defect_bearing", r.defect_bearing, "'front' or 'rear'",
+                      "the front bearing sits at node 2, the rear at node 4")
     if r.series not in ("harris", "paper_eq3"):
-        raise _bad("rotor.series", r.series, "'harris' or 'paper_eq3'",
-                   "use harris (default) or paper_eq3 (the paper's eq. 3 as printed)")
+        raise invalid("rotor.series", r.series, "'harris' or 'paper_eq3'",
+                      "use harris (default) or paper_eq3 (the paper's eq. 3 as printed)")
     front = get_bearing(r.front_bearing, "rotor.front_bearing")
     rear = get_bearing(r.rear_bearing, "rotor.rear_bearing")
     return front, rear
 
 
-def _validate_integrator(it: IntegratorConfig) -> None:
+def validate_integrator(it: IntegratorConfig) -> None:
+    """The integrator's method (its numbers are ranged by the schema)."""
     if it.method not in _METHODS:
-        raise _bad("integrator.method", it.method, f"one of {sorted(_METHODS)}",
-                   "dopri5 is the adaptive default, rk4 the fixed-step reference")
-    _number("integrator.rtol", it.rtol, lo=1e-14, hi=1e-1, hi_open=False)
-    _number("integrator.atol_disp_m", it.atol_disp_m, lo=0.0, lo_open=True, unit="m")
-    _number("integrator.atol_vel_m_s", it.atol_vel_m_s, lo=0.0, lo_open=True, unit="m/s")
-    if not (isinstance(it.substeps, int) and it.substeps >= 1):
-        raise _bad("integrator.substeps", it.substeps, "an integer >= 1",
-                   "rk4 takes this many steps per internal sample interval")
-    if not (isinstance(it.max_steps, int) and it.max_steps >= 1):
-        raise _bad("integrator.max_steps", it.max_steps, "an integer >= 1", "raise it")
+        raise invalid("integrator.method", it.method, f"one of {sorted(_METHODS)}",
+                      "dopri5 is the adaptive default, rk4 the fixed-step reference")
 
 
 def _validate_recording(c: SimulateConfig) -> None:
-    _number("duration_s", c.duration_s, lo=0.0, lo_open=True, unit="s")
-    _number("settle_s", c.settle_s, lo=0.0, unit="s")
-    _number("sample_rate_hz", c.sample_rate_hz, lo=0.0, lo_open=True, unit="Hz",
-            fix="pass the output sampling rate in Hz, e.g. 25600")
-    if not (isinstance(c.oversample, int) and c.oversample >= 1):
-        raise _bad("oversample", c.oversample, "an integer >= 1",
-                   "the record is made at oversample x sample_rate_hz and decimated (default 4)")
     if round(c.duration_s * c.sample_rate_hz) < 1:
-        raise _bad("duration_s", c.duration_s, f">= one sample (1/{c.sample_rate_hz:g} s)",
-                   "lengthen the record")
+        raise invalid("duration_s", c.duration_s, f">= one sample (1/{c.sample_rate_hz:g} s)",
+                      "lengthen the record")
     parse_channels(c.channels)
 
 
 def _validate_case(c: SimulateConfig, defect_brg: Bearing, where: str = "") -> None:
-    _number(f"{where}speed_rpm", c.speed_rpm, lo=0.0, lo_open=True, unit="rpm",
-            fix="pass the shaft speed in rpm, e.g. 4000")
-    _number(f"{where}defect_mm", c.defect_mm, lo=0.0, hi=defect_brg.ball_mm, unit="mm",
-            fix=f"the defect width must stay below the ball diameter of the "
-                f"{defect_brg.name} ({defect_brg.ball_mm:g} mm); 0 means healthy")
-    _number(f"{where}clearance_um", c.clearance_um, lo=0.0, unit="um",
-            fix="pass the radial internal clearance in micrometres, e.g. 1.0")
-    _number(f"{where}snr_db", c.snr_db, allow_inf=True, fix="pass a number in dB, or inf for no noise")
-    _number(f"{where}slip_pct", c.slip_pct, lo=0.0, hi=20.0, unit="%",
-            fix="ball slip is a few percent at most; 0 means pure rolling")
-    if isinstance(c.seed, bool) or not isinstance(c.seed, int) or c.seed < 0:
-        raise _bad(f"{where}seed", c.seed, "an integer >= 0", "seeds are non-negative integers")
+    """What depends on the bearing: the defect must be narrower than the ball."""
+    Range(0.0, defect_brg.ball_mm, hi_open=True, unit="mm").check(
+        f"{where}defect_mm", c.defect_mm,
+        fix=f"the defect width must stay below the ball diameter of the {defect_brg.name} "
+            f"({defect_brg.ball_mm:g} mm); 0 means healthy")
 
 
 # --------------------------------------------------------------------------- packing
@@ -253,7 +187,7 @@ def pack_params(c: SimulateConfig, front: Bearing, rear: Bearing, draws: Mapping
     if c.defect_mm > 0:
         p[K.P_DEF_ON] = 1.0
         p[K.P_DEF_R] = 0.5 * defective.ball_m
-        p[K.P_DEF_TR] = 2.0 * math.asin(c.defect_mm / defective.ball_mm)
+        p[K.P_DEF_TR] = defect_span(defective, c.defect_mm)
         p[K.P_DEF_WB] = (2.0 * np.pi * rolling
                          * characteristic_frequencies(defective, c.speed_rpm)["bsf"])
         p[K.P_DEF_PHI0] = draws["phi0"]
@@ -267,19 +201,21 @@ def static_state(p: np.ndarray) -> np.ndarray:
     q[5:] = -(u + 2e-6)  # sag past the clearance so that balls carry load from the start
     status = K.static_equilibrium(p, q)
     if status != K.OK:
-        raise SimulationError(f"static equilibrium: {_STATUS[status]}")
+        raise SimulationError(f"static equilibrium: {STATUS_MESSAGES[status]}")
     y0 = np.zeros(20)
     y0[:10] = q
     return y0
 
 
-def _settings(it: IntegratorConfig) -> np.ndarray:
+def integrator_settings(it: IntegratorConfig, substeps: int | None = None) -> np.ndarray:
+    """The kernel's float64 settings vector of an integrator config (``substeps`` overrides
+    the config's)."""
     s = np.zeros(K.N_SETTINGS)
     s[K.S_METHOD] = _METHODS[it.method]
     s[K.S_RTOL] = it.rtol
     s[K.S_ATOL_D] = it.atol_disp_m
     s[K.S_ATOL_V] = it.atol_vel_m_s
-    s[K.S_SUBSTEPS] = it.substeps
+    s[K.S_SUBSTEPS] = it.substeps if substeps is None else substeps
     s[K.S_MAX_STEPS] = it.max_steps
     return s
 
@@ -302,6 +238,39 @@ def _decimate(raw: np.ndarray, ov: int, n_out: int, edge_before: int) -> np.ndar
         return raw[..., :n_out]
     dec = resample_poly(raw, 1, ov, axis=-1)
     return dec[..., edge_before:edge_before + n_out]
+
+
+#: Channel codes of the whole 20-state (10 displacements, 10 velocities): sampling these
+#: stops a case in a state from which ``sample_from`` can restart it.
+STATE_CHANNELS = np.array([(K.CH_DISP, i) for i in range(10)] +
+                          [(K.CH_VEL, i) for i in range(10)], dtype=np.int64)
+
+
+def sample_from(params: np.ndarray, y0: np.ndarray, t0: np.ndarray, t_first: np.ndarray,
+                dt_out: np.ndarray, channels: np.ndarray, settings: np.ndarray, n_out: int
+                ) -> tuple[np.ndarray, np.ndarray, dict[int, str]]:
+    """Integrate cases in parallel, each from its state ``y0[k]`` at time ``t0[k]``, sampling
+    ``channels`` (codes, as ``parse_channels`` gives) ``n_out`` times at
+    ``t_first[k] + i dt_out[k]``: the integrator's own dense output, no decimation.
+
+    ``params`` and ``settings`` are rows of :class:`Case` parameter vectors and
+    :func:`integrator_settings`. One case per parallel chunk, since costs may differ by much.
+    Returns ``(samples (n, n_channels, n_out), accepted steps (n,), {case: failure})``.
+    """
+    import numba
+
+    n = params.shape[0]
+    out = np.empty((n, channels.shape[0], n_out))
+    status = np.zeros(n, dtype=np.int64)
+    counters = np.zeros((n, 2), dtype=np.int64)
+    c = np.ascontiguousarray
+    with numba.parallel_chunksize(1):
+        K.sample_batch(c(params), c(y0), c(t0, dtype=np.float64), c(t_first, dtype=np.float64),
+                       c(dt_out, dtype=np.float64), c(channels), c(settings), out, status,
+                       counters)
+    failures = {k: STATUS_MESSAGES.get(int(st), f"status {st}")
+                for k, st in enumerate(status) if st != K.OK}
+    return out, counters[:, 0].copy(), failures
 
 
 # --------------------------------------------------------------------------- noise
@@ -342,7 +311,10 @@ def add_noise(signals: np.ndarray, snr_db: float, seed: int,
 
 
 @dataclass
-class _Prepared:
+class Case:
+    """A validated case, packed for the kernels: its config, parameter vector, static state,
+    random draws and the defective bearing's frequencies."""
+
     cfg: SimulateConfig
     params: np.ndarray
     y0: np.ndarray
@@ -350,7 +322,9 @@ class _Prepared:
     freqs: dict
 
 
-def _prepare(cfg: SimulateConfig, where: str = "") -> _Prepared:
+def prepare(cfg: SimulateConfig, where: str = "") -> Case:
+    """Validate a normalised case (``brsbench.config.load``) and pack it: the bearings, the
+    defect against the ball, the random draws, the parameter vector, the static equilibrium."""
     front, rear = _validate_rotor(cfg.rotor)
     defective = front if cfg.rotor.defect_bearing == "front" else rear
     _validate_case(cfg, defective, where)
@@ -361,7 +335,7 @@ def _prepare(cfg: SimulateConfig, where: str = "") -> _Prepared:
     except SimulationError as err:
         raise SimulationError(f"{where or 'case'} {_describe(cfg)}: {err}") from None
     freqs = characteristic_frequencies(defective, cfg.speed_rpm)
-    return _Prepared(cfg, p, y0, draws, freqs)
+    return Case(cfg, p, y0, draws, freqs)
 
 
 def _describe(c: SimulateConfig) -> str:
@@ -369,7 +343,7 @@ def _describe(c: SimulateConfig) -> str:
             f"clearance_um={c.clearance_um:g}, defect_bearing={c.rotor.defect_bearing})")
 
 
-def _finish(prep: _Prepared, raw: np.ndarray, names: tuple, counters: np.ndarray) -> Simulation:
+def _finish(prep: Case, raw: np.ndarray, names: tuple, counters: np.ndarray) -> Simulation:
     c = prep.cfg
     _, _, _, n_out, edge_before = _timing(c)
     sig = _decimate(raw, c.oversample, n_out, edge_before).astype(np.float32)
@@ -388,22 +362,24 @@ def _finish(prep: _Prepared, raw: np.ndarray, names: tuple, counters: np.ndarray
 def _raise_status(status: int, c: SimulateConfig, index: int | None = None) -> None:
     where = "case" if index is None else f"case {index}"
     raise SimulationError(
-        f"{where} {_describe(c)} failed: {_STATUS.get(status, f'status {status}')} "
+        f"{where} {_describe(c)} failed: {STATUS_MESSAGES.get(status, f'status {status}')} "
         f"(integrator.method={c.integrator.method}, rtol={c.integrator.rtol:g}); "
         "try a smaller integrator.rtol or rk4 with more substeps, or check the rotor parameters")
 
 
 def resolve_config(config: Any = None, **overrides: Any) -> SimulateConfig:
-    """The validated :class:`SimulateConfig` that ``simulate`` would run."""
-    cfg = _to_config(config, overrides)
+    """The normalised, validated :class:`SimulateConfig` that ``simulate`` would run: every
+    value of its declared type and within its range, the bearings and the static equilibrium
+    checked. Everything downstream runs (and hashes) this, not the raw input."""
+    cfg = load(SimulateConfig, config, overrides)
     _validate_recording(cfg)
-    _validate_integrator(cfg.integrator)
-    _prepare(cfg)
+    validate_integrator(cfg.integrator)
+    prepare(cfg)
     return cfg
 
 
 def simulate(config: Any = None, **kwargs: Any) -> Simulation:
-    """Simulate one case of the bearing-rotor model (MODEL.md) and record its channels.
+    """Simulate one case of the bearing-rotor model (docs/model.md) and record its channels.
 
     Keyword arguments are the fields of :class:`brsbench.config.SimulateConfig`
     (``speed_rpm``, ``defect_mm``, ``clearance_um``, ``snr_db``, ``seed``, ``duration_s``,
@@ -414,16 +390,16 @@ def simulate(config: Any = None, **kwargs: Any) -> Simulation:
     Returns a :class:`Simulation` with ``signals`` of shape ``(n_channels, n_samples)``.
     Raises ``ValueError`` for bad input and :class:`SimulationError` if the integration fails.
     """
-    cfg = _to_config(config, kwargs)
+    cfg = load(SimulateConfig, config, kwargs)
     _validate_recording(cfg)
-    _validate_integrator(cfg.integrator)
-    prep = _prepare(cfg)
+    validate_integrator(cfg.integrator)
+    prep = prepare(cfg)
     names, codes = parse_channels(cfg.channels)
     t_first, dt_int, n_int, _, _ = _timing(cfg)
     raw = np.empty((len(names), n_int))
     counters = np.zeros(2, dtype=np.int64)
     status = K.simulate_one(prep.params, prep.y0, t_first, dt_int, codes,
-                            _settings(cfg.integrator), raw, counters)
+                            integrator_settings(cfg.integrator), raw, counters)
     if status != K.OK:
         _raise_status(status, cfg)
     return _finish(prep, raw, names, counters)
@@ -446,17 +422,20 @@ def simulate_batch(cases: Sequence[Mapping[str, Any]], config: Any = None, *,
     cases = list(cases)
     if not cases:
         return []
-    base = _to_config(config, common)
+    base = load(SimulateConfig, config, common)
     _validate_recording(base)
-    _validate_integrator(base.integrator)
+    validate_integrator(base.integrator)
     preps = []
     for i, case in enumerate(cases):
         unknown = sorted(set(case) - set(CASE_KEYS))
         if unknown:
             raise ValueError(f"cases[{i}] has key(s) {unknown} that cannot vary within a batch; "
                              f"per-case keys are {list(CASE_KEYS)}, set the others once")
-        preps.append(_prepare(_to_config(base, case), where=f"cases[{i}].")
-                     if case else _prepare(base, where=f"cases[{i}]."))
+        try:
+            cfg = load(SimulateConfig, base, case) if case else base
+        except ValueError as err:
+            raise ValueError(f"cases[{i}].{err}") from None
+        preps.append(prepare(cfg, where=f"cases[{i}]."))
     names, codes = parse_channels(base.channels)
     t_first, dt_int, n_int, _, _ = _timing(base)
     n = len(preps)
@@ -468,12 +447,12 @@ def simulate_batch(cases: Sequence[Mapping[str, Any]], config: Any = None, *,
     old = numba.get_num_threads()
     if n_threads is not None:
         if not (isinstance(n_threads, int) and 1 <= n_threads <= numba.config.NUMBA_NUM_THREADS):
-            raise _bad("n_threads", n_threads,
+            raise invalid("n_threads", n_threads,
                        f"an integer in [1, {numba.config.NUMBA_NUM_THREADS}]",
                        "pass None to use every core")
         numba.set_num_threads(n_threads)
     try:
-        K.simulate_batch(params, y0, t_first, dt_int, codes, _settings(base.integrator), raw,
+        K.simulate_batch(params, y0, t_first, dt_int, codes, integrator_settings(base.integrator), raw,
                          status, counters)
     finally:
         numba.set_num_threads(old)

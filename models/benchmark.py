@@ -9,7 +9,7 @@ harness loads the dataset once per process, splits it by simulation, trains on `
 
 from __future__ import annotations
 
-import json
+import inspect
 import os
 import subprocess
 import time
@@ -21,14 +21,14 @@ import sklearn
 from sklearn.pipeline import Pipeline
 
 import brsbench
+from brsbench.files import write_json_atomic
 from brsbench.datasets import dataset_meta, load_windows, open_dataset
 from brsbench.datasets.read import read_manifest
 from brsbench.datasets.splits import make_split
 
 from .classical import iter_estimators, needs_frequencies
-from .features import _Signal3D
+from .features import Signal3D
 from .tasks import evaluate, targets
-from .training import TorchClassifier
 
 
 @lru_cache(maxsize=2)
@@ -72,7 +72,7 @@ def _stateless(step) -> bool:
     its output for a row depends on that row alone, so it can be computed once for all."""
     leaves = [e for e in iter_estimators(step) if not hasattr(e, "steps")
               and not hasattr(e, "transformer_list")]
-    return bool(leaves) and all(isinstance(e, _Signal3D) for e in leaves)
+    return bool(leaves) and all(isinstance(e, Signal3D) for e in leaves)
 
 
 def git_commit() -> str | None:
@@ -83,6 +83,15 @@ def git_commit() -> str | None:
     except (OSError, subprocess.TimeoutExpired):
         return None
     return out.stdout.strip() or None
+
+
+#: Fitted attributes reported in the results when an estimator has them (the torch models').
+_REPORTED = {"n_params": "n_params_", "epochs": "epochs_run_",
+             "train_windows_per_second": "train_windows_per_second_"}
+
+
+def _params(estimator) -> dict:
+    return estimator.get_params(deep=False) if hasattr(estimator, "get_params") else {}
 
 
 def result_path(results_dir: str, task: str, split: str, model: str, seed: int) -> str:
@@ -105,44 +114,42 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
             raise ValueError(f"split={split} leaves the {part} part empty on {data_dir}; use a "
                              "dataset with more simulations")
     tr, va, te = sp.train, sp.val, sp.test
-    t0 = time.perf_counter()
+    path = result_path(results_dir, task, split, model_name, seed)
+    if "checkpoint_path" in _params(estimator):  # a torch model keeps its weights beside
+        estimator.set_params(checkpoint_path=path[:-len(".json")] + ".pt")
     extra = {}
-    if isinstance(estimator, TorchClassifier):
-        estimator.fit(x[tr], y[tr], x[va], y[va])
-        train_s = time.perf_counter() - t0
-        t1 = time.perf_counter()
-        proba = estimator.predict_proba(x[te])
-        infer_s = time.perf_counter() - t1
-        extra = {"n_params": estimator.n_params_, "epochs": estimator.epochs_run_,
-                 "train_windows_per_second": estimator.train_windows_per_second_}
-        classes = estimator.classes_
+    if isinstance(estimator, Pipeline) and _stateless(estimator.steps[0][1]):
+        step = estimator.steps[0][1]
+        feats, per_row = _features(data_dir, step)
+        head = estimator[1:]
+        t0 = time.perf_counter()
+        with sklearn.config_context(enable_metadata_routing=True):
+            head.fit(feats[tr], y[tr])
+            train_s = time.perf_counter() - t0 + per_row * len(tr)
+            t1 = time.perf_counter()
+            proba = head.predict_proba(feats[te])
+        infer_s = time.perf_counter() - t1 + per_row * len(te)
+        classes = head.classes_
+        extra = {"feature_seconds_per_window": per_row,
+                 "note": "features are computed once per process for all rows; train and "
+                         "inference times add their measured cost per window"}
     else:
-        if isinstance(estimator, Pipeline) and _stateless(estimator.steps[0][1]):
-            step = estimator.steps[0][1]
-            feats, per_row = _features(data_dir, step)
-            head = estimator[1:]
-            t0 = time.perf_counter()
-            with sklearn.config_context(enable_metadata_routing=True):
-                head.fit(feats[tr], y[tr])
-                train_s = time.perf_counter() - t0 + per_row * len(tr)
-                t1 = time.perf_counter()
-                proba = head.predict_proba(feats[te])
-            infer_s = time.perf_counter() - t1 + per_row * len(te)
-            classes = head.classes_
-            extra = {"feature_seconds_per_window": per_row,
-                     "note": "features are computed once per process for all rows; train and "
-                             "inference times add their measured cost per window"}
-        else:
-            cols = needs_frequencies(estimator)
-            kw = (lambda rows: {"freqs": np.stack([labels[c][rows] for c in cols], 1)}) \
-                if cols else (lambda rows: {})
-            with sklearn.config_context(enable_metadata_routing=True):
-                estimator.fit(x[tr], y[tr], **kw(tr))
-                train_s = time.perf_counter() - t0
-                t1 = time.perf_counter()
-                proba = estimator.predict_proba(x[te], **kw(te))
-            infer_s = time.perf_counter() - t1
-            classes = estimator.classes_
+        cols = needs_frequencies(estimator)
+        kw = (lambda rows: {"freqs": np.stack([labels[c][rows] for c in cols], 1)}) \
+            if cols else (lambda rows: {})
+        fit_kw = kw(tr)
+        if {"X_val", "y_val"} <= set(inspect.signature(estimator.fit).parameters):
+            fit_kw.update(X_val=x[va], y_val=y[va])  # early stopping, checkpoint choice
+        t0 = time.perf_counter()
+        with sklearn.config_context(enable_metadata_routing=True):
+            estimator.fit(x[tr], y[tr], **fit_kw)
+            train_s = time.perf_counter() - t0
+            t1 = time.perf_counter()
+            proba = estimator.predict_proba(x[te], **kw(te))
+        infer_s = time.perf_counter() - t1
+        classes = estimator.classes_
+        extra = {key: getattr(estimator, attr) for key, attr in _REPORTED.items()
+                 if hasattr(estimator, attr)}
     metrics = evaluate(task, y[te], proba, classes, len(class_names), sizes, labels["snr_db"][te])
     record = {
         "model": model_name, "task": task, "split": split, "seed": seed,
@@ -156,10 +163,5 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
         "git_commit": git_commit(), "brsbench_version": brsbench.__version__,
         "config": config,
     }
-    path = result_path(results_dir, task, split, model_name, seed)
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    tmp = f"{path}.tmp-{os.getpid()}"
-    with open(tmp, "w") as f:
-        json.dump(record, f, indent=2, default=float)
-    os.replace(tmp, path)
+    write_json_atomic(path, record)
     return record

@@ -13,12 +13,15 @@ from sklearn.calibration import CalibratedClassifierCV
 from sklearn.dummy import DummyClassifier
 from sklearn.ensemble import HistGradientBoostingClassifier, RandomForestClassifier
 from sklearn.linear_model import LogisticRegression
+from sklearn.metrics import roc_curve
 from sklearn.neighbors import KNeighborsClassifier
 from sklearn.pipeline import FeatureUnion, Pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 from sklearn.utils.multiclass import unique_labels
 from sklearn.utils.validation import check_is_fitted, validate_data
+
+from brsbench.analysis.spectra import ENVELOPE_BAND_HZ
 
 from .features import BandEnergies, EnvelopeAmplitudes, TimeStats
 
@@ -27,7 +30,7 @@ LINE_COLUMNS = ("fs_hz", "fc_hz", "fb_hz", "bpfo_hz")
 
 
 def features(sample_rate_hz: float = 25600.0, n_bands: int = 16,
-             band_hz: tuple = (2000.0, 10000.0)) -> FeatureUnion:
+             band_hz: tuple = ENVELOPE_BAND_HZ) -> FeatureUnion:
     """Time statistics, band energies and envelope lines at fs, fc, fb and bpfo, per channel."""
     return FeatureUnion([
         ("time", TimeStats()),
@@ -76,11 +79,27 @@ def make_majority(sample_rate_hz=25600.0, seed=0) -> Pipeline:
     return Pipeline([("features", TimeStats()), ("clf", DummyClassifier(strategy="prior"))])
 
 
+def best_threshold(score: np.ndarray, positive: np.ndarray) -> float:
+    """The lowest threshold ``t`` among those that maximise the balanced accuracy of
+    ``score >= t`` against ``positive``; above every score (nothing positive) when no
+    threshold beats that. From the ROC curve: O(n log n) where trying every candidate was
+    quadratic."""
+    score = np.asarray(score, dtype=np.float64)
+    positive = np.asarray(positive, dtype=bool)
+    if positive.all() or not positive.any():  # one class: every row on its side
+        return float(score.min()) if positive.all() else float(score.max()) + 1.0
+    fpr, tpr, thr = roc_curve(positive, score, drop_intermediate=False)
+    bacc = 0.5 * (tpr + 1.0 - fpr)
+    best = np.flatnonzero(bacc == bacc.max())[-1]  # thresholds descend: the last is lowest
+    return float(score.max()) + 1.0 if np.isinf(thr[best]) else float(thr[best])
+
+
 class EnvelopeRule(ClassifierMixin, BaseEstimator):
     """Thresholds on one score per row: the largest of its feature columns (the envelope line
     at fb over the spectrum's floor, on each channel).
 
-    Two classes: one threshold, the one that maximises balanced accuracy on the training rows.
+    Two classes: one threshold, the one that maximises balanced accuracy on the training rows
+    (:func:`best_threshold`).
     More classes (defect sizes) are taken as ordered by their median score: thresholds between
     neighbouring classes, each the midpoint of their medians. ``predict_proba`` is a logistic
     of the distance to the threshold(s), scaled by the training scores' spread, and ``predict``
@@ -103,15 +122,7 @@ class EnvelopeRule(ClassifierMixin, BaseEstimator):
         medians = np.array([np.median(score[y == c]) for c in self.classes_])
         self.order_ = self.classes_[np.argsort(medians, kind="stable")]
         if len(self.classes_) == 2:
-            lo, hi = self.order_
-            cands = np.unique(score)
-            best, best_t = -1.0, cands[0]
-            pos, neg = score[y == hi], score[y == lo]
-            for t in np.r_[cands, cands[-1] + 1]:
-                bacc = 0.5 * ((pos >= t).mean() + (neg < t).mean())
-                if bacc > best:
-                    best, best_t = bacc, t
-            self.thresholds_ = np.array([best_t])
+            self.thresholds_ = np.array([best_threshold(score, y == self.order_[1])])
         else:
             sorted_medians = np.sort(medians)
             self.thresholds_ = 0.5 * (sorted_medians[1:] + sorted_medians[:-1])
@@ -142,7 +153,7 @@ class EnvelopeRule(ClassifierMixin, BaseEstimator):
         return out
 
 
-def make_envelope_rule(sample_rate_hz=25600.0, band_hz=(2000.0, 10000.0), seed=0) -> Pipeline:
+def make_envelope_rule(sample_rate_hz=25600.0, band_hz=ENVELOPE_BAND_HZ, seed=0) -> Pipeline:
     """The physics rule: the envelope line at fb (over its floor) against learned thresholds."""
     env = EnvelopeAmplitudes(sample_rate_hz=sample_rate_hz, band_hz=tuple(band_hz),
                              lines=("fb",))
@@ -166,6 +177,6 @@ def iter_estimators(est):
             yield from iter_estimators(sub)
 
 
-__all__ = ["EnvelopeRule", "features", "make_envelope_rule", "make_gboost", "make_knn",
+__all__ = ["EnvelopeRule", "best_threshold", "features", "make_envelope_rule", "make_gboost", "make_knn",
            "make_logreg", "make_majority", "make_random_forest", "make_svm",
            "iter_estimators", "needs_frequencies"]

@@ -10,11 +10,11 @@ scikit-learn's metadata routing (``sklearn.config_context(enable_metadata_routin
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import butter, hilbert, sosfiltfilt
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted
 
-from brsbench.generator.spectra import TIME_STATISTICS, band_energies, time_statistics
+from brsbench.analysis.spectra import (ENVELOPE_BAND_HZ, TIME_STATISTICS, band_energies,
+                                       envelope_spectrum, time_statistics)
 
 _EPS = 1e-30
 
@@ -31,7 +31,7 @@ def check_3d(X, where: str) -> np.ndarray:
     return X
 
 
-class _Signal3D(TransformerMixin, BaseEstimator):
+class Signal3D(TransformerMixin, BaseEstimator):
     """Shared fit (remember the input's channel count and time length) and a transform that
     works through the rows in blocks, so that float64 and complex temporaries stay a few
     hundred megabytes whatever the number of rows."""
@@ -67,7 +67,7 @@ class _Signal3D(TransformerMixin, BaseEstimator):
         return tags
 
 
-class TimeStats(_Signal3D):
+class TimeStats(Signal3D):
     """Time-domain statistics per channel: RMS, kurtosis, skewness, crest, shape, impulse and
     clearance factors, peak-to-peak (8 features per channel)."""
 
@@ -82,7 +82,7 @@ class TimeStats(_Signal3D):
         return np.array([f"ch{c}_{n}" for c in range(self.n_channels_) for n in self.NAMES])
 
 
-class BandEnergies(_Signal3D):
+class BandEnergies(Signal3D):
     """Log energy of each of ``n_bands`` equal-width frequency bands per channel, relative to
     the channel's total (a spectral shape, independent of the signal's scale)."""
 
@@ -106,18 +106,19 @@ class BandEnergies(_Signal3D):
                          for b in range(self.n_bands)])
 
 
-class EnvelopeAmplitudes(_Signal3D):
+class EnvelopeAmplitudes(Signal3D):
     """Envelope-spectrum lines at each row's characteristic frequencies, per channel.
 
-    The signal is band-passed to ``band_hz`` (Butterworth, zero phase), its Hilbert envelope's
-    spectrum taken, and for each line (``freqs[:, j]`` Hz) the largest amplitude within one bin
-    is divided by the spectrum's median: ``log10`` of that ratio is the feature (0 = no line).
+    The envelope spectrum is :func:`brsbench.analysis.spectra.envelope_spectrum` (band-passed
+    to ``band_hz``, Hilbert envelope, Hann window); for each line (``freqs[:, j]`` Hz) the
+    largest amplitude within one bin is divided by the spectrum's median: ``log10`` of that
+    ratio is the feature (0 = no line).
     """
 
     __metadata_request__fit = {"freqs": True}
     __metadata_request__transform = {"freqs": True}
 
-    def __init__(self, sample_rate_hz: float = 25600.0, band_hz: tuple = (2000.0, 10000.0),
+    def __init__(self, sample_rate_hz: float = 25600.0, band_hz: tuple = ENVELOPE_BAND_HZ,
                  lines: tuple = ("fs", "fc", "fb", "bpfo")):
         self.sample_rate_hz = sample_rate_hz
         self.band_hz = band_hz
@@ -125,19 +126,15 @@ class EnvelopeAmplitudes(_Signal3D):
 
     def fit(self, X, y=None, freqs=None):
         super().fit(X, y)
-        self._sos()
+        lo, hi = self.band_hz
+        if not (0 < lo < hi and lo < 0.98 * 0.5 * self.sample_rate_hz):
+            raise ValueError(f"band_hz must be (low, high) with 0 < low < high and low below "
+                             f"the Nyquist frequency ({0.5 * self.sample_rate_hz:g} Hz; the "
+                             f"band is cut there), got {self.band_hz}")
         return self
 
     def fit_transform(self, X, y=None, freqs=None):
         return self.fit(X, y, freqs).transform(X, freqs)
-
-    def _sos(self):
-        lo, hi = self.band_hz
-        nyq = 0.5 * self.sample_rate_hz
-        if not (0 < lo < hi):
-            raise ValueError(f"band_hz must be (low, high) with 0 < low < high, got {self.band_hz}")
-        return butter(4, [lo, min(hi, 0.98 * nyq)], btype="bandpass", fs=self.sample_rate_hz,
-                      output="sos")
 
     def transform(self, X, freqs=None):
         X = self._check(X)
@@ -150,15 +147,12 @@ class EnvelopeAmplitudes(_Signal3D):
         if freqs.shape != (len(X), len(self.lines)):
             raise ValueError(f"freqs must have shape ({len(X)}, {len(self.lines)}) for lines "
                              f"{list(self.lines)}, got {freqs.shape}")
-        sos = self._sos()
-        return np.concatenate([self._lines(X[s:s + self._BLOCK], freqs[s:s + self._BLOCK], sos)
+        return np.concatenate([self._lines(X[s:s + self._BLOCK], freqs[s:s + self._BLOCK])
                                for s in range(0, max(len(X), 1), self._BLOCK)])
 
-    def _lines(self, X, freqs, sos):
-        env = np.abs(hilbert(sosfiltfilt(sos, X, axis=-1), axis=-1))
-        env -= env.mean(-1, keepdims=True)
-        spec = np.abs(np.fft.rfft(env * np.hanning(X.shape[-1]), axis=-1))
-        df = self.sample_rate_hz / X.shape[-1]
+    def _lines(self, X, freqs):
+        fe, spec = envelope_spectrum(X, self.sample_rate_hz, tuple(self.band_hz))
+        df = fe[1] - fe[0]
         floor = np.median(spec[..., 1:], axis=-1) + _EPS  # (n, ch)
         n_bins = spec.shape[-1]
         out = np.empty((len(X), self.n_channels_, len(self.lines)))

@@ -1,19 +1,24 @@
 """Training torch models as classifiers: seeded, early-stopped on validation, checkpointed.
 
-``TorchClassifier`` has the scikit-learn classifier surface the harness uses (``fit``,
-``predict_proba``, ``predict``, ``classes_``), so CNNs and pipelines are benchmarked alike.
+``TorchClassifier`` is a scikit-learn classifier (``BaseEstimator``, ``ClassifierMixin``, as
+skorch's ``NeuralNetClassifier``): ``get_params``/``set_params``, ``clone`` and pipelines work,
+and the harness treats CNNs and feature pipelines alike. Its ``fit`` takes the validation set
+as ``X_val``/``y_val``, which the harness passes to any estimator whose ``fit`` names them.
 """
 
 from __future__ import annotations
 
 import copy
-import os
 import time
 from typing import Any, Callable
 
 import numpy as np
 import torch
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.utils.validation import check_is_fitted
 from torch import nn
+
+from brsbench.files import atomic_path
 
 from .cnn import ResNet1D, WDCNN, n_parameters
 
@@ -36,7 +41,7 @@ def _log_rms_scale(x: np.ndarray) -> np.ndarray:
     return np.exp(np.log(rms).mean(axis=0))[None, :, None].astype(np.float32)
 
 
-class TorchClassifier:
+class TorchClassifier(ClassifierMixin, BaseEstimator):
     """A torch module trained by Adam with cross-entropy, early-stopped on validation loss.
 
     ``module``: ``wdcnn`` or ``resnet1d`` (or a callable ``(n_channels, n_classes,
@@ -154,10 +159,8 @@ class TorchClassifier:
             if best_state is not None:
                 net.load_state_dict(best_state)
             if self.checkpoint_path:
-                os.makedirs(os.path.dirname(os.path.abspath(self.checkpoint_path)), exist_ok=True)
-                tmp = f"{self.checkpoint_path}.tmp-{os.getpid()}"
-                torch.save(net.state_dict(), tmp)
-                os.replace(tmp, self.checkpoint_path)
+                with atomic_path(self.checkpoint_path) as tmp:
+                    torch.save(net.state_dict(), tmp)
                 net.load_state_dict(torch.load(self.checkpoint_path, weights_only=True,
                                                map_location=dev))
             self.net_ = net.eval()
@@ -176,6 +179,7 @@ class TorchClassifier:
         return total / len(yv)
 
     def predict_proba(self, X) -> np.ndarray:
+        check_is_fitted(self, "net_")
         Xt = torch.from_numpy(standardize(X, self.scale_))
         dev = self._device()
         out = []

@@ -28,7 +28,7 @@ from torch.utils.data import DataLoader  # noqa: E402
 from brsbench.datasets import write_dataset  # noqa: E402
 from brsbench.datasets.sweep import build_points  # noqa: E402
 from brsbench.datasets.torch import ShardedWindows  # noqa: E402
-from brsbench.datasets.write import _simulate_kwargs, to_generate_config  # noqa: E402
+from brsbench.datasets.write import simulate_kwargs, to_generate_config  # noqa: E402
 from brsbench.generator import simulate_batch  # noqa: E402
 
 
@@ -54,7 +54,7 @@ def main():
 
         cfg = to_generate_config(**_config("unused", args.sims))
         points = build_points(cfg)
-        kwargs = _simulate_kwargs(cfg)
+        kwargs = simulate_kwargs(cfg)
         shards = [[p for p in points if p.sim_id % 2 == i] for i in range(2)]
 
         def bare():

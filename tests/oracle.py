@@ -1,6 +1,6 @@
 """An independent implementation of the model's equations with scipy, for checking the kernels.
 
-Written plainly from MODEL.md, sharing nothing with ``brsbench.generator._kernels``: matrices
+Written plainly from docs/model.md, sharing nothing with ``brsbench.generator._kernels``: matrices
 instead of loops for the rotor, every ball angle from its own cosine, the defect windows of
 eq. 1 by their outer-race and inner-race definitions, the static equilibrium by
 ``scipy.optimize.fsolve`` and the integration by ``scipy.integrate.solve_ivp`` (DOP853),

@@ -8,7 +8,9 @@ import yaml
 from hydra import compose, initialize_config_module
 from omegaconf import OmegaConf
 
-from brsbench.config import IntegratorConfig, RotorConfig, register_configs
+from brsbench.config import (BenchConfig, BifurcationConfig, GenerateConfig, IntegratorConfig,
+                             NoiseConfig, RotorConfig, SimulateAppConfig, SweepConfig,
+                             register_configs)
 from brsbench.generator import bearing_names, get_bearing, simulate
 
 
@@ -51,11 +53,55 @@ def test_every_rotor_composes(rotor):
     get_bearing(cfg.rotor.rear_bearing)
 
 
-def test_default_yaml_equals_the_schema_defaults():
-    # the YAML files are what users read; the dataclasses are what the Python API uses
+_SCHEMAS = {"rotor": RotorConfig, "integrator": IntegratorConfig, "sweep": SweepConfig,
+            "noise": NoiseConfig, "simulate.yaml": SimulateAppConfig,
+            "generate.yaml": GenerateConfig, "bifurcation.yaml": BifurcationConfig,
+            "bench.yaml": BenchConfig}
+
+
+def _yaml_files():
+    root = resources.files("brsbench.conf")
+    for name, cls in _SCHEMAS.items():
+        paths = [root / name] if name.endswith(".yaml") else \
+            [p for p in (root / name).iterdir() if p.name.endswith(".yaml")]
+        for p in paths:
+            yield p, cls
+
+
+def _repeats(data: dict, default: dict, where: str = "") -> list[str]:
+    out = []
+    for key, value in data.items():
+        if key in ("defaults", "hydra") or key not in default:
+            continue
+        if isinstance(value, dict) and isinstance(default[key], dict):
+            out += _repeats(value, default[key], f"{where}{key}.")
+        elif value == default[key]:
+            out.append(f"{where}{key}")
+    return out
+
+
+@pytest.mark.parametrize("path, cls", list(_yaml_files()), ids=lambda x: getattr(x, "name", ""))
+def test_no_yaml_file_repeats_a_schema_default(path, cls):
+    # the dataclasses are the one source of truth: a YAML file holds overrides only
+    data = yaml.safe_load(path.read_text()) or {}
+    assert _repeats(data, dataclasses.asdict(cls())) == [], path.name
+
+
+def test_composed_defaults_are_the_schema_defaults():
     cfg = _compose()
-    assert OmegaConf.to_container(cfg.rotor) == dataclasses.asdict(RotorConfig())
-    assert OmegaConf.to_container(cfg.integrator) == dataclasses.asdict(IntegratorConfig())
+    assert OmegaConf.to_container(cfg) == dataclasses.asdict(SimulateAppConfig())
+    with initialize_config_module(config_module="brsbench.conf", version_base="1.3"):
+        bif = compose(config_name="bifurcation", overrides=["out_dir=unused"])
+    assert OmegaConf.to_container(bif) == dataclasses.asdict(BifurcationConfig(out_dir="unused"))
+
+
+def test_spellings_of_one_value_are_one_config():
+    from brsbench.config import load
+
+    a = load(GenerateConfig, {"sweep": {"speed_rpm": [4000, 6000]}, "seed": "3"})
+    b = load(GenerateConfig, {"sweep": {"speed_rpm": [4000.0, "6000"]}, "seed": 3})
+    assert a == b and a.sweep.speed_rpm == [4000.0, 6000.0] and a.seed == 3
+    assert all(type(v) is float for v in a.sweep.speed_rpm)
 
 
 @pytest.mark.parametrize("name", bearing_names())
@@ -105,12 +151,11 @@ def _compose_generate(overrides):
 
 @pytest.mark.parametrize("preset", _group("dataset"))
 def test_every_dataset_preset_composes_and_validates(preset):
-    from brsbench.datasets.write import to_generate_config, validate
+    from brsbench.datasets.write import validate
 
-    cfg = to_generate_config(OmegaConf.to_container(_compose_generate([f"dataset={preset}"]),
-                                                    resolve=True))
+    cfg, points, snrs = validate(OmegaConf.to_container(
+        _compose_generate([f"dataset={preset}"]), resolve=True))
     assert cfg.name == preset
-    points, snrs = validate(cfg)
     assert len(points) >= cfg.shard.count
     if preset == "benchmark":
         assert len(points) >= 1000 and cfg.noise.slip_pct > 0
@@ -122,24 +167,11 @@ def test_every_dataset_preset_composes_and_validates(preset):
 
 @pytest.mark.parametrize("group", ["sweep", "noise"])
 def test_every_sweep_and_noise_option_composes_and_validates(group):
-    from brsbench.datasets.write import to_generate_config, validate
+    from brsbench.datasets.write import validate
 
     for option in _group(group):
-        cfg = to_generate_config(OmegaConf.to_container(
+        cfg, points, _ = validate(OmegaConf.to_container(
             _compose_generate([f"{group}={option}", "shard.count=2"]), resolve=True))
-        points, _ = validate(cfg)
         drawn = cfg.sweep.drawn
         assert len(points) == (cfg.sweep.n_draws if drawn else 1) * len(cfg.sweep.defect_mm) * \
             (1 if drawn else len(cfg.sweep.speed_rpm) * len(cfg.sweep.clearance_um))
-
-
-def test_bifurcation_yaml_equals_the_schema_defaults():
-    import dataclasses as dc
-
-    from brsbench.config import BifurcationConfig
-
-    with initialize_config_module(config_module="brsbench.conf", version_base="1.3"):
-        cfg = compose(config_name="bifurcation", overrides=["out_dir=unused"])
-    conf = OmegaConf.to_container(cfg, resolve=True)
-    expected = dc.asdict(BifurcationConfig(out_dir="unused"))
-    assert conf == expected  # the documented YAML and the Python API run the same sweep

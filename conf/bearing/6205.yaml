@@ -1,5 +1,5 @@
 # SKF 6205-2RS JEM deep-groove ball bearing, the CWRU test bearing (drive end).
-# Geometry as CWRU publishes it; groove conformities are MODEL.md's defaults.
+# Geometry as CWRU publishes it; groove conformities are the project's defaults (docs/model.md section 3).
 defaults:
   - base_bearing
   - _self_

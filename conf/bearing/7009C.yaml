@@ -1,5 +1,5 @@
 # Rear bearing of the paper's test rig (paper table 1), the one with the ball defect by default.
-# The paper gives no ball count or groove conformities: Z, f_i and f_o are MODEL.md's choices.
+# The paper gives no ball count or groove conformities: Z, f_i and f_o are the project's choices (docs/model.md section 3).
 defaults:
   - base_bearing
   - _self_

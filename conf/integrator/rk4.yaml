@@ -4,8 +4,3 @@ defaults:
   - base_integrator
   - _self_
 method: rk4
-rtol: 1.0e-8
-atol_disp_m: 1.0e-12
-atol_vel_m_s: 1.0e-9
-substeps: 2
-max_steps: 100000000

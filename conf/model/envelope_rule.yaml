@@ -3,4 +3,3 @@
 name: envelope_rule
 estimator:
   _target_: brsbench.models.classical.make_envelope_rule
-  band_hz: [2000.0, 10000.0]

@@ -1,7 +1,6 @@
 # brsbench-generate noise=clean out_dir=data/clean
-# No realism: every simulation runs at its nominal speed with pure rolling.
+# No realism: every simulation runs at its nominal speed with pure rolling (the defaults of
+# brsbench.config.NoiseConfig).
 defaults:
   - base_noise
   - _self_
-speed_fluctuation_pct: 0.0
-slip_pct: 0.0

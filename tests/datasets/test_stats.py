@@ -20,11 +20,11 @@ import numpy as np
 import pytest
 from tinyset import TINY, tiny
 
-from brsbench.cli import stats_main
+from brsbench.cli.stats import main as stats_main
 from brsbench.datasets import load_windows, open_dataset
 from brsbench.datasets.stats import (STATS, TOLERANCES, compare, drift_table, load_summary,
                                      summarize, write_summary)
-from brsbench.generator.spectra import time_statistics
+from brsbench.analysis.spectra import time_statistics
 
 GOLDEN = Path(__file__).parents[1] / "golden" / "tiny_stats.json"
 
@@ -172,5 +172,5 @@ def test_stats_can_be_skipped(tmp_path):
     tiny(d, stats=False)
     assert not (d / STATS).exists()
     assert "## Signal statistics" not in (d / "README.md").read_text()
-    with pytest.raises(ValueError, match="stats must be true or false"):
-        tiny(tmp_path / "bad", stats="no")
+    with pytest.raises(ValueError, match="stats must be true or false, got 'maybe'"):
+        tiny(tmp_path / "bad", stats="maybe")

@@ -1,5 +1,5 @@
 """Does the answer converge? Halving the step (rk4) or the tolerances (dopri5) must move the
-acceleration RMS and the envelope amplitude at fb by under 1 % (MODEL.md section 7).
+acceleration RMS and the envelope amplitude at fb by under 1 % (docs/model.md section 7).
 
 ``fb amplitude`` is the envelope-spectrum amplitude at fb, the diagnostic quantity: at the
 speed extremes the raw spectrum's line at fb is 1e-5 of the signal RMS, well below any
@@ -14,17 +14,16 @@ over a long record does.
 import numpy as np
 import pytest
 
+from brsbench.analysis.spectra import ENVELOPE_BAND_HZ, envelope_spectrum, peak_near
 from brsbench.generator import simulate
-from brsbench.generator.spectra import envelope_spectrum, peak_near
 
-BAND = (2000.0, 10000.0)
 DEFAULT = dict(rtol=1e-8, atol_disp_m=1e-12, atol_vel_m_s=1e-9)
 HALF = {k: v / 2 for k, v in DEFAULT.items()}
 
 
 def _measures(sim):
     a = sim["acc_y4"].astype(np.float64)
-    freqs, env = envelope_spectrum(a, sim.sample_rate_hz, BAND)
+    freqs, env = envelope_spectrum(a, sim.sample_rate_hz, ENVELOPE_BAND_HZ)
     return np.array([a.std(), peak_near(freqs, env, sim.frequencies["fb"], 1)[1]])
 
 

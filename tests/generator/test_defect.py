@@ -18,7 +18,7 @@ def _params(defect_mm, speed_rpm=4000.0, phi0=1.0):
 
 
 def _eq1(t, phi0, wb, dw, tr):
-    """MODEL.md eq. 1, written out for the outer-race and the inner-race window."""
+    """docs/model.md section 5 (eq. 1), written out for the outer-race and the inner-race window."""
     phi = phi0 + wb * t
     for theta in (phi % (2 * math.pi), (phi - math.pi) % (2 * math.pi)):
         if 0 <= theta <= tr / 2:
@@ -64,7 +64,7 @@ def test_breakpoints_are_window_start_middle_end():
     starts = edges[np.isclose((1.0 + wb * edges) % math.pi, 0, atol=1e-9)
                    | np.isclose((1.0 + wb * edges) % math.pi, math.pi, atol=1e-9)]
     np.testing.assert_allclose(np.diff(starts), period, rtol=1e-9)
-    # duration theta_R / w_b: about 24 us for 0.15 mm at 4000 rpm (MODEL.md 5)
+    # duration theta_R / w_b: about 24 us for 0.15 mm at 4000 rpm (docs/model.md section 5)
     assert tr / wb == pytest.approx(24e-6, rel=0.05)
     for t0 in starts[:4]:
         mid, end = t0 + 0.5 * tr / wb, t0 + tr / wb

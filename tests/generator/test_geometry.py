@@ -25,7 +25,7 @@ def test_shipped_bearings():
 
 
 def test_frequencies_7009c_hand_computed():
-    # MODEL.md section 3, from the formulas by hand
+    # docs/model.md section 3, from the formulas by hand
     f4 = characteristic_frequencies("7009C", 4000)
     assert f4["fs"] == pytest.approx(66.6667, abs=1e-3)
     assert f4["fc"] == pytest.approx(28.67, abs=0.005)

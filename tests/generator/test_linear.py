@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from brsbench.config import SimulateConfig
-from brsbench.generator import _kernels as K
 from brsbench.generator.linear import linearize
-from brsbench.generator.simulate import _prepare, _settings, parse_channels
-from brsbench.generator.spectra import amplitude_spectrum
+from brsbench.generator.simulate import (integrator_settings, parse_channels, prepare,
+                                         sample_from)
+from brsbench.analysis.spectra import amplitude_spectrum
 
 UNDAMPED = dict(c12=0.0, c23=0.0, c34=0.0, c45=0.0, c_n=0.0, e_um=0.0)
 
@@ -35,7 +35,7 @@ def test_eigenvalues_are_the_simulated_ringing_frequencies():
     for k, v in UNDAMPED.items():
         setattr(cfg.rotor, k, v)
     lm = linearize(cfg)
-    prep = _prepare(cfg)
+    prep = prepare(cfg)
     _, shapes = lm.modes()
     y0 = prep.y0.copy()
     # a kick of about 1 nm, linear about the equilibrium, with every mode in it
@@ -43,11 +43,11 @@ def test_eigenvalues_are_the_simulated_ringing_frequencies():
     y0[:10] += 1e-9 * kick / np.abs(kick).max()
     names, codes = parse_channels([f"disp_{a}{n}" for a in "xy" for n in range(1, 6)])
     n = int(cfg.duration_s * cfg.sample_rate_hz)
-    out = np.empty((10, n))
-    counters = np.zeros(2, np.int64)
-    status = K.simulate_one(prep.params, y0, 0.0, 1.0 / cfg.sample_rate_hz, codes,
-                            _settings(cfg.integrator), out, counters)
-    assert status == K.OK
+    out, _, failures = sample_from(prep.params[None], y0[None], np.zeros(1), np.zeros(1),
+                                   np.full(1, 1.0 / cfg.sample_rate_hz), codes,
+                                   integrator_settings(cfg.integrator)[None], n)
+    assert failures == {}
+    out = out[0]
     freqs, amp = amplitude_spectrum(out, cfg.sample_rate_hz)
     total = amp.sum(axis=0)
     df = freqs[1] - freqs[0]

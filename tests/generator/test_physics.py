@@ -1,4 +1,4 @@
-"""Is the physics right? MODEL.md section 7 on the default model at 4000 and 6000 rpm.
+"""Is the physics right? docs/model.md section 7 on the default model at 4000 and 6000 rpm.
 
 One record per (speed, defect size), 1 s at 25,600 Hz (1 Hz bins), shared by the tests.
 Spectral lines must sit within one bin of the formulas of section 3 and stand well above the
@@ -9,19 +9,17 @@ import numpy as np
 import pytest
 from scipy.stats import kurtosis
 
-from brsbench.generator import simulate
-from brsbench.generator.spectra import (
+from brsbench.analysis.spectra import (
+    ENVELOPE_BAND_HZ,
     amplitude_spectrum,
     envelope_spectrum,
     line_prominence,
     peak_near,
 )
+from brsbench.generator import simulate
 
 SPEEDS = (4000.0, 6000.0)
 SIZES = (0.0, 0.15, 0.3, 0.6)
-#: the band around the rotor's upper resonances that the defect's pulses ring (1.3-2.4 kHz
-#: modes and the contact's harmonics); see linear.natural_frequencies
-BAND = (2000.0, 10000.0)
 PROMINENT = 10.0  # a line stands out: 10x the median of its neighbourhood
 
 
@@ -39,7 +37,7 @@ def _within_one_bin(freqs, amp, f0):
 
 
 def _env(sim):
-    return envelope_spectrum(sim["acc_y4"], sim.sample_rate_hz, BAND)
+    return envelope_spectrum(sim["acc_y4"], sim.sample_rate_hz, ENVELOPE_BAND_HZ)
 
 
 @pytest.mark.parametrize("speed", SPEEDS)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from brsbench.generator import simulate
-from brsbench.generator.spectra import amplitude_spectrum
+from brsbench.analysis.spectra import amplitude_spectrum
 
 CASE = dict(speed_rpm=4000.0, defect_mm=0.3, seed=5, channels=["acc_y4", "vel_y4"])
 

@@ -6,9 +6,9 @@ import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 import pytest
 
-from brsbench.cli import bifurcation_main
+from brsbench.cli.bifurcation import main as bifurcation_main
 from brsbench.generator import simulate
-from brsbench.generator.bifurcation import (classify, motion_ranges, poincare_sections,
+from brsbench.analysis.bifurcation import (classify, motion_ranges, poincare_sections,
                                             speed_grid, write_bifurcation)
 
 

@@ -1,7 +1,7 @@
 """Spectra and statistics of generated signals: amplitude and envelope spectra, peaks near a
 line, time-domain statistics and band energies.
 
-The same routines serve the physics tests (MODEL.md section 7), the analysis scripts, the
+The same routines serve the physics tests (docs/model.md section 7), the analysis scripts, the
 dataset statistics and the feature extractors, so that "the amplitude at fb" or "the crest
 factor" means one thing across the project.
 """
@@ -10,6 +10,11 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.signal import butter, hilbert, sosfiltfilt
+
+#: The band (Hz) every envelope analysis of the project passes by default: above the rotor's
+#: first modes (319 and 519 Hz) and the ball-pass lines, below the 12.8 kHz Nyquist of the
+#: default 25.6 kHz record, where the defect's pulses excite the journal's resonances.
+ENVELOPE_BAND_HZ = (2000.0, 10000.0)
 
 
 def amplitude_spectrum(x: np.ndarray, sample_rate_hz: float, window: str = "hann"

@@ -4,8 +4,8 @@ import csv
 
 import pytest
 
-from brsbench.cli import paper_main
-from brsbench.generator.paper import PAPER_TABLE2, figure4, figure4_rows, table2
+from brsbench.cli.paper import main as paper_main
+from brsbench.analysis.paper import PAPER_TABLE2, figure4, figure4_rows, table2
 
 
 def test_table2_peaks_sit_on_the_formulas_and_near_the_experiment():

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from brsbench.generator.spectra import (amplitude_spectrum, band_energies, refined_peak,
+from brsbench.analysis.spectra import (amplitude_spectrum, band_energies, refined_peak,
                                         time_statistics)
 
 RATE = 1000.0

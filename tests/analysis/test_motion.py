@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from brsbench.generator.motion import (classify_motion, find_period, largest_lyapunov,
+from brsbench.analysis.motion import (classify_motion, find_period, largest_lyapunov,
                                        zero_one_test)
 
 

@@ -2,7 +2,7 @@
 
 Figure 4: the time and frequency response of the rear bearing for ball defects of 0.15, 0.3
 and 0.6 mm at 4000 rpm. Table 2: at 6000 rpm, the shaft, cage and ball-defect frequencies by
-the formulas (MODEL.md section 3), as simulated here (peaks of the velocity and envelope
+the formulas (docs/model.md section 3), as simulated here (peaks of the velocity and envelope
 spectra), and the paper's own theory, simulation and experiment columns beside them.
 ``brsbench-paper out_dir=DIR`` writes ``figure4.png``, ``figure4.md``, ``table2.md`` and
 ``table2.csv``.
@@ -16,9 +16,11 @@ from typing import Any
 
 import numpy as np
 
-from .simulate import simulate
-from .spectra import (amplitude_spectrum, envelope_spectrum, line_prominence, peak_near,
-                      refined_peak, time_statistics)
+from brsbench.files import atomic_path, write_text_atomic
+from brsbench.generator import simulate
+
+from .spectra import (ENVELOPE_BAND_HZ, amplitude_spectrum, envelope_spectrum, line_prominence,
+                      peak_near, refined_peak, time_statistics)
 
 #: The paper's table 2 (6000 rpm, Hz); None where the paper gives no number.
 PAPER_TABLE2 = {
@@ -27,7 +29,6 @@ PAPER_TABLE2 = {
     "fb": {"theory": 673.63, "simulation": 671.49, "experiment": 674.03},
 }
 FIGURE4_SIZES_MM = (0.15, 0.3, 0.6)
-ENVELOPE_BAND_HZ = (2000.0, 10000.0)
 
 
 def table2(duration_s: float = 4.0, defect_mm: float = 0.15, seed: int = 0,
@@ -114,8 +115,6 @@ def plot_figure4(sims: list, path: str, window_s: float = 0.1) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .bifurcation import _atomic
-
     fig, axes = plt.subplots(len(sims), 3, figsize=(12, 2.4 * len(sims) + 0.5), squeeze=False)
     for row, sim in zip(axes, sims):
         x = sim["acc_y4"].astype(np.float64)
@@ -142,7 +141,8 @@ def plot_figure4(sims: list, path: str, window_s: float = 0.1) -> None:
     axes[-1, 1].set_xlabel("frequency (Hz)")
     axes[-1, 2].set_xlabel("frequency (Hz)")
     fig.tight_layout()
-    _atomic(path, lambda tmp: fig.savefig(tmp, dpi=130, format="png"))
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=130, format="png")
     plt.close(fig)
 
 
@@ -152,8 +152,6 @@ def write_paper(out_dir: str, duration_s: float = 1.0, table_duration_s: float =
     import csv
     import io
     from pathlib import Path
-
-    from .bifurcation import _atomic
 
     if not out_dir:
         raise ValueError("out_dir must be a directory path, got an empty value; e.g. "
@@ -171,13 +169,13 @@ def write_paper(out_dir: str, duration_s: float = 1.0, table_duration_s: float =
     plot_figure4(sims, paths["figure4.png"])
     fig_md = figure4_markdown(fig_rows)
     tab_md = table2_markdown(rows)
-    _atomic(paths["figure4.md"], lambda t: Path(t).write_text(fig_md + "\n"))
-    _atomic(paths["table2.md"], lambda t: Path(t).write_text(tab_md + "\n"))
+    write_text_atomic(paths["figure4.md"], fig_md + "\n")
+    write_text_atomic(paths["table2.md"], tab_md + "\n")
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(rows[0]))
     w.writeheader()
     w.writerows(rows)
-    _atomic(paths["table2.csv"], lambda t: Path(t).write_text(buf.getvalue()))
+    write_text_atomic(paths["table2.csv"], buf.getvalue())
     return {"paths": paths, "figure4": fig_rows, "table2": rows, "figure4_md": fig_md,
             "table2_md": tab_md}
 

@@ -21,19 +21,18 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import tempfile
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
 
-from brsbench.config import BifurcationConfig, SimulateConfig, merge
+from brsbench.config import BifurcationConfig, SimulateConfig, SpeedGridConfig, load
+from brsbench.errors import SimulationError, invalid
+from brsbench.files import atomic_path, write_text_atomic
+from brsbench.generator.simulate import (STATE_CHANNELS, integrator_settings, parse_channels,
+                                         prepare, sample_from, validate_integrator)
 
-from . import _kernels as K
 from .motion import Motion, classify_motion, largest_lyapunov
-from .simulate import (_STATUS, SimulationError, _bad, _number, _prepare, _settings,
-                       _validate_integrator, parse_channels)
 
 
 @dataclass
@@ -57,27 +56,14 @@ class Sections:
 
 def speed_grid(start_rpm: float, stop_rpm: float, n: int) -> np.ndarray:
     """``n`` speeds evenly from ``start_rpm`` to ``stop_rpm``, both included (rpm)."""
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise _bad("speeds.n", n, "an integer >= 1", "e.g. speeds.n=50 (every 1,000 rpm from "
-                   "1,000 to 50,000)")
-    fix = "e.g. speeds.start_rpm=1000 speeds.stop_rpm=50000"
-    start_rpm = _number("speeds.start_rpm", start_rpm, lo=0.0, lo_open=True, unit="rpm", fix=fix)
-    stop_rpm = _number("speeds.stop_rpm", stop_rpm, lo=0.0, lo_open=True, unit="rpm", fix=fix)
-    if stop_rpm < start_rpm or (n > 1 and stop_rpm == start_rpm):
-        raise _bad("speeds.stop_rpm", stop_rpm, f"> speeds.start_rpm ({start_rpm:g})",
-                   "swap them, or pass speeds.n=1 for a single speed")
-    return np.linspace(start_rpm, stop_rpm, int(n))
+    g = load(SpeedGridConfig, {"start_rpm": start_rpm, "stop_rpm": stop_rpm, "n": n})
+    if g.stop_rpm < g.start_rpm or (g.n > 1 and g.stop_rpm == g.start_rpm):
+        raise invalid("speeds.stop_rpm", g.stop_rpm, f"> speeds.start_rpm ({g.start_rpm:g})",
+                      "swap them, or pass speeds.n=1 for a single speed")
+    return np.linspace(g.start_rpm, g.stop_rpm, g.n)
 
 
-def _positive_int(key: str, v: Any, lo: int, fix: str) -> int:
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
-        raise _bad(key, v, f"an integer >= {lo}", fix)
-    return int(v)
-
-
-#: Channel codes of the whole 20-state (10 displacements, 10 velocities), to stop and restart.
-_STATE = np.array([(K.CH_DISP, i) for i in range(10)] + [(K.CH_VEL, i) for i in range(10)],
-                  dtype=np.int64)
+_STATE = STATE_CHANNELS
 #: The Lyapunov distance weighs a velocity as a displacement times 2 pi 500 Hz (the first modes).
 _WEIGHTS = np.r_[np.ones(10), np.full(10, 1.0 / (2.0 * np.pi * 500.0))]
 
@@ -93,48 +79,40 @@ def poincare_sections(cfg: BifurcationConfig | dict | None = None, **overrides: 
     largest Lyapunov exponent is measured over ``lyapunov_revolutions`` revolutions (Benettin:
     a companion ``lyapunov_d0_m`` away, pulled back after every revolution).
     """
-    c = merge(BifurcationConfig, cfg, overrides)
+    c = load(BifurcationConfig, cfg, overrides)
     speeds = speed_grid(c.speeds.start_rpm, c.speeds.stop_rpm, c.speeds.n)
-    revs = _positive_int("revolutions", c.revolutions, 2 * max(1, int(c.max_period)),
-                         "the section needs at least two repeats of the longest period sought; "
-                         "e.g. revolutions=200")
-    m = _positive_int("points_per_revolution", c.points_per_revolution, 1,
-                      "16 samples per revolution measure the orbit's size well")
-    settle_revs = _positive_int("settle_revolutions", c.settle_revolutions, 0,
-                                "e.g. settle_revolutions=100")
-    n_lyap = _positive_int("lyapunov_revolutions", c.lyapunov_revolutions, 0,
-                           "e.g. lyapunov_revolutions=100; 0 decides by the 0-1 test alone")
-    settle_s = _number("settle_s", c.settle_s, lo=0.0, unit="s", fix="e.g. settle_s=0.2")
-    d0 = _number("lyapunov_d0_m", c.lyapunov_d0_m, lo=0.0, lo_open=True, hi=1e-6, unit="m",
-                 fix="well above the integrator's error and well below the orbit: e.g. 1e-9")
-    batch = _positive_int("batch_size", c.batch_size, 1, "e.g. batch_size=8")
+    revs, m = c.revolutions, c.points_per_revolution
+    if revs < 2 * c.max_period:
+        raise invalid("revolutions", revs, f">= 2 x max_period = {2 * c.max_period}",
+                      "the section needs two repeats of the longest period sought; e.g. "
+                      "revolutions=200")
+    settle_revs, n_lyap, d0 = c.settle_revolutions, c.lyapunov_revolutions, c.lyapunov_d0_m
     names, codes = parse_channels(c.channels)
     for i, name in enumerate(names):
         if not name.startswith("disp_"):
-            raise _bad(f"channels[{i}]", name, "a displacement channel disp_<x|y><node>",
-                       "the section samples displacements, e.g. channels=[disp_x4,disp_y4]")
-    _validate_integrator(c.integrator)
+            raise invalid(f"channels[{i}]", name, "a displacement channel disp_<x|y><node>",
+                          "the section samples displacements, e.g. channels=[disp_x4,disp_y4]")
+    validate_integrator(c.integrator)
     preps = []
     for k, rpm in enumerate(speeds):
-        sc = merge(SimulateConfig, {"speed_rpm": float(rpm), "defect_mm": c.defect_mm,
+        sc = load(SimulateConfig, {"speed_rpm": float(rpm), "defect_mm": c.defect_mm,
                                     "clearance_um": c.clearance_um, "seed": c.seed,
                                     "channels": list(names), "rotor": c.rotor,
                                     "integrator": c.integrator})
-        preps.append(_prepare(sc, where=f"speeds[{k}] "))
+        preps.append(prepare(sc, where=f"speeds[{k}] "))
     n = len(speeds)
     period = 60.0 / speeds
-    t_settle = np.maximum(settle_revs, np.ceil(settle_s / period - 1e-9)) * period
-    settings = np.tile(_settings(c.integrator), (n, 1))
+    t_settle = np.maximum(settle_revs, np.ceil(c.settle_s / period - 1e-9)) * period
     params = np.stack([p.params for p in preps])
-    runner = _Runner(params, settings, speeds, c)
+    runner = _Runner(params, speeds, c)
     with runner:
         # settle (longest first, so that the threads finish together), then the section
         y_settled, _ = runner.run(np.stack([p.y0 for p in preps]), np.zeros(n), t_settle,
                                   period, _STATE, 1, np.argsort(-t_settle, kind="stable"),
-                                  batch, "settling")
+                                  c.batch_size, "settling")
         y_settled = y_settled[..., 0]
         out, steps = runner.run(y_settled, t_settle, t_settle, period / m, codes, revs * m,
-                                np.argsort(-period, kind="stable"), batch, "sections")
+                                np.argsort(-period, kind="stable"), c.batch_size, "sections")
         lyap = (np.full(n, np.nan) if n_lyap == 0 else
                 _lyapunov(runner, y_settled, t_settle, period, n_lyap, d0))
     orbit = out.reshape(n, len(names), revs, m)
@@ -168,9 +146,8 @@ class _Runner:
     """Runs ``_kernels.sample_batch`` over chosen cases in batches, with one progress bar and
     the thread count and chunk size set for the duration."""
 
-    def __init__(self, params: np.ndarray, settings: np.ndarray, speeds_rpm: np.ndarray,
-                 c: BifurcationConfig):
-        self.params, self.settings, self.speeds_rpm, self.c = params, settings, speeds_rpm, c
+    def __init__(self, params: np.ndarray, speeds_rpm: np.ndarray, c: BifurcationConfig):
+        self.params, self.speeds_rpm, self.c = params, speeds_rpm, c
         # rk4 steps: those of a dataset's record (25.6 kHz x 4 x substeps), whatever the
         # recording interval of a run; dopri5 chooses its own
         d = SimulateConfig()
@@ -183,7 +160,6 @@ class _Runner:
 
         self._old = numba.get_num_threads()
         if self.c.n_threads is not None:
-            _positive_int("n_threads", self.c.n_threads, 1, "pass null to use every core")
             numba.set_num_threads(min(int(self.c.n_threads), numba.config.NUMBA_NUM_THREADS))
         self.bar = tqdm(total=0, unit="speed", disable=not self.c.progress)
         return self
@@ -197,13 +173,14 @@ class _Runner:
     def run(self, y0, t0, t_first, dt_out, codes, n_out, order, batch, what, pairs=False):
         """Cases ``order`` from ``y0`` at ``t0``, recorded at ``t_first + i dt_out``; with
         ``pairs`` the cases are every speed twice (a trajectory and its companion)."""
-        import numba
-
         reps = 2 if pairs else 1
         params = np.tile(self.params, (reps, 1))
-        settings = np.tile(self.settings, (reps, 1))
+        it = self.c.integrator
         if self.rk4_h is not None:  # rk4 takes `substeps` steps per recording interval
-            settings[:, K.S_SUBSTEPS] = np.maximum(1.0, np.ceil(dt_out / self.rk4_h - 1e-9))
+            sub = np.maximum(1.0, np.ceil(np.asarray(dt_out) / self.rk4_h - 1e-9))
+            settings = np.stack([integrator_settings(it, substeps=int(k)) for k in sub])
+        else:
+            settings = np.tile(integrator_settings(it), (len(params), 1))
         rpm = np.tile(self.speeds_rpm, reps)
         n = len(order)
         out = np.empty((n, codes.shape[0], n_out))
@@ -213,22 +190,15 @@ class _Runner:
             self.bar.set_description(what)
         for lo in range(0, n, batch):
             idx = order[lo:lo + batch]
-            buf = np.empty((len(idx), codes.shape[0], n_out))
-            status = np.zeros(len(idx), dtype=np.int64)
-            counters = np.zeros((len(idx), 2), dtype=np.int64)
-            with numba.parallel_chunksize(1):  # one case per chunk: costs differ by 50x
-                K.sample_batch(np.ascontiguousarray(params[idx]), np.ascontiguousarray(y0[idx]),
-                               np.ascontiguousarray(t0[idx]), np.ascontiguousarray(t_first[idx]),
-                               np.ascontiguousarray(dt_out[idx]), codes,
-                               np.ascontiguousarray(settings[idx]), buf, status, counters)
-            for j, i in enumerate(idx):
-                if status[j] != K.OK:
-                    raise SimulationError(
-                        f"speed {rpm[i]:g} rpm ({what or 'lyapunov'}, from t = {t0[i]:.6g} s):"
-                        f" {_STATUS[int(status[j])]}; try a smaller integrator.rtol, or check "
-                        "the rotor parameters")
-                out[i] = buf[j]
-                steps[i] = counters[j, 0]
+            buf, counts, failures = sample_from(params[idx], y0[idx], t0[idx], t_first[idx],
+                                                dt_out[idx], codes, settings[idx], n_out)
+            for j, why in failures.items():
+                i = idx[j]
+                raise SimulationError(
+                    f"speed {rpm[i]:g} rpm ({what or 'lyapunov'}, from t = {t0[i]:.6g} s): "
+                    f"{why}; try a smaller integrator.rtol, or check the rotor parameters")
+            out[idx] = buf
+            steps[idx] = counts
             self.bar.update(len(idx) if what else 0)
         if not what:
             self.bar.update(1)
@@ -237,7 +207,7 @@ class _Runner:
 
 def classify(s: Sections, max_period: int = 8, rtol: float = 1e-3, atol_m: float = 1e-11,
              chaos_lyapunov: float = 0.01, chaos_k: float = 0.5) -> list[Motion]:
-    """The motion at each speed (:func:`brsbench.generator.motion.classify_motion`): period-n
+    """The motion at each speed (:func:`brsbench.analysis.motion.classify_motion`): period-n
     when every channel's section repeats within ``atol_m + rtol * orbit peak-to-peak``; else
     chaotic when the largest Lyapunov exponent exceeds ``chaos_lyapunov`` per revolution (by
     the 0-1 test's K > ``chaos_k`` where it was not measured)."""
@@ -266,20 +236,6 @@ def motion_ranges(speeds_rpm: Sequence[float], labels: Sequence[str]) -> list[tu
 
 _COLOURS = {"period-1": "tab:green", "period-n": "tab:blue", "quasi-periodic": "tab:orange",
             "chaotic": "tab:red"}
-
-
-def _atomic(path: str, write) -> None:
-    """Write through a temporary file in the same folder, then rename: no half-written file."""
-    d = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".", suffix=os.path.basename(path), dir=d)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def motion_table(s: Sections, motions: Sequence[Motion]):
@@ -344,7 +300,8 @@ def plot_diagram(s: Sections, motions: Sequence[Motion], path: str) -> None:
                          f"{cfg.get('defect_mm', float('nan')):g} mm, clearance "
                          f"{cfg.get('clearance_um', float('nan')):g} um", fontsize=9)
     fig.tight_layout()
-    _atomic(path, lambda tmp: fig.savefig(tmp, dpi=150, format="png"))
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=150, format="png")
     plt.close(fig)
 
 
@@ -364,9 +321,9 @@ def write_bifurcation(cfg: BifurcationConfig | dict | None = None, **overrides: 
     import pyarrow.parquet as pq
     import yaml
 
-    c = merge(BifurcationConfig, cfg, overrides)
+    c = load(BifurcationConfig, cfg, overrides)
     if not c.out_dir or c.out_dir == "???":
-        raise _bad("out_dir", c.out_dir, "a directory path", "e.g. out_dir=results/bifurcation")
+        raise invalid("out_dir", c.out_dir, "a directory path", "e.g. out_dir=results/bifurcation")
     s = poincare_sections(c)
     motions = classify(s, max_period=c.max_period, rtol=c.period_rtol, atol_m=c.period_atol_m,
                        chaos_lyapunov=c.chaos_lyapunov, chaos_k=c.chaos_k)
@@ -375,10 +332,11 @@ def write_bifurcation(cfg: BifurcationConfig | dict | None = None, **overrides: 
         ("sections", "sections.parquet"), ("motion", "motion.csv"), ("ranges", "motion.md"),
         ("diagram", "bifurcation.png"), ("config", "config.yaml"))}
     md = ranges_markdown(s, motions)
-    _atomic(paths["sections"], lambda t: pq.write_table(section_table(s), t))
-    _atomic(paths["motion"], lambda t: pacsv.write_csv(motion_table(s, motions), t))
-    _atomic(paths["ranges"], lambda t: Path(t).write_text(md + "\n"))
-    _atomic(paths["config"], lambda t: Path(t).write_text(yaml.safe_dump(s.config,
-                                                                         sort_keys=False)))
+    with atomic_path(paths["sections"]) as tmp:
+        pq.write_table(section_table(s), tmp)
+    with atomic_path(paths["motion"]) as tmp:
+        pacsv.write_csv(motion_table(s, motions), tmp)
+    write_text_atomic(paths["ranges"], md + "\n")
+    write_text_atomic(paths["config"], yaml.safe_dump(s.config, sort_keys=False))
     plot_diagram(s, motions, paths["diagram"])
     return {"paths": paths, "ranges": md, "sections": s, "motions": motions}

@@ -1,0 +1,33 @@
+"""``brsbench-bench``: train and evaluate one (model, task, split, seed); ``-m`` sweeps them."""
+
+from __future__ import annotations
+
+from hydra.utils import instantiate
+from omegaconf import OmegaConf
+
+from brsbench.models.benchmark import load, run as run_benchmark
+
+from . import hydra_command
+
+
+def run(cfg) -> None:
+    """``brsbench-bench``: train and evaluate one (model, task, split, seed); -m sweeps them."""
+    conf = OmegaConf.to_container(cfg, resolve=True)
+    _, _, meta, _ = load(cfg.data_dir)  # opened once: the harness reads the same cache
+    estimator = instantiate(cfg.model.estimator, seed=cfg.seed,
+                            sample_rate_hz=meta["config"]["sample_rate_hz"])
+    if hasattr(estimator, "get_params") and "progress" in estimator.get_params(deep=False):
+        estimator.set_params(progress=True)
+    split = dict(conf["split"])
+    name = split.pop("name")
+    rec = run_benchmark(cfg.model.name, estimator, data_dir=cfg.data_dir,
+                        results_dir=cfg.results_dir, task=cfg.task.name, split=name,
+                        seed=cfg.seed, split_kwargs=split, config=conf)
+    m = rec["metrics"]
+    print(f"{rec['model']:>14} {rec['task']:>6} {rec['split']:>15} seed {rec['seed']}: "
+          f"accuracy {m['accuracy']:.3f}, macro-F1 {m['macro_f1']:.3f}"
+          + (f", AUROC {m['auroc']:.3f}" if "auroc" in m else f", MAE {m['mae_mm']:.3f} mm")
+          + f" ({rec['train_seconds']:.1f} s training)")
+
+
+main = hydra_command("bench", run)
