@@ -74,31 +74,161 @@ def _cli(args, **kw):
     return subprocess.run([exe, *args], capture_output=True, text=True, timeout=600, **kw)
 
 
-def test_killed_run_resumes_to_the_same_dataset(tiny_dir, tmp_path):
-    out = tmp_path / "killed"
-    exe = str(Path(sys.executable).parent / "brsbench-generate")
-    # one simulation per row group, so the first shard is mid-write for a while
-    args = [exe, "dataset=tiny", f"out_dir={out}", "batch_size=1", "progress=false",
-            "duration_s=0.96"]
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    deadline = time.time() + 120
-    data = out / "data"
-    while time.time() < deadline:  # wait until a shard is being written, then kill -9
-        if data.exists() and any(p.name.startswith(".") for p in data.iterdir()):
-            break
-        time.sleep(0.02)
+#: A child process that writes `tiny` at 0.96 s, one simulation per row group, and freezes
+#: (after writing a marker file) on its sixth row group: shard 0 (four) is finished, shard 1 is
+#: half-written in its temporary file, and the parent kills it there, deterministically.
+_FREEZE = """
+import sys, time
+import brsbench.datasets.write as W
+real, calls = W._Rows.table, []
+def table(self):
+    calls.append(1)
+    if len(calls) == 6:
+        open(sys.argv[2], "w").close()
+        time.sleep(600)
+    return real(self)
+W._Rows.table = table
+from tinyset import tiny
+tiny(sys.argv[1], batch_size=1, duration_s=0.96, shard={"count": 2})
+"""
+
+
+def test_killed_run_resumes_to_the_same_dataset(tmp_path):
+    out, marker = tmp_path / "killed", tmp_path / "frozen"
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])}
+    proc = subprocess.Popen([sys.executable, "-c", _FREEZE, str(out), str(marker)], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.time() + 300
+    while not marker.exists():
+        assert proc.poll() is None, proc.stderr.read().decode()
+        assert time.time() < deadline, "the child never reached its sixth row group"
+        time.sleep(0.01)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
+    data = out / "data"
     assert not (out / "manifest.json").exists()
-    finished = [p.name for p in data.iterdir() if not p.name.startswith(".")]
-    assert "part-00001-of-00002.parquet" not in finished  # no partial shard under a real name
-    ref = tmp_path / "ref"
-    r = _cli(["dataset=tiny", f"out_dir={ref}", "progress=false", "duration_s=0.96"])
-    assert r.returncode == 0, r.stderr
-    r = _cli(["dataset=tiny", f"out_dir={out}", "progress=false", "duration_s=0.96"])
-    assert r.returncode == 0, r.stderr
+    finished = sorted(p.name for p in data.iterdir() if not p.name.startswith("."))
+    assert finished == ["part-00000-of-00002.parquet"]  # no partial shard under a real name
+    assert [p for p in data.iterdir() if p.name.startswith(".")]  # shard 1 was mid-write
+    same = dict(batch_size=1, duration_s=0.96, shard={"count": 2})  # row groups as the child's
+    ref = tiny(tmp_path / "ref", **same)
+    r = tiny(out, **same)
+    assert r.skipped == [0] and r.written == [1] and r.complete and ref.complete
     assert not [p for p in data.iterdir() if p.name.startswith(".")]  # stale temporaries gone
-    assert _shard_bytes(out) == _shard_bytes(ref)
+    assert _shard_bytes(out) == _shard_bytes(tmp_path / "ref")
+
+
+def test_a_sweep_of_ints_and_one_of_floats_are_one_dataset(tmp_path):
+    out = tmp_path / "ds"
+    sweep = {"speed_rpm": [4000, 6000], "defect_mm": [0, 0.15, 0.3, 0.6], "clearance_um": [1],
+             "snr_db": [float("inf"), 0]}
+    first = tiny(out, sweep=sweep)
+    assert first.complete and sorted(first.written) == [0, 1]
+    floats = {k: [float(v) for v in vals] for k, vals in sweep.items()}
+    again = tiny(out, sweep=floats, seed="0")  # and a seed given as a string
+    assert again.dataset_hash == first.dataset_hash
+    assert again.written == [] and sorted(again.skipped) == [0, 1] and again.complete
+
+
+def test_bad_values_are_refused_before_anything_is_written(tmp_path):
+    cases = [({"rotor": {"masses_kg": [1.5, 2.0, 4.0, 1.5, 5000.0]}}, r"rotor.masses_kg\[4\]"),
+             ({"sweep": {"snr_db": [float("-inf")]}}, r"sweep.snr_db\[0\]"),
+             ({"sweep": {"clearance_um": [float("nan")]}}, r"sweep.clearance_um\[0\]"),
+             ({"sweep": {"speed_rpm": [60000.0]}}, r"sweep.speed_rpm\[0\].*50000"),
+             ({"window": "wide"}, r"window must be an integer, got 'wide'"),
+             ({"rotor": {"k34": "stiff"}}, r"rotor.k34 must be a number"),
+             ({"noise": {"slip_pct": 25.0}}, r"noise.slip_pct")]
+    for overrides, match in cases:
+        with pytest.raises(ValueError, match=match):
+            tiny(tmp_path / "ds", **overrides)
+        assert not (tmp_path / "ds").exists()
+
+
+def test_a_non_finite_window_is_never_written(tmp_path, monkeypatch):
+    import numpy as np
+
+    import brsbench.datasets.write as W
+    from brsbench.errors import SimulationError
+
+    real = W.simulate_batch
+
+    def poisoned(cases, **kw):
+        sims = real(cases, **kw)
+        sims[1].signals[0, 100] = np.nan
+        return sims
+
+    monkeypatch.setattr(W, "simulate_batch", poisoned)
+    with pytest.raises(SimulationError, match=r"simulation \d+ \(seed=\d+.*non-finite.*acc_x4"):
+        tiny(tmp_path / "ds", shard={"count": 1})
+    assert [p for p in (tmp_path / "ds" / "data").iterdir()] == []
+    assert not (tmp_path / "ds" / "_shards").exists()
+
+
+def test_a_failed_statistics_pass_leaves_the_dataset_resumable(tiny_dir, tmp_path,
+                                                               monkeypatch):
+    import brsbench.datasets.write as W
+    from brsbench.datasets.read import read_manifest
+
+    def failing(*a, **k):
+        raise MemoryError("statistics pass")
+
+    monkeypatch.setattr(W, "summarize_shards", failing)
+    out = tmp_path / "ds"
+    with pytest.raises(MemoryError):
+        tiny(out)
+    assert not (out / "manifest.json").exists()  # not marked complete
+    with pytest.raises(FileNotFoundError, match="not a finished brsbench dataset"):
+        read_manifest(str(out))
+    monkeypatch.undo()
+    r = tiny(out)
+    assert r.written == [] and sorted(r.skipped) == [0, 1] and r.complete
+    assert _shard_bytes(out) == _shard_bytes(tiny_dir)
+    assert (out / "stats.json").read_bytes() == (Path(tiny_dir) / "stats.json").read_bytes()
+
+
+#: A job writing shard 0 of tiny that waits, before it moves its shard into place, until the
+#: file named by argv[3] exists; then writes argv[2] when done. Two of them race on one shard.
+_RACER = """
+import os, sys, time
+import brsbench.datasets.write as W
+real = W._ShardFile.finish
+def finish(self, h):
+    while not os.path.exists(sys.argv[3]):
+        time.sleep(0.01)
+    ok = real(self, h)
+    open(sys.argv[2], "w").write("written" if ok else "skipped")
+    return ok
+W._ShardFile.finish = finish
+from tinyset import tiny
+r = tiny(sys.argv[1], shard={"count": 2, "index": 0})
+print(r.written, r.skipped)
+"""
+
+
+def test_two_jobs_writing_one_shard_both_end_cleanly(tiny_dir, tmp_path):
+    out = tmp_path / "ds"
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1])}
+    go, a_done, b_done = tmp_path / "go", tmp_path / "a", tmp_path / "b"
+    # job A moves as soon as both have written their copy; job B only after A has finished
+    a = subprocess.Popen([sys.executable, "-c", _RACER, str(out), str(a_done), str(go)],
+                         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    b = subprocess.Popen([sys.executable, "-c", _RACER, str(out), str(b_done), str(a_done)],
+                         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while len([p for p in (out / "data").glob(".part-00000*")]) < 2 if (out / "data").exists() \
+            else True:
+        assert a.poll() is None and b.poll() is None, (a.stderr.read(), b.stderr.read())
+        assert time.time() < deadline, "the two jobs never both held a temporary copy"
+        time.sleep(0.01)
+    go.touch()
+    (a_out, a_err), (b_out, b_err) = a.communicate(timeout=300), b.communicate(timeout=300)
+    assert a.returncode == 0 and b.returncode == 0, (a_err, b_err)
+    assert "Traceback" not in a_err + b_err
+    assert a_done.read_text() == "written" and b_done.read_text() == "skipped"
+    assert a_out.split() == ["[0]", "[]"] and b_out.split() == ["[]", "[0]"]
+    assert not [p for p in (out / "data").iterdir() if p.name.startswith(".")]
+    ref = Path(tiny_dir) / "data" / "part-00000-of-00002.parquet"
+    assert (out / "data" / "part-00000-of-00002.parquet").read_bytes() == ref.read_bytes()
 
 
 def test_interrupted_in_process_leaves_nothing_partial(tmp_path, monkeypatch):

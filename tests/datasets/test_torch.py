@@ -90,3 +90,33 @@ def test_arrow_cache_gives_the_same_windows(tiny_dir, tmp_path):
         assert torch.equal(xa, xb) and all(torch.equal(la[k], lb[k]) for k in LABELS)
     assert sum(x.shape[0] for x, _ in again) == 24
     assert all(bool(lab["defect"].all()) for _, lab in again)
+
+
+def test_arrow_cache_maps_row_groups_above_one_record_batch(tmp_path):
+    # Parquet hands a row group of more than 131,072 rows back as several record batches;
+    # the cache must still return each row group's own rows, in order. One simulation of
+    # 0.5 s cut into 16-sample windows at 20 SNRs gives 16,000 rows, nine per row group
+    # 144,000, in one shard.
+    from tinyset import tiny
+
+    snrs = [float("inf")] + [float(v) for v in range(-9, 10)]
+    out = tmp_path / "big"
+    tiny(out, window=16, duration_s=0.5, channels=["acc_y4"], batch_size=9, stats=False,
+         sweep={"speed_rpm": [4000.0, 5000.0, 6000.0], "defect_mm": [0.0, 0.15, 0.3, 0.6],
+                "clearance_um": [1.0], "snr_db": snrs}, shard={"count": 1})
+    import pyarrow.parquet as pq
+
+    meta = pq.ParquetFile(next((out / "data").glob("*.parquet"))).metadata
+    assert meta.row_group(0).num_rows == 144_000 > 131_072
+    def keys(lab):
+        return [lab[k].tolist() for k in ("sim_id", "snr_db", "window_index")]
+
+    ref = [(x.clone(), keys(lab)) for x, lab in
+           ShardedWindows(str(out), labels=LABELS, batch_size=50_000)]
+    for _ in range(2):  # the first pass builds the cache, the second maps it
+        got = [(x, keys(lab)) for x, lab in
+               ShardedWindows(str(out), labels=LABELS, batch_size=50_000,
+                              cache_dir=str(tmp_path / "cache"))]
+        assert len(got) == len(ref)
+        for (xa, ka), (xb, kb) in zip(got, ref):
+            assert ka == kb and torch.equal(xa, xb)
