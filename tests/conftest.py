@@ -1,6 +1,18 @@
-"""Shared test set-up: the tests folder on sys.path for the scipy oracle (tests/oracle.py)."""
+"""Shared test set-up: the tests folder on sys.path (for the scipy oracle, tests/oracle.py, and
+tests/tinyset.py), and the tiny dataset, written once per session for every test that reads it."""
 
 import sys
 from pathlib import Path
 
+import pytest
+
 sys.path.insert(0, str(Path(__file__).parent))
+
+from tinyset import tiny  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def tiny_dir(tmp_path_factory):
+    path = tmp_path_factory.mktemp("tiny")
+    tiny(path)
+    return str(path)

@@ -38,54 +38,64 @@ def _command(name):
     return exe
 
 
-def test_simulate_command_runs():
-    r = subprocess.run([_command("brsbench-simulate"), "duration_s=0.1", "settle_s=0.05",
+COMMANDS = ["brsbench-simulate", "brsbench-generate", "brsbench-bench", "brsbench-leaderboard",
+            "brsbench-bifurcation", "brsbench-stats", "brsbench-paper"]
+
+
+def test_every_command_is_installed_and_resolves():
+    from importlib.metadata import entry_points
+
+    eps = {ep.name: ep for ep in entry_points(group="console_scripts")
+           if ep.name.startswith("brsbench-")}
+    assert sorted(eps) == sorted(COMMANDS)
+    for name, ep in eps.items():
+        assert callable(ep.load()), name
+        _command(name)
+
+
+def test_an_installed_command_runs_as_a_user_runs_it():
+    # one interpreter start for the real entry point; what each command does is tested
+    # in-process (here and in the packages' tests), without paying a start each
+    r = subprocess.run([_command("brsbench-simulate"), "duration_s=0.05", "settle_s=0.02",
                         "defect_mm=0.6"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert "acc_y4" in r.stdout and "fb" in r.stdout
 
 
-def test_simulate_command_saves_the_record(tmp_path):
+def test_simulate_command_runs_and_saves_the_record(tmp_path, capsys):
     import numpy as np
 
+    from brsbench.cli.simulate import main
+
     out = tmp_path / "rec.npz"
-    r = subprocess.run([_command("brsbench-simulate"), "duration_s=0.05", "settle_s=0.02",
-                        f"out={out}"], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
+    main(["duration_s=0.05", "settle_s=0.02", "defect_mm=0.6", f"out={out}"])
+    text = capsys.readouterr().out
+    assert "acc_y4" in text and "fb" in text and f"wrote {out}" in text
     data = np.load(out)
     assert data["signals"].shape == (2, 1280)
     assert list(data["channels"]) == ["acc_x4", "acc_y4"]
 
 
-def test_simulate_command_refuses_bad_input_in_one_line():
-    r = subprocess.run([_command("brsbench-simulate"), "defect_mm=12"], capture_output=True,
-                       text=True, timeout=300)
-    assert r.returncode == 2
-    assert "defect_mm" in r.stderr and "Traceback" not in r.stderr
+def test_main_job_commands_run_end_to_end(tiny_dir, tmp_path, capsys):
+    """The README's main job (Makefile `run`) on the tiny preset: bench, leaderboard."""
+    from brsbench.cli.bench import main as bench
+    from brsbench.cli.leaderboard import main as leaderboard
 
-
-def test_main_job_commands_run_end_to_end(tmp_path):
-    """The README's main job (Makefile `run`) on the tiny preset: generate, bench, leaderboard."""
-    data, results = tmp_path / "data", tmp_path / "results"
-    r = subprocess.run([_command("brsbench-generate"), "dataset=tiny", f"out_dir={data}",
-                        "progress=false"], capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr
-    r = subprocess.run([_command("brsbench-bench"), "-m", f"data_dir={data}",
-                        f"results_dir={results}", "model=random_forest,logreg,envelope_rule,majority",
-                        "task=detect,size", "split=iid", "seed=0", f"hydra.sweep.dir={tmp_path / 'mr'}"],
-                       capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr
-    r = subprocess.run([_command("brsbench-bench"), f"data_dir={data}", f"results_dir={results}",
-                        "model=wdcnn", "model.estimator.epochs=1", "task=detect"],
-                       capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr
-    assert "wdcnn detect" in r.stdout.replace("  ", " ").replace("  ", " ")
-    r = subprocess.run([_command("brsbench-leaderboard"), str(results)], capture_output=True,
-                       text=True, timeout=600)
-    assert r.returncode == 0, r.stderr
-    assert "## detect / iid" in r.stdout and "| 1 |" in r.stdout and "wdcnn" in r.stdout
+    results = tmp_path / "results"
+    bench(["-m", f"data_dir={tiny_dir}", f"results_dir={results}",
+           "model=random_forest,logreg,envelope_rule,majority", "task=detect,size", "split=iid",
+           "seed=0", f"hydra.sweep.dir={tmp_path / 'mr'}"])
+    bench([f"data_dir={tiny_dir}", f"results_dir={results}", "model=wdcnn",
+           "model.estimator.epochs=1", "task=detect"])
+    out = capsys.readouterr().out
+    assert " ".join(out.split()).count("seed 0: accuracy") == 9
+    assert "wdcnn detect iid seed 0" in " ".join(out.split())
+    assert (results / "detect" / "iid" / "wdcnn" / "seed0.pt").exists()
+    leaderboard([str(results)])
+    out = capsys.readouterr().out
+    assert "## detect / iid" in out and "| 1 |" in out and "wdcnn" in out
     assert (results / "leaderboard.csv").exists()
-    r = subprocess.run([_command("brsbench-bench"), f"data_dir={data}", f"results_dir={results}",
-                        "task=size", "split=size_shift"], capture_output=True, text=True,
-                       timeout=600)
-    assert r.returncode == 2 and "detection split" in r.stderr
+    with pytest.raises(SystemExit) as info:
+        bench([f"data_dir={tiny_dir}", f"results_dir={results}", "task=size",
+               "split=size_shift"])
+    assert info.value.code == 2 and "detection split" in capsys.readouterr().err

@@ -52,6 +52,7 @@ def hydra_command(config_name: str, task: Callable[[Any], None]) -> Callable[...
             started.append(True)
             guarded(task, cfg)
 
+        saved = sys.argv
         if argv is not None:
             sys.argv = [sys.argv[0], *argv]
         try:
@@ -62,6 +63,8 @@ def hydra_command(config_name: str, task: Callable[[Any], None]) -> Callable[...
             if exit_.code == 1 and not started:
                 raise SystemExit(USER_ERROR_EXIT) from None
             raise
+        finally:
+            sys.argv = saved
 
     main.__doc__ = task.__doc__
     return main

@@ -15,10 +15,15 @@ def test_table2_peaks_sit_on_the_formulas_and_near_the_experiment():
         assert abs(r["simulated_hz"] - r["theory_hz"]) < 0.5  # half a 1-Hz bin
         # the paper's experiment: within 0.5 % (fs 100.22, fc 43.15, fb 674.03 Hz)
         assert abs(r["simulated_vs_experiment_pct"]) < 0.5
-        assert r["paper_experiment_hz"] == PAPER_TABLE2[key]["experiment"]
+        assert r["paper_experiment_hz"] == {"fs": 100.22, "fc": 43.15, "fb": 674.03}[key]
     assert rows["fc"]["theory_hz"] == pytest.approx(43.003, abs=1e-3)
     assert rows["fb"]["theory_hz"] == pytest.approx(676.71, abs=1e-2)
     assert rows["fb"]["paper_simulation_hz"] == 671.49 and rows["fs"]["paper_simulation_hz"] is None
+    assert rows["fc"]["paper_theory_hz"] == 42.36 and PAPER_TABLE2["fb"]["theory"] == 673.63
+    # the percentages are the simulated line against the paper's experiment
+    for key, r in rows.items():
+        want = 100.0 * (r["simulated_hz"] / r["paper_experiment_hz"] - 1.0)
+        assert r["simulated_vs_experiment_pct"] == pytest.approx(want, abs=1e-9)
 
 
 def test_figure4_response_grows_with_defect_size():

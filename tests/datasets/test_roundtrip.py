@@ -78,7 +78,7 @@ def test_card(tiny_dir):
     assert "data/*.parquet" in card
     assert "| 0 (healthy) | 2 | 8 |" in card  # 2 simulations, 8 windows per size
     assert "| 4000 | 1 | inf | 4 | 8 |" in card
-    assert "brsbench.datasets.write_dataset" in card or "brsbench-generate" in card
+    assert "brsbench.datasets.write_dataset(...)  # from Python" in card  # made by tiny()
 
 
 def test_other_readers(tiny_dir):

@@ -326,12 +326,17 @@ def test_submitit_local_executor_gives_the_same_rows(tiny_dir, tmp_path):
     assert _shard_bytes(out) == _shard_bytes(tiny_dir)
 
 
-def test_bad_input_on_the_command_line_is_one_line(tmp_path):
-    r = _cli(["dataset=tiny", f"out_dir={tmp_path / 'x'}", "sweep.speed_rpm=[4000,-1]"])
-    assert r.returncode == 2
-    assert "sweep.speed_rpm[1]" in r.stderr and "Traceback" not in r.stderr
-    r = _cli(["dataset=nope", f"out_dir={tmp_path / 'x'}"])
-    assert r.returncode != 0 and "tiny" in r.stderr  # Hydra lists the presets
+def test_bad_input_on_the_command_line_is_one_line(tmp_path, capsys):
+    from brsbench.cli.generate import main
+
+    for argv, words in ((["sweep.speed_rpm=[4000,-1]"], ["sweep.speed_rpm[1]", "-1"]),
+                        (["dataset=nope"], ["tiny"])):  # Hydra lists the presets
+        with pytest.raises(SystemExit) as info:
+            main(["dataset=tiny", f"out_dir={tmp_path / 'x'}", *argv])
+        err = capsys.readouterr().err
+        assert info.value.code == 2 and "Traceback" not in err
+        assert all(w in err for w in words), err
+    assert not (tmp_path / "x").exists()
 
 
 def test_a_failed_write_leaves_no_shard(tmp_path, monkeypatch):

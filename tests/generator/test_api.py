@@ -87,21 +87,39 @@ def test_inline_bearing_mapping():
     (dict(rotor={"k23": 0.0}), "rotor.k23"),
     (dict(rotor={"c_n": float("nan")}), "rotor.c_n"),
     (dict(rotor={"e_um": -5.0}), "rotor.e_um"),
+    (dict(speed_rpm=60000.0), "speed_rpm"),
+    (dict(clearance_um=80.0), "clearance_um"),
+    (dict(snr_db=float("-inf")), "snr_db"),
+    (dict(rotor={"masses_kg": [1.5, 2.0, 4.0, 1.5, 1e6]}), "rotor.masses_kg[4]"),
+    (dict(slip_pct=25.0), "slip_pct"),
+    (dict(seed=1.5), "seed"),
+    (dict(oversample="four"), "oversample"),
     (dict(rotor={"defect_bearing": "middle"}), "rotor.defect_bearing"),
     (dict(rotor={"series": "parallel"}), "rotor.series"),
     (dict(integrator={"method": "euler"}), "integrator.method"),
     (dict(integrator={"rtol": 0.0}), "integrator.rtol"),
     (dict(integrator={"substeps": 0}), "integrator.substeps"),
     (dict(speed_rpm="fast"), "speed_rpm"),
-    (dict(rotor={"colour": "red"}), "colour"),
+    (dict(rotor={"colour": "red"}), "rotor.colour"),
     (dict(speed=4000), "speed"),
 ])
 def test_bad_input_names_the_key(kwargs, key):
     with pytest.raises(ValueError) as info:
         simulate(**{**SHORT, **kwargs})
     msg = str(info.value)
-    assert key in msg
-    assert "got" in msg or "not" in msg or "Key" in msg
+    assert msg.startswith(key) or f"{key} = " in msg or f"[{key!r}]" in msg, msg
+    if "is not a key" in msg:  # a misspelt key: the message lists the right ones
+        assert "the keys are" in msg
+    else:  # the value it got, what was expected, then the fix after a semicolon
+        assert " must " in msg or " is not " in msg, msg
+        assert "got " in msg or "; " in msg, msg
+        assert "; " in msg, msg
+
+
+def test_numbers_as_strings_are_numbers():
+    a = simulate(speed_rpm="4500", seed="3", **SHORT)
+    b = simulate(speed_rpm=4500.0, seed=3, **SHORT)
+    assert a.signals.tobytes() == b.signals.tobytes() and a.config == b.config
 
 
 def test_error_says_what_was_expected_and_the_fix():

@@ -24,7 +24,7 @@ def _sine(n=4, ch=2, t=2048, f=400.0, amp=2.0):
 
 
 def test_time_stats_of_a_sine():
-    x = _sine(f=400.0 * 2048 / FS * FS / 2048 * 0 + FS / 2048 * 32)  # a whole number of periods
+    x = _sine(f=32 * FS / 2048)  # 32 whole periods in the window
     out = TimeStats().fit(x).transform(x).reshape(4, 2, 8)
     rms, kurt, skew, crest, shape, impulse, clearance, p2p = out[0, 0]
     assert rms == pytest.approx(2 / np.sqrt(2), rel=1e-6)

@@ -2,6 +2,7 @@
 
 import json
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -39,14 +40,22 @@ def test_model_trains_and_predicts_on_tiny(model, task, tiny_dir, tmp_path):
     rec = run(model, est, data_dir=tiny_dir, results_dir=str(tmp_path), task=task, split="iid",
               seed=0)
     m = rec["metrics"]
-    assert 0.0 <= m["accuracy"] <= 1.0 and m["n"] == rec["n_test"] > 0
+    assert m["n"] == rec["n_test"] > 0 and rec["n_train"] > 0
     assert set(m["accuracy_by_snr"]) == {"inf", "0"}
     saved = json.loads((tmp_path / task / "iid" / model / "seed0.json").read_text())
-    assert saved["dataset"]["dataset_hash"] and saved["model"] == model
+    assert saved["metrics"] == json.loads(json.dumps(m)) and saved["model"] == model
+    assert saved["dataset"]["dataset_hash"] == json.loads(
+        (Path(tiny_dir) / "manifest.json").read_text())["dataset_hash"]
     if task == "size":
-        assert len(m["confusion"]) == 4 and m["mae_mm"] >= 0
+        conf = np.array(m["confusion"])
+        assert conf.shape == (4, 4) and conf.sum() == m["n"]
+        assert m["accuracy"] == pytest.approx(np.trace(conf) / conf.sum())
     else:
-        assert "auroc" in m
+        assert "auroc" in m  # NaN where the few test simulations of tiny are one class
+    # every test window is written at both SNRs, so the accuracy is the mean over them
+    assert m["accuracy"] == pytest.approx(np.mean(list(m["accuracy_by_snr"].values())))
+    if isinstance(est, TorchClassifier):  # its weights kept beside the result
+        assert (tmp_path / task / "iid" / model / "seed0.pt").exists() and rec["n_params"] > 0
 
 
 def test_wdcnn_as_published():

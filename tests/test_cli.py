@@ -1,0 +1,69 @@
+"""Does every command take the one error path: a user error or a failed simulation is one line
+naming the key or the case with exit 2, a bad config too, and only a bug prints a traceback?"""
+
+import pytest
+
+from brsbench.cli import guarded, hydra_command
+from brsbench.cli.bench import main as bench_main
+from brsbench.cli.bifurcation import main as bifurcation_main
+from brsbench.cli.generate import main as generate_main
+from brsbench.cli.leaderboard import main as leaderboard_main
+from brsbench.cli.simulate import main as simulate_main
+from brsbench.cli.stats import main as stats_main
+
+SHORT = ["duration_s=0.02", "settle_s=0.01"]
+
+
+def _exit(capsys, main, argv):
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    err = capsys.readouterr().err
+    return info.value.code, err
+
+
+def _one_line(err):
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: "), err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+@pytest.mark.parametrize("main, argv, words", [
+    (simulate_main, ["defect_mm=12", *SHORT], ["defect_mm", "12", "ball diameter"]),
+    (simulate_main, ["speed_rpm=70000", *SHORT], ["speed_rpm", "70000", "50000"]),
+    (simulate_main, ["rotor.e_um=9000", "speed_rpm=40000", "seed=9", *SHORT],
+     ["seed=9", "speed_rpm=40000", "left its bearings"]),
+    (simulate_main, ["integrator.max_steps=50", "seed=4", *SHORT], ["seed=4", "max_steps"]),
+    (bifurcation_main, ["out_dir=unused", "speeds.n=1", "speeds.start_rpm=30000",
+                        "speeds.stop_rpm=30000", "revolutions=16", "integrator.max_steps=50",
+                        "progress=false"],
+     ["30000 rpm", "max_steps"]),
+    (generate_main, ["dataset=tiny", "out_dir=unused", "sweep.defect_mm=[0,9]"],
+     ["sweep.defect_mm[1]", "ball"]),
+    (bench_main, ["data_dir=/nonexistent/ds"], ["/nonexistent/ds", "manifest.json"]),
+    (leaderboard_main, ["/nonexistent/results"], ["/nonexistent/results"]),
+    (stats_main, ["summarize", "/nonexistent/ds"], ["/nonexistent/ds"]),
+])
+def test_user_errors_are_one_line_with_exit_2(capsys, main, argv, words):
+    code, err = _exit(capsys, main, argv)
+    assert code == 2
+    line = _one_line(err)
+    for w in words:
+        assert w in line, line
+
+
+@pytest.mark.parametrize("argv", [["speed_rpm=fast"], ["rotor.cn=5"], ["colour=red"]])
+def test_a_config_hydra_cannot_compose_is_a_user_error(capsys, argv):
+    code, err = _exit(capsys, simulate_main, argv)
+    assert code == 2 and argv[0].split("=")[0] in err and "Traceback" not in err
+
+
+def test_a_bug_keeps_its_traceback(capsys):
+    def task(cfg):
+        raise KeyError("a bug")
+
+    main = hydra_command("simulate", task)
+    code, err = _exit(capsys, main, SHORT)
+    assert code == 1 and "Traceback" in err and "KeyError" in err
+    with pytest.raises(ZeroDivisionError):  # outside Hydra, a bug is not swallowed either
+        guarded(lambda: 1 / 0)
