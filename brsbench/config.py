@@ -17,6 +17,7 @@ spellings of one config are one config.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any, List, Optional
@@ -474,11 +475,19 @@ def load(cls: type, *parts: Any) -> Any:
     full name, and every range is checked, so a ValueError names the key, the value and the
     fix. The result is what the rest of the package runs and hashes.
     """
+    obj = _load_plain(cls, parts)
+    if obj is None:
+        obj = _load_omegaconf(cls, parts)
+    check_ranges(obj)
+    return obj
+
+
+def _load_omegaconf(cls: type, parts: tuple) -> Any:
     from omegaconf import OmegaConf
     from omegaconf.errors import OmegaConfBaseException
 
     try:
-        conf = OmegaConf.structured(cls)
+        conf = _template(cls)  # merge returns a new node: the template is never changed
         for part in parts:
             if part is None:
                 continue
@@ -492,9 +501,81 @@ def load(cls: type, *parts: Any) -> Any:
         values = OmegaConf.to_container(conf, resolve=True, throw_on_missing=False)
     except OmegaConfBaseException as err:
         raise _omegaconf_error(cls, err) from None
-    obj = _build(cls, values)
-    check_ranges(obj)
-    return obj
+    return _build(cls, values)
+
+
+@functools.lru_cache(maxsize=None)
+def _hints(cls: type) -> dict:
+    import typing
+
+    return typing.get_type_hints(cls)
+
+
+def _plain_value(hint: Any, v: Any) -> tuple[bool, Any]:
+    """``(True, value)`` when ``v`` already is what OmegaConf would make of it for a field of
+    type ``hint`` (so no conversion is needed), else ``(False, None)``."""
+    import typing
+
+    if hint is Any:
+        return True, _plain(v)
+    if typing.get_origin(hint) is typing.Union:  # Optional[X]
+        if v is None:
+            return True, None
+        return _plain_value(next(a for a in typing.get_args(hint) if a is not type(None)), v)
+    if typing.get_origin(hint) in (list, List) and isinstance(v, (list, tuple)):
+        out = [_plain_value(typing.get_args(hint)[0], x) for x in v]
+        return (True, [x for _, x in out]) if all(ok for ok, _ in out) else (False, None)
+    if hint is float and isinstance(v, (int, float)) and not isinstance(v, bool):
+        return True, float(v)
+    if hint is int and isinstance(v, int) and not isinstance(v, bool):
+        return True, v
+    if hint in (str, bool) and type(v) is hint:
+        return True, v
+    return False, None
+
+
+def _load_plain(cls: type, parts: tuple) -> Any:
+    """``load`` without OmegaConf where every value is already of its declared type (the
+    common case: numbers as numbers): the same result in microseconds, not milliseconds.
+    None where any value needs OmegaConf's conversion or error message."""
+    values = dataclasses.asdict(_default(cls))
+    for part in parts:
+        if part is None:
+            continue
+        plain = _plain(part)
+        if not isinstance(plain, dict) or not _merge_plain(cls, values, plain):
+            return None
+    return _build(cls, values)
+
+
+def _merge_plain(cls: type, values: dict, update: dict) -> bool:
+    hints = _hints(cls)
+    for key, v in update.items():
+        hint = hints.get(key)
+        if hint is None:
+            return False
+        if dataclasses.is_dataclass(hint):
+            if not (isinstance(v, dict) and _merge_plain(hint, values[key], v)):
+                return False
+            continue
+        ok, value = _plain_value(hint, v)
+        if not ok:
+            return False
+        values[key] = value
+    return True
+
+
+@functools.lru_cache(maxsize=None)
+def _default(cls: type) -> Any:
+    return cls()
+
+
+@functools.lru_cache(maxsize=None)
+def _template(cls: type) -> Any:
+    """The OmegaConf node of a schema, made once (3.6 ms; a merge onto it costs 1.1 ms)."""
+    from omegaconf import OmegaConf
+
+    return OmegaConf.structured(cls)
 
 
 def _build(cls: type, values: dict) -> Any:

@@ -8,7 +8,7 @@ Lengths are in mm at this boundary (as in the catalogues) and SI in every derive
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -18,7 +18,8 @@ import yaml
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
-from brsbench.config import BearingConfig
+from brsbench.config import BearingConfig, load
+from brsbench.errors import invalid
 
 #: Ways of combining the inner and outer contact into one ball stiffness k_n (docs/model.md section 4).
 SERIES = ("harris", "paper_eq3")
@@ -53,68 +54,38 @@ class Bearing:
 
 
 def _validate_bearing(b: Bearing, where: str) -> None:
-    def bad(key: str, value: Any, expected: str) -> ValueError:
-        return ValueError(
-            f"{where}.{key} must be {expected}, got {value!r}; fix the bearing's YAML file "
-            "(lengths in millimetres, angles in degrees)")
-
-    for key in ("ball_mm", "pitch_mm", "youngs_modulus_pa"):
-        v = getattr(b, key)
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-            raise bad(key, v, "a finite number > 0")
-    if not (isinstance(b.n_balls, int) and b.n_balls >= 3):
-        raise bad("n_balls", b.n_balls, "an integer >= 3")
-    if not (math.isfinite(b.contact_angle_deg) and 0 <= b.contact_angle_deg < 90):
-        raise bad("contact_angle_deg", b.contact_angle_deg, "in [0, 90) degrees")
+    """What depends on several fields (each field's own range is the schema's)."""
+    fix = "fix the bearing's YAML file (lengths in millimetres, angles in degrees)"
     if not b.ball_mm < b.pitch_mm:
-        raise bad("ball_mm", b.ball_mm, f"smaller than the pitch diameter {b.pitch_mm:g} mm")
-    for key in ("f_i", "f_o"):
-        v = getattr(b, key)
-        if not (math.isfinite(v) and v > 0.5):
-            raise bad(key, v, "a groove conformity > 0.5 (groove radius / ball diameter)")
-    if not (math.isfinite(b.poisson) and 0 <= b.poisson < 0.5):
-        raise bad("poisson", b.poisson, "in [0, 0.5)")
+        raise invalid(f"{where}.ball_mm", b.ball_mm,
+                      f"smaller than the pitch diameter {b.pitch_mm:g} mm", fix)
     if b.n_balls * b.ball_mm >= math.pi * b.pitch_mm:
-        raise bad("n_balls", b.n_balls,
-                  f"few enough to fit: {b.n_balls} balls of {b.ball_mm:g} mm overlap on a "
-                  f"{b.pitch_mm:g} mm pitch circle")
+        raise invalid(f"{where}.n_balls", b.n_balls,
+                      f"few enough to fit: {b.n_balls} balls of {b.ball_mm:g} mm overlap on a "
+                      f"{b.pitch_mm:g} mm pitch circle", fix)
 
 
 def bearing_from_mapping(spec: Mapping[str, Any], where: str = "bearing") -> Bearing:
-    """Build a :class:`Bearing` from a mapping with the fields of ``BearingConfig``."""
-    spec = dict(spec)
-    known = {f.name for f in fields(BearingConfig)}
-    unknown = sorted(set(spec) - known)
-    if unknown:
-        raise ValueError(
-            f"{where} has unknown key(s) {unknown}; expected some of {sorted(known)}")
+    """Build a :class:`Bearing` from a mapping with the fields of ``BearingConfig``, typed and
+    range-checked by that schema (``brsbench.config.load``)."""
+    spec = {k: v for k, v in dict(spec).items() if k != "defaults"}
     for key in ("name", "ball_mm", "n_balls"):
         if key not in spec or spec[key] in (None, "???"):
             raise ValueError(f"{where}.{key} is missing; every bearing needs name, ball_mm, "
                              "n_balls and either pitch_mm or both raceway diameters")
-    pitch = spec.get("pitch_mm")
+    spec["name"] = str(spec["name"])  # a numeric name (6205) parsed as a number by YAML
+    try:
+        cfg = load(BearingConfig, spec)
+    except ValueError as err:
+        raise ValueError(f"{where}.{err}") from None
+    pitch = cfg.pitch_mm
     if pitch is None:
-        di, do = spec.get("inner_raceway_mm"), spec.get("outer_raceway_mm")
-        if di is None or do is None:
+        if cfg.inner_raceway_mm is None or cfg.outer_raceway_mm is None:
             raise ValueError(
                 f"{where}.pitch_mm is missing and cannot be derived: give pitch_mm, or both "
                 "inner_raceway_mm and outer_raceway_mm (their mean is the pitch diameter)")
-        pitch = 0.5 * (float(di) + float(do))
-    spec["pitch_mm"] = float(pitch)
-    defaults = asdict(BearingConfig())
-    kwargs = {k: spec.get(k, defaults[k]) for k in known}
-    for key, v in kwargs.items():
-        if key not in ("name", "n_balls") and v is not None:
-            try:
-                kwargs[key] = float(v)
-            except (TypeError, ValueError):
-                raise ValueError(f"{where}.{key} must be a number, got {v!r}") from None
-    try:
-        kwargs["n_balls"] = int(kwargs["n_balls"])
-    except (TypeError, ValueError):
-        raise ValueError(f"{where}.n_balls must be an integer, got {kwargs['n_balls']!r}") from None
-    kwargs["name"] = str(kwargs["name"])
-    b = Bearing(**kwargs)
+        pitch = 0.5 * (cfg.inner_raceway_mm + cfg.outer_raceway_mm)
+    b = Bearing(**{**asdict(cfg), "pitch_mm": float(pitch)})
     _validate_bearing(b, where)
     return b
 

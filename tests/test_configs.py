@@ -175,3 +175,18 @@ def test_every_sweep_and_noise_option_composes_and_validates(group):
         drawn = cfg.sweep.drawn
         assert len(points) == (cfg.sweep.n_draws if drawn else 1) * len(cfg.sweep.defect_mm) * \
             (1 if drawn else len(cfg.sweep.speed_rpm) * len(cfg.sweep.clearance_um))
+
+
+@pytest.mark.parametrize("cls, parts", [
+    (SimulateAppConfig, [{"speed_rpm": 3000, "channels": ("acc_y4",),
+                          "rotor": {"k12": 5e7, "rear_bearing": {"name": "b", "ball_mm": 9}}}]),
+    (SimulateAppConfig, [SimulateAppConfig(), {"seed": 3, "snr_db": float("inf"), "out": None}]),
+    (GenerateConfig, [{"out_dir": "x", "sweep": {"speed_rpm": [4000, 6000]},
+                       "shard": {"index": 1, "count": 2}, "n_threads": None}]),
+    (GenerateConfig, [{"out_dir": "x", "sweep": {"speed_rpm": ["4000", 6000]}, "seed": "2"}]),
+])
+def test_the_quick_path_and_omegaconf_normalise_alike(cls, parts):
+    # load() skips OmegaConf where every value already has its type; it must change nothing
+    from brsbench.config import _load_omegaconf, load
+
+    assert load(cls, *parts) == _load_omegaconf(cls, tuple(parts))

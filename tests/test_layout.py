@@ -99,3 +99,48 @@ def test_main_job_commands_run_end_to_end(tiny_dir, tmp_path, capsys):
         bench([f"data_dir={tiny_dir}", f"results_dir={results}", "task=size",
                "split=size_shift"])
     assert info.value.code == 2 and "detection split" in capsys.readouterr().err
+
+
+LAYERS = {"config": 0, "errors": 0, "files": 0, "generator": 1, "analysis": 2, "datasets": 3,
+          "models": 4, "cli": 5}
+FOLDERS = {"generator": "generator", "analysis": "analysis", "datasets": "datasets",
+           "models": "models", "brsbench/cli": "cli"}
+
+
+def _layer_of_module(dotted: str) -> int | None:
+    parts = dotted.split(".")
+    if parts[0] != "brsbench" or len(parts) == 1:
+        return None
+    return LAYERS.get(parts[1])
+
+
+def test_each_layer_imports_only_the_layers_below_it():
+    import ast
+
+    files = [(ROOT / "brsbench" / f"{m}.py", 0) for m in ("config", "errors", "files")]
+    for folder, layer in FOLDERS.items():
+        files += [(p, LAYERS[layer]) for p in (ROOT / folder).glob("*.py")]
+    assert len(files) > 30
+    wrong = []
+    for path, own in files:
+        where = path.relative_to(ROOT)
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                names = [node.module] if node.module and node.level == 0 else []
+                # a private name stays in its file; the one exception is a package's own
+                # kernel module, which its drivers wrap (STYLE: thin Python wrappers)
+                wrong += [f"{where} imports the private {a.name} from {node.module or '.'}"
+                          for a in node.names if a.name.startswith("_")
+                          and not (a.name == "_kernels" and node.level == 1)]
+            else:
+                continue
+            for name in names:
+                layer = _layer_of_module(name)
+                if layer is not None and layer > own:
+                    wrong.append(f"{where} imports {name}, a layer above it")
+                if name.startswith("brsbench.") and any(p.startswith("_")
+                                                        for p in name.split(".")[1:]):
+                    wrong.append(f"{where} imports the private module {name}")
+    assert wrong == []
