@@ -151,7 +151,6 @@ def write_paper(out_dir: str, duration_s: float = 1.0, table_duration_s: float =
     """Write figure 4 (PNG and its table) and table 2 (Markdown and CSV) under ``out_dir``."""
     import csv
     import io
-    from pathlib import Path
 
     if not out_dir:
         raise ValueError("out_dir must be a directory path, got an empty value; e.g. "

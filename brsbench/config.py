@@ -587,7 +587,8 @@ def _build(cls: type, values: dict) -> Any:
 
 
 def register_configs() -> None:
-    """Register the schemas with Hydra's ConfigStore (``base_simulate``, ``rotor/base_rotor``...)."""
+    """Register the schemas with Hydra's ConfigStore (``base_simulate``,
+    ``rotor/base_rotor``...)."""
     from hydra.core.config_store import ConfigStore
 
     cs = ConfigStore.instance()

@@ -8,9 +8,8 @@ set of rows of a dataset depends on neither the shard count nor the machine that
 from __future__ import annotations
 
 import itertools
-import math
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Sequence
 
 import numpy as np
 from scipy.stats import qmc

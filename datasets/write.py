@@ -262,7 +262,8 @@ class _ShardFile:
         self.final = S.shard_path(loc, index, cfg.shard.count)
         self.tmp = S.temp_path(self.final)
         self.rows = 0
-        S.remove_stale_temps(loc, index, cfg.shard.count)  # an interrupted writer's, not a live one's
+        # an interrupted writer's temporaries, never a live one's
+        S.remove_stale_temps(loc, index, cfg.shard.count)
         loc.fs.create_dir(loc.path(S.DATA_DIR), recursive=True)
         self.sink = _HashingSink(loc.fs.open_output_stream(self.tmp))
         self.writer = pq.ParquetWriter(self.sink, schema, compression=_compression(cfg),

@@ -72,7 +72,8 @@ DIVERGE_M = 1e-3
 
 @njit(cache=True, nogil=True)
 def defect_displacement(t, p):
-    """Displacement excitation ``u_f`` (m) of the defective ball at time t (docs/model.md section 5).
+    """Displacement excitation ``u_f`` (m) of the defective ball at time t (docs/model.md
+    section 5).
 
     The defect faces the outer race while ``phi mod 2pi`` is in [0, theta_R] and the inner race
     while ``(phi - pi) mod 2pi`` is: both are ``phi mod pi`` in [0, theta_R].

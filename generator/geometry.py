@@ -1,4 +1,5 @@
-"""Bearings: geometry, Hertz contact stiffness and characteristic frequencies (docs/model.md sections 3-4).
+"""Bearings: geometry, Hertz contact stiffness and characteristic frequencies (docs/model.md
+sections 3-4).
 
 Bearings are data: one YAML file each in ``conf/bearing/`` (``7009C``, ``7012C``, ``6205``), read
 into a :class:`Bearing`. A user adds a bearing with a new file, a path to one, or a mapping.
@@ -21,7 +22,8 @@ from scipy.special import ellipe, ellipk
 from brsbench.config import BearingConfig, load
 from brsbench.errors import invalid
 
-#: Ways of combining the inner and outer contact into one ball stiffness k_n (docs/model.md section 4).
+#: Ways of combining the inner and outer contact into one ball stiffness k_n (docs/model.md,
+#: section 4).
 SERIES = ("harris", "paper_eq3")
 
 
@@ -225,6 +227,7 @@ def defect_span(bearing: Any, defect_mm: float) -> float:
 
 
 def defect_depth_m(bearing: Any, defect_mm: float) -> float:
-    """Peak displacement excitation ``Dw/2 (1 - cos(theta_R / 2))`` in m (docs/model.md section 5)."""
+    """Peak displacement excitation ``Dw/2 (1 - cos(theta_R / 2))`` in m (docs/model.md,
+    section 5)."""
     b = get_bearing(bearing)
     return 0.5 * b.ball_m * (1.0 - math.cos(0.5 * defect_span(b, defect_mm)))

@@ -49,7 +49,8 @@ def test_envelope_rule_fits_in_log_time_of_the_rows():
     rule = EnvelopeRule().fit(X, y)  # the quadratic search took about 1 s at this size
     assert rule.thresholds_[0] == best_threshold(X.max(axis=1), y == 1)
     score, pos = X.max(axis=1), y == 1
-    bacc = 0.5 * ((score[pos] >= rule.thresholds_[0]).mean() + (score[~pos] < rule.thresholds_[0]).mean())
+    t0 = rule.thresholds_[0]
+    bacc = 0.5 * ((score[pos] >= t0).mean() + (score[~pos] < t0).mean())
     for t in np.quantile(score, np.linspace(0, 1, 201)):  # no threshold does better
         assert 0.5 * ((score[pos] >= t).mean() + (score[~pos] < t).mean()) <= bacc + 1e-12
 
