@@ -92,11 +92,6 @@ def _int(default: Any, lo=None, hi=None, **kw: Any) -> Any:
     return _num(default, lo, hi, integer=True, **kw)
 
 
-def range_of(cls: type, name: str) -> Range:
-    """The :class:`Range` of field ``name`` of schema ``cls``."""
-    return next(f for f in dataclasses.fields(cls) if f.name == name).metadata["range"]
-
-
 def _like(cls: type, name: str) -> Any:
     """A field with the default and range of ``cls.name``: one definition for a key that two
     schemas share."""
