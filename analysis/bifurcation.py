@@ -63,7 +63,6 @@ def speed_grid(start_rpm: float, stop_rpm: float, n: int) -> np.ndarray:
     return np.linspace(g.start_rpm, g.stop_rpm, g.n)
 
 
-_STATE = STATE_CHANNELS
 #: The Lyapunov distance weighs a velocity as a displacement times 2 pi 500 Hz (the first modes).
 _WEIGHTS = np.r_[np.ones(10), np.full(10, 1.0 / (2.0 * np.pi * 500.0))]
 
@@ -108,8 +107,8 @@ def poincare_sections(cfg: BifurcationConfig | dict | None = None, **overrides: 
     with runner:
         # settle (longest first, so that the threads finish together), then the section
         y_settled, _ = runner.run(np.stack([p.y0 for p in preps]), np.zeros(n), t_settle,
-                                  period, _STATE, 1, np.argsort(-t_settle, kind="stable"),
-                                  c.batch_size, "settling")
+                                  period, STATE_CHANNELS, 1,
+                                  np.argsort(-t_settle, kind="stable"), c.batch_size, "settling")
         y_settled = y_settled[..., 0]
         out, steps = runner.run(y_settled, t_settle, t_settle, period / m, codes, revs * m,
                                 np.argsort(-period, kind="stable"), c.batch_size, "sections")
@@ -133,7 +132,7 @@ def _lyapunov(runner: "_Runner", y: np.ndarray, t0: np.ndarray, period: np.ndarr
     def advance(ya, yb, i):
         start = np.concatenate([t0, t0]) + i * period2
         states, _ = runner.run(np.concatenate([ya, yb]), start, start + period2, period2,
-                               _STATE, 1, order, 2 * n, None, pairs=True)
+                               STATE_CHANNELS, 1, order, 2 * n, None, pairs=True)
         return states[:n, :, 0], states[n:, :, 0]
 
     runner.bar.reset(total=n_revs)

@@ -39,6 +39,20 @@ def amplitude_spectrum(x: np.ndarray, sample_rate_hz: float, window: str = "hann
     return np.fft.rfftfreq(n, 1.0 / sample_rate_hz), amp
 
 
+def envelope_band(band_hz: tuple[float, float], sample_rate_hz: float) -> tuple[float, float]:
+    """The band an envelope is taken in: ``band_hz`` with its top cut to 98 % of Nyquist, or a
+    ValueError when nothing of it is left below Nyquist."""
+    lo, hi = float(band_hz[0]), float(band_hz[1])
+    nyq = 0.5 * sample_rate_hz
+    if not (0 < lo < hi):
+        raise ValueError(f"band_hz must be (low, high) with 0 < low < high, got {band_hz!r}")
+    hi = min(hi, 0.98 * nyq)
+    if lo >= hi:
+        raise ValueError(f"band_hz={band_hz!r} lies above the Nyquist frequency {nyq:g} Hz; "
+                         "pick a band below it")
+    return lo, hi
+
+
 def envelope(x: np.ndarray, sample_rate_hz: float, band_hz: tuple[float, float] | None = None,
              order: int = 4) -> np.ndarray:
     """Hilbert envelope along the last axis, of the signal band-passed to ``band_hz``.
@@ -49,14 +63,7 @@ def envelope(x: np.ndarray, sample_rate_hz: float, band_hz: tuple[float, float] 
     x = np.asarray(x, dtype=np.float64)
     x = x - x.mean(axis=-1, keepdims=True)
     if band_hz is not None:
-        lo, hi = float(band_hz[0]), float(band_hz[1])
-        nyq = 0.5 * sample_rate_hz
-        if not (0 < lo < hi):
-            raise ValueError(f"band_hz must be (low, high) with 0 < low < high, got {band_hz!r}")
-        hi = min(hi, 0.98 * nyq)
-        if lo >= hi:
-            raise ValueError(f"band_hz={band_hz!r} lies above the Nyquist frequency {nyq:g} Hz; "
-                             "pick a band below it")
+        lo, hi = envelope_band(band_hz, sample_rate_hz)
         sos = butter(order, [lo, hi], btype="bandpass", fs=sample_rate_hz, output="sos")
         x = sosfiltfilt(sos, x, axis=-1)
     return np.abs(hilbert(x, axis=-1))

@@ -7,9 +7,10 @@ wherever a number crosses a boundary (``_mm``, ``_um``, ``_rpm``, ``_s``, ``_hz`
 without a unit suffix are SI.
 
 A numeric field carries its physical range in its metadata (:class:`Range`). :func:`load`
-merges parts (mappings, dataclasses, OmegaConf nodes, Hydra configs) onto a schema through
-OmegaConf, which converts every value to its declared type (``4000`` and ``"4000"`` become
-``4000.0`` for a float), refuses a misspelt key by its full name, and then checks every range.
+merges parts (mappings, dataclasses, OmegaConf nodes, Hydra configs) onto a schema by
+OmegaConf's rules, which convert every value to its declared type (``4000`` and ``"4000"``
+become ``4000.0`` for a float) and refuse a misspelt key by its full name (OmegaConf itself
+runs only where a value needs converting or refusing), and then checks every range.
 What it returns is the normalised config that everything downstream uses and hashes: two
 spellings of one config are one config.
 """
@@ -96,10 +97,12 @@ def _like(cls: type, name: str) -> Any:
     """A field with the default and range of ``cls.name``: one definition for a key that two
     schemas share."""
     f = next(f for f in dataclasses.fields(cls) if f.name == name)
+    if f.default_factory is not dataclasses.MISSING:
+        return field(default_factory=f.default_factory, metadata=f.metadata)
     return field(default=f.default, metadata=f.metadata)
 
 
-_VERIFIED_SPEED = "the model is verified up to 50,000 rpm (docs/model.md section 6)"
+_VERIFIED_SPEED = "the model is verified up to 50,000 rpm, docs/model.md section 6"
 _SEED = dict(why="seeds are non-negative integers", fix="pass e.g. seed=0")
 
 # --------------------------------------------------------------------------- schemas
@@ -289,7 +292,7 @@ class GenerateConfig:
     settle_s: float = _like(SimulateConfig, "settle_s")
     sample_rate_hz: float = _like(SimulateConfig, "sample_rate_hz")
     oversample: int = _like(SimulateConfig, "oversample")
-    channels: List[str] = field(default_factory=lambda: ["acc_x4", "acc_y4"])
+    channels: List[str] = _like(SimulateConfig, "channels")
     batch_size: int = _int(8, 1, 4096)
     n_threads: Optional[int] = _int(None, 1, 4096, fix="pass null to use every core")
     progress: bool = True
@@ -391,9 +394,7 @@ def _plain(value: Any) -> Any:
         return OmegaConf.to_container(value, resolve=True)
     if isinstance(value, (tuple, list)):
         return [_plain(v) for v in value]
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if hasattr(value, "items") and not isinstance(value, (str, bytes)):
+    if hasattr(value, "items") and not isinstance(value, (str, bytes)):  # any mapping
         return {k: _plain(v) for k, v in value.items()}
     return value
 
@@ -408,7 +409,7 @@ def _expected(cls: type, key: str) -> str:
     parent, _, name = key.rpartition(".")
     schema = _schema_at(cls, parent)
     item = "[" in name
-    hint = typing.get_type_hints(schema).get(name.split("[")[0])
+    hint = _hints(schema).get(name.split("[")[0])
     origin, args = typing.get_origin(hint), typing.get_args(hint)
     if origin is typing.Union:  # Optional[X]
         inner = [a for a in args if a is not type(None)]
@@ -436,10 +437,8 @@ def _omegaconf_error(cls: type, err: Exception) -> ValueError:
 
 def _schema_at(cls: type, dotted: str) -> type:
     """The schema nested at a dotted path (``rotor``); ``cls`` itself for ``""``."""
-    import typing
-
     for part in [p for p in dotted.split(".") if p]:
-        nxt = typing.get_type_hints(cls).get(part.split("[")[0])
+        nxt = _hints(cls).get(part.split("[")[0])
         if not dataclasses.is_dataclass(nxt):
             return cls
         cls = nxt
@@ -507,17 +506,17 @@ def _hints(cls: type) -> dict:
 
 
 def _plain_value(hint: Any, v: Any) -> tuple[bool, Any]:
-    """``(True, value)`` when ``v`` already is what OmegaConf would make of it for a field of
-    type ``hint`` (so no conversion is needed), else ``(False, None)``."""
+    """``(True, value)`` when ``v`` (already plain: ``_plain``) is what OmegaConf would make of
+    it for a field of type ``hint`` (so no conversion is needed), else ``(False, None)``."""
     import typing
 
     if hint is Any:
-        return True, _plain(v)
+        return True, v
     if typing.get_origin(hint) is typing.Union:  # Optional[X]
         if v is None:
             return True, None
         return _plain_value(next(a for a in typing.get_args(hint) if a is not type(None)), v)
-    if typing.get_origin(hint) in (list, List) and isinstance(v, (list, tuple)):
+    if typing.get_origin(hint) in (list, List) and isinstance(v, list):
         out = [_plain_value(typing.get_args(hint)[0], x) for x in v]
         return (True, [x for _, x in out]) if all(ok for ok, _ in out) else (False, None)
     if hint is float and isinstance(v, (int, float)) and not isinstance(v, bool):
@@ -574,9 +573,7 @@ def _template(cls: type) -> Any:
 
 
 def _build(cls: type, values: dict) -> Any:
-    import typing
-
-    hints = typing.get_type_hints(cls)
+    hints = _hints(cls)
     return cls(**{k: _build(hints[k], v) if dataclasses.is_dataclass(hints[k]) else v
                   for k, v in values.items()})
 

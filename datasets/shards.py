@@ -70,11 +70,6 @@ def record_path(loc: Location, index: int, count: int) -> str:
     return loc.path(RECORDS_DIR, shard_name(index, count)[:-len(".parquet")] + ".json")
 
 
-def temp_path(final: str) -> str:
-    """A hidden, unique temporary name beside ``final`` (``brsbench.files.temp_name``)."""
-    return temp_name(final)
-
-
 def exists(loc: Location, path: str) -> bool:
     return loc.fs.get_file_info(path).type == pafs.FileType.File
 
@@ -96,7 +91,7 @@ def sha256_of(loc: Location, path: str, chunk: int = 1 << 22) -> str:
 
 def write_bytes_atomic(loc: Location, path: str, data: bytes) -> None:
     loc.fs.create_dir(path.rsplit("/", 1)[0], recursive=True)
-    tmp = temp_path(path)
+    tmp = temp_name(path)
     try:
         with loc.fs.open_output_stream(tmp) as f:
             f.write(data)
@@ -122,18 +117,6 @@ def list_files(loc: Location, sub: str) -> list[str]:
     return sorted(i.path for i in loc.fs.get_file_info(sel) if i.type == pafs.FileType.File)
 
 
-def remove_temps(loc: Location) -> None:
-    """Every shard temporary under ``data/``: once a dataset is complete, none is needed (a
-    job still writing a redundant copy finds its shard in place and skips it)."""
-    for p in list_files(loc, DATA_DIR):
-        name = p.rsplit("/", 1)[1]
-        if name.startswith(".") and ".tmp-" in name:
-            try:
-                loc.fs.delete_file(p)
-            except FileNotFoundError:
-                pass
-
-
 def records(loc: Location) -> dict[str, dict]:
     """Every shard record present, by shard file name."""
     out = {}
@@ -149,24 +132,29 @@ def records(loc: Location) -> dict[str, dict]:
 STALE_TEMP_S = 3600.0
 
 
-def remove_stale_temps(loc: Location, index: int, count: int,
-                       older_than_s: float = STALE_TEMP_S) -> None:
-    """Temporary files of this shard left by an interrupted writer: those not modified for
-    ``older_than_s`` seconds. Younger ones may belong to another job writing the same shard
-    right now (a retry, a double submission), and are left to it."""
+def remove_temps(loc: Location, shard: str = "", older_than_s: float = 0.0) -> None:
+    """Shard temporaries under ``data/``: those of the shard file named ``shard`` (every
+    shard's when empty) not modified for ``older_than_s`` seconds.
+
+    A shard's writer passes ``STALE_TEMP_S``: younger temporaries may belong to another job
+    writing the same shard right now (a retry, a double submission) and are left to it. A
+    completed dataset passes 0: no temporary is needed any more, and a job still writing a
+    redundant copy finds its shard in place and skips it.
+    """
     import time
 
-    prefix = "." + shard_name(index, count) + ".tmp-"
+    prefix = f".{shard}" + (".tmp-" if shard else "")
     sel = pafs.FileSelector(loc.path(DATA_DIR), allow_not_found=True)
     now = time.time()
     for info in loc.fs.get_file_info(sel):
-        if info.type != pafs.FileType.File or not info.base_name.startswith(prefix):
+        name = info.base_name
+        if info.type != pafs.FileType.File or not name.startswith(prefix) or ".tmp-" not in name:
             continue
         mtime = info.mtime.timestamp() if info.mtime is not None else 0.0
         if now - mtime >= older_than_s:
             try:
                 loc.fs.delete_file(info.path)
-            except FileNotFoundError:
+            except FileNotFoundError:  # removed in between by another job
                 pass
 
 

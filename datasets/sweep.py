@@ -99,7 +99,7 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
         raise ValueError(f"sweep.drawn repeats an axis: {drawn}")
     ranged = [k for k in AXES if k in drawn]
     if ranged:
-        if not (isinstance(sw.n_draws, int) and sw.n_draws >= 1):
+        if sw.n_draws < 1:  # typed and ranged by the schema; >= 1 only with a drawn axis
             raise ValueError(f"sweep.n_draws must be an integer >= 1 when an axis is a range "
                              f"({', '.join('sweep.' + k for k in ranged)}), got {sw.n_draws!r}")
         rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 0x5EE9]))

@@ -92,9 +92,13 @@ class ShardedWindows(IterableDataset):
         self.cache_dir = None if cache_dir is None else \
             os.path.join(os.path.abspath(cache_dir), meta["dataset_hash"])
         self._ds = ds
-        self._units = [(i, rg) for i, frag in enumerate(ds.get_fragments())
-                       for rg in range(frag.metadata.num_row_groups)]
-        self._files = [frag.path for frag in ds.get_fragments()]
+        frags = list(ds.get_fragments())
+        self._files = [frag.path for frag in frags]
+        #: rows of each row group of each shard, read from the footers once
+        self._group_rows = [[frag.metadata.row_group(rg).num_rows
+                             for rg in range(frag.metadata.num_row_groups)] for frag in frags]
+        self._units = [(i, rg) for i, rows in enumerate(self._group_rows)
+                       for rg in range(len(rows))]
 
     def set_epoch(self, epoch: int) -> None:
         self.epoch = epoch
@@ -139,16 +143,16 @@ class ShardedWindows(IterableDataset):
         record batch per row group. (A row group read from Parquet arrives as several batches
         above 131,072 rows; batch index and row-group index must not be confused.)"""
         path = self._cache_path(file_index)
-        frag = self._fragment(file_index)
-        n_groups = frag.metadata.num_row_groups
+        rows = self._group_rows[file_index]
         reader = self._open_cache(path) if os.path.exists(path) else None
-        if reader is None or reader.num_record_batches != n_groups:
-            self._build_cache(frag, path)  # absent, or made by an older layout
+        if reader is None or reader.num_record_batches != len(rows):
+            self._build_cache(self._fragment(file_index), path)  # absent, or an older layout
             reader = self._open_cache(path)
         batch = reader.get_batch(row_group)
-        if batch.num_rows != frag.metadata.row_group(row_group).num_rows:
-            raise CorruptShardError(f"the Arrow cache {path} of shard {frag.path} does not match "
-                                    f"it (row group {row_group}); delete {self.cache_dir}")
+        if batch.num_rows != rows[row_group]:
+            raise CorruptShardError(f"the Arrow cache {path} of shard {self._files[file_index]} "
+                                    f"does not match it (row group {row_group}); delete "
+                                    f"{self.cache_dir}")
         table = pa.Table.from_batches([batch]).select(self.channels + self.labels)
         return table if self.filter is None else table.filter(self.filter)
 

@@ -26,6 +26,7 @@ import pyarrow.parquet as pq
 import brsbench
 from brsbench.config import GenerateConfig, load
 from brsbench.errors import DatasetExistsError, SimulationError
+from brsbench.files import temp_name
 from brsbench.generator import characteristic_frequencies, get_bearing, resolve_config
 from brsbench.generator.simulate import add_noise, simulate_batch, unit_noise
 
@@ -260,10 +261,10 @@ class _ShardFile:
                  n_sims: int):
         self.cfg, self.loc, self.index, self.n_sims = cfg, loc, index, n_sims
         self.final = S.shard_path(loc, index, cfg.shard.count)
-        self.tmp = S.temp_path(self.final)
+        self.tmp = temp_name(self.final)
         self.rows = 0
         # an interrupted writer's temporaries, never a live one's
-        S.remove_stale_temps(loc, index, cfg.shard.count)
+        S.remove_temps(loc, S.shard_name(index, cfg.shard.count), S.STALE_TEMP_S)
         loc.fs.create_dir(loc.path(S.DATA_DIR), recursive=True)
         self.sink = _HashingSink(loc.fs.open_output_stream(self.tmp))
         self.writer = pq.ParquetWriter(self.sink, schema, compression=_compression(cfg),

@@ -371,10 +371,17 @@ def resolve_config(config: Any = None, **overrides: Any) -> SimulateConfig:
     """The normalised, validated :class:`SimulateConfig` that ``simulate`` would run: every
     value of its declared type and within its range, the bearings and the static equilibrium
     checked. Everything downstream runs (and hashes) this, not the raw input."""
+    cfg = _recording(config, overrides)
+    prepare(cfg)
+    return cfg
+
+
+def _recording(config: Any, overrides: Mapping[str, Any]) -> SimulateConfig:
+    """The normalised config with what every case of it shares checked: the record and the
+    integrator (a case's own keys are checked by ``prepare``)."""
     cfg = load(SimulateConfig, config, overrides)
     _validate_recording(cfg)
     validate_integrator(cfg.integrator)
-    prepare(cfg)
     return cfg
 
 
@@ -390,9 +397,7 @@ def simulate(config: Any = None, **kwargs: Any) -> Simulation:
     Returns a :class:`Simulation` with ``signals`` of shape ``(n_channels, n_samples)``.
     Raises ``ValueError`` for bad input and :class:`SimulationError` if the integration fails.
     """
-    cfg = load(SimulateConfig, config, kwargs)
-    _validate_recording(cfg)
-    validate_integrator(cfg.integrator)
+    cfg = _recording(config, kwargs)
     prep = prepare(cfg)
     names, codes = parse_channels(cfg.channels)
     t_first, dt_int, n_int, _, _ = _timing(cfg)
@@ -422,9 +427,7 @@ def simulate_batch(cases: Sequence[Mapping[str, Any]], config: Any = None, *,
     cases = list(cases)
     if not cases:
         return []
-    base = load(SimulateConfig, config, common)
-    _validate_recording(base)
-    validate_integrator(base.integrator)
+    base = _recording(config, common)
     preps = []
     for i, case in enumerate(cases):
         unknown = sorted(set(case) - set(CASE_KEYS))

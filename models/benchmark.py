@@ -99,9 +99,11 @@ def result_path(results_dir: str, task: str, split: str, model: str, seed: int) 
 
 
 def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, task: str,
-        split: str, seed: int, split_kwargs: dict | None = None, config: dict | None = None
-        ) -> dict:
-    """Train and evaluate one model; write and return its results record."""
+        split: str, seed: int, split_kwargs: dict | None = None, config: dict | None = None,
+        progress: bool = False) -> dict:
+    """Train and evaluate one model; write and return its results record. An estimator with
+    a ``checkpoint_path`` parameter keeps its weights beside the record; one with a
+    ``progress`` parameter shows its training progress when ``progress``."""
     if task == "size" and split == "size_shift":
         raise ValueError("split=size_shift is a detection split: its test defects are sizes "
                          "unseen in training, so a size classifier cannot name them; use "
@@ -115,8 +117,11 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
                              "dataset with more simulations")
     tr, va, te = sp.train, sp.val, sp.test
     path = result_path(results_dir, task, split, model_name, seed)
-    if "checkpoint_path" in _params(estimator):  # a torch model keeps its weights beside
+    params = _params(estimator)
+    if "checkpoint_path" in params:
         estimator.set_params(checkpoint_path=path[:-len(".json")] + ".pt")
+    if progress and "progress" in params:
+        estimator.set_params(progress=True)
     extra = {}
     if isinstance(estimator, Pipeline) and _stateless(estimator.steps[0][1]):
         step = estimator.steps[0][1]

@@ -177,6 +177,6 @@ def iter_estimators(est):
             yield from iter_estimators(sub)
 
 
-__all__ = ["EnvelopeRule", "best_threshold", "features", "make_envelope_rule", "make_gboost", "make_knn",
-           "make_logreg", "make_majority", "make_random_forest", "make_svm",
+__all__ = ["EnvelopeRule", "best_threshold", "features", "make_envelope_rule", "make_gboost",
+           "make_knn", "make_logreg", "make_majority", "make_random_forest", "make_svm",
            "iter_estimators", "needs_frequencies"]

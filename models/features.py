@@ -14,7 +14,7 @@ from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted
 
 from brsbench.analysis.spectra import (ENVELOPE_BAND_HZ, TIME_STATISTICS, band_energies,
-                                       envelope_spectrum, time_statistics)
+                                       envelope_band, envelope_spectrum, time_statistics)
 
 _EPS = 1e-30
 
@@ -126,11 +126,7 @@ class EnvelopeAmplitudes(Signal3D):
 
     def fit(self, X, y=None, freqs=None):
         super().fit(X, y)
-        lo, hi = self.band_hz
-        if not (0 < lo < hi and lo < 0.98 * 0.5 * self.sample_rate_hz):
-            raise ValueError(f"band_hz must be (low, high) with 0 < low < high and low below "
-                             f"the Nyquist frequency ({0.5 * self.sample_rate_hz:g} Hz; the "
-                             f"band is cut there), got {self.band_hz}")
+        envelope_band(self.band_hz, self.sample_rate_hz)  # refused here, not at transform
         return self
 
     def fit_transform(self, X, y=None, freqs=None):

@@ -16,13 +16,11 @@ def run(cfg) -> None:
     _, _, meta, _ = load(cfg.data_dir)  # opened once: the harness reads the same cache
     estimator = instantiate(cfg.model.estimator, seed=cfg.seed,
                             sample_rate_hz=meta["config"]["sample_rate_hz"])
-    if hasattr(estimator, "get_params") and "progress" in estimator.get_params(deep=False):
-        estimator.set_params(progress=True)
     split = dict(conf["split"])
     name = split.pop("name")
     rec = run_benchmark(cfg.model.name, estimator, data_dir=cfg.data_dir,
                         results_dir=cfg.results_dir, task=cfg.task.name, split=name,
-                        seed=cfg.seed, split_kwargs=split, config=conf)
+                        seed=cfg.seed, split_kwargs=split, config=conf, progress=True)
     m = rec["metrics"]
     print(f"{rec['model']:>14} {rec['task']:>6} {rec['split']:>15} seed {rec['seed']}: "
           f"accuracy {m['accuracy']:.3f}, macro-F1 {m['macro_f1']:.3f}"

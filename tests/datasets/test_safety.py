@@ -214,9 +214,11 @@ def test_two_jobs_writing_one_shard_both_end_cleanly(tiny_dir, tmp_path):
                          env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     b = subprocess.Popen([sys.executable, "-c", _RACER, str(out), str(b_done), str(a_done)],
                          env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    def copies():
+        return len(list((out / "data").glob(".part-00000*"))) if (out / "data").exists() else 0
+
     deadline = time.time() + 300
-    while len([p for p in (out / "data").glob(".part-00000*")]) < 2 if (out / "data").exists() \
-            else True:
+    while copies() < 2:
         assert a.poll() is None and b.poll() is None, (a.stderr.read(), b.stderr.read())
         assert time.time() < deadline, "the two jobs never both held a temporary copy"
         time.sleep(0.01)
