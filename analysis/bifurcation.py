@@ -86,7 +86,11 @@ def poincare_sections(cfg: BifurcationConfig | dict | None = None, **overrides: 
                       "the section needs two repeats of the longest period sought; e.g. "
                       "revolutions=200")
     settle_revs, n_lyap, d0 = c.settle_revolutions, c.lyapunov_revolutions, c.lyapunov_d0_m
-    names, codes = parse_channels(c.channels)
+    if c.rotor.flexible_housings:
+        raise invalid("rotor.flexible_housings", True, "false for a bifurcation diagram",
+                      "the diagram is the paper's figure 3, of the rigid-housing model; its "
+                      "sections and Lyapunov exponents are measured on the 20-state system")
+    names, codes = parse_channels(c.channels, flexible=False)
     for i, name in enumerate(names):
         if not name.startswith("disp_"):
             raise invalid(f"channels[{i}]", name, "a displacement channel disp_<x|y><node>",

@@ -134,6 +134,22 @@ class BearingConfig:
 
 
 _ROTOR_FIX = "check rotor.* (SI units: kg, N/m, N s/m)"
+_HOUSING_FIX = ("a housing is a mass on springs to the foundation, given by its mass and its own "
+                "(uncoupled) frequency and damping ratio per direction; docs/model.md section 10")
+
+
+@dataclass
+class HousingConfig:
+    """A bearing's housing (docs/model.md section 10): a mass on a spring and a damper to the
+    foundation in x and in y, given modally. ``freq_x_hz``/``freq_y_hz`` are the housing's own
+    frequencies on its foundation, ``sqrt(k / mass) / 2 pi`` (the journal and the balls not
+    attached); ``zeta_x``/``zeta_y`` the damping ratios, ``c = 2 zeta mass 2 pi f``."""
+
+    mass_kg: float = _num(2.0, 0.01, 1000.0, unit="kg", fix=_HOUSING_FIX)
+    freq_x_hz: float = _num(3000.0, 1.0, 1e6, unit="Hz", fix=_HOUSING_FIX)
+    freq_y_hz: float = _num(3000.0, 1.0, 1e6, unit="Hz", fix=_HOUSING_FIX)
+    zeta_x: float = _num(0.05, 0.0, 1.0, fix=_HOUSING_FIX)
+    zeta_y: float = _num(0.05, 0.0, 1.0, fix=_HOUSING_FIX)
 
 
 @dataclass
@@ -163,6 +179,82 @@ class RotorConfig:
     rear_bearing: Any = "7009C"  # at node 4
     defect_bearing: str = "rear"  # which bearing has the defective ball: front or rear
     series: str = "harris"
+    # rigid housings (false: the paper's model) or a housing mass per bearing in the state
+    flexible_housings: bool = False
+    front_housing: HousingConfig = field(default_factory=HousingConfig)
+    rear_housing: HousingConfig = field(default_factory=HousingConfig)
+
+
+_SENSOR_FIX = ("the mount is a sum of modes, one (freq_hz, zeta, gain) each; "
+               "docs/model.md section 11")
+#: the most mount modes a sensor path may have (each adds two states)
+MAX_SENSOR_MODES = 4
+
+
+@dataclass
+class SensorConfig:
+    """The path from a housing to the sensor (docs/model.md section 11): the acceleration
+    channel ``channel`` is recorded through ``H(s) = direct + sum_k gain_k w_k^2 /
+    (s^2 + 2 zeta_k w_k s + w_k^2)``, ``w_k = 2 pi freq_hz[k]``, integrated with the rotor.
+    ``channel: null`` (default) records every channel as it is."""
+
+    channel: Optional[str] = None
+    direct: float = _num(1.0, -1e3, 1e3, fix=_SENSOR_FIX)
+    freq_hz: List[float] = _num([], 1.0, 1e6, unit="Hz", fix=_SENSOR_FIX)
+    zeta: List[float] = _num([], 0.0, 1.0, lo_open=True, fix=_SENSOR_FIX)
+    gain: List[float] = _num([], -1e3, 1e3, fix=_SENSOR_FIX)
+
+
+_DEFECT_FIX = "see docs/model.md section 12 for the defect models"
+
+
+@dataclass
+class DefectModelConfig:
+    """How the ball defect excites the contact (docs/model.md sections 5 and 12).
+
+    ``profile``: ``paper`` (eq. 1, default) or ``edge``: the ball drops into the pit as in eq. 1,
+    rests at its deepest point and is thrown back out over the last ``exit_fraction`` of the
+    half-window, an edge impact whose rate grows with the speed (``exit_fraction`` 1 is eq. 1).
+    ``contact_share``: the share of passes on which the wandering spin axis brings the defect
+    into the contact track (1: every pass, the paper); ``wander_hz``: the bandwidth of that
+    slow random wander.
+    """
+
+    profile: str = "paper"
+    exit_fraction: float = _num(0.2, 0.0, 1.0, lo_open=True, fix=_DEFECT_FIX)
+    contact_share: float = _num(1.0, 0.0, 1.0, fix=_DEFECT_FIX)
+    wander_hz: float = _num(2.0, 0.0, 1000.0, lo_open=True, unit="Hz", fix=_DEFECT_FIX)
+
+
+_CHAIN_FIX = "see docs/model.md section 13 for the measurement chain"
+
+
+@dataclass
+class MeasurementConfig:
+    """The measurement chain of the acceleration channels, beside ``snr_db``'s white noise
+    (docs/model.md section 13); off at its defaults. Levels are RMS in m/s^2.
+
+    A background noise of power spectral density ``~ 1/f^background_alpha`` between
+    ``background_low_hz`` and ``background_high_hz`` (null: Nyquist) at ``background_rms``;
+    ``shaft_harmonics`` tones at ``h fs`` of RMS ``shaft_tone_rms / h``; ``line_harmonics`` tones
+    at ``h line_hz`` of RMS ``line_tone_rms / h``; tones at ``tones_hz`` of RMS ``tones_rms``;
+    then the sensor's gain error ``gain_db``. Random phases and the background come from the
+    simulation's seed.
+    """
+
+    background_rms: float = _num(0.0, 0.0, 1e6, unit="m/s^2", fix=_CHAIN_FIX)
+    background_alpha: float = _num(1.0, -2.0, 4.0, fix=_CHAIN_FIX)
+    background_low_hz: float = _num(10.0, 0.0, 1e7, unit="Hz", fix=_CHAIN_FIX)
+    background_high_hz: Optional[float] = _num(None, 0.0, 1e7, lo_open=True, unit="Hz",
+                                               fix=_CHAIN_FIX)
+    shaft_harmonics: int = _int(0, 0, 100, fix=_CHAIN_FIX)
+    shaft_tone_rms: float = _num(0.0, 0.0, 1e6, unit="m/s^2", fix=_CHAIN_FIX)
+    line_hz: float = _num(60.0, 1.0, 1e4, unit="Hz", fix=_CHAIN_FIX)
+    line_harmonics: int = _int(0, 0, 100, fix=_CHAIN_FIX)
+    line_tone_rms: float = _num(0.0, 0.0, 1e6, unit="m/s^2", fix=_CHAIN_FIX)
+    tones_hz: List[float] = _num([], 0.0, 1e7, lo_open=True, unit="Hz", fix=_CHAIN_FIX)
+    tones_rms: List[float] = _num([], 0.0, 1e6, unit="m/s^2", fix=_CHAIN_FIX)
+    gain_db: float = _num(0.0, -40.0, 40.0, unit="dB", fix=_CHAIN_FIX)
 
 
 @dataclass
@@ -222,6 +314,9 @@ class SimulateConfig:
     channels: List[str] = field(default_factory=lambda: ["acc_x4", "acc_y4"])
     rotor: RotorConfig = field(default_factory=RotorConfig)
     integrator: IntegratorConfig = field(default_factory=IntegratorConfig)
+    sensor: SensorConfig = field(default_factory=SensorConfig)
+    defect_model: DefectModelConfig = field(default_factory=DefectModelConfig)
+    measurement: MeasurementConfig = field(default_factory=MeasurementConfig)
 
 
 _AXIS_FIX = ("set it to a list of values ([low, high] when the axis is in sweep.drawn); see "
@@ -268,6 +363,18 @@ class NoiseConfig:
 
 
 @dataclass
+class RandomizeConfig:
+    """One key of every simulation drawn uniformly in ``[low, high]`` from the simulation's own
+    seed stream (domain randomisation): ``key`` is a numeric key of the case, such as
+    ``rotor.rear_housing.freq_y_hz``, ``sensor.freq_hz[0]`` or ``measurement.gain_db``, and is
+    written as the label column named by the key with ``_`` for ``.`` and ``[i]``."""
+
+    key: str = "???"
+    low: float = _num(0.0)
+    high: float = _num(0.0)
+
+
+@dataclass
 class ShardConfig:
     """``index``: the one shard this job writes (None: every shard, in this process)."""
 
@@ -302,6 +409,10 @@ class GenerateConfig:
     noise: NoiseConfig = field(default_factory=NoiseConfig)
     rotor: RotorConfig = field(default_factory=RotorConfig)
     integrator: IntegratorConfig = field(default_factory=IntegratorConfig)
+    sensor: SensorConfig = field(default_factory=SensorConfig)
+    defect_model: DefectModelConfig = field(default_factory=DefectModelConfig)
+    measurement: MeasurementConfig = field(default_factory=MeasurementConfig)
+    randomize: List[RandomizeConfig] = field(default_factory=list)
 
 
 @dataclass
@@ -453,6 +564,9 @@ def check_ranges(cfg: Any, where: str = "") -> None:
         rng = f.metadata.get("range")
         if dataclasses.is_dataclass(value):
             check_ranges(value, key + ".")
+        elif isinstance(value, list) and value and dataclasses.is_dataclass(value[0]):
+            for i, v in enumerate(value):
+                check_ranges(v, f"{key}[{i}].")
         elif rng is not None and value is not None:
             if isinstance(value, list):
                 for i, v in enumerate(value):
@@ -573,9 +687,19 @@ def _template(cls: type) -> Any:
 
 
 def _build(cls: type, values: dict) -> Any:
+    import typing
+
     hints = _hints(cls)
-    return cls(**{k: _build(hints[k], v) if dataclasses.is_dataclass(hints[k]) else v
-                  for k, v in values.items()})
+    out = {}
+    for k, v in values.items():
+        hint = hints[k]
+        args = typing.get_args(hint)
+        if dataclasses.is_dataclass(hint):
+            v = _build(hint, v)
+        elif args and dataclasses.is_dataclass(args[0]) and isinstance(v, list):
+            v = [_build(args[0], x) for x in v]  # List[schema]
+        out[k] = v
+    return cls(**out)
 
 
 def register_configs() -> None:
@@ -594,3 +718,6 @@ def register_configs() -> None:
     cs.store(group="rotor", name="base_rotor", node=RotorConfig)
     cs.store(group="integrator", name="base_integrator", node=IntegratorConfig)
     cs.store(group="bearing", name="base_bearing", node=BearingConfig)
+    cs.store(group="sensor", name="base_sensor", node=SensorConfig)
+    cs.store(group="defect_model", name="base_defect_model", node=DefectModelConfig)
+    cs.store(group="measurement", name="base_measurement", node=MeasurementConfig)

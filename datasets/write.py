@@ -36,6 +36,7 @@ from .schema import LABELS, SCHEMA_VERSION, build_schema, class_names
 from .stats import STATS, summarize_shards
 from .sweep import SimPoint, build_points, shard_points, snr_levels
 
+_DEFAULT = GenerateConfig()
 #: keys that do not change a dataset's content (where and how it is written)
 _RUN_KEYS = ("out_dir", "overwrite", "batch_size", "n_threads", "progress", "stats", "shard")
 
@@ -59,11 +60,25 @@ def to_generate_config(config: Any = None, **overrides: Any) -> GenerateConfig:
     return load(GenerateConfig, config, overrides)
 
 
+#: keys added after the first datasets were written, left out of the content while at their
+#: defaults so that an existing dataset keeps its hash (an option at its default changes no row)
+_OPTIONAL_KEYS = ("rotor.flexible_housings", "rotor.front_housing", "rotor.rear_housing",
+                  "sensor", "defect_model", "measurement", "randomize")
+
+
 def content_config(cfg: GenerateConfig) -> dict:
     """The config as it determines the rows: without where and how it is written."""
     d = dataclasses.asdict(cfg)
     for k in _RUN_KEYS:
         d.pop(k)
+    default = dataclasses.asdict(_DEFAULT)
+    for key in _OPTIONAL_KEYS:
+        *parents, name = key.split(".")
+        mine, base = d, default
+        for part in parents:
+            mine, base = mine[part], base[part]
+        if mine[name] == base[name]:
+            del mine[name]
     return d
 
 

@@ -18,6 +18,7 @@ from .geometry import (  # noqa: E402
     get_bearing,
     hertz_coefficient,
 )
+from .measurement import sensor_response  # noqa: E402
 from .simulate import (  # noqa: E402
     Simulation,
     SimulationError,
@@ -42,6 +43,7 @@ __all__ = [
     "hertz_coefficient",
     "parse_channels",
     "resolve_config",
+    "sensor_response",
     "simulate",
     "simulate_batch",
     "unit_noise",

@@ -6,8 +6,14 @@ frozen into the machine code when it compiles). Kernels that call each other sta
 numba's cache does not see edits to other files. Kernels return status codes; the driver
 (``simulate.py``) turns them into errors that name the case.
 
-State vector (20): ``[x1..x5, y1..y5, vx1..vx5, vy1..vy5]``, y vertical, gravity along -y.
-Masses 2 and 4 (indices 1 and 3) are the journals of the front and rear bearings.
+State vector: ``[q (nd), dq/dt (nd), sensor (2 ns)]``. The displacements ``q`` are
+``[x1..x5, y1..y5]`` (nd = 10, rigid housings, the paper's model) or
+``[x1..x5, y1..y5, xh_front, xh_rear, yh_front, yh_rear]`` (nd = 14, flexible housings,
+docs/model.md section 10); y vertical, gravity along -y. Masses 2 and 4 (indices 1 and 3) are
+the journals of the front and rear bearings. The ``ns`` mount modes of the sensor path
+(section 11) add a modal displacement and its velocity each. With rigid housings and no sensor
+path the state is the paper's 20 and every operation on it is the paper model's, in the same
+order: its outputs do not change bit for bit.
 """
 
 import math
@@ -39,7 +45,29 @@ P_DEF_R = P_DEF_ON + 2  # ball radius Dw/2, m
 P_DEF_TR = P_DEF_ON + 3  # defect span theta_R, rad
 P_DEF_WB = P_DEF_ON + 4  # ball spin relative to the cage, w_b = 2 pi BSF, rad/s
 P_DEF_PHI0 = P_DEF_ON + 5  # defect start angle, rad
-N_PARAMS = P_DEF_ON + 6
+P_NDOF = P_DEF_ON + 6  # displacement degrees of freedom: 10 (rigid housings) or 14
+# housings (docs/model.md section 10), one block per bearing
+P_HOUS = P_NDOF + 1
+H_M = 0  # housing mass, kg
+H_KX = 1  # stiffness to the foundation, N/m
+H_KY = 2
+H_CX = 3  # damping to the foundation, N s/m
+H_CY = 4
+HBLOCK = 5
+# sensor path (section 11): ns mount modes driven by the acceleration of one displacement DOF
+P_SEN_N = P_HOUS + 2 * HBLOCK  # number of modes; 0: no sensor path
+P_SEN_DOF = P_SEN_N + 1  # the displacement DOF whose acceleration drives the mount
+P_SEN_D = P_SEN_N + 2  # direct term
+P_SEN_MODES = P_SEN_N + 3  # (w rad/s, zeta, gain) per mode
+MAX_MODES = 4
+# defect models (section 12)
+P_DEF_PROFILE = P_SEN_MODES + 3 * MAX_MODES  # 0 paper (eq. 1), 1 edge
+P_DEF_EXIT = P_DEF_PROFILE + 1  # edge: the exit angle, rad
+P_DEF_WANDER = P_DEF_PROFILE + 2  # 1.0 when the spin axis wanders
+P_DEF_ZC = P_DEF_PROFILE + 3  # contact while the wander process is below this level
+P_DEF_WAND = P_DEF_PROFILE + 4  # (w rad/s, phase rad) of each wander component
+WANDER_TERMS = 16
+N_PARAMS = P_DEF_WAND + 2 * WANDER_TERMS
 
 # integrator settings vector
 S_METHOD = 0  # 0 dopri5, 1 rk4
@@ -62,6 +90,7 @@ NO_EQUILIBRIUM = 5
 CH_DISP = 0
 CH_VEL = 1
 CH_ACC = 2
+CH_SENSOR = 3  # an acceleration seen through the sensor path
 
 # a displacement past this (m) means the rotor has left its bearings: stop and report
 DIVERGE_M = 1e-3
@@ -82,13 +111,35 @@ def defect_displacement(t, p):
         return 0.0
     tr = p[P_DEF_TR]
     phi = p[P_DEF_PHI0] + p[P_DEF_WB] * t
-    a = phi - math.pi * math.floor(phi / math.pi)
+    k = math.floor(phi / math.pi)
+    a = phi - math.pi * k
     if a > tr:
         return 0.0
-    if a > 0.5 * tr:
-        a = tr - a
+    if p[P_DEF_WANDER] != 0.0 and not pass_meets(k, p):
+        return 0.0
+    if p[P_DEF_PROFILE] == 0.0:
+        if a > 0.5 * tr:
+            a = tr - a
+    else:  # edge (section 12): drop as eq. 1, rest at the deepest point, thrown out fast
+        x = p[P_DEF_EXIT]
+        if a > tr - x:
+            a = (tr - a) * (0.5 * tr / x)
+        elif a > 0.5 * tr:
+            a = 0.5 * tr
     s = math.sin(0.5 * a)
     return p[P_DEF_R] * 2.0 * s * s  # Dw/2 (1 - cos a), without cancellation
+
+
+@njit(cache=True, nogil=True)
+def pass_meets(k, p):
+    """Whether pass k of the defect (its window ``phi mod pi``, k = floor(phi / pi)) finds the
+    race: the wander process, read at the window's start, is below its contact level
+    (docs/model.md section 12)."""
+    tk = (k * math.pi - p[P_DEF_PHI0]) / p[P_DEF_WB]
+    acc = 0.0
+    for i in range(WANDER_TERMS):
+        acc += math.cos(p[P_DEF_WAND + 2 * i] * tk + p[P_DEF_WAND + 2 * i + 1])
+    return acc * math.sqrt(2.0 / WANDER_TERMS) < p[P_DEF_ZC]
 
 
 @njit(cache=True, nogil=True)
@@ -104,10 +155,20 @@ def next_breakpoint(t, p):
     phi0 = p[P_DEF_PHI0]
     n = math.floor((phi0 + wb * t) / math.pi) - 1.0
     margin = 1e-13 + 1e-15 * abs(t)
+    if p[P_DEF_PROFILE] == 0.0:
+        for k in range(4):
+            base = (n + k) * math.pi - phi0
+            for j in range(3):
+                tb = (base + 0.5 * j * tr) / wb
+                if tb > t + margin:
+                    return tb
+        return np.inf
+    x = p[P_DEF_EXIT]  # edge: the rest and the exit are kinks too
     for k in range(4):
         base = (n + k) * math.pi - phi0
-        for j in range(3):
-            tb = (base + 0.5 * j * tr) / wb
+        for j in range(4):
+            off = 0.0 if j == 0 else (0.5 * tr if j == 1 else (tr - x if j == 2 else tr))
+            tb = (base + off) / wb
             if tb > t + margin:
                 return tb
     return np.inf
@@ -173,7 +234,9 @@ def bearing_stiffness(x, y, t, p, b, uf):
 
 @njit(cache=True, nogil=True)
 def rhs(t, st, p, dst):
-    """Right-hand side of the ten equations of motion (paper eq. 5) into ``dst``."""
+    """Right-hand side of the equations of motion (paper eq. 5; with the housings of
+    docs/model.md section 10 and the sensor path of section 11 when on) into ``dst``."""
+    nd = int(p[P_NDOF])
     w = p[P_W]
     e = p[P_E]
     g = p[P_G]
@@ -181,45 +244,85 @@ def rhs(t, st, p, dst):
     sw = math.sin(w * t)
     ew2 = e * w * w
     for i in range(5):
-        dst[i] = st[10 + i]
-        dst[5 + i] = st[15 + i]
+        dst[i] = st[nd + i]
+        dst[5 + i] = st[nd + 5 + i]
         m = p[P_M + i]
         if i % 2 == 0:  # unbalance at nodes 1, 3, 5
-            dst[10 + i] = m * ew2 * cw
-            dst[15 + i] = m * ew2 * sw - m * g
+            dst[nd + i] = m * ew2 * cw
+            dst[nd + 5 + i] = m * ew2 * sw - m * g
         else:
-            dst[10 + i] = 0.0
-            dst[15 + i] = -m * g
+            dst[nd + i] = 0.0
+            dst[nd + 5 + i] = -m * g
     for i in range(4):  # shaft springs and dampers between node i and i + 1
         k = p[P_K + i]
         c = p[P_C + i]
-        fx = k * (st[i] - st[i + 1]) + c * (st[10 + i] - st[11 + i])
-        fy = k * (st[5 + i] - st[6 + i]) + c * (st[15 + i] - st[16 + i])
-        dst[10 + i] -= fx
-        dst[11 + i] += fx
-        dst[15 + i] -= fy
-        dst[16 + i] += fy
+        fx = k * (st[i] - st[i + 1]) + c * (st[nd + i] - st[nd + 1 + i])
+        fy = k * (st[5 + i] - st[6 + i]) + c * (st[nd + 5 + i] - st[nd + 6 + i])
+        dst[nd + i] -= fx
+        dst[nd + 1 + i] += fx
+        dst[nd + 5 + i] -= fy
+        dst[nd + 6 + i] += fy
     uf = defect_displacement(t, p)
     dbrg = int(p[P_DEF_BRG])
     cn = p[P_CN]
     for b in range(2):
         node = 1 + 2 * b
-        fx, fy = bearing_force(st[node], st[5 + node], t, p, b, uf if b == dbrg else 0.0)
-        dst[10 + node] -= fx + cn * st[10 + node]
-        dst[15 + node] -= fy + cn * st[15 + node]
+        ufb = uf if b == dbrg else 0.0
+        if nd == 10:  # rigid housing: the outer ring is fixed
+            fx, fy = bearing_force(st[node], st[5 + node], t, p, b, ufb)
+            dst[nd + node] -= fx + cn * st[nd + node]
+            dst[nd + 5 + node] -= fy + cn * st[nd + 5 + node]
+        else:  # the contact acts between journal and housing (section 10)
+            hx = 10 + b
+            hy = 12 + b
+            fx, fy = bearing_force(st[node] - st[hx], st[5 + node] - st[hy], t, p, b, ufb)
+            fx += cn * (st[nd + node] - st[nd + hx])
+            fy += cn * (st[nd + 5 + node] - st[nd + hy])
+            dst[nd + node] -= fx
+            dst[nd + 5 + node] -= fy
+            o = P_HOUS + b * HBLOCK
+            inv = 1.0 / p[o + H_M]
+            dst[hx] = st[nd + hx]
+            dst[hy] = st[nd + hy]
+            dst[nd + hx] = (fx - p[o + H_KX] * st[hx] - p[o + H_CX] * st[nd + hx]) * inv
+            dst[nd + hy] = (fy - p[o + H_KY] * st[hy] - p[o + H_CY] * st[nd + hy]) * inv - g
     for i in range(5):
         inv = 1.0 / p[P_M + i]
-        dst[10 + i] *= inv
-        dst[15 + i] *= inv
+        dst[nd + i] *= inv
+        dst[nd + 5 + i] *= inv
+    ns = int(p[P_SEN_N])
+    if ns > 0:  # mount modes: q'' + 2 zeta w q' + w^2 q = gain a_in (section 11)
+        a_in = dst[nd + int(p[P_SEN_DOF])]
+        for k in range(ns):
+            o = P_SEN_MODES + 3 * k
+            wk = p[o]
+            j = 2 * nd + 2 * k
+            dst[j] = st[j + 1]
+            dst[j + 1] = p[o + 2] * a_in - 2.0 * p[o + 1] * wk * st[j + 1] - wk * wk * st[j]
+
+
+@njit(cache=True, nogil=True)
+def sensor_output(st, a_in, p):
+    """What the sensor reads: ``direct a_in + sum_k w_k^2 q_k`` (docs/model.md section 11)."""
+    nd = int(p[P_NDOF])
+    out = p[P_SEN_D] * a_in
+    for k in range(int(p[P_SEN_N])):
+        wk = p[P_SEN_MODES + 3 * k]
+        out += wk * wk * st[2 * nd + 2 * k]
+    return out
 
 
 # ----------------------------------------------------------------------- static equilibrium
 
 
 @njit(cache=True, nogil=True)
-def _chain(p, base, diag, out):
-    """Add the chain of shaft elements ``p[base..base+3]`` between neighbouring nodes, in x and
-    y, and ``diag`` at each journal (nodes 2 and 4), to the 10 x 10 matrix ``out``."""
+def _chain(p, base, out):
+    """Zero the nd x nd matrix ``out`` and add the chain of shaft elements ``p[base..base+3]``
+    between neighbouring nodes, in x and y."""
+    nd = out.shape[0]
+    for i in range(nd):
+        for j in range(nd):
+            out[i, j] = 0.0
     for i in range(4):
         k = p[base + i]
         for a in range(2):
@@ -228,37 +331,53 @@ def _chain(p, base, diag, out):
             out[o + i + 1, o + i + 1] += k
             out[o + i, o + i + 1] -= k
             out[o + i + 1, o + i] -= k
-    for b in range(2):
-        node = 1 + 2 * b
-        out[node, node] += diag
-        out[5 + node, 5 + node] += diag
+
+
+@njit(cache=True, nogil=True)
+def _couple(out, b, kxx, kxy, kyy):
+    """Add bearing b's 2 x 2 block between its journal and its housing (the ground, with
+    rigid housings)."""
+    node = 1 + 2 * b
+    dofs = (node, 5 + node, 10 + b, 12 + b)
+    blk = ((kxx, kxy), (kxy, kyy))
+    n = 2 if out.shape[0] == 10 else 4
+    for i in range(n):
+        for j in range(n):
+            sign = 1.0 if (i < 2) == (j < 2) else -1.0
+            out[dofs[i], dofs[j]] += sign * blk[i % 2][j % 2]
 
 
 @njit(cache=True, nogil=True)
 def stiffness_matrix(q, p, out):
-    """The tangent stiffness (N/m) of the ten displacements at q, cage at its start angle and
-    no defect: the shaft springs and each bearing's Hertz tangent (docs/model.md section 9).
-    The static equilibrium's Newton step and the linearised model both use it."""
-    for i in range(10):
-        for j in range(10):
-            out[i, j] = 0.0
-    _chain(p, P_K, 0.0, out)
+    """The tangent stiffness (N/m) of the nd displacements at q, cage at its start angle and
+    no defect: the shaft springs, each bearing's Hertz tangent and the housings' springs
+    (docs/model.md sections 9 and 10). The static equilibrium's Newton step and the linearised
+    model both use it."""
+    _chain(p, P_K, out)
+    flex = out.shape[0] > 10
     for b in range(2):
         node = 1 + 2 * b
-        kxx, kxy, kyy = bearing_stiffness(q[node], q[5 + node], 0.0, p, b, 0.0)
-        out[node, node] += kxx
-        out[node, 5 + node] += kxy
-        out[5 + node, node] += kxy
-        out[5 + node, 5 + node] += kyy
+        x = q[node] - q[10 + b] if flex else q[node]
+        y = q[5 + node] - q[12 + b] if flex else q[5 + node]
+        kxx, kxy, kyy = bearing_stiffness(x, y, 0.0, p, b, 0.0)
+        _couple(out, b, kxx, kxy, kyy)
+        if flex:
+            o = P_HOUS + b * HBLOCK
+            out[10 + b, 10 + b] += p[o + H_KX]
+            out[12 + b, 12 + b] += p[o + H_KY]
 
 
 @njit(cache=True, nogil=True)
 def damping_matrix(p, out):
-    """The viscous damping (N s/m) of the ten velocities: shaft dampers and c_n at the journals."""
-    for i in range(10):
-        for j in range(10):
-            out[i, j] = 0.0
-    _chain(p, P_C, p[P_CN], out)
+    """The viscous damping (N s/m) of the nd velocities: shaft dampers, c_n between journal and
+    housing (the ground, with rigid housings) and the housings' dampers."""
+    _chain(p, P_C, out)
+    for b in range(2):
+        _couple(out, b, p[P_CN], 0.0, p[P_CN])
+        if out.shape[0] > 10:
+            o = P_HOUS + b * HBLOCK
+            out[10 + b, 10 + b] += p[o + H_CX]
+            out[12 + b, 12 + b] += p[o + H_CY]
 
 
 @njit(cache=True, nogil=True)
@@ -291,9 +410,14 @@ def _solve_dense(a, r, n):
 @njit(cache=True, nogil=True)
 def _static_residual(q, p, res):
     """Static force balance at t = 0 under gravity alone (no unbalance, no defect): res = 0."""
+    nd = q.shape[0]
     for i in range(5):
         res[i] = 0.0
         res[5 + i] = p[P_M + i] * p[P_G]
+    for b in range(nd - 10 >> 1):  # housings: weight and foundation springs
+        o = P_HOUS + b * HBLOCK
+        res[10 + b] = p[o + H_KX] * q[10 + b]
+        res[12 + b] = p[o + H_KY] * q[12 + b] + p[o + H_M] * p[P_G]
     for i in range(4):
         k = p[P_K + i]
         fx = k * (q[i] - q[i + 1])
@@ -304,25 +428,32 @@ def _static_residual(q, p, res):
         res[6 + i] -= fy
     for b in range(2):
         node = 1 + 2 * b
-        fx, fy = bearing_force(q[node], q[5 + node], 0.0, p, b, 0.0)
+        if nd == 10:
+            fx, fy = bearing_force(q[node], q[5 + node], 0.0, p, b, 0.0)
+        else:
+            fx, fy = bearing_force(q[node] - q[10 + b], q[5 + node] - q[12 + b], 0.0, p, b,
+                                   0.0)
+            res[10 + b] -= fx
+            res[12 + b] -= fy
         res[node] += fx
         res[5 + node] += fy
     s = 0.0
-    for i in range(10):
+    for i in range(nd):
         s += res[i] * res[i]
     return math.sqrt(s)
 
 
 @njit(cache=True, nogil=True)
 def static_equilibrium(p, q):
-    """Newton's method for the static equilibrium under gravity; q (10) in and out (m).
+    """Newton's method for the static equilibrium under gravity; q (nd) in and out (m).
 
     Starts where the caller put q (the driver sags the rotor past the clearance so that balls
     carry load) and backtracks on the residual norm. Returns a status code.
     """
-    res = np.empty(10)
-    trial = np.empty(10)
-    jac = np.zeros((10, 10))
+    nd = q.shape[0]
+    res = np.empty(nd)
+    trial = np.empty(nd)
+    jac = np.zeros((nd, nd))
     scale = 0.0
     for i in range(5):
         scale += p[P_M + i] * p[P_G]
@@ -332,20 +463,20 @@ def static_equilibrium(p, q):
         if r0 < tol:
             return OK
         stiffness_matrix(q, p, jac)
-        for i in range(10):
+        for i in range(nd):
             trial[i] = -res[i]
-        if not _solve_dense(jac, trial, 10):
+        if not _solve_dense(jac, trial, nd):
             return NO_EQUILIBRIUM
         lam = 1.0
         for ls in range(40):
-            for i in range(10):
+            for i in range(nd):
                 res[i] = q[i] + lam * trial[i]
             # res is reused as the trial point; evaluate its residual into jac's first row
             r1 = _static_residual(res, p, jac[0])
             if r1 < r0 or lam < 1e-6:
-                for i in range(10):
+                for i in range(nd):
                     q[i] = res[i]
-                for i in range(10):
+                for i in range(nd):
                     res[i] = jac[0, i]
                 r0 = r1
                 break
@@ -359,7 +490,7 @@ def static_equilibrium(p, q):
 @njit(cache=True, nogil=True)
 def _any_acc(channels):
     for c in range(channels.shape[0]):
-        if channels[c, 0] == CH_ACC:
+        if channels[c, 0] >= CH_ACC:
             return True
     return False
 
@@ -367,6 +498,7 @@ def _any_acc(channels):
 @njit(cache=True, nogil=True)
 def _record(t, st, p, channels, need_acc, out, i, work):
     """Write output sample i of every channel from the state st at time t."""
+    nd = int(p[P_NDOF])
     if need_acc:
         rhs(t, st, p, work)
     for c in range(channels.shape[0]):
@@ -375,17 +507,19 @@ def _record(t, st, p, channels, need_acc, out, i, work):
         if kind == CH_DISP:
             out[c, i] = st[dof]
         elif kind == CH_VEL:
-            out[c, i] = st[10 + dof]
+            out[c, i] = st[nd + dof]
+        elif kind == CH_ACC:
+            out[c, i] = work[nd + dof]
         else:
-            out[c, i] = work[10 + dof]
+            out[c, i] = sensor_output(st, work[nd + dof], p)
 
 
 @njit(cache=True, nogil=True)
-def _state_ok(st):
-    for i in range(20):
+def _state_ok(st, nd):
+    for i in range(st.shape[0]):
         if not math.isfinite(st[i]):
             return NOT_FINITE
-    for i in range(10):
+    for i in range(nd):
         if abs(st[i]) > DIVERGE_M:
             return DIVERGED
     return OK
@@ -411,19 +545,21 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
     max_steps = int(settings[S_MAX_STEPS])
     t_end = t_first + (n_out - 1) * dt_out
     need_acc = _any_acc(channels)
+    n = y0.shape[0]
+    nd = int(p[P_NDOF])
 
     y = y0.copy()
-    yn = np.empty(20)
-    yt = np.empty(20)
-    k1 = np.empty(20)
-    k2 = np.empty(20)
-    k3 = np.empty(20)
-    k4 = np.empty(20)
-    k5 = np.empty(20)
-    k6 = np.empty(20)
-    k7 = np.empty(20)
-    work = np.empty(20)
-    sc = np.empty(20)
+    yn = np.empty(n)
+    yt = np.empty(n)
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    k4 = np.empty(n)
+    k5 = np.empty(n)
+    k6 = np.empty(n)
+    k7 = np.empty(n)
+    work = np.empty(n)
+    sc = np.empty(n)
 
     t = t0
     rhs(t, y, p, k1)
@@ -454,33 +590,34 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
             counters[0] = n_steps
             counters[1] = n_rej
             return STEP_UNDERFLOW
-        for i in range(20):
+        for i in range(n):
             yt[i] = y[i] + h * (0.2 * k1[i])
         rhs(t + 0.2 * h, yt, p, k2)
-        for i in range(20):
+        for i in range(n):
             yt[i] = y[i] + h * (3.0 / 40.0 * k1[i] + 9.0 / 40.0 * k2[i])
         rhs(t + 0.3 * h, yt, p, k3)
-        for i in range(20):
+        for i in range(n):
             yt[i] = y[i] + h * (44.0 / 45.0 * k1[i] - 56.0 / 15.0 * k2[i] + 32.0 / 9.0 * k3[i])
         rhs(t + 0.8 * h, yt, p, k4)
-        for i in range(20):
+        for i in range(n):
             yt[i] = y[i] + h * (19372.0 / 6561.0 * k1[i] - 25360.0 / 2187.0 * k2[i]
                                 + 64448.0 / 6561.0 * k3[i] - 212.0 / 729.0 * k4[i])
         rhs(t + 8.0 / 9.0 * h, yt, p, k5)
-        for i in range(20):
+        for i in range(n):
             yt[i] = y[i] + h * (9017.0 / 3168.0 * k1[i] - 355.0 / 33.0 * k2[i]
                                 + 46732.0 / 5247.0 * k3[i] + 49.0 / 176.0 * k4[i]
                                 - 5103.0 / 18656.0 * k5[i])
         t_new = land if clipped else t + h
         rhs(t_new, yt, p, k6)
-        for i in range(20):
+        for i in range(n):
             yn[i] = y[i] + h * (35.0 / 384.0 * k1[i] + 500.0 / 1113.0 * k3[i]
                                 + 125.0 / 192.0 * k4[i] - 2187.0 / 6784.0 * k5[i]
                                 + 11.0 / 84.0 * k6[i])
         rhs(t_new, yn, p, k7)
         err = 0.0
-        for i in range(20):
-            atol = atol_d if i < 10 else atol_v
+        for i in range(n):
+            # displacement-like (q and the mount's modal displacements) or velocity-like
+            atol = atol_d if i < nd or (i >= 2 * nd and (i - 2 * nd) % 2 == 0) else atol_v
             sc[i] = atol + rtol * max(abs(y[i]), abs(yn[i]))
             e = h * (71.0 / 57600.0 * k1[i] - 71.0 / 16695.0 * k3[i] + 71.0 / 1920.0 * k4[i]
                      - 17253.0 / 339200.0 * k5[i] + 22.0 / 525.0 * k6[i] - 1.0 / 40.0 * k7[i])
@@ -499,7 +636,7 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
             facold = max(err, 1e-4)
             # samples that fall in (t, t_new]: Hairer's dense output of order 4
             if t_first + i_out * dt_out <= t_new:
-                for i in range(20):
+                for i in range(n):
                     r2 = yn[i] - y[i]
                     r3 = h * k1[i] - r2
                     r4 = r2 - h * k7[i] - r3
@@ -519,15 +656,15 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
                         break
                     th = (ts - t) / h
                     th1 = 1.0 - th
-                    for i in range(20):
+                    for i in range(n):
                         yt[i] = y[i] + th * (k2[i] + th1 * (k3[i] + th * (k4[i] + th1 * k5[i])))
                     _record(ts, yt, p, channels, need_acc, out, i_out, work)
                     i_out += 1
             t = t_new
-            for i in range(20):
+            for i in range(n):
                 y[i] = yn[i]
                 k1[i] = k7[i]
-            status = _state_ok(y)
+            status = _state_ok(y, nd)
             if status != OK:
                 counters[0] = n_steps
                 counters[1] = n_rej
@@ -551,17 +688,18 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
 
 @njit(cache=True, nogil=True)
 def _rk4_step(t, h, y, p, k1, k2, k3, k4, yt):
+    n = y.shape[0]
     rhs(t, y, p, k1)
-    for i in range(20):
+    for i in range(n):
         yt[i] = y[i] + 0.5 * h * k1[i]
     rhs(t + 0.5 * h, yt, p, k2)
-    for i in range(20):
+    for i in range(n):
         yt[i] = y[i] + 0.5 * h * k2[i]
     rhs(t + 0.5 * h, yt, p, k3)
-    for i in range(20):
+    for i in range(n):
         yt[i] = y[i] + h * k3[i]
     rhs(t + h, yt, p, k4)
-    for i in range(20):
+    for i in range(n):
         y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
@@ -572,13 +710,15 @@ def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
     sub = int(settings[S_SUBSTEPS])
     h = dt_out / sub
     need_acc = _any_acc(channels)
+    n = y0.shape[0]
+    nd = int(p[P_NDOF])
     y = y0.copy()
-    k1 = np.empty(20)
-    k2 = np.empty(20)
-    k3 = np.empty(20)
-    k4 = np.empty(20)
-    yt = np.empty(20)
-    work = np.empty(20)
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    k4 = np.empty(n)
+    yt = np.empty(n)
+    work = np.empty(n)
     t = t0
     tb = next_breakpoint(t, p)
     n_steps = 0
@@ -595,7 +735,7 @@ def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
                 tb = next_breakpoint(t_next, p)
             t = t_next
             n_steps += 1
-            status = _state_ok(y)
+            status = _state_ok(y, nd)
             if status != OK:
                 counters[0] = n_steps
                 return status

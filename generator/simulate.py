@@ -19,14 +19,16 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 from scipy.signal import resample_poly
 
-from brsbench.config import IntegratorConfig, Range, RotorConfig, SimulateConfig, load
+from brsbench.config import (MAX_SENSOR_MODES, IntegratorConfig, Range, RotorConfig,
+                             SimulateConfig, load)
 from brsbench.errors import SimulationError, invalid
 
 from . import _kernels as K
 from .geometry import (Bearing, ball_stiffness, characteristic_frequencies, defect_span,
                        get_bearing)
+from .measurement import apply_chain, seed_stream
 
-CHANNEL_RE = re.compile(r"^(disp|vel|acc)_([xy])([1-5])$")
+CHANNEL_RE = re.compile(r"^(disp|vel|acc)_([xy])(h?)([1-5])$")
 _KINDS = {"disp": K.CH_DISP, "vel": K.CH_VEL, "acc": K.CH_ACC}
 _METHODS = {"dopri5": 0.0, "rk4": 1.0}
 #: What each kernel status code means, in words.
@@ -38,7 +40,8 @@ STATUS_MESSAGES = {
     K.NO_EQUILIBRIUM: "Newton's method found no static equilibrium under gravity",
 }
 #: Per-case keys that may differ within a batch (the rest must be shared).
-CASE_KEYS = ("speed_rpm", "defect_mm", "clearance_um", "snr_db", "seed", "slip_pct", "rotor")
+CASE_KEYS = ("speed_rpm", "defect_mm", "clearance_um", "snr_db", "seed", "slip_pct", "rotor",
+             "sensor", "defect_model", "measurement")
 #: Extra samples each side of the record (output samples), for the decimation filter's edges.
 _EDGE = 10
 
@@ -81,8 +84,33 @@ class Simulation:
 # --------------------------------------------------------------------------- validation
 
 
-def parse_channels(channels: Iterable[str]) -> tuple[tuple[str, ...], np.ndarray]:
-    """Channel names (``acc_y4``) -> (names, int64 codes ``(n, 2)``: kind, degree of freedom)."""
+def channel_dof(name: str, where: str = "channels", flexible: bool = True) -> tuple[int, int]:
+    """A channel name -> (kind code, displacement DOF): ``acc_y4`` is the vertical acceleration
+    of node 4, ``acc_yh4`` that of the housing of the bearing at node 4 (docs/model.md
+    section 10)."""
+    m = CHANNEL_RE.match(str(name))
+    if not m or (m.group(3) and m.group(4) not in "24"):
+        raise ValueError(
+            f"{where} = {name!r} is not a channel; expected <disp|vel|acc>_<x|y><node 1-5> "
+            "(a rotor node) or <disp|vel|acc>_<x|y>h<2|4> (the housing of the bearing at node 2 "
+            "or 4), such as 'acc_y4' (acceleration, vertical, node 4) or 'acc_yh4'")
+    kind, axis, housing, node = m.groups()
+    if housing:
+        if not flexible:
+            raise ValueError(f"{where} = {name!r} is a housing channel, and the housings are "
+                             "rigid; set rotor.flexible_housings=true (docs/model.md section "
+                             "10) or record a rotor node such as 'acc_y4'")
+        b = 0 if node == "2" else 1
+        return _KINDS[kind], (10 if axis == "x" else 12) + b
+    return _KINDS[kind], (0 if axis == "x" else 5) + int(node) - 1
+
+
+def parse_channels(channels: Iterable[str], flexible: bool = True, sensor: str | None = None
+                   ) -> tuple[tuple[str, ...], np.ndarray]:
+    """Channel names (``acc_y4``) -> (names, int64 codes ``(n, 2)``: kind, degree of freedom).
+
+    ``flexible``: whether housing channels exist (``rotor.flexible_housings``); ``sensor``: the
+    channel recorded through the sensor path (``sensor.channel``), if any."""
     if isinstance(channels, str):
         channels = [channels]
     names = tuple(channels)
@@ -91,13 +119,9 @@ def parse_channels(channels: Iterable[str]) -> tuple[tuple[str, ...], np.ndarray
                          "channels=['acc_x4', 'acc_y4']")
     codes = np.empty((len(names), 2), dtype=np.int64)
     for i, name in enumerate(names):
-        m = CHANNEL_RE.match(str(name))
-        if not m:
-            raise ValueError(
-                f"channels[{i}] = {name!r} is not a channel; expected <disp|vel|acc>_<x|y><node "
-                "1-5>, such as 'acc_y4' (acceleration, vertical, node 4) or 'vel_x2'")
-        kind, axis, node = m.groups()
-        codes[i] = (_KINDS[kind], (0 if axis == "x" else 5) + int(node) - 1)
+        codes[i] = channel_dof(name, f"channels[{i}]", flexible)
+        if sensor is not None and name == sensor:
+            codes[i, 0] = K.CH_SENSOR
     if len(set(names)) != len(names):
         raise ValueError(f"channels must name each channel once, got {list(names)}; drop the "
                          "duplicates")
@@ -136,7 +160,42 @@ def _validate_recording(c: SimulateConfig) -> None:
     if round(c.duration_s * c.sample_rate_hz) < 1:
         raise invalid("duration_s", c.duration_s, f">= one sample (1/{c.sample_rate_hz:g} s)",
                       "lengthen the record")
-    parse_channels(c.channels)
+    parse_channels(c.channels, c.rotor.flexible_housings)
+
+
+def _validate_options(c: SimulateConfig) -> None:
+    """The sensor path, the defect model and the measurement chain (sections 11-13)."""
+    sen = c.sensor
+    n = len(sen.freq_hz)
+    if len(sen.zeta) != n or len(sen.gain) != n:
+        raise invalid("sensor.zeta", list(sen.zeta), f"one damping ratio and one gain per mode "
+                      f"(sensor.freq_hz has {n}; sensor.gain has {len(sen.gain)})",
+                      "give sensor.freq_hz, sensor.zeta and sensor.gain the same length")
+    if n > MAX_SENSOR_MODES:
+        raise invalid("sensor.freq_hz", list(sen.freq_hz), f"at most {MAX_SENSOR_MODES} modes",
+                      "keep the mount's strongest modes")
+    if sen.channel is not None:
+        kind, _ = channel_dof(sen.channel, "sensor.channel", c.rotor.flexible_housings)
+        if kind != K.CH_ACC or sen.channel not in c.channels:
+            raise invalid("sensor.channel", sen.channel, "one of the acceleration channels "
+                          f"recorded (channels={list(c.channels)})",
+                          "name an acc_ channel of `channels`, e.g. the housing's acc_yh4")
+    elif n:
+        raise invalid("sensor.channel", None, "the channel the mount modes apply to",
+                      "set sensor.channel (e.g. acc_yh4), or drop sensor.freq_hz")
+    if c.defect_model.profile not in ("paper", "edge"):
+        raise invalid("defect_model.profile", c.defect_model.profile, "'paper' or 'edge'",
+                      "paper is eq. 1 (default); edge adds the exit-edge impact "
+                      "(docs/model.md section 12)")
+    m = c.measurement
+    if len(m.tones_rms) != len(m.tones_hz):
+        raise invalid("measurement.tones_rms", list(m.tones_rms),
+                      f"one level per tone ({len(m.tones_hz)} in measurement.tones_hz)",
+                      "give measurement.tones_hz and measurement.tones_rms the same length")
+    if m.background_high_hz is not None and m.background_high_hz <= m.background_low_hz:
+        raise invalid("measurement.background_high_hz", m.background_high_hz,
+                      f"above measurement.background_low_hz ({m.background_low_hz:g} Hz)",
+                      "give the background band as low < high, or null for Nyquist")
 
 
 def _validate_case(c: SimulateConfig, defect_brg: Bearing, where: str = "") -> None:
@@ -155,6 +214,15 @@ def case_draws(seed: int) -> dict[str, float]:
     rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[0])
     a = rng.uniform(0.0, 2.0 * np.pi, size=3)
     return {"theta0_front": float(a[0]), "theta0_rear": float(a[1]), "phi0": float(a[2])}
+
+
+def wander_terms(seed: int, wander_hz: float) -> np.ndarray:
+    """The wander process's components ``(w rad/s, phase rad)``, shape ``(WANDER_TERMS, 2)``:
+    frequencies uniform in (0, wander_hz], phases uniform (docs/model.md section 12)."""
+    rng = seed_stream(seed, 2)
+    f = wander_hz * (1.0 - rng.random(K.WANDER_TERMS))
+    phase = rng.uniform(0.0, 2.0 * np.pi, K.WANDER_TERMS)
+    return np.stack([2.0 * np.pi * f, phase], axis=1)
 
 
 def pack_params(c: SimulateConfig, front: Bearing, rear: Bearing, draws: Mapping[str, float]
@@ -191,19 +259,48 @@ def pack_params(c: SimulateConfig, front: Bearing, rear: Bearing, draws: Mapping
         p[K.P_DEF_WB] = (2.0 * np.pi * rolling
                          * characteristic_frequencies(defective, c.speed_rpm)["bsf"])
         p[K.P_DEF_PHI0] = draws["phi0"]
+        dm = c.defect_model
+        if dm.profile == "edge":
+            p[K.P_DEF_PROFILE] = 1.0
+            p[K.P_DEF_EXIT] = dm.exit_fraction * 0.5 * p[K.P_DEF_TR]
+        if dm.contact_share < 1.0:
+            from scipy.stats import norm
+
+            p[K.P_DEF_WANDER] = 1.0
+            p[K.P_DEF_ZC] = norm.ppf(dm.contact_share)  # -inf at 0: never in the track
+            p[K.P_DEF_WAND:K.N_PARAMS] = wander_terms(c.seed, dm.wander_hz).ravel()
+    p[K.P_NDOF] = 14 if r.flexible_housings else 10
+    if r.flexible_housings:
+        for b, h in enumerate((r.front_housing, r.rear_housing)):
+            o = K.P_HOUS + b * K.HBLOCK
+            wx, wy = 2.0 * np.pi * h.freq_x_hz, 2.0 * np.pi * h.freq_y_hz
+            p[o + K.H_M] = h.mass_kg
+            p[o + K.H_KX] = h.mass_kg * wx * wx
+            p[o + K.H_KY] = h.mass_kg * wy * wy
+            p[o + K.H_CX] = 2.0 * h.zeta_x * h.mass_kg * wx
+            p[o + K.H_CY] = 2.0 * h.zeta_y * h.mass_kg * wy
+    sen = c.sensor
+    if sen.channel is not None:
+        p[K.P_SEN_N] = len(sen.freq_hz)
+        p[K.P_SEN_DOF] = channel_dof(sen.channel)[1]
+        p[K.P_SEN_D] = sen.direct
+        for k, (f, z, g) in enumerate(zip(sen.freq_hz, sen.zeta, sen.gain)):
+            p[K.P_SEN_MODES + 3 * k:K.P_SEN_MODES + 3 * k + 3] = (2.0 * np.pi * f, z, g)
     return p
 
 
 def static_state(p: np.ndarray) -> np.ndarray:
-    """The static equilibrium under gravity as a 20-state (zero velocities), in m."""
+    """The static equilibrium under gravity as a full state (zero velocities, the mount modes
+    at rest), in m."""
+    nd = int(p[K.P_NDOF])
     u = max(p[K.P_BRG + K.B_U], p[K.P_BRG + K.BLOCK + K.B_U])
-    q = np.zeros(10)
-    q[5:] = -(u + 2e-6)  # sag past the clearance so that balls carry load from the start
+    q = np.zeros(nd)
+    q[5:10] = -(u + 2e-6)  # sag past the clearance so that balls carry load from the start
     status = K.static_equilibrium(p, q)
     if status != K.OK:
         raise SimulationError(f"static equilibrium: {STATUS_MESSAGES[status]}")
-    y0 = np.zeros(20)
-    y0[:10] = q
+    y0 = np.zeros(2 * nd + 2 * int(p[K.P_SEN_N]))
+    y0[:nd] = q
     return y0
 
 
@@ -240,10 +337,16 @@ def _decimate(raw: np.ndarray, ov: int, n_out: int, edge_before: int) -> np.ndar
     return dec[..., edge_before:edge_before + n_out]
 
 
-#: Channel codes of the whole 20-state (10 displacements, 10 velocities): sampling these
-#: stops a case in a state from which ``sample_from`` can restart it.
-STATE_CHANNELS = np.array([(K.CH_DISP, i) for i in range(10)] +
-                          [(K.CH_VEL, i) for i in range(10)], dtype=np.int64)
+def state_channels(n_dof: int = 10) -> np.ndarray:
+    """Channel codes of the whole state of a model with ``n_dof`` displacements and no sensor
+    path (displacements, then velocities): sampling these stops a case in a state from which
+    ``sample_from`` can restart it."""
+    return np.array([(K.CH_DISP, i) for i in range(n_dof)] +
+                    [(K.CH_VEL, i) for i in range(n_dof)], dtype=np.int64)
+
+
+#: ``state_channels`` of the paper's model (rigid housings): its 20 states
+STATE_CHANNELS = state_channels(10)
 
 
 def sample_from(params: np.ndarray, y0: np.ndarray, t0: np.ndarray, t_first: np.ndarray,
@@ -321,6 +424,16 @@ class Case:
     draws: dict
     freqs: dict
 
+    @property
+    def n_dof(self) -> int:
+        """Displacement degrees of freedom: 10 (rigid housings) or 14."""
+        return int(self.params[K.P_NDOF])
+
+    def channel_codes(self) -> tuple[tuple[str, ...], np.ndarray]:
+        """``parse_channels`` of this case's channels, its housings and its sensor path."""
+        c = self.cfg
+        return parse_channels(c.channels, c.rotor.flexible_housings, c.sensor.channel)
+
 
 def prepare(cfg: SimulateConfig, where: str = "") -> Case:
     """Validate a normalised case (``brsbench.config.load``) and pack it: the bearings, the
@@ -328,6 +441,7 @@ def prepare(cfg: SimulateConfig, where: str = "") -> Case:
     front, rear = _validate_rotor(cfg.rotor)
     defective = front if cfg.rotor.defect_bearing == "front" else rear
     _validate_case(cfg, defective, where)
+    _validate_options(cfg)
     draws = case_draws(cfg.seed)
     p = pack_params(cfg, front, rear, draws)
     try:
@@ -347,6 +461,8 @@ def _finish(prep: Case, raw: np.ndarray, names: tuple, counters: np.ndarray) -> 
     c = prep.cfg
     _, _, _, n_out, edge_before = _timing(c)
     sig = _decimate(raw, c.oversample, n_out, edge_before).astype(np.float32)
+    accel = [code != K.CH_DISP and code != K.CH_VEL for code in prep.channel_codes()[1][:, 0]]
+    sig = apply_chain(sig, accel, c.sample_rate_hz, c.speed_rpm / 60.0, c.measurement, c.seed)
     sig = add_noise(sig, c.snr_db, c.seed)
     params = {"speed_rpm": float(c.speed_rpm), "defect_mm": float(c.defect_mm),
               "clearance_um": float(c.clearance_um), "snr_db": float(c.snr_db),
@@ -399,7 +515,7 @@ def simulate(config: Any = None, **kwargs: Any) -> Simulation:
     """
     cfg = _recording(config, kwargs)
     prep = prepare(cfg)
-    names, codes = parse_channels(cfg.channels)
+    names, codes = prep.channel_codes()
     t_first, dt_int, n_int, _, _ = _timing(cfg)
     raw = np.empty((len(names), n_int))
     counters = np.zeros(2, dtype=np.int64)
@@ -439,7 +555,13 @@ def simulate_batch(cases: Sequence[Mapping[str, Any]], config: Any = None, *,
         except ValueError as err:
             raise ValueError(f"cases[{i}].{err}") from None
         preps.append(prepare(cfg, where=f"cases[{i}]."))
-    names, codes = parse_channels(base.channels)
+    names, codes = preps[0].channel_codes()
+    for i, p in enumerate(preps):
+        if p.y0.shape != preps[0].y0.shape or not np.array_equal(p.channel_codes()[1], codes):
+            raise ValueError(
+                f"cases[{i}] has another state layout than cases[0] (rotor.flexible_housings, "
+                "the number of sensor modes or sensor.channel differ); a batch shares them: "
+                "simulate such cases in separate batches")
     t_first, dt_int, n_int, _, _ = _timing(base)
     n = len(preps)
     params = np.ascontiguousarray(np.stack([p.params for p in preps]))

@@ -4,7 +4,9 @@ Written plainly from docs/model.md, sharing nothing with ``brsbench.generator._k
 instead of loops for the rotor, every ball angle from its own cosine, the defect windows of
 eq. 1 by their outer-race and inner-race definitions, the static equilibrium by
 ``scipy.optimize.fsolve`` and the integration by ``scipy.integrate.solve_ivp`` (DOP853),
-restarted at each defect-window edge so that no step straddles a kink.
+restarted at each defect-window edge so that no step straddles a kink. With ``rotor.
+flexible_housings`` the outer rings sit in housing masses on springs (docs/model.md section
+10), and a sensor path's mount modes (section 11) are integrated beside them.
 Only the bearing constants (k_n, frequencies) come from ``brsbench.generator.geometry``, which
 has its own tests against closed forms.
 """
@@ -22,10 +24,21 @@ from brsbench.generator.geometry import ball_stiffness, characteristic_frequenci
 
 class Oracle:
     def __init__(self, *, speed_rpm, defect_mm, clearance_um, theta0_front, theta0_rear, phi0,
-                 rotor=None):
+                 rotor=None, sensor=None):
         from brsbench.config import RotorConfig
 
         r = rotor or RotorConfig()
+        self.flex = r.flexible_housings
+        self.nd = 14 if self.flex else 10
+        # housing b: mass, stiffness and damping (x, y) from its modal description
+        self.housings = []
+        for h in (r.front_housing, r.rear_housing):
+            wx, wy = 2 * math.pi * h.freq_x_hz, 2 * math.pi * h.freq_y_hz
+            self.housings.append(dict(m=h.mass_kg, kx=h.mass_kg * wx ** 2,
+                                      ky=h.mass_kg * wy ** 2, cx=2 * h.zeta_x * h.mass_kg * wx,
+                                      cy=2 * h.zeta_y * h.mass_kg * wy))
+        # sensor: (input dof, direct, [(w, zeta, gain)...]) or None
+        self.sensor = sensor
         self.m = np.array(r.masses_kg, float)
         ks = [r.k12, r.k23, r.k34, r.k45]
         cs = [r.c12, r.c23, r.c34, r.c45]
@@ -83,34 +96,77 @@ class Oracle:
         return np.sum(q * np.cos(th)), np.sum(q * np.sin(th))
 
     def accel(self, t, s):
-        x, y, vx, vy = s[:5], s[5:10], s[10:15], s[15:20]
+        """The nd accelerations: rotor x, rotor y, then the housings' (x front, x rear,
+        y front, y rear)."""
+        nd = self.nd
+        q, v = s[:nd], s[nd:2 * nd]
+        x, y, vx, vy = q[:5], q[5:10], v[:5], v[5:10]
         unb = np.array([1, 0, 1, 0, 1.0]) * self.m * self.e * self.w ** 2
         fx = unb * math.cos(self.w * t) - self.Ks @ x - self.Cs @ vx
         fy = unb * math.sin(self.w * t) - self.m * self.g - self.Ks @ y - self.Cs @ vy
+        fh = np.zeros(4)  # net forces on the housings
+        mh = np.zeros(4)
         uf = self.u_f(t)
         for b, node in ((0, 1), (1, 3)):
-            hx, hy = self.hertz(b, x[node], y[node], t, uf if b == self.defect_b else 0.0)
-            fx[node] -= hx + self.cn * vx[node]
-            fy[node] -= hy + self.cn * vy[node]
-        return np.concatenate([fx, fy]) / np.concatenate([self.m, self.m])
+            # the outer ring's displacement and velocity: the housing's, or zero when rigid
+            ox, oy = (q[10 + b], q[12 + b]) if self.flex else (0.0, 0.0)
+            ovx, ovy = (v[10 + b], v[12 + b]) if self.flex else (0.0, 0.0)
+            hx, hy = self.hertz(b, x[node] - ox, y[node] - oy, t,
+                                uf if b == self.defect_b else 0.0)
+            qx = hx + self.cn * (vx[node] - ovx)
+            qy = hy + self.cn * (vy[node] - ovy)
+            fx[node] -= qx
+            fy[node] -= qy
+            if self.flex:
+                h = self.housings[b]
+                fh[b] = qx - h["kx"] * ox - h["cx"] * ovx
+                fh[2 + b] = qy - h["ky"] * oy - h["cy"] * ovy - h["m"] * self.g
+                mh[b] = mh[2 + b] = h["m"]
+        acc = np.concatenate([fx, fy]) / np.concatenate([self.m, self.m])
+        if self.flex:
+            acc = np.concatenate([acc, fh / mh])
+        return acc
 
     def rhs(self, t, s):
-        return np.concatenate([s[10:], self.accel(t, s)])
+        nd = self.nd
+        a = self.accel(t, s)
+        out = [s[nd:2 * nd], a]
+        if self.sensor is not None:
+            dof, _, modes = self.sensor
+            for k, (w, z, g) in enumerate(modes):
+                qk, dqk = s[2 * nd + 2 * k], s[2 * nd + 2 * k + 1]
+                out.append(np.array([dqk, g * a[dof] - 2 * z * w * dqk - w * w * qk]))
+        return np.concatenate(out)
+
+    def sensor_reading(self, t, s):
+        """What the sensor path gives: direct a_in + sum_k w_k^2 q_k."""
+        dof, direct, modes = self.sensor
+        a = self.accel(t, s)[dof]
+        return direct * a + sum(w * w * s[2 * self.nd + 2 * k] for k, (w, _, _) in
+                                enumerate(modes))
 
     def static(self):
+        nd = self.nd
+
         def res(q_um):
             q = q_um * 1e-6
-            x, y = q[:5], q[5:]
+            x, y = q[:5], q[5:10]
             rx = self.Ks @ x
             ry = self.Ks @ y + self.m * self.g
+            rh = np.zeros(nd - 10)
             for b, node in ((0, 1), (1, 3)):
-                hx, hy = self.hertz(b, x[node], y[node], 0.0, 0.0)
+                ox, oy = (q[10 + b], q[12 + b]) if self.flex else (0.0, 0.0)
+                hx, hy = self.hertz(b, x[node] - ox, y[node] - oy, 0.0, 0.0)
                 rx[node] += hx
                 ry[node] += hy
-            return np.concatenate([rx, ry])
+                if self.flex:
+                    h = self.housings[b]
+                    rh[b] = h["kx"] * ox - hx
+                    rh[2 + b] = h["ky"] * oy + h["m"] * self.g - hy
+            return np.concatenate([rx, ry, rh])
 
-        q0 = np.zeros(10)
-        q0[5:] = -(self.u + 2e-6) * 1e6
+        q0 = np.zeros(nd)
+        q0[5:10] = -(self.u + 2e-6) * 1e6
         q_um, info, ok, msg = fsolve(res, q0, full_output=True, xtol=1e-13)
         assert ok == 1, msg
         return q_um * 1e-6
@@ -135,13 +191,14 @@ class Oracle:
     def solve(self, t_eval, rtol=1e-11, atol=1e-16, method="DOP853"):
         """States at ``t_eval`` (s), from the static equilibrium at t = 0.
 
-        ``atol`` may be one number or one per state component (20).
+        ``atol`` may be one number or one per state component.
         """
-        s = np.zeros(20)
-        s[:10] = self.static()
+        n = 2 * self.nd + (0 if self.sensor is None else 2 * len(self.sensor[2]))
+        s = np.zeros(n)
+        s[:self.nd] = self.static()
         t_end = float(t_eval[-1])
         edges = [0.0] + self.breakpoints(0.0, t_end) + [t_end]
-        out = np.empty((20, len(t_eval)))
+        out = np.empty((n, len(t_eval)))
         for a, b in zip(edges[:-1], edges[1:]):
             sol = solve_ivp(self.rhs, (a, b), s, method=method, rtol=rtol, atol=atol,
                             dense_output=True)

@@ -46,3 +46,46 @@ def test_kernels_agree_with_scipy(case, rotor):
         tol = 2e-6 * max(np.abs(want).max(), 1e-300)
         assert np.max(np.abs(got - want)) <= tol, name
         assert np.std(want) > 0
+
+
+HOUSED = dict(flexible_housings=True,
+              front_housing=dict(mass_kg=3.0, freq_x_hz=2500.0, freq_y_hz=3500.0, zeta_x=0.03,
+                                 zeta_y=0.05),
+              rear_housing=dict(mass_kg=1.5, freq_x_hz=4000.0, freq_y_hz=2800.0, zeta_x=0.02,
+                                zeta_y=0.04))
+SENSOR = dict(channel="acc_yh4", direct=0.5, freq_hz=[3200.0, 4500.0], zeta=[0.02, 0.05],
+              gain=[1.0, 0.5])
+
+
+def test_housings_and_the_sensor_path_agree_with_scipy():
+    """The housings' equations (docs/model.md section 10) and the mount modes (section 11),
+    written plainly in the oracle, against the kernels: rotor, housing and sensor channels."""
+    from brsbench.config import RotorConfig, load
+
+    case = dict(speed_rpm=4000.0, defect_mm=0.4, clearance_um=2.0)
+    channels = ["disp_y4", "acc_y4", "acc_x2", "disp_yh4", "vel_xh2", "acc_xh4", "acc_yh2",
+                "acc_yh4"]
+    settle = 0.004
+    sim = simulate(**case, seed=5, settle_s=settle, duration_s=0.008, sample_rate_hz=FS,
+                   oversample=1, channels=channels, rotor=HOUSED, sensor=SENSOR,
+                   integrator=TIGHT)
+    p = sim.params
+    modes = [(2 * np.pi * f, z, g) for f, z, g in zip(SENSOR["freq_hz"], SENSOR["zeta"],
+                                                      SENSOR["gain"])]
+    o = Oracle(**case, theta0_front=p["theta0_front"], theta0_rear=p["theta0_rear"],
+               phi0=p["phi0"], rotor=load(RotorConfig, HOUSED), sensor=(13, 0.5, modes))
+    t = settle + np.arange(sim.signals.shape[1]) / FS
+    s = o.solve(t)
+    a = np.array([o.accel(ti, s[:, i]) for i, ti in enumerate(t)]).T
+    dofs = {"y4": 8, "x2": 1, "yh4": 13, "xh2": 10, "xh4": 11, "yh2": 12}
+    for name in channels:
+        kind, where = name.split("_")
+        if name == SENSOR["channel"]:
+            want = np.array([o.sensor_reading(ti, s[:, i]) for i, ti in enumerate(t)])
+        else:
+            d = dofs[where]
+            want = {"disp": s[d], "vel": s[14 + d], "acc": a[d]}[kind]
+        got = sim[name].astype(np.float64)
+        tol = 2e-6 * max(np.abs(want).max(), 1e-300)
+        assert np.max(np.abs(got - want)) <= tol, name
+        assert np.std(want) > 0, name

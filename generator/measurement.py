@@ -1,0 +1,95 @@
+"""The sensor path's response (docs/model.md section 11) and the measurement chain (section
+13): what a real sensor adds to the housing's acceleration besides white noise.
+
+Coloured background noise, machine tones (shaft and electrical-line harmonics, a list of
+fixed tones) and the sensor's gain error, applied to the acceleration channels of a record at
+its output rate. The random parts (the background and the tones' phases) come from child 3 of
+the simulation's ``SeedSequence(seed)``, so a record's chain depends on its seed alone; the
+levels are the config's (a dataset draws them per simulation with ``randomize``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from brsbench.config import MeasurementConfig, SensorConfig
+
+#: the chain at its defaults: adds nothing, changes nothing
+OFF = MeasurementConfig()
+
+
+def seed_stream(seed: int, child: int) -> np.random.Generator:
+    """Child ``child`` of ``SeedSequence(seed)``: 0 start angles, 1 white noise, 2 the spin
+    axis's wander, 3 the measurement chain (children are fixed by their index, so adding one
+    never moves the others)."""
+    return np.random.default_rng(np.random.SeedSequence(seed).spawn(child + 1)[child])
+
+
+def is_off(m: MeasurementConfig) -> bool:
+    """True when the chain leaves a record unchanged (every level 0, gain 0 dB)."""
+    return (m.background_rms == 0.0 and m.gain_db == 0.0
+            and not (m.shaft_harmonics and m.shaft_tone_rms)
+            and not (m.line_harmonics and m.line_tone_rms) and not any(m.tones_rms))
+
+
+def background(n: int, fs: float, m: MeasurementConfig, rng: np.random.Generator) -> np.ndarray:
+    """Gaussian noise of ``n`` samples whose power spectral density is ``~ f^-alpha`` between
+    ``background_low_hz`` and ``background_high_hz`` (null: Nyquist) and zero elsewhere,
+    scaled to RMS ``background_rms`` exactly."""
+    spec = np.fft.rfft(rng.standard_normal(n))
+    f = np.fft.rfftfreq(n, 1.0 / fs)
+    high = fs / 2.0 if m.background_high_hz is None else min(m.background_high_hz, fs / 2.0)
+    band = (f >= m.background_low_hz) & (f <= high) & (f > 0)
+    shape = np.zeros_like(f)
+    shape[band] = f[band] ** (-0.5 * m.background_alpha)  # amplitude ~ sqrt(PSD)
+    x = np.fft.irfft(spec * shape, n)
+    rms = np.sqrt(np.mean(x * x))
+    return x * (m.background_rms / rms) if rms > 0 else x
+
+
+def tone_list(shaft_hz: float, m: MeasurementConfig) -> list[tuple[float, float]]:
+    """The chain's tones as ``(frequency Hz, RMS m/s^2)``: shaft harmonic h at ``h fs`` with
+    ``shaft_tone_rms / h``, line harmonic h at ``h line_hz`` with ``line_tone_rms / h``, and
+    the fixed ``tones_hz``/``tones_rms``."""
+    tones = [(h * shaft_hz, m.shaft_tone_rms / h) for h in range(1, m.shaft_harmonics + 1)]
+    tones += [(h * m.line_hz, m.line_tone_rms / h) for h in range(1, m.line_harmonics + 1)]
+    tones += list(zip(m.tones_hz, m.tones_rms))
+    return [(f, a) for f, a in tones if a > 0]
+
+
+def apply_chain(signals: np.ndarray, accel: list[bool], fs: float, shaft_hz: float,
+                m: MeasurementConfig, seed: int) -> np.ndarray:
+    """The record ``signals`` (channels x samples) as the sensor gives it: each acceleration
+    channel (``accel[c]``) plus its own background and tones (independent draws per channel),
+    times ``10^(gain_db / 20)``. Other channels are returned unchanged; so is everything when
+    the chain is off."""
+    if is_off(m) or not any(accel):
+        return signals
+    x = np.array(signals, dtype=np.float64)
+    n = x.shape[-1]
+    t = np.arange(n) / fs
+    rng = seed_stream(seed, 3)
+    tones = tone_list(shaft_hz, m)
+    gain = 10.0 ** (m.gain_db / 20.0)
+    for c in range(x.shape[0]):
+        if not accel[c]:
+            continue
+        phases = rng.uniform(0.0, 2.0 * np.pi, len(tones))
+        if m.background_rms > 0:
+            x[c] += background(n, fs, m, rng)
+        for (f, a), ph in zip(tones, phases):
+            if f < fs / 2.0:  # a tone above Nyquist is not in the record
+                x[c] += np.sqrt(2.0) * a * np.cos(2.0 * np.pi * f * t + ph)
+        x[c] *= gain
+    return x.astype(signals.dtype, copy=False)
+
+
+def sensor_response(f_hz: np.ndarray, sensor: SensorConfig) -> np.ndarray:
+    """The sensor path's frequency response in closed form (docs/model.md section 11):
+    ``H(i w) = direct + sum_k gain_k w_k^2 / (w_k^2 - w^2 + 2 i zeta_k w_k w)``."""
+    w = 2.0 * np.pi * np.asarray(f_hz, dtype=np.float64)
+    h = np.full(w.shape, sensor.direct, dtype=np.complex128)
+    for f, z, g in zip(sensor.freq_hz, sensor.zeta, sensor.gain):
+        wk = 2.0 * np.pi * f
+        h += g * wk * wk / (wk * wk - w * w + 2j * z * wk * w)
+    return h
