@@ -213,15 +213,16 @@ class DefectModelConfig:
     """How the ball defect excites the contact (docs/model.md sections 5 and 12).
 
     ``profile``: ``paper`` (eq. 1, default) or ``edge``: the ball drops into the pit as in eq. 1,
-    rests at its deepest point and is thrown back out over the last ``exit_fraction`` of the
-    half-window, an edge impact whose rate grows with the speed (``exit_fraction`` 1 is eq. 1).
+    rests at its deepest point and is pushed back out along a straight return over the last
+    ``exit_fraction`` of the window's second half: an edge impact whose rate grows with the
+    defect's width and the speed (0.5 returns at the pivot's rate ``L w_b / 2``).
     ``contact_share``: the share of passes on which the wandering spin axis brings the defect
     into the contact track (1: every pass, the paper); ``wander_hz``: the bandwidth of that
     slow random wander.
     """
 
     profile: str = "paper"
-    exit_fraction: float = _num(0.2, 0.0, 1.0, lo_open=True, fix=_DEFECT_FIX)
+    exit_fraction: float = _num(0.5, 0.0, 1.0, lo_open=True, fix=_DEFECT_FIX)
     contact_share: float = _num(1.0, 0.0, 1.0, fix=_DEFECT_FIX)
     wander_hz: float = _num(2.0, 0.0, 1000.0, lo_open=True, unit="Hz", fix=_DEFECT_FIX)
 

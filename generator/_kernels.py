@@ -120,12 +120,13 @@ def defect_displacement(t, p):
     if p[P_DEF_PROFILE] == 0.0:
         if a > 0.5 * tr:
             a = tr - a
-    else:  # edge (section 12): drop as eq. 1, rest at the deepest point, thrown out fast
+    else:  # edge (section 12): drop as eq. 1, rest at the deepest point, then a straight
+        # return over the exit angle x: the re-entry's rate grows with the depth and speed
         x = p[P_DEF_EXIT]
-        if a > tr - x:
-            a = (tr - a) * (0.5 * tr / x)
-        elif a > 0.5 * tr:
-            a = 0.5 * tr
+        if a > 0.5 * tr:
+            s = math.sin(0.25 * tr)
+            deepest = p[P_DEF_R] * 2.0 * s * s
+            return deepest if a <= tr - x else deepest * (tr - a) / x
     s = math.sin(0.5 * a)
     return p[P_DEF_R] * 2.0 * s * s  # Dw/2 (1 - cos a), without cancellation
 

@@ -1,0 +1,117 @@
+"""The measurement chain (docs/model.md section 13) and the validation of every new key."""
+
+import numpy as np
+import pytest
+
+from brsbench.config import MeasurementConfig
+from brsbench.generator import simulate
+from brsbench.generator.measurement import apply_chain, background, tone_list
+
+FS = 12_000.0
+N = 24_000
+
+
+def test_the_chain_at_its_defaults_changes_nothing():
+    kw = dict(duration_s=0.1, settle_s=0.05)
+    assert np.array_equal(simulate(**kw).signals,
+                          simulate(**kw, measurement=MeasurementConfig()).signals)
+
+
+def test_background_level_band_and_colour():
+    m = MeasurementConfig(background_rms=0.5, background_alpha=1.5, background_low_hz=200.0,
+                          background_high_hz=4000.0)
+    x = background(N, FS, m, np.random.default_rng(0))
+    assert np.sqrt(np.mean(x ** 2)) == pytest.approx(0.5, rel=1e-12)
+    f = np.fft.rfftfreq(N, 1 / FS)
+    p = np.abs(np.fft.rfft(x)) ** 2
+    assert p[(f < 190.0) | (f > 4010.0)].max() < 1e-20 * p.max()  # nothing outside the band
+    band = (f > 300.0) & (f < 3500.0)
+    # the slope of log PSD against log f, over octave-averaged bins, is -alpha
+    edges = np.geomspace(300.0, 3500.0, 8)
+    fc = np.sqrt(edges[:-1] * edges[1:])
+    pc = [p[(f >= a) & (f < b)].mean() for a, b in zip(edges[:-1], edges[1:])]
+    slope = np.polyfit(np.log(fc), np.log(pc), 1)[0]
+    assert slope == pytest.approx(-1.5, abs=0.15)
+    assert band.any()
+
+
+def test_tones_are_where_and_as_strong_as_configured():
+    m = MeasurementConfig(shaft_harmonics=3, shaft_tone_rms=0.3, line_hz=60.0,
+                          line_harmonics=2, line_tone_rms=0.2, tones_hz=[4144.0],
+                          tones_rms=[0.1])
+    fs_shaft = 30.0  # every tone on an exact bin of a 2 s record at 12 kHz
+    np.testing.assert_allclose(tone_list(fs_shaft, m), [(30.0, 0.3), (60.0, 0.15), (90.0, 0.1),
+                                                        (60.0, 0.2), (120.0, 0.1),
+                                                        (4144.0, 0.1)], rtol=1e-12)
+    x = apply_chain(np.zeros((1, N), np.float32), [True], FS, fs_shaft, m, seed=3)[0]
+    amp = np.abs(np.fft.rfft(x.astype(float))) * 2 / N / np.sqrt(2)  # RMS per line
+    f = np.fft.rfftfreq(N, 1 / FS)
+    at = {fr: amp[np.argmin(abs(f - fr))] for fr in (30.0, 90.0, 120.0, 4144.0)}
+    assert at[30.0] == pytest.approx(0.3, rel=1e-3)
+    assert at[90.0] == pytest.approx(0.1, rel=1e-3)
+    assert at[120.0] == pytest.approx(0.1, rel=1e-3)
+    assert at[4144.0] == pytest.approx(0.1, rel=1e-3)
+
+
+def test_gain_scales_acceleration_channels_only_and_draws_follow_the_seed():
+    rng = np.random.default_rng(1)
+    sig = rng.standard_normal((2, 4096)).astype(np.float32)
+    m = MeasurementConfig(gain_db=6.0)
+    out = apply_chain(sig, [True, False], FS, 30.0, m, seed=0)
+    np.testing.assert_allclose(out[0], sig[0] * 10 ** 0.3, rtol=1e-6)
+    assert np.array_equal(out[1], sig[1])
+    m = MeasurementConfig(background_rms=0.1, shaft_harmonics=2, shaft_tone_rms=0.1)
+    a = apply_chain(sig, [True, True], FS, 30.0, m, seed=5)
+    b = apply_chain(sig, [True, True], FS, 30.0, m, seed=5)
+    c = apply_chain(sig, [True, True], FS, 30.0, m, seed=6)
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
+    assert not np.allclose(a[0] - sig[0], a[1] - sig[1])  # channels draw their own
+
+
+def test_simulate_applies_the_chain_to_acceleration_channels():
+    kw = dict(duration_s=0.2, settle_s=0.05, channels=["acc_y4", "disp_y4"])
+    clean = simulate(**kw)
+    m = dict(background_rms=1.0, gain_db=-6.0)
+    dirty = simulate(**kw, measurement=m)
+    assert np.array_equal(clean["disp_y4"], dirty["disp_y4"])
+    extra = dirty["acc_y4"] / 10 ** (-0.3) - clean["acc_y4"]
+    assert np.sqrt(np.mean(extra.astype(float) ** 2)) == pytest.approx(1.0, rel=1e-3)
+
+
+SHORT = dict(duration_s=0.01, settle_s=0.01)
+FLEX = dict(flexible_housings=True)
+
+
+@pytest.mark.parametrize("kwargs, key, words", [
+    (dict(rotor=dict(rear_housing=dict(freq_y_hz=-5.0))), "rotor.rear_housing.freq_y_hz",
+     "Hz"),
+    (dict(rotor=dict(front_housing=dict(zeta_x=2.0))), "rotor.front_housing.zeta_x", "[0, 1]"),
+    (dict(rotor=dict(front_housing=dict(mass_kg=0.0))), "rotor.front_housing.mass_kg", "kg"),
+    (dict(channels=["acc_yh4"]), "channels[0]", "flexible_housings=true"),
+    (dict(channels=["acc_yh3"], rotor=FLEX), "channels[0]", "housing of the bearing"),
+    (dict(sensor=dict(channel="acc_y4", freq_hz=[3000.0], zeta=[0.0], gain=[1.0])),
+     "sensor.zeta[0]", "(0, 1]"),
+    (dict(sensor=dict(channel="acc_y4", freq_hz=[3000.0], zeta=[0.1], gain=[])),
+     "sensor.zeta", "same length"),
+    (dict(sensor=dict(channel="acc_x2", freq_hz=[3000.0], zeta=[0.1], gain=[1.0])),
+     "sensor.channel", "acceleration channels recorded"),
+    (dict(sensor=dict(freq_hz=[3000.0], zeta=[0.1], gain=[1.0])), "sensor.channel",
+     "set sensor.channel"),
+    (dict(sensor=dict(channel="acc_y4", freq_hz=[1e3] * 5, zeta=[0.1] * 5, gain=[1.0] * 5)),
+     "sensor.freq_hz", "at most 4"),
+    (dict(defect_model=dict(profile="spall")), "defect_model.profile", "'paper' or 'edge'"),
+    (dict(defect_model=dict(exit_fraction=0.0)), "defect_model.exit_fraction", "(0, 1]"),
+    (dict(defect_model=dict(contact_share=1.5)), "defect_model.contact_share", "[0, 1]"),
+    (dict(defect_model=dict(wander_hz=0.0)), "defect_model.wander_hz", "Hz"),
+    (dict(measurement=dict(gain_db=90.0)), "measurement.gain_db", "dB"),
+    (dict(measurement=dict(background_rms=-1.0)), "measurement.background_rms", "m/s^2"),
+    (dict(measurement=dict(tones_hz=[100.0], tones_rms=[])), "measurement.tones_rms",
+     "same length"),
+    (dict(measurement=dict(background_low_hz=500.0, background_high_hz=100.0)),
+     "measurement.background_high_hz", "low < high"),
+])
+def test_new_keys_are_validated_with_the_key_the_range_and_the_fix(kwargs, key, words):
+    with pytest.raises(ValueError) as info:
+        simulate(**SHORT, **kwargs)
+    msg = str(info.value)
+    assert key in msg and words in msg and "; " in msg, msg
