@@ -159,3 +159,34 @@ def band_energies(x: np.ndarray, n_bands: int) -> np.ndarray:
     edges = np.linspace(1, power.shape[-1], n_bands + 1).astype(int)
     bands = np.stack([power[..., a:b].sum(-1) for a, b in zip(edges[:-1], edges[1:])], -1)
     return bands / (bands.sum(-1, keepdims=True) + _EPS)
+
+
+def band_shares(x: np.ndarray, sample_rate_hz: float, edges_hz: "list[float]") -> np.ndarray:
+    """The share of the (mean-removed) signal's energy between consecutive ``edges_hz`` (Hz),
+    of its energy over the whole spectrum, along the last axis: shape ``(..., len(edges) - 1)``.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    power = np.abs(np.fft.rfft(x - x.mean(-1, keepdims=True), axis=-1)) ** 2
+    f = np.fft.rfftfreq(x.shape[-1], 1.0 / sample_rate_hz)
+    total = power.sum(-1) + _EPS
+    return np.stack([power[..., (f >= a) & (f < b)].sum(-1) / total
+                     for a, b in zip(edges_hz[:-1], edges_hz[1:])], -1)
+
+
+def resample(x: np.ndarray, rate_in_hz: float, rate_out_hz: float) -> np.ndarray:
+    """``x`` (last axis) from ``rate_in_hz`` to ``rate_out_hz``: the simulator's own path
+    (scipy's ``resample_poly``, a Kaiser-windowed linear-phase anti-aliasing FIR), by the
+    exact rational ratio of the two rates; ValueError where that ratio is not a fraction of
+    small integers (up to 1000 / 1000)."""
+    from fractions import Fraction
+
+    from scipy.signal import resample_poly
+
+    ratio = Fraction(rate_out_hz / rate_in_hz).limit_denominator(1000)
+    if ratio <= 0 or abs(float(ratio) - rate_out_hz / rate_in_hz) > 1e-9 * rate_out_hz / rate_in_hz:
+        raise ValueError(f"cannot resample {rate_in_hz:g} Hz to {rate_out_hz:g} Hz by a ratio of "
+                         "integers up to 1000; pick a rate whose ratio to the input's is one")
+    if ratio == 1:
+        return np.asarray(x, dtype=np.float64)
+    return resample_poly(np.asarray(x, dtype=np.float64), ratio.numerator, ratio.denominator,
+                         axis=-1)

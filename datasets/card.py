@@ -9,6 +9,7 @@ import yaml
 
 from . import shards as S
 from .schema import LABELS
+from .sweep import label_column
 from .stats import STATS, card_table
 
 _COUNT_COLUMNS = ["sim_id", "defect_mm", "speed_rpm", "clearance_um", "snr_db"]
@@ -88,6 +89,9 @@ def render(manifest: dict, counts, summary: dict | None = None) -> str:
                      "(m, m/s or m/s^2 by prefix) |")
     for name, typ, desc in LABELS:
         lines.append(f"| `{name}` | {typ} | {desc} |")
+    for r in cfg.get("randomize", []):
+        lines.append(f"| `{label_column(r['key'])}` | double | `{r['key']}` of this simulation, "
+                     f"drawn uniformly in [{r['low']:g}, {r['high']:g}] |")
     lines += ["", "Read it with `brsbench.datasets.open_dataset(path)` (checks the schema and the "
               "shards), `pyarrow.dataset.dataset(path + '/data')`, polars, duckdb or "
               "`datasets.load_dataset('parquet', data_files=path + '/data/*.parquet')`.", ""]

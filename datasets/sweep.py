@@ -7,9 +7,11 @@ set of rows of a dataset depends on neither the shard count nor the machine that
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
+import re
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 from scipy.stats import qmc
@@ -33,6 +35,7 @@ class SimPoint:
     seed: int
     speed_actual_rpm: float  # what was simulated (differs with noise.speed_fluctuation_pct)
     slip_pct: float
+    randomized: tuple = ()  # (key, value) of each ``randomize`` entry, in config order
 
 
 def _fix(key: str) -> str:
@@ -87,6 +90,7 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
             fix=f"a defect must be narrower than the {defective.name}'s balls "
                 f"({defective.ball_mm:g} mm); 0 means healthy")
     snr_levels(cfg)
+    check_randomize(cfg)
     drawn = list(sw.drawn)
     for i, k in enumerate(drawn):
         if k not in AXES:
@@ -119,13 +123,106 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
                 seed = sim_seed(cfg.seed, sim_id)
                 rr = np.random.default_rng(np.random.SeedSequence([cfg.seed, sim_id, 1]))
                 fluct, slip = rr.uniform(-1.0, 1.0), rr.uniform(0.0, 1.0)
+                randomized = ()
+                if cfg.randomize:  # the simulation's own stream, apart from the one above
+                    rz = np.random.default_rng(np.random.SeedSequence([cfg.seed, sim_id, 2]))
+                    u = rz.random(len(cfg.randomize))
+                    randomized = tuple((r.key, float(r.low + x * (r.high - r.low)))
+                                       for r, x in zip(cfg.randomize, u))
                 speed = float(values["speed_rpm"])
                 points.append(SimPoint(
                     sim_id=sim_id, speed_rpm=speed, defect_mm=float(values["defect_mm"]),
                     clearance_um=float(values["clearance_um"]), replicate=rep, seed=seed,
                     speed_actual_rpm=speed * (1.0 + fluct * noise.speed_fluctuation_pct / 100.0),
-                    slip_pct=float(slip * noise.slip_pct)))
+                    slip_pct=float(slip * noise.slip_pct), randomized=randomized))
     return points
+
+
+#: the parts of a case a dataset may randomise per simulation (the sweep's axes are drawn by
+#: ``sweep.drawn``, slip and speed fluctuation by ``noise``)
+RANDOMIZABLE = ("rotor", "sensor", "defect_model", "measurement")
+_KEY_RE = re.compile(r"^([a-z_][a-z0-9_]*(?:\.[a-z_][a-z0-9_]*)*)(?:\[(\d+)\])?$")
+
+
+def label_column(key: str) -> str:
+    """The label column of a randomised key: ``sensor.freq_hz[0]`` -> ``sensor_freq_hz_0``."""
+    return key.replace(".", "_").replace("[", "_").replace("]", "")
+
+
+def _field(cfg: GenerateConfig, key: str, where: str) -> tuple[Range, list[str], int | None]:
+    """The range, the path and the list index of a randomisable key, or a ValueError."""
+    m = _KEY_RE.match(key)
+    path = m.group(1).split(".") if m else []
+    fix = (f"name a numeric key under {', '.join(RANDOMIZABLE)}, such as "
+           "rotor.rear_housing.freq_y_hz or sensor.freq_hz[0]")
+    if not m or path[0] not in RANDOMIZABLE or len(path) < 2:
+        extra = (" (draw the sweep's axes with sweep.drawn)"
+                 if path and path[0] in ("speed_rpm", "defect_mm", "clearance_um") else "")
+        raise ValueError(f"{where}.key = {key!r} is not a randomisable key{extra}; {fix}")
+    obj = cfg
+    for part in path[:-1]:
+        inner = getattr(obj, part, None)
+        if not dataclasses.is_dataclass(inner):
+            raise ValueError(f"{where}.key = {key!r}: {part!r} is not a group of "
+                             f"{type(obj).__name__}; {fix}")
+        obj = inner
+    schema = type(obj)
+    fields = {f.name: f for f in dataclasses.fields(schema)}
+    f = fields.get(path[-1])
+    rng = f.metadata.get("range") if f is not None else None
+    if rng is None or rng.integer:
+        raise ValueError(f"{where}.key = {key!r} is not a real-valued key of "
+                         f"{schema.__name__} (its keys are {sorted(fields)}); {fix}")
+    index = None if m.group(2) is None else int(m.group(2))
+    value = getattr(obj, path[-1])
+    name = ".".join(path)
+    if isinstance(value, list) and index is None:
+        raise ValueError(f"{where}.key = {key!r}: {name} is a list; name one element, "
+                         f"{name}[i] (the list itself is set in the config)")
+    if isinstance(value, list) and index >= len(value):
+        raise ValueError(f"{where}.key = {key!r}: {name} holds no element {index} (it has "
+                         f"{len(value)}); set the list in the config first, then draw an "
+                         "element of it")
+    if not isinstance(value, list) and index is not None:
+        raise ValueError(f"{where}.key = {key!r}: {name} is a number, not a list; drop the "
+                         f"[{index}]")
+    return rng, path, index
+
+
+def check_randomize(cfg: GenerateConfig) -> None:
+    """Every ``randomize`` entry names a real-valued key of the case once, with
+    ``low <= high`` both in that key's range."""
+    seen = set()
+    for i, r in enumerate(cfg.randomize):
+        where = f"randomize[{i}]"
+        rng, _, _ = _field(cfg, r.key, where)
+        if r.key in seen:
+            raise ValueError(f"{where}.key = {r.key!r} is randomised twice; keep one entry")
+        seen.add(r.key)
+        rng.check(f"{where}.low", r.low, fix=f"the range of {r.key}")
+        rng.check(f"{where}.high", r.high, fix=f"the range of {r.key}")
+        if r.high < r.low:
+            raise ValueError(f"{where} must have low <= high, got [{r.low:g}, {r.high:g}]; "
+                             "swap them")
+
+
+def randomized_case(cfg: GenerateConfig, point: SimPoint) -> dict[str, Any]:
+    """The parts of a case (``rotor``, ``sensor``...) that a point's draws change, as nested
+    mappings over the config's own values, ready for ``simulate_batch``'s cases."""
+    out: dict[str, Any] = {}
+    for key, value in point.randomized:
+        _, path, index = _field(cfg, key, "randomize")
+        node = out.setdefault(path[0], {})
+        obj = getattr(cfg, path[0])
+        for part in path[1:-1]:
+            node = node.setdefault(part, {})
+            obj = getattr(obj, part)
+        if index is None:
+            node[path[-1]] = value
+        else:
+            items = node.setdefault(path[-1], list(getattr(obj, path[-1])))
+            items[index] = value
+    return out
 
 
 def shard_points(points: Sequence[SimPoint], index: int, count: int) -> list[SimPoint]:

@@ -34,7 +34,8 @@ from . import shards as S
 from .card import write_card
 from .schema import LABELS, SCHEMA_VERSION, build_schema, class_names
 from .stats import STATS, summarize_shards
-from .sweep import SimPoint, build_points, shard_points, snr_levels
+from .sweep import (SimPoint, build_points, label_column, randomized_case, shard_points,
+                    snr_levels)
 
 _DEFAULT = GenerateConfig()
 #: keys that do not change a dataset's content (where and how it is written)
@@ -94,7 +95,8 @@ def simulate_kwargs(cfg: GenerateConfig) -> dict:
     return {"duration_s": cfg.duration_s, "settle_s": cfg.settle_s,
             "sample_rate_hz": cfg.sample_rate_hz, "oversample": cfg.oversample,
             "channels": list(cfg.channels), "rotor": cfg.rotor, "integrator": cfg.integrator,
-            "snr_db": math.inf}
+            "sensor": cfg.sensor, "defect_model": cfg.defect_model,
+            "measurement": cfg.measurement, "snr_db": math.inf}
 
 
 def validate(config: Any = None, **overrides: Any
@@ -135,7 +137,10 @@ def _metadata(cfg: GenerateConfig, h: str) -> dict:
             "class_sizes_mm": sorted(float(s) for s in sizes) if sizes else [],
             "realism": {"speed_fluctuation_pct": cfg.noise.speed_fluctuation_pct,
                         "slip_pct": cfg.noise.slip_pct,
-                        "on": bool(cfg.noise.speed_fluctuation_pct or cfg.noise.slip_pct)},
+                        "on": bool(cfg.noise.speed_fluctuation_pct or cfg.noise.slip_pct
+                                   or cfg.randomize)},
+            "randomized": [{"key": r.key, "column": label_column(r.key), "low": r.low,
+                            "high": r.high} for r in cfg.randomize],
             "config": content_config(cfg)}
 
 
@@ -177,6 +182,7 @@ class _Rows:
         self.defective = get_bearing(r.front_bearing if r.defect_bearing == "front"
                                      else r.rear_bearing)
         self.names = (get_bearing(r.front_bearing).name, get_bearing(r.rear_bearing).name)
+        self.extra = extra_labels(cfg)
 
     @property
     def n(self) -> int:
@@ -209,7 +215,8 @@ class _Rows:
                 "front_bearing": self.names[0], "rear_bearing": self.names[1],
                 "defect_bearing": self.cfg.rotor.defect_bearing, "fs_hz": freqs["fs"],
                 "fc_hz": freqs["fc"], "fb_hz": freqs["fb"], "bpfo_hz": freqs["bpfo"],
-                "bpfi_hz": freqs["bpfi"]})
+                "bpfi_hz": freqs["bpfi"],
+                **{label_column(k): v for k, v in point.randomized}})
             self.counts.append(nw)
 
     def table(self) -> pa.Table:
@@ -219,7 +226,7 @@ class _Rows:
         for name in self.cfg.channels:
             flat = np.concatenate(self.signals[name])
             cols.append(pa.FixedSizeListArray.from_arrays(pa.array(flat), w))
-        for name, typ, _ in LABELS:
+        for name, typ in [(n, t) for n, t, _ in LABELS] + [(n, pa.float64()) for n in self.extra]:
             if name == "window_index":
                 vals = np.concatenate([np.arange(c, dtype=np.int32) for c in counts])
             else:
@@ -263,10 +270,19 @@ class _HashingSink:
 _STRINGS = ["front_bearing", "rear_bearing", "defect_bearing"]
 
 
+def extra_labels(cfg: GenerateConfig) -> list[str]:
+    """The label columns of the keys this dataset randomises, after the fixed labels."""
+    return [label_column(r.key) for r in cfg.randomize]
+
+
+def _label_names(cfg: GenerateConfig) -> list[str]:
+    return [n for n, _, _ in LABELS] + extra_labels(cfg)
+
+
 def _compression(cfg: GenerateConfig) -> dict:
     """zstd for the labels; none for the signals, whose float32 mantissas do not compress
     (zstd saved under 1 % of their size and cost a fifth of the simulation time)."""
-    return {**{c: "none" for c in cfg.channels}, **{n: "zstd" for n, _, _ in LABELS}}
+    return {**{c: "none" for c in cfg.channels}, **{n: "zstd" for n in _label_names(cfg)}}
 
 
 class _ShardFile:
@@ -284,7 +300,7 @@ class _ShardFile:
         self.sink = _HashingSink(loc.fs.open_output_stream(self.tmp))
         self.writer = pq.ParquetWriter(self.sink, schema, compression=_compression(cfg),
                                        write_page_checksum=True, use_dictionary=_STRINGS,
-                                       write_statistics=[n for n, _, _ in LABELS])
+                                       write_statistics=_label_names(cfg))
 
     def finish(self, h: str) -> bool:
         """Close, record, then move into place: a shard never stands unrecorded.
@@ -408,8 +424,9 @@ def _write_shards(cfg: GenerateConfig, loc: S.Location, indices: Sequence[int],
                 t0 = time.perf_counter()
                 sims = simulate_batch(
                     [dict(speed_rpm=p.speed_actual_rpm, defect_mm=p.defect_mm,
-                          clearance_um=p.clearance_um, seed=p.seed, slip_pct=p.slip_pct)
-                     for p in batch], n_threads=cfg.n_threads, **kwargs)
+                          clearance_um=p.clearance_um, seed=p.seed, slip_pct=p.slip_pct,
+                          **randomized_case(cfg, p)) for p in batch],
+                    n_threads=cfg.n_threads, **kwargs)
                 report.simulate_seconds += time.perf_counter() - t0
                 if pending is not None:
                     pending.result()  # at most one batch waits: memory stays bounded
@@ -487,7 +504,7 @@ def write_dataset(config: Any = None, *, command: str | None = None, **overrides
     h = dataset_hash(cfg)
     _check_target(loc, cfg, h)
     _retire_stale_manifest(loc, h)
-    schema = build_schema(cfg.channels, cfg.window, _metadata(cfg, h))
+    schema = build_schema(cfg.channels, cfg.window, _metadata(cfg, h), extra_labels(cfg))
     report = WriteReport(out_dir=loc.uri, dataset_hash=h)
     indices = range(cfg.shard.count) if cfg.shard.index is None else [cfg.shard.index]
     _write_shards(cfg, loc, indices, points, snrs, schema, h, report)

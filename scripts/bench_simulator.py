@@ -3,6 +3,9 @@
 1. Simulated seconds per CPU-second on one thread at the default case (4000 rpm, 0.3 mm defect,
    1 um clearance, 25,600 Hz, channels acc_x4 and acc_y4, default dopri5 tolerances), counting
    the recorded second only and counting everything integrated (settling included).
+   Beside it, the same case with the options of docs/model.md sections 10-12 on: flexible
+   housings (3 kHz), a two-mode sensor path on the rear housing, the edge-impact defect and
+   the spin axis's wander (the housing case), in the same run.
 2. The speed-up of a batch on two threads over one.
 3. The ratio against the scipy oracle (tests/oracle.py: the same equations in numpy, solved by
    solve_ivp's RK45, the same Dormand-Prince pair, at the same tolerances, restarted at each
@@ -29,6 +32,11 @@ from oracle import Oracle  # noqa: E402
 
 DEFAULT = dict(speed_rpm=4000.0, defect_mm=0.3, clearance_um=1.0, sample_rate_hz=25600.0,
                channels=["acc_x4", "acc_y4"])
+HOUSED = dict(DEFAULT, channels=["acc_x4", "acc_y4", "acc_yh4"],
+              rotor=dict(flexible_housings=True),
+              sensor=dict(channel="acc_yh4", freq_hz=[2800.0, 3300.0], zeta=[0.03, 0.03],
+                          gain=[0.5, 0.5]),
+              defect_model=dict(profile="edge", contact_share=0.6))
 
 
 def _median_time(fn, repeats, clock=time.perf_counter):
@@ -49,6 +57,7 @@ def main():
     it = IntegratorConfig()
     print(f"cores seen by numba: {numba.config.NUMBA_NUM_THREADS}")
     simulate(**DEFAULT, duration_s=0.01)  # compile or load the cache
+    simulate(**HOUSED, duration_s=0.01)
     simulate_batch([dict(seed=0)], **DEFAULT, duration_s=0.01)
 
     # 1. one thread
@@ -57,6 +66,10 @@ def main():
     rec, total = cfg.duration_s, cfg.duration_s + cfg.settle_s
     print(f"[1] one thread, default case: {cpu:.3f} CPU-s per record -> "
           f"{rec / cpu:.1f} recorded s per CPU-s ({total / cpu:.1f} integrated s per CPU-s)"
+          f"   target >= 8")
+    cpu_h = _median_time(lambda: simulate(**HOUSED), args.repeats, time.process_time)
+    print(f"    housing case (housings, sensor path, edge impact, wander): {cpu_h:.3f} CPU-s "
+          f"-> {rec / cpu_h:.1f} recorded s per CPU-s; {cpu_h / cpu:.2f}x the default's cost"
           f"   target >= 8")
 
     # 2. batch scaling
