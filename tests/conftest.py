@@ -16,3 +16,4 @@ def tiny_dir(tmp_path_factory):
     path = tmp_path_factory.mktemp("tiny")
     tiny(path)
     return str(path)
+

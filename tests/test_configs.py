@@ -159,6 +159,17 @@ def test_every_dataset_preset_composes_and_validates(preset):
     assert len(points) >= cfg.shard.count
     if preset == "benchmark":
         assert len(points) >= 1000 and cfg.noise.slip_pct > 0
+    if preset in ("cwru", "cwru_small"):  # the CWRU drive-end conditions (issue text)
+        assert cfg.channels == ["acc_yh4"] and cfg.sensor.channel == "acc_yh4"
+        assert cfg.rotor.flexible_housings and cfg.rotor.rear_bearing == "6205"
+        assert cfg.sample_rate_hz == 12000.0 and cfg.window == 2048
+        assert all(1720.0 <= p.speed_rpm <= 1800.0 for p in points)
+        assert {0.0, 0.1778, 0.3556, 0.5334, 0.7112} == {p.defect_mm for p in points}
+        keys = {r.key for r in cfg.randomize}
+        assert {"rotor.rear_housing.freq_y_hz", "sensor.freq_hz[0]",
+                "defect_model.contact_share", "measurement.gain_db"} <= keys
+        assert all(2000.0 <= r.low < r.high <= 5000.0 for r in cfg.randomize
+                   if r.key.endswith("freq_y_hz") or r.key.startswith("sensor.freq"))
     if preset == "paper":
         assert {0.15, 0.3, 0.6} <= {p.defect_mm for p in points}
         assert {4000.0, 6000.0} <= {p.speed_rpm for p in points}

@@ -33,18 +33,11 @@ c45: 200.0
 c_n: 300.0
 e_um: 20.0
 front_bearing: "6203"
-rear_bearing: "6205"
-defect_bearing: rear
+rear_bearing: "6205"  # the defect is on the rear bearing (node 4) by default: the drive end
 flexible_housings: true
-front_housing:
-  mass_kg: 2.0
-  freq_x_hz: 3000.0
+front_housing:  # 2 kg, 3 kHz in x and damping ratios 0.05: the schema's defaults
   freq_y_hz: 3500.0
-  zeta_x: 0.05
-  zeta_y: 0.05
 rear_housing:
   mass_kg: 2.5
   freq_x_hz: 2800.0
   freq_y_hz: 3300.0
-  zeta_x: 0.05
-  zeta_y: 0.05

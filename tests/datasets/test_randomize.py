@@ -68,3 +68,22 @@ def test_bad_randomize_entries_are_refused_before_anything_is_written(entry, wor
     msg = str(info.value)
     assert "randomize[0]" in msg and words in msg and "; " in msg, msg
     assert not (tmp_path / "x").exists()
+
+
+def test_the_cwru_small_preset_generates_with_its_label_columns(tmp_path):
+    from hydra import compose, initialize_config_module
+    from omegaconf import OmegaConf
+
+    from brsbench.config import register_configs
+
+    register_configs()
+    with initialize_config_module(config_module="brsbench.conf", version_base="1.3"):
+        cfg = compose(config_name="generate", overrides=[
+            "dataset=cwru_small", f"out_dir={tmp_path / 'cw'}", "progress=false"])
+    report = write_dataset(OmegaConf.to_container(cfg, resolve=True))
+    assert report.complete and report.rows == 250
+    t = pads.dataset(str(tmp_path / "cw" / "data")).to_table().to_pandas()
+    assert len(t.acc_yh4.iloc[0]) == 2048 and (t.sample_rate_hz == 12000.0).all()
+    for col in ("rotor_rear_housing_freq_y_hz", "sensor_freq_hz_1", "defect_model_contact_share",
+                "measurement_background_rms", "measurement_tones_hz_0"):
+        assert t.groupby("sim_id")[col].first().nunique() == 25, col
