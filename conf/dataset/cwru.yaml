@@ -7,7 +7,7 @@
 # description leaves open is drawn per simulation (randomize, one label column each).
 # Speed and clearance are drawn; the defect widths are healthy and CWRU's four
 # (0.007-0.028 in), so that the size task's classes are the real ones.
-# 250 simulations of 1.7 s: 2,500 windows.
+# 500 simulations of 1.7 s: 5,000 windows, about 40 s on two cores.
 defaults:
   - override /rotor: cwru
 name: cwru
@@ -24,7 +24,7 @@ sweep:
   snr_db: [.inf]
   drawn: [speed_rpm, clearance_um]
   draw: lhs
-  n_draws: 50
+  n_draws: 100
   replicates: 1
 noise:
   slip_pct: 2.0
