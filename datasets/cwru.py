@@ -45,29 +45,38 @@ class Recording:
         return round(self.defect_in * 25.4, 4)
 
 
-def _rows() -> list[Recording]:
-    rows = [Recording(97, "97.mat", "healthy", 0.0, 0, 1796.0, True, 48000.0, "X097")]
-    for size, numbers in ((0.007, (118, 119, 120, 121)), (0.014, (185, 186, 187, 188)),
-                          (0.021, (222, 223, 224, 225))):
-        for load, (n, rpm) in enumerate(zip(numbers, {0.007: (1796, 1772, 1748, 1722),
-                                                      0.014: (1796, 1772, 1749, 1724),
-                                                      0.021: (1796, 1774, 1754, 1729)}[size])):
-            rows.append(Recording(n, f"{n}.mat", "ball", size, load, float(rpm), True, 12000.0,
-                                  f"X{n:03d}"))
-    for n, size, rpm in ((122, 0.007, 1796), (189, 0.014, 1797), (226, 0.021, 1797)):
-        rows.append(Recording(n, f"{n}.mat", "ball", size, 0, float(rpm), True, 48000.0,
-                              f"X{n:03d}"))
-    rows.append(Recording(105, "105.mat", "inner_race", 0.007, 0, 1797.0, True, 12000.0, "X105"))
-    rows.append(Recording(130, "130.mat", "outer_race", 0.007, 0, 1796.0, True, 12000.0, "X130"))
-    for load, (n, prefix, rpm) in enumerate(((3005, "X048", 1797), (3006, "X049", 1772),
-                                             (3007, "X050", 1750), (3008, "X051", 1730))):
-        rows.append(Recording(n, f"extra_028in/{n}.mat", "ball", 0.028, load, float(rpm), False,
-                              12000.0, prefix))
-    return rows
+# number, file, condition, defect (in), load (hp), rpm, rpm stored in the file, rate (Hz), prefix
+_TABLE = [
+    (97, "97.mat", "healthy", 0.0, 0, 1796, True, 48000, "X097"),
+    (118, "118.mat", "ball", 0.007, 0, 1796, True, 12000, "X118"),
+    (119, "119.mat", "ball", 0.007, 1, 1772, True, 12000, "X119"),
+    (120, "120.mat", "ball", 0.007, 2, 1748, True, 12000, "X120"),
+    (121, "121.mat", "ball", 0.007, 3, 1722, True, 12000, "X121"),
+    (185, "185.mat", "ball", 0.014, 0, 1796, True, 12000, "X185"),
+    (186, "186.mat", "ball", 0.014, 1, 1772, True, 12000, "X186"),
+    (187, "187.mat", "ball", 0.014, 2, 1749, True, 12000, "X187"),
+    (188, "188.mat", "ball", 0.014, 3, 1724, True, 12000, "X188"),
+    (222, "222.mat", "ball", 0.021, 0, 1796, True, 12000, "X222"),
+    (223, "223.mat", "ball", 0.021, 1, 1774, True, 12000, "X223"),
+    (224, "224.mat", "ball", 0.021, 2, 1754, True, 12000, "X224"),
+    (225, "225.mat", "ball", 0.021, 3, 1729, True, 12000, "X225"),
+    (122, "122.mat", "ball", 0.007, 0, 1796, True, 48000, "X122"),
+    (189, "189.mat", "ball", 0.014, 0, 1797, True, 48000, "X189"),
+    (226, "226.mat", "ball", 0.021, 0, 1797, True, 48000, "X226"),
+    (105, "105.mat", "inner_race", 0.007, 0, 1797, True, 12000, "X105"),
+    (130, "130.mat", "outer_race", 0.007, 0, 1796, True, 12000, "X130"),
+    # the 0.028 in files: variables X048-X051, no stored speed (CWRU's nominal per load)
+    (3005, "extra_028in/3005.mat", "ball", 0.028, 0, 1797, False, 12000, "X048"),
+    (3006, "extra_028in/3006.mat", "ball", 0.028, 1, 1772, False, 12000, "X049"),
+    (3007, "extra_028in/3007.mat", "ball", 0.028, 2, 1750, False, 12000, "X050"),
+    (3008, "extra_028in/3008.mat", "ball", 0.028, 3, 1730, False, 12000, "X051"),
+]
 
 
 #: every recording of the table, by file number
-RECORDINGS: dict[int, Recording] = {r.number: r for r in _rows()}
+RECORDINGS: dict[int, Recording] = {
+    row[0]: Recording(row[0], row[1], row[2], row[3], row[4], float(row[5]), row[6],
+                      float(row[7]), row[8]) for row in _TABLE}
 
 
 def recordings(condition: str | None = None, sample_rate_hz: float | None = None
