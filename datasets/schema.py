@@ -49,18 +49,24 @@ def class_names(defect_sizes_mm: Sequence[float] | None) -> list[str]:
     return ["healthy" if s == 0 else f"{s:g}mm" for s in sorted(defect_sizes_mm)]
 
 
-def randomized_columns(meta: dict[str, Any]) -> list[str]:
-    """The label columns of a dataset's randomised keys (float64, after the fixed labels)."""
-    return [r["column"] for r in meta.get("randomized", [])]
+#: the types an extra label column may have, by the name the metadata gives them
+EXTRA_TYPES = {"double": pa.float64(), "int32": pa.int32(), "string": pa.string()}
 
 
-def build_schema(channels: Sequence[str], window: int, meta: dict[str, Any] | None = None,
-                 extra: Sequence[str] = ()) -> pa.Schema:
-    """The schema: a signal column per channel, the fixed labels, then ``extra`` float64
-    labels (the keys the dataset randomises, ``randomized_columns``)."""
+def extra_labels(meta: dict[str, Any]) -> list[tuple[str, pa.DataType]]:
+    """A dataset's label columns beyond the fixed ones, in order, as the metadata's
+    ``extra_labels`` lists them: the keys a generated dataset randomises (float64) or an
+    imported dataset's recording columns."""
+    return [(name, EXTRA_TYPES[typ]) for name, typ in meta.get("extra_labels", [])]
+
+
+def build_schema(channels: Sequence[str], window: int, meta: dict[str, Any] | None = None
+                 ) -> pa.Schema:
+    """The schema: a signal column per channel, the fixed labels, then the extra labels the
+    metadata lists (``extra_labels``)."""
     fields = [pa.field(c, pa.list_(pa.float32(), window), nullable=False) for c in channels]
     fields += [pa.field(name, typ, nullable=False) for name, typ, _ in LABELS]
-    fields += [pa.field(name, pa.float64(), nullable=False) for name in extra]
+    fields += [pa.field(name, typ, nullable=False) for name, typ in extra_labels(meta or {})]
     schema = pa.schema(fields)
     if meta is not None:
         schema = schema.with_metadata({META_KEY: json.dumps(meta, sort_keys=True).encode()})
@@ -83,7 +89,7 @@ def check_schema(schema: pa.Schema, where: str) -> dict[str, Any]:
         raise ValueError(f"{where}: schema version {meta.get('schema_version')!r}, this brsbench "
                          f"reads {SCHEMA_VERSION!r}; regenerate the dataset or install the "
                          "brsbench version that wrote it")
-    want = build_schema(meta["channels"], meta["window"], extra=randomized_columns(meta))
+    want = build_schema(meta["channels"], meta["window"], meta)
     for f in want:
         if f.name not in schema.names:
             raise ValueError(f"{where}: column {f.name!r} is missing")

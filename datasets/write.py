@@ -141,6 +141,7 @@ def _metadata(cfg: GenerateConfig, h: str) -> dict:
                                    or cfg.randomize)},
             "randomized": [{"key": r.key, "column": label_column(r.key), "low": r.low,
                             "high": r.high} for r in cfg.randomize],
+            "extra_labels": [[c, "double"] for c in randomized_labels(cfg)],
             "config": content_config(cfg)}
 
 
@@ -182,7 +183,7 @@ class _Rows:
         self.defective = get_bearing(r.front_bearing if r.defect_bearing == "front"
                                      else r.rear_bearing)
         self.names = (get_bearing(r.front_bearing).name, get_bearing(r.rear_bearing).name)
-        self.extra = extra_labels(cfg)
+        self.extra = randomized_labels(cfg)
 
     @property
     def n(self) -> int:
@@ -270,13 +271,13 @@ class _HashingSink:
 _STRINGS = ["front_bearing", "rear_bearing", "defect_bearing"]
 
 
-def extra_labels(cfg: GenerateConfig) -> list[str]:
+def randomized_labels(cfg: GenerateConfig) -> list[str]:
     """The label columns of the keys this dataset randomises, after the fixed labels."""
     return [label_column(r.key) for r in cfg.randomize]
 
 
 def _label_names(cfg: GenerateConfig) -> list[str]:
-    return [n for n, _, _ in LABELS] + extra_labels(cfg)
+    return [n for n, _, _ in LABELS] + randomized_labels(cfg)
 
 
 def _compression(cfg: GenerateConfig) -> dict:
@@ -504,7 +505,7 @@ def write_dataset(config: Any = None, *, command: str | None = None, **overrides
     h = dataset_hash(cfg)
     _check_target(loc, cfg, h)
     _retire_stale_manifest(loc, h)
-    schema = build_schema(cfg.channels, cfg.window, _metadata(cfg, h), extra_labels(cfg))
+    schema = build_schema(cfg.channels, cfg.window, _metadata(cfg, h))
     report = WriteReport(out_dir=loc.uri, dataset_hash=h)
     indices = range(cfg.shard.count) if cfg.shard.index is None else [cfg.shard.index]
     _write_shards(cfg, loc, indices, points, snrs, schema, h, report)
