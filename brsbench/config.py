@@ -282,6 +282,8 @@ class IntegratorConfig:
 _SPEED = dict(lo=0.0, hi=50000.0, lo_open=True, unit="rpm", why=_VERIFIED_SPEED)
 _CLEARANCE = dict(lo=0.0, hi=50.0, unit="um",
                   why="a ball bearing's radial internal clearance is a few to tens of um")
+#: the speeds the model is verified at, for a speed from anywhere (an imported recording)
+SPEED_RANGE = Range(**_SPEED)
 _SNR = dict(lo=-60.0, hi=200.0, unit="dB", allow_inf=True, fix="pass a level in dB, or inf "
                                                                 "for no noise")
 _SLIP = dict(lo=0.0, hi=20.0, hi_open=True, unit="%",
@@ -414,6 +416,36 @@ class GenerateConfig:
     defect_model: DefectModelConfig = field(default_factory=DefectModelConfig)
     measurement: MeasurementConfig = field(default_factory=MeasurementConfig)
     randomize: List[RandomizeConfig] = field(default_factory=list)
+
+
+@dataclass
+class ImportConfig:
+    """``brsbench-import``: real recordings as a dataset in the schema of a generated one.
+
+    ``source``: ``cwru`` (the CWRU files under ``src_dir``, labelled by the package's table,
+    ``brsbench.datasets.cwru``) or ``files`` (anyone's recordings, listed in the CSV ``table``:
+    one row per recording with ``path`` (relative to ``src_dir``), ``variable`` (a .mat or
+    .npz key, a .csv or .parquet column), ``sample_rate_hz``, ``rpm``, ``bearing``,
+    ``condition`` (healthy, ball, inner_race, outer_race), ``defect_mm`` and optionally
+    ``scale`` (to m/s^2, e.g. 9.80665 for g) and ``recording`` (an id)). Each recording is
+    resampled to ``sample_rate_hz`` through the simulator's anti-aliasing path, cut into
+    ``window``-sample windows, and stored under the channel ``channel``.
+    """
+
+    source: str = "cwru"
+    src_dir: str = "???"
+    table: Optional[str] = None
+    out_dir: str = "???"
+    name: Optional[str] = None  # default: the source's name
+    overwrite: bool = False
+    sample_rate_hz: float = _num(12000.0, 100.0, 1e7, unit="Hz",
+                                 fix="the rate to store the windows at, e.g. 12000")
+    window: int = _like(GenerateConfig, "window")
+    channel: str = "acc_yh4"  # the housing channel the sensor's signal stands for
+    sensor: str = "DE"  # cwru: the accelerometer, DE (drive end), FE (fan end) or BA (base)
+    recordings: List[int] = field(default_factory=list)  # cwru: file numbers; [] = all
+    shard_count: int = _int(1, 1, 10**4)
+    progress: bool = True
 
 
 @dataclass
@@ -714,6 +746,7 @@ def register_configs() -> None:
     cs.store(name="base_generate", node=GenerateConfig)
     cs.store(name="base_bench", node=BenchConfig)
     cs.store(name="base_bifurcation", node=BifurcationConfig)
+    cs.store(name="base_import", node=ImportConfig)
     cs.store(group="sweep", name="base_sweep", node=SweepConfig)
     cs.store(group="noise", name="base_noise", node=NoiseConfig)
     cs.store(group="rotor", name="base_rotor", node=RotorConfig)

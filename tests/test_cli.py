@@ -7,6 +7,7 @@ from brsbench.cli import guarded, hydra_command
 from brsbench.cli.bench import main as bench_main
 from brsbench.cli.bifurcation import main as bifurcation_main
 from brsbench.cli.generate import main as generate_main
+from brsbench.cli.importing import main as import_main
 from brsbench.cli.leaderboard import main as leaderboard_main
 from brsbench.cli.simulate import main as simulate_main
 from brsbench.cli.stats import main as stats_main
@@ -43,6 +44,9 @@ def _one_line(err):
     (bench_main, ["data_dir=/nonexistent/ds"], ["/nonexistent/ds", "manifest.json"]),
     (leaderboard_main, ["/nonexistent/results"], ["/nonexistent/results"]),
     (stats_main, ["summarize", "/nonexistent/ds"], ["/nonexistent/ds"]),
+    (import_main, ["src_dir=/nonexistent/cwru", "out_dir=unused", "recordings=[118]"],
+     ["/nonexistent/cwru/118.mat", "no such file"]),
+    (import_main, ["source=files", "src_dir=.", "out_dir=unused"], ["table", "CSV"]),
 ])
 def test_user_errors_are_one_line_with_exit_2(capsys, main, argv, words):
     code, err = _exit(capsys, main, argv)

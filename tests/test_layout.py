@@ -39,7 +39,7 @@ def _command(name):
 
 
 COMMANDS = ["brsbench-simulate", "brsbench-generate", "brsbench-bench", "brsbench-leaderboard",
-            "brsbench-bifurcation", "brsbench-stats", "brsbench-paper"]
+            "brsbench-bifurcation", "brsbench-stats", "brsbench-paper", "brsbench-import"]
 
 
 def test_every_command_is_installed_and_resolves():

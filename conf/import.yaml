@@ -1,0 +1,16 @@
+# brsbench-import source=cwru src_dir=../shared/data/cwru out_dir=data/cwru_real
+# Real recordings as a dataset in the generated schema: the CWRU files by the package's table
+# (source=cwru), or anyone's listed in a CSV table (source=files table=recordings.csv). Every
+# key, its default and its range: brsbench.config.ImportConfig (README, "Real recordings").
+defaults:
+  - base_import
+  - _self_
+  - override hydra/job_logging: none
+  - override hydra/hydra_logging: none
+
+hydra:
+  run:
+    dir: .
+  output_subdir: null
+  job:
+    chdir: false
