@@ -454,7 +454,8 @@ class BenchConfig:
 
     ``model``: ``{name, estimator}`` where ``estimator`` has a ``_target_`` (``conf/model/``);
     ``task.name``: ``detect`` or ``size``; ``split``: ``{name, ...}`` with the keyword
-    arguments of ``brsbench.datasets.splits.make_split`` (``conf/split/``).
+    arguments of ``brsbench.datasets.splits.make_split`` (``conf/split/``; ``sim2real`` adds
+    ``test_dir``, the real dataset it tests on).
     """
 
     data_dir: str = "???"
@@ -463,6 +464,21 @@ class BenchConfig:
     model: Any = None
     task: Any = None
     split: Any = None
+    normalize: str = "none"  # or recording: each window by the RMS of its recording
+    save_model: bool = False  # keep the fitted model beside its results (brsbench-predict)
+
+
+@dataclass
+class PredictConfig:
+    """``brsbench-predict``: a saved model (``brsbench-bench ... save_model=true``) applied to
+    every window of ``data_dir``. ``model``: the results JSON or its ``.model`` folder;
+    ``out_dir``: where ``predictions.parquet`` and ``summary.json`` go; ``adabn``:
+    re-estimate a torch model's batch-norm statistics on these windows first."""
+
+    model: str = "???"
+    data_dir: str = "???"
+    out_dir: str = "predictions"
+    adabn: bool = False
 
 
 @dataclass
@@ -747,6 +763,7 @@ def register_configs() -> None:
     cs.store(name="base_bench", node=BenchConfig)
     cs.store(name="base_bifurcation", node=BifurcationConfig)
     cs.store(name="base_import", node=ImportConfig)
+    cs.store(name="base_predict", node=PredictConfig)
     cs.store(group="sweep", name="base_sweep", node=SweepConfig)
     cs.store(group="noise", name="base_noise", node=NoiseConfig)
     cs.store(group="rotor", name="base_rotor", node=RotorConfig)

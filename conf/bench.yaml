@@ -1,5 +1,5 @@
 # brsbench-bench data_dir=data/small model=wdcnn task=detect split=iid seed=0
-# The whole leaderboard: brsbench-bench -m data_dir=data/small 'model=glob(*)' 'split=glob(*)' task=detect,size seed=0,1,2
+# The whole leaderboard: brsbench-bench -m data_dir=data/small 'model=glob(*)' 'split=glob(*,exclude=sim2real)' task=detect,size seed=0,1,2
 defaults:
   - base_bench
   - _self_

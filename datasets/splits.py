@@ -9,7 +9,9 @@ distribution; ``test`` is the shifted one.
 unseen in training. ``clearance_shift``: the largest clearances likewise. ``noise_shift``: train
 and validate at high SNR, test at low SNR (on simulations held out of training).
 ``size_shift`` (detection): train on the larger defects, test on smaller, unseen ones (healthy
-simulations are split at random across the parts).
+simulations are split at random across the parts). ``sim2real``: train and validate on this
+dataset (its simulations split as ``iid`` by the first two fractions), test on another, real
+one (the harness reads it from ``split.test_dir``): this dataset's test part is empty.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from typing import Mapping
 
 import numpy as np
 
-SPLITS = ("iid", "speed_shift", "noise_shift", "clearance_shift", "size_shift")
+SPLITS = ("iid", "speed_shift", "noise_shift", "clearance_shift", "size_shift", "sim2real")
 PARTS = ("train", "val", "test")
 
 
@@ -104,6 +106,10 @@ def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
     if name == "iid":
         train, val, test = _stratified(ids, per_sim["defect_mm"], fractions, rng)
         held = "random simulations"
+    elif name == "sim2real":
+        train, val = _stratified(ids, per_sim["defect_mm"], fractions[:2], rng)
+        test = np.array([], dtype=ids.dtype)
+        held = "the real dataset of split.test_dir (every ball-task window)"
     elif name in ("speed_shift", "clearance_shift"):
         key = "speed_rpm" if name == "speed_shift" else "clearance_um"
         train, val, test, held = _by_value(ids, per_sim[key], key, rng, val_fraction)

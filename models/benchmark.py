@@ -13,6 +13,7 @@ import inspect
 import os
 import subprocess
 import time
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
@@ -21,17 +22,23 @@ import sklearn
 from sklearn.pipeline import Pipeline
 
 import brsbench
-from brsbench.files import write_json_atomic
 from brsbench.datasets import dataset_meta, load_windows, open_dataset
+from brsbench.datasets.importer import BALL_CONDITIONS
 from brsbench.datasets.read import read_manifest
 from brsbench.datasets.splits import make_split
+from brsbench.errors import invalid
+from brsbench.files import write_json_atomic
 
 from .classical import iter_estimators, needs_frequencies
 from .features import Signal3D
+from .persist import check_compatible, model_dir_of
+from .persist import save_model as save_model_to
+from .sim2real import (MARGIN, PLACEBO_FACTOR, balanced_accuracy, control_features,
+                       fit_controls, normalize_by_recording, per_recording, placebo_frequencies)
 from .tasks import evaluate, targets
 
 
-@lru_cache(maxsize=2)
+@lru_cache(maxsize=4)
 def load(data_dir: str):
     """``(windows, labels, metadata, manifest)`` of a dataset, read once per process."""
     ds = open_dataset(data_dir)
@@ -42,23 +49,45 @@ def load(data_dir: str):
     return x, labels, meta, manifest
 
 
+#: how the harness scales windows before any model sees them: ``none``, or ``recording``
+#: (each window by the RMS of its recording: a simulation at one SNR, or a real file)
+NORMALIZE = ("none", "recording")
+
+
+def recording_groups(labels: dict) -> np.ndarray:
+    """One id per row for its recording: the simulation and its SNR (each SNR's copy is a
+    recording of its own), or the real file."""
+    snr = np.nan_to_num(np.asarray(labels["snr_db"], dtype=np.float64), nan=-1e9, posinf=1e9)
+    return np.stack([np.asarray(labels["sim_id"], dtype=np.float64), snr], axis=1)
+
+
+@lru_cache(maxsize=4)
+def inputs(data_dir: str, normalize: str = "none") -> np.ndarray:
+    """The windows of a dataset as the models see them under ``normalize``."""
+    x, labels, _, _ = load(data_dir)
+    if normalize == "none":
+        return x
+    return normalize_by_recording(x, recording_groups(labels))
+
+
 _FEATURES: dict = {}
 
 
-def _features(data_dir: str, step):
+def _features(data_dir: str, step, normalize: str = "none"):
     """The stateless feature stage of a pipeline over every row, computed once per process
-    (keyed by the stage's parameters)."""
-    key = (data_dir, repr(step))
+    (keyed by the dataset, the stage's parameters and the normalisation)."""
+    key = (data_dir, repr(step), normalize)
     if key not in _FEATURES:
         if len(_FEATURES) >= 8:
             _FEATURES.pop(next(iter(_FEATURES)))
-        _FEATURES[key] = _compute_features(data_dir, step)
+        _FEATURES[key] = _compute_features(data_dir, step, normalize)
     return _FEATURES[key]
 
 
-def _compute_features(data_dir: str, step) -> tuple[np.ndarray, float]:
+def _compute_features(data_dir: str, step, normalize: str = "none") -> tuple[np.ndarray, float]:
     """(features of every row, seconds per row it took)."""
-    x, labels, _, _ = load(data_dir)
+    x = inputs(data_dir, normalize)
+    _, labels, _, _ = load(data_dir)
     cols = needs_frequencies(step)
     kw = {"freqs": np.stack([labels[c] for c in cols], axis=1)} if cols else {}
     t0 = time.perf_counter()
@@ -98,75 +127,223 @@ def result_path(results_dir: str, task: str, split: str, model: str, seed: int) 
     return os.path.join(results_dir, task, split, model, f"seed{seed}.json")
 
 
+@dataclass
+class TestSet:
+    """The rows a model is scored on: windows, labels, targets, and where they come from."""
+
+    x: np.ndarray
+    labels: dict
+    y: np.ndarray
+    data_dir: str
+    rows: np.ndarray  # of the test rows, in the dataset data_dir
+    excluded: int = 0  # windows left out (race faults, sizes the training set lacks)
+
+
+def _ball_rows(labels: dict) -> np.ndarray:
+    """Rows of the ball tasks: an imported dataset's race faults are left out."""
+    if "condition" not in labels:
+        return np.ones(len(labels["sim_id"]), dtype=bool)
+    return np.isin(labels["condition"], BALL_CONDITIONS)
+
+
+def real_test_set(test_dir: str, task: str, meta: dict, normalize: str) -> TestSet:
+    """Every ball-task window of the dataset ``test_dir`` (a real one, by ``brsbench-import``),
+    as a test set for a model trained on a dataset with metadata ``meta``: its rate, window
+    and channels must match; for ``size``, its defect widths must be among the training
+    classes (a window of another width is left out and counted)."""
+    xr, lr, meta_r, _ = load(test_dir)
+    check_compatible({"sample_rate_hz": float(meta["config"]["sample_rate_hz"]),
+                      "window": int(meta["window"]), "channels": list(meta["channels"])},
+                     meta_r, test_dir)
+    keep = _ball_rows(lr)
+    if task == "detect":
+        y = np.asarray(lr["defect"]).astype(np.int64)
+    else:
+        sizes = np.asarray(meta.get("class_sizes_mm") or [], dtype=np.float64)
+        if not len(sizes):
+            targets(task, lr, meta)  # raises the message for a training set without classes
+        d = np.asarray(lr["defect_mm"], dtype=np.float64)
+        match = np.abs(d[:, None] - sizes[None, :]) < 1e-3
+        keep &= match.any(axis=1)
+        y = np.where(match.any(axis=1), match.argmax(axis=1), -1).astype(np.int64)
+    rows = np.flatnonzero(keep)
+    channels = [list(meta_r["channels"]).index(c) for c in meta["channels"]]
+    x = inputs(test_dir, normalize)[rows][:, channels]
+    return TestSet(x=x, labels={k: v[rows] for k, v in lr.items()}, y=y[rows],
+                   data_dir=test_dir, rows=rows, excluded=int(len(keep) - len(rows)))
+
+
+def _freqs_kw(cols, labels):
+    return {"freqs": np.stack([labels[c] for c in cols], 1)} if cols else {}
+
+
 def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, task: str,
         split: str, seed: int, split_kwargs: dict | None = None, config: dict | None = None,
-        progress: bool = False) -> dict:
+        progress: bool = False, normalize: str = "none", save_model: bool = False) -> dict:
     """Train and evaluate one model; write and return its results record. An estimator with
     a ``checkpoint_path`` parameter keeps its weights beside the record; one with a
-    ``progress`` parameter shows its training progress when ``progress``."""
+    ``progress`` parameter shows its training progress when ``progress``.
+
+    ``normalize='recording'`` scales every window by its recording's RMS first (every model).
+    ``split='sim2real'`` trains and validates on ``data_dir`` and tests on every ball-task
+    window of ``split_kwargs['test_dir']`` (a real dataset), with the controls and the
+    per-recording figures of ``brsbench.models.sim2real``; a torch model with ``adabn=True``
+    re-estimates its batch-norm statistics on those (unlabelled) windows first.
+    ``save_model`` stores the fitted model beside the record (``brsbench.models.persist``).
+    """
+    if normalize not in NORMALIZE:
+        raise invalid("normalize", normalize, f"one of {list(NORMALIZE)}",
+                      "recording scales each window by the RMS of its recording")
     if task == "size" and split == "size_shift":
         raise ValueError("split=size_shift is a detection split: its test defects are sizes "
                          "unseen in training, so a size classifier cannot name them; use "
                          "task=detect, or another split for task=size")
-    x, labels, meta, manifest = load(data_dir)
-    sp = make_split(labels, split, seed, **(split_kwargs or {}))
+    x_raw, labels, meta, manifest = load(data_dir)
+    kwargs = dict(split_kwargs or {})
+    test_dir = kwargs.pop("test_dir", None)
+    if split == "sim2real" and not test_dir:
+        raise invalid("split.test_dir", test_dir, "the path of a real dataset",
+                      "import one with brsbench-import and pass split.test_dir=<its out_dir>")
+    sp = make_split(labels, split, seed, **kwargs)
     y, class_names, sizes = targets(task, labels, meta)
-    for part in ("train", "test"):
-        if len(sp.part(part)) == 0:
+    x = inputs(data_dir, normalize)
+    tr, va = sp.train, sp.val
+    if split == "sim2real":
+        test = real_test_set(test_dir, task, meta, normalize)
+    else:
+        te = sp.test[_ball_rows(labels)[sp.test]]
+        test = TestSet(x=x[te], labels={k: v[te] for k, v in labels.items()}, y=y[te],
+                       data_dir=data_dir, rows=te, excluded=int(len(sp.test) - len(te)))
+    for part, n in (("train", len(tr)), ("test", len(test.y))):
+        if n == 0:
             raise ValueError(f"split={split} leaves the {part} part empty on {data_dir}; use a "
                              "dataset with more simulations")
-    tr, va, te = sp.train, sp.val, sp.test
     path = result_path(results_dir, task, split, model_name, seed)
     params = _params(estimator)
     if "checkpoint_path" in params:
         estimator.set_params(checkpoint_path=path[:-len(".json")] + ".pt")
     if progress and "progress" in params:
         estimator.set_params(progress=True)
-    extra = {}
-    if isinstance(estimator, Pipeline) and _stateless(estimator.steps[0][1]):
+    cols = needs_frequencies(estimator)
+    extra, placebo = {}, None
+    fast = isinstance(estimator, Pipeline) and _stateless(estimator.steps[0][1])
+    if fast:
         step = estimator.steps[0][1]
-        feats, per_row = _features(data_dir, step)
+        feats, per_row = _features(data_dir, step, normalize)
         head = estimator[1:]
+        f_test = (_features(test_dir, step, normalize)[0] if split == "sim2real"
+                  else feats)[test.rows]
         t0 = time.perf_counter()
         with sklearn.config_context(enable_metadata_routing=True):
             head.fit(feats[tr], y[tr])
             train_s = time.perf_counter() - t0 + per_row * len(tr)
             t1 = time.perf_counter()
-            proba = head.predict_proba(feats[te])
-        infer_s = time.perf_counter() - t1 + per_row * len(te)
+            proba = head.predict_proba(f_test)
+            infer_s = time.perf_counter() - t1 + per_row * len(test.y)
+            if split == "sim2real" and cols:
+                placebo = head.predict_proba(step.transform(
+                    test.x, **placebo_frequencies(_freqs_kw(cols, test.labels))))
         classes = head.classes_
         extra = {"feature_seconds_per_window": per_row,
                  "note": "features are computed once per process for all rows; train and "
                          "inference times add their measured cost per window"}
     else:
-        cols = needs_frequencies(estimator)
-        kw = (lambda rows: {"freqs": np.stack([labels[c][rows] for c in cols], 1)}) \
-            if cols else (lambda rows: {})
-        fit_kw = kw(tr)
+        fit_kw = _freqs_kw(cols, {k: v[tr] for k, v in labels.items()})
         if {"X_val", "y_val"} <= set(inspect.signature(estimator.fit).parameters):
             fit_kw.update(X_val=x[va], y_val=y[va])  # early stopping, checkpoint choice
         t0 = time.perf_counter()
         with sklearn.config_context(enable_metadata_routing=True):
             estimator.fit(x[tr], y[tr], **fit_kw)
             train_s = time.perf_counter() - t0
+            model_dir = _save(estimator, path, model_name, task, class_names, meta, manifest,
+                              normalize, cols) if save_model else None
+            if split == "sim2real" and getattr(estimator, "adabn", False):
+                estimator.adapt(test.x)  # batch-norm statistics of the real windows
             t1 = time.perf_counter()
-            proba = estimator.predict_proba(x[te], **kw(te))
-        infer_s = time.perf_counter() - t1
+            proba = estimator.predict_proba(test.x, **_freqs_kw(cols, test.labels))
+            infer_s = time.perf_counter() - t1
+            if split == "sim2real" and cols:
+                placebo = estimator.predict_proba(
+                    test.x, **placebo_frequencies(_freqs_kw(cols, test.labels)))
         classes = estimator.classes_
         extra = {key: getattr(estimator, attr) for key, attr in _REPORTED.items()
                  if hasattr(estimator, attr)}
-    metrics = evaluate(task, y[te], proba, classes, len(class_names), sizes, labels["snr_db"][te])
+    if fast and save_model:
+        model_dir = _save(estimator, path, model_name, task, class_names, meta, manifest,
+                          normalize, cols)
+    metrics = evaluate(task, test.y, proba, classes, len(class_names), sizes,
+                       test.labels["snr_db"])
     record = {
         "model": model_name, "task": task, "split": split, "seed": seed,
-        "metrics": metrics, "class_names": class_names,
+        "metrics": metrics, "class_names": class_names, "normalize": normalize,
         "train_seconds": train_s, "inference_seconds": infer_s,
-        "inference_windows_per_second": len(te) / max(infer_s, 1e-9),
-        "n_train": int(len(tr)), "n_val": int(len(va)), "n_test": int(len(te)),
-        "held_out": sp.held_out, **extra,
+        "inference_windows_per_second": len(test.y) / max(infer_s, 1e-9),
+        "n_train": int(len(tr)), "n_val": int(len(va)), "n_test": int(len(test.y)),
+        "n_test_excluded": test.excluded, "held_out": sp.held_out, **extra,
         "dataset": {"path": data_dir, "name": manifest["name"],
                     "dataset_hash": manifest["dataset_hash"], "rows": manifest["rows"]},
         "git_commit": git_commit(), "brsbench_version": brsbench.__version__,
         "config": config,
     }
+    if save_model:
+        record["model_dir"] = model_dir
+    if split == "sim2real":
+        record["test_dataset"] = _dataset_info(test_dir)
+        record["sim2real"] = _sim2real_record(task, x[tr], y[tr], test, proba, placebo,
+                                              classes, class_names, metrics)
     write_json_atomic(path, record)
     return record
+
+
+def _dataset_info(data_dir: str) -> dict:
+    _, _, _, man = load(data_dir)
+    return {"path": data_dir, "name": man["name"], "dataset_hash": man["dataset_hash"],
+            "rows": man["rows"]}
+
+
+def _full(proba, classes, n_classes):
+    out = np.zeros((len(proba), n_classes))
+    out[:, np.asarray(classes)] = proba
+    return out
+
+
+def _sim2real_record(task, x_train, y_train, test: TestSet, proba, placebo, classes,
+                     class_names, metrics) -> dict:
+    """The controls, the placebo and the per-recording figures of a sim-to-real result."""
+    from sklearn.metrics import roc_auc_score
+
+    n = len(class_names)
+
+    def scores(p, cls):
+        full = _full(p, cls, n)
+        pred = full.argmax(axis=1)
+        out = {"balanced_accuracy": balanced_accuracy(test.y, pred)}
+        if task == "detect" and len(np.unique(test.y)) == 2:
+            out["auroc"] = float(roc_auc_score(test.y, full[:, 1]))
+        return out, pred
+
+    controls = {}
+    fitted = fit_controls(x_train, y_train)
+    feats = control_features(test.x)
+    for name, rule in fitted.items():
+        controls[name], _ = scores(rule.predict_proba(feats[name]), rule.classes_)
+    if placebo is not None:
+        controls["placebo"], _ = scores(placebo, classes)
+    model, pred = scores(proba, classes)
+    best = max(c["balanced_accuracy"] for c in controls.values())
+    recording = np.asarray(test.labels.get("recording", test.labels["sim_id"]))
+    return {"model": model, "controls": controls,
+            "beats_controls": bool(model["balanced_accuracy"] > best + MARGIN),
+            "margin": MARGIN, "placebo_factor": PLACEBO_FACTOR,
+            "per_recording": per_recording(np.asarray(test.labels["sim_id"]), recording,
+                                           test.y, pred, class_names)}
+
+
+def _save(estimator, path, model_name, task, class_names, meta, manifest, normalize,
+          cols) -> str:
+    info = {"model": model_name, "task": task, "class_names": class_names,
+            "sample_rate_hz": float(meta["config"]["sample_rate_hz"]),
+            "window": int(meta["window"]), "channels": list(meta["channels"]),
+            "normalize": normalize, "frequency_columns": list(cols),
+            "trained_on": {"name": manifest["name"], "dataset_hash": manifest["dataset_hash"]}}
+    return save_model_to(estimator, model_dir_of(path), info)

@@ -1,9 +1,10 @@
 """The benchmark's tasks: their targets, and their metrics.
 
-``detect``: healthy (0) against defective (1); accuracy, macro-F1, AUROC. ``size``: the
-defect-size class, healthy included; accuracy, macro-F1, the confusion matrix, and the size
-error in mm (MAE) of the expected size under the predicted class probabilities. Both report
-accuracy per SNR level of the evaluated rows.
+``detect``: healthy (0) against defective (1); accuracy, balanced accuracy, macro-F1, AUROC.
+``size``: the defect-size class, healthy included; accuracy, balanced accuracy, macro-F1, the
+confusion matrix, and the size error in mm (MAE) of the expected size under the predicted
+class probabilities. Both report accuracy per SNR level of the evaluated rows ("unknown" for
+real recordings).
 """
 
 from __future__ import annotations
@@ -44,6 +45,8 @@ def evaluate(task: str, y_true: np.ndarray, proba: np.ndarray, classes: Sequence
     pred = full.argmax(axis=1)
     out = {"n": int(len(y_true)),
            "accuracy": float(accuracy_score(y_true, pred)),
+           "balanced_accuracy": float(np.mean([(pred[y_true == c] == c).mean()
+                                               for c in np.unique(y_true)])),
            "macro_f1": float(f1_score(y_true, pred, average="macro",
                                       labels=np.unique(y_true), zero_division=0))}
     if task == "detect":
@@ -53,8 +56,12 @@ def evaluate(task: str, y_true: np.ndarray, proba: np.ndarray, classes: Sequence
         out["confusion"] = confusion_matrix(y_true, pred, labels=range(n_classes)).tolist()
         out["mae_mm"] = float(np.abs(full @ sizes_mm - sizes_mm[y_true]).mean())
     by_snr = {}
-    for snr in np.unique(snr_db):
+    snr_db = np.asarray(snr_db, dtype=np.float64)
+    for snr in np.unique(snr_db[~np.isnan(snr_db)]):
         sel = snr_db == snr
         by_snr["inf" if math.isinf(snr) else f"{snr:g}"] = float((pred[sel] == y_true[sel]).mean())
+    if np.isnan(snr_db).any():  # a real recording's SNR is not known
+        sel = np.isnan(snr_db)
+        by_snr["unknown"] = float((pred[sel] == y_true[sel]).mean())
     out["accuracy_by_snr"] = by_snr
     return out

@@ -50,7 +50,9 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
     ``checkpoint_path`` when given, loaded back with ``weights_only=True``). ``max_steps``
     stops after that many optimiser steps (for smoke tests). ``normalize``: ``dataset`` divides
     every window by one scale per channel from the training windows, keeping the amplitude
-    that grows with defect size; ``window`` scales each window to unit variance.
+    that grows with defect size; ``window`` scales each window to unit variance. ``adabn``:
+    the harness calls :meth:`adapt` with the unlabelled test windows of a sim-to-real split
+    before predicting (AdaBN, Li et al. 2018, the WDCNN paper's adaptation baseline).
     """
 
     def __init__(self, module: Any = "wdcnn", module_kwargs: dict | None = None,
@@ -58,7 +60,8 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
                  weight_decay: float = 1e-4, patience: int = 5, seed: int = 0,
                  device: str = "auto", max_steps: int | None = None,
                  checkpoint_path: str | None = None, progress: bool = False,
-                 normalize: str = "dataset", sample_rate_hz: float | None = None):
+                 normalize: str = "dataset", sample_rate_hz: float | None = None,
+                 adabn: bool = False):
         self.module = module
         self.module_kwargs = module_kwargs
         self.epochs = epochs
@@ -73,6 +76,7 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         self.progress = progress
         self.normalize = normalize
         self.sample_rate_hz = sample_rate_hz
+        self.adabn = adabn
 
     def _device(self) -> torch.device:
         if self.device == "auto":
@@ -112,6 +116,7 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         deterministic = torch.are_deterministic_algorithms_enabled()
         torch.use_deterministic_algorithms(True, warn_only=True)
         try:
+            self.input_shape_ = (int(X.shape[1]), int(X.shape[2]))
             net = self._build(X.shape[1], len(self.classes_), X.shape[2]).to(dev)
             self.n_params_ = n_parameters(net)
             opt = torch.optim.Adam(net.parameters(), lr=self.lr, weight_decay=self.weight_decay)
@@ -190,3 +195,71 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
 
     def predict(self, X) -> np.ndarray:
         return self.classes_[self.predict_proba(X).argmax(axis=1)]
+
+    def adapt(self, X) -> "TorchClassifier":
+        """AdaBN: re-estimate every batch-norm layer's running mean and variance on ``X``
+        (unlabelled windows of the target domain), weights unchanged. The statistics are the
+        exact averages over ``X`` (cumulative moving average, in batches of 512)."""
+        check_is_fitted(self, "net_")
+        Xt = torch.from_numpy(standardize(X, self.scale_))
+        bns = [m for m in self.net_.modules() if isinstance(m, (nn.BatchNorm1d, nn.BatchNorm2d))]
+        if not bns or len(Xt) < 2:
+            return self
+        saved = [m.momentum for m in bns]
+        dev = self._device()
+        for m in bns:
+            m.reset_running_stats()
+            m.momentum = None  # cumulative: every batch weighs by its size
+        self.net_.train()
+        try:
+            with torch.no_grad():
+                for s in range(0, len(Xt), 512):
+                    xb = Xt[s:s + 512]
+                    if len(xb) >= 2:
+                        self.net_(xb.to(dev))
+        finally:
+            for m, mom in zip(bns, saved):
+                m.momentum = mom
+            self.net_.eval()
+        return self
+
+    # ---------------------------------------------------------------- saving and loading
+
+    def export_state(self) -> tuple[dict, dict]:
+        """``(description, state_dict)`` of a fitted model: the description is plain JSON
+        (the parameters, classes, scale and input shape), the state dict the weights, for
+        ``torch.save`` and ``torch.load(weights_only=True)``. A module given as a callable is
+        recorded by its import path."""
+        check_is_fitted(self, "net_")
+        params = {k: v for k, v in self.get_params(deep=False).items()
+                  if k not in ("checkpoint_path", "progress")}
+        if not isinstance(params["module"], str):
+            fn = params["module"]
+            params["module"] = f"{fn.__module__}:{getattr(fn, '__qualname__', fn.__name__)}"
+        desc = {"params": params, "classes": self.classes_.tolist(),
+                "scale": None if self.scale_ is None else self.scale_.ravel().tolist(),
+                "input_shape": list(self.input_shape_)}
+        return desc, self.net_.state_dict()
+
+    @classmethod
+    def from_state(cls, desc: dict, state_dict: dict) -> "TorchClassifier":
+        """The fitted model ``export_state`` described, rebuilt around its weights."""
+        params = dict(desc["params"])
+        module = params["module"]
+        if ":" in module:  # an outside module, by its import path
+            import importlib
+
+            mod, _, name = module.partition(":")
+            obj = importlib.import_module(mod)
+            for part in name.split("."):
+                obj = getattr(obj, part)
+            params["module"] = obj
+        est = cls(**params)
+        est.classes_ = np.asarray(desc["classes"])
+        est.scale_ = (None if desc["scale"] is None else
+                      np.asarray(desc["scale"], np.float32)[None, :, None])
+        est.input_shape_ = tuple(desc["input_shape"])
+        net = est._build(est.input_shape_[0], len(est.classes_), est.input_shape_[1])
+        net.load_state_dict(state_dict)
+        est.net_ = net.to(est._device()).eval()
+        return est

@@ -36,9 +36,10 @@ def guarded(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
         raise SystemExit(USER_ERROR_EXIT) from None
 
 
-def hydra_command(config_name: str, task: Callable[[Any], None]) -> Callable[..., None]:
+def hydra_command(config_name: str, task: Callable[[Any], None],
+                  config_path: str = "pkg://brsbench.conf") -> Callable[..., None]:
     """A console entry point running ``task(cfg)`` on the Hydra config ``config_name`` of
-    ``brsbench.conf``, with the project's error path."""
+    ``config_path`` (``brsbench.conf``), with the project's error path."""
 
     def main(argv: list[str] | None = None) -> None:
         import hydra
@@ -46,7 +47,7 @@ def hydra_command(config_name: str, task: Callable[[Any], None]) -> Callable[...
         register_configs()
         started = []
 
-        @hydra.main(config_path="pkg://brsbench.conf", config_name=config_name,
+        @hydra.main(config_path=config_path, config_name=config_name,
                     version_base="1.3")
         def _app(cfg) -> None:
             started.append(True)

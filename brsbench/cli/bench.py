@@ -20,12 +20,20 @@ def run(cfg) -> None:
     name = split.pop("name")
     rec = run_benchmark(cfg.model.name, estimator, data_dir=cfg.data_dir,
                         results_dir=cfg.results_dir, task=cfg.task.name, split=name,
-                        seed=cfg.seed, split_kwargs=split, config=conf, progress=True)
+                        seed=cfg.seed, split_kwargs=split, config=conf, progress=True,
+                        normalize=cfg.normalize, save_model=cfg.save_model)
     m = rec["metrics"]
     print(f"{rec['model']:>14} {rec['task']:>6} {rec['split']:>15} seed {rec['seed']}: "
           f"accuracy {m['accuracy']:.3f}, macro-F1 {m['macro_f1']:.3f}"
           + (f", AUROC {m['auroc']:.3f}" if "auroc" in m else f", MAE {m['mae_mm']:.3f} mm")
           + f" ({rec['train_seconds']:.1f} s training)")
+    if "sim2real" in rec:
+        r = rec["sim2real"]
+        ctl = ", ".join(f"{k} {v['balanced_accuracy']:.3f}" for k, v in r["controls"].items())
+        print(f"{'':>14} on {rec['test_dataset']['name']}: balanced accuracy "
+              f"{r['model']['balanced_accuracy']:.3f}; controls {ctl}; "
+              f"{'beats' if r['beats_controls'] else 'does NOT beat'} its controls; "
+              f"recording votes {r['per_recording']['vote_accuracy']:.2f}")
 
 
 main = hydra_command("bench", run)

@@ -1,0 +1,36 @@
+"""``brsbench-predict``: a saved model applied to every window of a dataset."""
+
+from __future__ import annotations
+
+import os
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from brsbench.files import atomic_path, write_json_atomic
+from brsbench.models.persist import predict_dataset
+
+from . import hydra_command
+
+
+def run(cfg) -> None:
+    """``brsbench-predict``: a saved model applied to every window of a dataset."""
+    cols, summary = predict_dataset(cfg.model, cfg.data_dir, adabn=cfg.adabn)
+    os.makedirs(cfg.out_dir, exist_ok=True)
+    with atomic_path(os.path.join(cfg.out_dir, "predictions.parquet")) as tmp:
+        pq.write_table(pa.table(cols), tmp)
+    write_json_atomic(os.path.join(cfg.out_dir, "summary.json"), summary)
+    names = [k[2:] for k in cols if k.startswith("p_")]
+    print(f"{summary['model']} ({summary['task']}) on {summary['dataset']['name']}: "
+          f"{summary['windows']} windows"
+          + (f", balanced accuracy {summary['balanced_accuracy']:.3f} over "
+             f"{summary['windows_scored']}" if "balanced_accuracy" in summary else ""))
+    print("| recording | true | windows | " + " | ".join(names) + " | vote |")
+    print("|---|---|---|" + "---|" * len(names) + "---|")
+    for r in summary["recordings"]:
+        print(f"| {r['recording']} | {r['true'] or '-'} | {r['windows']} | "
+              + " | ".join(f"{r['shares'][n]:.2f}" for n in names) + f" | {r['vote']} |")
+    print(f"wrote {cfg.out_dir}/predictions.parquet and {cfg.out_dir}/summary.json")
+
+
+main = hydra_command("predict", run, config_path="pkg://brsbench.conf.apps")

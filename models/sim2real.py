@@ -1,0 +1,92 @@
+"""Train on synthetic data, test on a real machine: the inputs, the controls and the
+per-recording figures of ``split=sim2real``.
+
+A model that scores well on real windows proves little by itself: a real set can separate
+its classes by a cue no defect makes (one healthy recording that differs from every fault file
+in level, say). Every sim-to-real result therefore carries, on the same test windows:
+
+- an **RMS control** and a **kurtosis control**: one feature (the window's log RMS, or its log
+  kurtosis), thresholded as the envelope rule thresholds its line (``EnvelopeRule``), fitted
+  on the synthetic training windows;
+- a **placebo** for models that read the characteristic frequencies (the envelope lines):
+  the same model scored with every frequency column multiplied by ``PLACEBO_FACTOR``, so that
+  the lines are read where no defect puts them. A model whose placebo scores as well as the
+  model learnt the recording, not the defect.
+
+``beats_controls`` is true when the model's balanced accuracy exceeds every control's by
+``MARGIN``.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import numpy as np
+
+from brsbench.analysis.spectra import time_statistics
+
+from .classical import EnvelopeRule
+
+#: the factor the placebo reads the characteristic frequencies at: far from every harmonic
+#: relation of the bearing's lines (fc, fb, bpfo... are no multiples of each other's 1.37)
+PLACEBO_FACTOR = 1.37
+#: how much a model must beat its best control by (balanced accuracy) to be said to beat it
+MARGIN = 0.05
+
+
+def normalize_by_recording(x: np.ndarray, groups: np.ndarray) -> np.ndarray:
+    """Every window divided by the RMS, per channel, of all windows of its recording
+    (``groups``: one id per row): the level of a recording, which a real set can confound with
+    its class, no longer reaches the model."""
+    x = np.asarray(x, dtype=np.float32)
+    out = np.empty_like(x)
+    _, inverse = np.unique(groups, return_inverse=True, axis=0)
+    inverse = inverse.ravel()
+    for g in np.unique(inverse):
+        rows = inverse == g
+        rms = np.sqrt(np.mean(np.square(x[rows], dtype=np.float64), axis=(0, 2)))
+        out[rows] = x[rows] / (rms[None, :, None].astype(np.float32) + 1e-30)
+    return out
+
+
+def control_features(x: np.ndarray) -> dict[str, np.ndarray]:
+    """Per window: log RMS and log kurtosis, averaged over channels, shape ``(n, 1)`` each."""
+    ts = time_statistics(x)
+    return {"rms": np.log(ts["rms"] + 1e-30).mean(axis=1, keepdims=True),
+            "kurtosis": np.log(ts["kurtosis"] + 1e-30).mean(axis=1, keepdims=True)}
+
+
+def fit_controls(x_train: np.ndarray, y_train: np.ndarray) -> dict[str, EnvelopeRule]:
+    """The RMS and kurtosis thresholds, fitted on the synthetic training windows."""
+    return {name: EnvelopeRule().fit(f, y_train)
+            for name, f in control_features(x_train).items()}
+
+
+def balanced_accuracy(y: np.ndarray, pred: np.ndarray) -> float:
+    """The mean recall over the classes present in ``y``."""
+    classes = np.unique(y)
+    return float(np.mean([(pred[y == c] == c).mean() for c in classes]))
+
+
+def per_recording(groups: np.ndarray, recording: np.ndarray, y: np.ndarray,
+                  pred: np.ndarray, class_names: list[str]) -> dict:
+    """Per test recording: its true class, windows, the share of its windows given to each
+    class, and the majority vote; and the recording-level accuracy and balanced accuracy of
+    the votes."""
+    rows = []
+    for g in np.unique(groups):
+        sel = groups == g
+        counts = np.bincount(pred[sel], minlength=len(class_names))
+        rows.append({"recording": int(recording[sel][0]), "true": class_names[int(y[sel][0])],
+                     "windows": int(sel.sum()),
+                     "shares": {c: float(counts[i] / sel.sum())
+                                for i, c in enumerate(class_names)},
+                     "vote": class_names[int(np.argmax(counts))]})
+    truth = np.array([r["true"] for r in rows])
+    votes = np.array([r["vote"] for r in rows])
+    return {"recordings": rows, "vote_accuracy": float((truth == votes).mean()),
+            "vote_balanced_accuracy": balanced_accuracy(truth, votes)}
+
+
+def placebo_frequencies(freqs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    return {k: np.asarray(v) * PLACEBO_FACTOR for k, v in freqs.items()}
