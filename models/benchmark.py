@@ -230,6 +230,10 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
     if fast:
         step = estimator.steps[0][1]
         feats, per_row = _features(data_dir, step, normalize)
+        with sklearn.config_context(enable_metadata_routing=True):
+            # the cache may hold another, equal stage's features: this one learns its shapes
+            # too, so that the whole pipeline is fitted (to save, or to apply elsewhere)
+            step.fit(x[:2], None, **_freqs_kw(cols, {k: v[:2] for k, v in labels.items()}))
         head = estimator[1:]
         f_test = (_features(test_dir, step, normalize)[0] if split == "sim2real"
                   else feats)[test.rows]

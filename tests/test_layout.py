@@ -39,7 +39,8 @@ def _command(name):
 
 
 COMMANDS = ["brsbench-simulate", "brsbench-generate", "brsbench-bench", "brsbench-leaderboard",
-            "brsbench-bifurcation", "brsbench-stats", "brsbench-paper", "brsbench-import"]
+            "brsbench-bifurcation", "brsbench-stats", "brsbench-paper", "brsbench-import",
+            "brsbench-predict"]
 
 
 def test_every_command_is_installed_and_resolves():

@@ -31,7 +31,8 @@ def test_no_simulation_crosses_parts(name, seed):
     lab = _labels()
     sp = make_split(lab, name, seed)
     sims = {p: set(lab["sim_id"][sp.part(p)]) for p in ("train", "val", "test")}
-    assert sims["train"] and sims["val"] and sims["test"]
+    # sim2real tests on another (real) dataset: its own test part is empty, by design
+    assert sims["train"] and sims["val"] and (bool(sims["test"]) == (name != "sim2real"))
     assert not sims["train"] & sims["val"]
     assert not sims["train"] & sims["test"]
     assert not sims["val"] & sims["test"]
@@ -86,3 +87,12 @@ def test_on_a_real_dataset(tiny_dir):
         make_split(lab, "clearance_shift", 0)  # tiny has one clearance
     with pytest.raises(ValueError, match="split must be one of"):
         make_split(lab, "random", 0)
+
+
+def test_sim2real_trains_and_validates_on_every_simulation_stratified():
+    lab = _labels()
+    sp = make_split(lab, "sim2real", 0, fractions=(0.8, 0.2, 0.0))
+    assert len(sp.test) == 0 and len(sp.train) + len(sp.val) == len(lab["sim_id"])
+    for part in (sp.train, sp.val):
+        assert set(lab["defect_mm"][part]) == {0.0, 0.1, 0.15, 0.3, 0.6}
+    assert len(set(lab["sim_id"][sp.val])) == pytest.approx(0.2 * 120, abs=1)

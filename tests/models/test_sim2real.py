@@ -1,0 +1,201 @@
+"""The sim-to-real track: models saved, loaded and applied elsewhere; split=sim2real never
+trains on a real window; its controls on constructed cases with known answers; per-recording
+normalisation and AdaBN."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from sklearn.base import BaseEstimator, ClassifierMixin
+
+from brsbench.datasets import write_dataset
+from brsbench.datasets.importer import import_recordings
+from brsbench.models import benchmark
+from brsbench.models.classical import make_logreg, make_random_forest
+from brsbench.models.persist import load_model, model_dir_of, predict_dataset
+from brsbench.models.sim2real import normalize_by_recording, per_recording
+from brsbench.models.training import TorchClassifier
+
+FS = 12000.0
+W = 2048
+
+
+@pytest.fixture(scope="module")
+def synth(tmp_path_factory):
+    out = tmp_path_factory.mktemp("s2r") / "synth"
+    write_dataset(out_dir=str(out), duration_s=0.7, settle_s=0.05, sample_rate_hz=FS,
+                  window=W, channels=["acc_y4"], progress=False,
+                  sweep=dict(speed_rpm=[1800.0], defect_mm=[0.0, 0.3], clearance_um=[1.0],
+                             replicates=5),
+                  rotor=dict(front_bearing="6205", rear_bearing="6205"), shard=dict(count=2))
+    return str(out)
+
+
+def _real(tmp_path, levels, name="real", value=None):
+    """A 'real' dataset: one white-noise recording per (condition, RMS) in ``levels``; with
+    ``value`` every sample is that constant plus a tiny noise (a signature no simulation has).
+    """
+    rng = np.random.default_rng(7)
+    rows = []
+    for i, (cond, rms) in enumerate(levels):
+        x = rng.standard_normal(8 * W) * rms
+        if value is not None:
+            x = value + 1e-3 * rng.standard_normal(8 * W)
+        np.savez(tmp_path / f"{name}{i}.npz", acc=x)
+        rows.append(dict(path=f"{name}{i}.npz", variable="acc", sample_rate_hz=FS, rpm=1800,
+                         bearing="6205", condition=cond,
+                         defect_mm=0.0 if cond == "healthy" else 0.3))
+    pd.DataFrame(rows).to_csv(tmp_path / f"{name}.csv", index=False)
+    out = tmp_path / name
+    import_recordings(source="files", src_dir=str(tmp_path), table=str(tmp_path / f"{name}.csv"),
+                      out_dir=str(out), channel="acc_y4", window=W, progress=False)
+    return str(out)
+
+
+class Spy(ClassifierMixin, BaseEstimator):
+    """Records every window it is fitted on and asked about; predicts the majority."""
+
+    seen_fit: list = []
+    seen_predict: list = []
+
+    def fit(self, X, y, X_val=None, y_val=None):
+        Spy.seen_fit.append(np.asarray(X))
+        if X_val is not None:
+            Spy.seen_fit.append(np.asarray(X_val))
+        self.classes_ = np.unique(y)
+        return self
+
+    def predict_proba(self, X):
+        Spy.seen_predict.append(np.asarray(X))
+        return np.tile(np.eye(len(self.classes_))[-1], (len(X), 1))
+
+
+def test_sim2real_never_trains_or_validates_on_a_real_window(synth, tmp_path):
+    real = _real(tmp_path, [("healthy", 1.0), ("ball", 1.0), ("outer_race", 1.0)], value=123.0)
+    Spy.seen_fit.clear()
+    Spy.seen_predict.clear()
+    rec = benchmark.run("spy", Spy(), data_dir=synth, results_dir=str(tmp_path / "r"),
+                        task="detect", split="sim2real", seed=0,
+                        split_kwargs={"test_dir": real, "fractions": (0.8, 0.2, 0.0)})
+    fitted = np.concatenate(Spy.seen_fit)
+    assert len(fitted) == rec["n_train"] + rec["n_val"] > 0
+    assert np.abs(fitted - 123.0).min() > 1.0  # no real window (all near 123) among them
+    asked = np.concatenate(Spy.seen_predict)
+    assert len(asked) == rec["n_test"] == 16 and np.abs(asked - 123.0).max() < 0.01
+    assert rec["n_test_excluded"] == 8  # the outer-race recording is kept out
+    assert rec["test_dataset"]["name"] == "recordings"
+
+
+def test_controls_on_cases_with_known_answers(synth, tmp_path):
+    """Synthetic defects are louder than healthy: on a 'real' set whose fault is louder the RMS
+    control is perfect; on one whose fault is quieter it is exactly wrong. White noise has
+    Gaussian kurtosis in both classes: the kurtosis control cannot separate them."""
+    common = dict(data_dir=synth, task="detect", split="sim2real", seed=0)
+    loud = _real(tmp_path, [("healthy", 0.01), ("ball", 100.0)], name="loud")
+    quiet = _real(tmp_path, [("healthy", 100.0), ("ball", 0.01)], name="quiet")
+    r1 = benchmark.run("logreg", make_logreg(sample_rate_hz=FS), results_dir=str(tmp_path / "a"),
+                       split_kwargs={"test_dir": loud}, **common)["sim2real"]
+    r2 = benchmark.run("logreg", make_logreg(sample_rate_hz=FS), results_dir=str(tmp_path / "b"),
+                       split_kwargs={"test_dir": quiet}, **common)["sim2real"]
+    assert r1["controls"]["rms"]["balanced_accuracy"] == 1.0
+    assert r1["controls"]["rms"]["auroc"] == 1.0
+    assert r2["controls"]["rms"]["balanced_accuracy"] == 0.0
+    assert abs(r1["controls"]["kurtosis"]["auroc"] - 0.5) < 0.35
+    assert "placebo" in r1["controls"]  # logreg reads the envelope lines
+    # a model no better than the RMS control on the loud set does not beat its controls
+    assert not r1["beats_controls"]
+    votes = r1["per_recording"]["recordings"]
+    assert [v["windows"] for v in votes] == [8, 8] and r1["per_recording"]["vote_accuracy"] >= 0
+
+
+def test_normalize_recording_removes_the_level_cue(synth, tmp_path):
+    loud = _real(tmp_path, [("healthy", 0.01), ("ball", 100.0)], name="loud2")
+    rec = benchmark.run("logreg", make_logreg(sample_rate_hz=FS), data_dir=synth,
+                        results_dir=str(tmp_path / "n"), task="detect", split="sim2real",
+                        seed=0, split_kwargs={"test_dir": loud}, normalize="recording")
+    # every recording at unit RMS: the RMS control (1.0 on these windows unnormalised) is
+    # left with the windows' own scatter about 1, which says nothing of the class
+    rms = rec["sim2real"]["controls"]["rms"]
+    assert rms["balanced_accuracy"] < 0.7 and abs(rms["auroc"] - 0.5) < 0.3
+    assert rec["normalize"] == "recording"
+
+
+def test_normalize_by_recording_gives_each_recording_unit_rms():
+    rng = np.random.default_rng(0)
+    x = np.concatenate([rng.standard_normal((4, 2, 64)) * 5, rng.standard_normal((3, 2, 64))])
+    groups = np.array([[0, 0]] * 4 + [[1, 0]] * 3, dtype=float)
+    y = normalize_by_recording(x, groups)
+    for g in (slice(0, 4), slice(4, 7)):
+        np.testing.assert_allclose(np.sqrt((y[g] ** 2).mean(axis=(0, 2))), 1.0, rtol=1e-5)
+    # one scale per recording and channel: windows keep their relative levels
+    ratio = y[:4] / x[:4]
+    np.testing.assert_allclose(ratio, ratio[:1, :, :1] * np.ones_like(ratio), rtol=1e-5)
+
+
+def test_per_recording_shares_and_votes():
+    groups = np.array([0, 0, 0, 1, 1])
+    rec = per_recording(groups, np.array([97, 97, 97, 118, 118]), np.array([0, 0, 0, 1, 1]),
+                        np.array([0, 1, 0, 0, 0]), ["healthy", "defective"])
+    r0, r1 = rec["recordings"]
+    assert r0["recording"] == 97 and r0["shares"]["defective"] == pytest.approx(1 / 3)
+    assert r0["vote"] == "healthy" and r1["vote"] == "healthy"
+    assert rec["vote_accuracy"] == 0.5 and rec["vote_balanced_accuracy"] == 0.5
+
+
+@pytest.mark.parametrize("make", ["random_forest", "logreg", "wdcnn"])
+def test_save_load_predict_equals_the_in_memory_model(make, synth, tmp_path):
+    est = {"random_forest": lambda: make_random_forest(sample_rate_hz=FS, n_estimators=20),
+           "logreg": lambda: make_logreg(sample_rate_hz=FS),
+           "wdcnn": lambda: TorchClassifier(module="wdcnn", epochs=1, max_steps=3, seed=0,
+                                            device="cpu")}[make]()
+    rec = benchmark.run(make, est, data_dir=synth, results_dir=str(tmp_path), task="size",
+                        split="iid", seed=0, save_model=True)
+    path = rec["model_dir"]
+    assert path == model_dir_of(benchmark.result_path(str(tmp_path), "size", "iid", make, 0))
+    cols, summary = predict_dataset(path, synth)
+    x, labels, _, _ = benchmark.load(synth)
+    kw = ({"freqs": np.stack([labels[c] for c in ("fs_hz", "fc_hz", "fb_hz", "bpfo_hz")], 1)}
+          if make != "wdcnn" else {})
+    import sklearn
+
+    with sklearn.config_context(enable_metadata_routing=True):
+        want = est.predict_proba(x, **kw)
+    got = np.stack([cols["p_healthy"], cols["p_0.3mm"]], axis=1)
+    np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-7)
+    loaded, desc = load_model(path)
+    assert desc["window"] == W and desc["channels"] == ["acc_y4"] and desc["task"] == "size"
+    assert summary["windows"] == len(x) and len(summary["recordings"]) == 10
+
+
+def test_a_model_refuses_a_dataset_it_was_not_trained_for(synth, tmp_path, tiny_dir):
+    rec = benchmark.run("logreg", make_logreg(sample_rate_hz=FS), data_dir=synth,
+                        results_dir=str(tmp_path), task="detect", split="iid", seed=0,
+                        save_model=True)
+    with pytest.raises(ValueError, match=r"25600 Hz.*trained at 12000 Hz.*sample_rate_hz=12000"):
+        predict_dataset(rec["model_dir"], tiny_dir)
+    with pytest.raises(FileNotFoundError, match="save_model=true"):
+        predict_dataset(str(tmp_path / "nothing.json"), synth)
+
+
+def test_adabn_re_estimates_batch_norm_on_the_target_windows():
+    import torch
+
+    rng = np.random.default_rng(0)
+    X = rng.standard_normal((64, 1, 2048)).astype(np.float32)
+    y = np.r_[np.zeros(32), np.ones(32)].astype(int)
+    est = TorchClassifier(module="wdcnn", epochs=1, max_steps=2, seed=0, device="cpu",
+                          normalize="window").fit(X, y)
+    target = (3.0 * rng.standard_normal((40, 1, 2048)) + 1.0).astype(np.float32)
+    first = next(m for m in est.net_.modules() if isinstance(m, torch.nn.BatchNorm1d))
+    before = first.running_mean.clone()
+    est.adapt(target)
+    # the first batch-norm layer now holds the mean of its inputs over the target windows
+    inputs = []
+    hook = first.register_forward_hook(lambda m, i, o: inputs.append(i[0].detach()))
+    with torch.no_grad():
+        est.net_(torch.from_numpy((target - target.mean(-1, keepdims=True))
+                                  / (target.std(-1, keepdims=True) + 1e-12)))
+    hook.remove()
+    want = inputs[0].mean(dim=(0, 2))
+    torch.testing.assert_close(first.running_mean, want, rtol=1e-4, atol=1e-5)
+    assert not torch.allclose(before, first.running_mean)
+    assert not first.training  # back in evaluation mode
