@@ -70,13 +70,40 @@ def aggregate(records: list[dict]) -> list[dict]:
         row["train_windows_per_second"], _ = _mean_std(
             r.get("train_windows_per_second") for r in rs)
         row["n_params"] = rs[0].get("n_params")
+        if split == "sim2real":
+            _sim2real_row(row, rs)
         rows.append(row)
-    rows.sort(key=lambda r: (r["task"], r["split"], -r[PRIMARY]))
+    rows.sort(key=lambda r: (r["task"], r["split"], -r[_rank_metric(r)]))
     rank = defaultdict(int)
     for r in rows:
         rank[(r["task"], r["split"])] += 1
         r["rank"] = rank[(r["task"], r["split"])]
     return rows
+
+
+def _rank_metric(row: dict) -> str:
+    """sim2real ranks by balanced accuracy on the real windows (one healthy recording against
+    many faulty ones: macro-F1 and accuracy flatter the majority); the rest by macro-F1."""
+    return "real_balanced_accuracy" if row["split"] == "sim2real" else PRIMARY
+
+
+#: the controls of a sim-to-real result, in the board's order
+CONTROLS = ("rms", "kurtosis", "placebo")
+
+
+def _sim2real_row(row: dict, rs: list[dict]) -> None:
+    """Mean and std over seeds of the real-data figures, the controls and the votes; whether
+    the model beats its controls at every seed."""
+    s2r = [r["sim2real"] for r in rs]
+    row["test_dataset"] = rs[0]["test_dataset"]["name"]
+    row["normalize"] = rs[0].get("normalize", "none")
+    for key in ("balanced_accuracy", "auroc"):
+        row[f"real_{key}"], row[f"real_{key}_std"] = _mean_std(x["model"].get(key) for x in s2r)
+    for c in CONTROLS:
+        row[f"control_{c}"], _ = _mean_std(x["controls"].get(c, {}).get("balanced_accuracy")
+                                           for x in s2r)
+    row["vote_accuracy"], _ = _mean_std(x["per_recording"]["vote_accuracy"] for x in s2r)
+    row["beats_controls"] = all(x["beats_controls"] for x in s2r)
 
 
 def _fmt(mean, std, digits=3):
@@ -100,9 +127,14 @@ def summary_matrix(rows: list[dict]) -> list[str]:
         cells = []
         for t, s in cols:
             r = cell.get((m, t, s))
-            cells.append("-" if r is None else
-                         (f"**{_fmt(r[PRIMARY], r[PRIMARY + '_std'], 2)}**" if r["rank"] == 1
-                          else _fmt(r[PRIMARY], r[PRIMARY + "_std"], 2)))
+            if r is None:
+                cells.append("-")
+                continue
+            key = _rank_metric(r)
+            text = _fmt(r[key], r[key + "_std"], 2)
+            if s == "sim2real" and not r["beats_controls"]:
+                text += " (not above its controls)"
+            cells.append(f"**{text}**" if r["rank"] == 1 else text)
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
     return lines
 
@@ -111,11 +143,15 @@ def to_markdown(rows: list[dict], dataset: dict) -> str:
     lines = [f"# Leaderboard: dataset `{dataset['name']}` ({dataset['dataset_hash']}, "
              f"{dataset['rows']} windows)", "",
              "Mean ± standard deviation over seeds, on the test part of each split; ranked by "
-             "macro-F1.", "", "## Macro-F1 by model and split (best in bold)", "",
-             *summary_matrix(rows), ""]
+             "macro-F1 (sim2real: by balanced accuracy on the real windows).", "",
+             "## Macro-F1 by model and split (sim2real: real balanced accuracy; best in bold)",
+             "", *summary_matrix(rows), ""]
     for task in sorted({r["task"] for r in rows}):
         ms = METRICS[task]
         for split in sorted({r["split"] for r in rows if r["task"] == task}):
+            if split == "sim2real":
+                lines += sim2real_table(rows, task)
+                continue
             lines += [f"## {task} / {split}", "",
                       "| rank | model | " + " | ".join(ms) + " | seeds | train s | "
                       "inference windows/s |",
@@ -128,6 +164,31 @@ def to_markdown(rows: list[dict], dataset: dict) -> str:
                                  f"{r['inference_windows_per_second']:,.0f} |")
             lines.append("")
     return "\n".join(lines)
+
+
+def sim2real_table(rows: list[dict], task: str) -> list[str]:
+    """The sim-to-real results of ``task`` with their controls, fitted on the synthetic
+    training windows and scored on the same real windows."""
+    rs = [r for r in rows if r["task"] == task and r["split"] == "sim2real"]
+    lines = [f"## {task} / sim2real: trained on synthetic, tested on `{rs[0]['test_dataset']}`",
+             "", "Balanced accuracy on the real windows (normalisation: "
+             f"{', '.join(sorted({r['normalize'] for r in rs}))}); the controls score the same "
+             "windows: an RMS and a kurtosis threshold fitted on the synthetic training "
+             "windows, and the model with its envelope lines read at wrong frequencies "
+             "(placebo). A model that does not beat every control by 0.05 at every seed says "
+             "so.", "",
+             "| rank | model | balanced accuracy | AUROC | RMS control | kurtosis control | "
+             "placebo | beats its controls | recording votes | seeds |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rs:
+        lines.append(
+            f"| {r['rank']} | {r['model']} | "
+            f"{_fmt(r['real_balanced_accuracy'], r['real_balanced_accuracy_std'])} | "
+            f"{_fmt(r['real_auroc'], r['real_auroc_std'])} | "
+            + " | ".join(_fmt(r[f"control_{c}"], None) for c in CONTROLS)
+            + f" | {'yes' if r['beats_controls'] else '**no**'} | "
+            f"{_fmt(r['vote_accuracy'], None, 2)} | {r['seeds']} |")
+    return lines + [""]
 
 
 def _plots(records: list[dict], out_dir: str) -> list[str]:

@@ -55,3 +55,33 @@ def test_mixed_datasets_are_refused(tmp_path):
 def test_empty_results_dir_says_what_to_run(tmp_path):
     with pytest.raises(FileNotFoundError, match="brsbench-bench"):
         build(str(tmp_path))
+
+
+def _write_s2r(root, model, seed, bacc, controls, beats):
+    _write(root, model, seed, 0.9, split="sim2real")
+    path = root / "detect" / "sim2real" / model / f"seed{seed}.json"
+    rec = json.loads(path.read_text())
+    rec.update(normalize="recording", test_dataset={"name": "cwru", "dataset_hash": "r"},
+               sim2real={"model": {"balanced_accuracy": bacc, "auroc": bacc + 0.05},
+                         "controls": {k: {"balanced_accuracy": v} for k, v in controls.items()},
+                         "beats_controls": beats,
+                         "per_recording": {"vote_accuracy": 1.0, "recordings": []}})
+    path.write_text(json.dumps(rec))
+
+
+def test_the_sim2real_column_ranks_by_real_balanced_accuracy_and_names_its_controls(tmp_path):
+    _write(tmp_path, "a", 0, 0.8)
+    _write_s2r(tmp_path, "a", 0, 0.92, {"rms": 0.5, "kurtosis": 0.6, "placebo": 0.55}, True)
+    _write_s2r(tmp_path, "a", 1, 0.90, {"rms": 0.5, "kurtosis": 0.6, "placebo": 0.55}, True)
+    _write_s2r(tmp_path, "b", 0, 0.70, {"rms": 0.75, "kurtosis": 0.6}, False)
+    md, rows, _ = build(str(tmp_path), plots=False)
+    a = next(r for r in rows if r["model"] == "a" and r["split"] == "sim2real")
+    b = next(r for r in rows if r["model"] == "b" and r["split"] == "sim2real")
+    assert a["rank"] == 1 and b["rank"] == 2
+    assert a["real_balanced_accuracy"] == pytest.approx(0.91) and a["beats_controls"]
+    assert math.isnan(b["control_placebo"]) and not b["beats_controls"]
+    assert "## detect / sim2real: trained on synthetic, tested on `cwru`" in md
+    assert "| 1 | a | 0.910 ± 0.014 | 0.960 ± 0.014 | 0.500 | 0.600 | 0.550 | yes | 1.00 | 2 |" \
+        in md
+    assert "| 2 | b | 0.700 | 0.750 | 0.750 | 0.600 | - | **no** |" in md
+    assert "0.70 (not above its controls)" in md  # the summary matrix says so too
