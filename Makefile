@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: install run test test-slow bench analysis clean
+.PHONY: install run sim2real test test-slow bench analysis clean
 
 # torch==2.13.0 is the CPU build on these machines' local disk; an unpinned torch would pull a
 # multi-GB CUDA build, so it is installed first wherever no torch is present.
@@ -25,6 +25,12 @@ run: $(STAMP)
 	$(VENV)/bin/brsbench-bench -m data_dir=data/small results_dir=results/main \
 	    model=$(MAIN_MODELS) task=detect,size split=iid seed=0
 	$(VENV)/bin/brsbench-leaderboard results/main --no-plots
+
+# the sim-to-real track on the small CWRU-rig preset, when ../shared/data/cwru is there:
+# import the real drive-end files, train on synthetic, test on real, print the board with its
+# controls (scripts/run_sim2real.sh cwru 0,1,2 runs the full preset and three seeds)
+sim2real: $(STAMP)
+	BIN=$(VENV)/bin/ scripts/run_sim2real.sh cwru_small 0
 
 test: $(STAMP)
 	$(VENV)/bin/pytest

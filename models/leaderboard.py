@@ -102,7 +102,8 @@ def _sim2real_row(row: dict, rs: list[dict]) -> None:
     for c in CONTROLS:
         row[f"control_{c}"], _ = _mean_std(x["controls"].get(c, {}).get("balanced_accuracy")
                                            for x in s2r)
-    row["vote_accuracy"], _ = _mean_std(x["per_recording"]["vote_accuracy"] for x in s2r)
+    row["vote_balanced_accuracy"], _ = _mean_std(
+        x["per_recording"].get("vote_balanced_accuracy") for x in s2r)
     row["beats_controls"] = all(x["beats_controls"] for x in s2r)
 
 
@@ -176,9 +177,10 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
              "windows: an RMS and a kurtosis threshold fitted on the synthetic training "
              "windows, and the model with its envelope lines read at wrong frequencies "
              "(placebo). A model that does not beat every control by 0.05 at every seed says "
-             "so.", "",
+             "so. Recording votes: the balanced accuracy of each recording's majority vote.",
+             "",
              "| rank | model | balanced accuracy | AUROC | RMS control | kurtosis control | "
-             "placebo | beats its controls | recording votes | seeds |",
+             "placebo | beats its controls | recording votes, balanced | seeds |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rs:
         lines.append(
@@ -187,7 +189,7 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
             f"{_fmt(r['real_auroc'], r['real_auroc_std'])} | "
             + " | ".join(_fmt(r[f"control_{c}"], None) for c in CONTROLS)
             + f" | {'yes' if r['beats_controls'] else '**no**'} | "
-            f"{_fmt(r['vote_accuracy'], None, 2)} | {r['seeds']} |")
+            f"{_fmt(r['vote_balanced_accuracy'], None, 2)} | {r['seeds']} |")
     return lines + [""]
 
 

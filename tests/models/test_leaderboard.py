@@ -65,7 +65,8 @@ def _write_s2r(root, model, seed, bacc, controls, beats):
                sim2real={"model": {"balanced_accuracy": bacc, "auroc": bacc + 0.05},
                          "controls": {k: {"balanced_accuracy": v} for k, v in controls.items()},
                          "beats_controls": beats,
-                         "per_recording": {"vote_accuracy": 1.0, "recordings": []}})
+                         "per_recording": {"vote_accuracy": 1.0,
+                                           "vote_balanced_accuracy": 1.0, "recordings": []}})
     path.write_text(json.dumps(rec))
 
 
