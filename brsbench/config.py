@@ -466,6 +466,10 @@ class BenchConfig:
     split: Any = None
     normalize: str = "none"  # or recording: each window by the RMS of its recording
     save_model: bool = False  # keep the fitted model beside its results (brsbench-predict)
+    # the split's own seed: every model and seed is tested on the same simulations
+    split_seed: int = _int(0, 0, 2**63 - 1, **_SEED)
+    n_threads: Optional[int] = _int(None, 1, 4096, fix="torch's thread count (results depend "
+                                                       "on it); null: torch's default")
 
 
 @dataclass

@@ -67,10 +67,10 @@ def _stratified(ids: np.ndarray, strata: np.ndarray, fractions, rng) -> list[np.
     return [np.sort(order[bounds[k]:bounds[k + 1]]) for k in range(len(fractions))]
 
 
-def _by_value(ids: np.ndarray, values: np.ndarray, what: str, rng, val_fraction: float
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+def _by_value(ids: np.ndarray, values: np.ndarray, sizes: np.ndarray, what: str, rng,
+              val_fraction: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
     """Test: the simulations whose ``values`` lie in the top quarter of distinct values (at
-    least one value); the rest split into train and val at random."""
+    least one value); the rest split into train and val, stratified by defect size."""
     distinct = np.unique(values)
     if len(distinct) < 2:
         raise ValueError(f"a {what} shift needs at least two distinct {what} values in the "
@@ -78,11 +78,10 @@ def _by_value(ids: np.ndarray, values: np.ndarray, what: str, rng, val_fraction:
     n_test = max(1, int(round(len(distinct) / 4)))
     threshold = distinct[-n_test]
     test = ids[values >= threshold]
-    rest = ids[values < threshold]
-    rest = rng.permutation(rest)
-    n_val = max(1, int(round(val_fraction * len(rest))))
+    below = values < threshold
+    train, val = _stratified(ids[below], sizes[below], (1.0 - val_fraction, val_fraction), rng)
     held = f"{what} >= {threshold:g}"
-    return np.sort(rest[n_val:]), np.sort(rest[:n_val]), np.sort(test), held
+    return train, val, np.sort(test), held
 
 
 def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
@@ -92,6 +91,9 @@ def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
 
     ``labels`` maps column names to arrays (``sim_id``, ``defect_mm``, ``speed_rpm``,
     ``clearance_um``, ``snr_db``: ``read_labels(ds).to_pydict()`` or a pandas frame).
+    ``seed`` is the split's own (the benchmark passes ``split_seed``, fixed by default, not
+    the model's), so every model and seed is tested on the same simulations; validation is
+    stratified by defect size on every split.
     """
     if name not in SPLITS:
         raise ValueError(f"split must be one of {list(SPLITS)}, got {name!r}")
@@ -112,7 +114,8 @@ def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
         held = "the real dataset of split.test_dir (every ball-task window)"
     elif name in ("speed_shift", "clearance_shift"):
         key = "speed_rpm" if name == "speed_shift" else "clearance_um"
-        train, val, test, held = _by_value(ids, per_sim[key], key, rng, val_fraction)
+        train, val, test, held = _by_value(ids, per_sim[key], per_sim["defect_mm"], key, rng,
+                                           val_fraction)
     elif name == "size_shift":
         sizes = np.unique(per_sim["defect_mm"][per_sim["defect_mm"] > 0])
         if len(sizes) < 2:
@@ -121,11 +124,11 @@ def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
         small = sizes[:n_small]
         healthy = ids[per_sim["defect_mm"] == 0]
         h_train, h_val, h_test = _stratified(healthy, np.zeros(len(healthy)), fractions, rng)
-        large = ids[per_sim["defect_mm"] > small[-1]]
-        large = rng.permutation(large)
-        n_val = max(1, int(round(val_fraction * len(large))))
-        train = np.sort(np.r_[h_train, large[n_val:]])
-        val = np.sort(np.r_[h_val, large[:n_val]])
+        big = per_sim["defect_mm"] > small[-1]
+        l_train, l_val = _stratified(ids[big], per_sim["defect_mm"][big],
+                                     (1.0 - val_fraction, val_fraction), rng)
+        train = np.sort(np.r_[h_train, l_train])
+        val = np.sort(np.r_[h_val, l_val])
         test = np.sort(np.r_[h_test, ids[np.isin(per_sim["defect_mm"], small)]])
         held = f"defect_mm <= {small[-1]:g} (and healthy)"
     else:  # noise_shift: simulations split at random; rows by SNR

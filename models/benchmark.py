@@ -9,6 +9,7 @@ harness loads the dataset once per process, splits it by simulation, trains on `
 
 from __future__ import annotations
 
+import hashlib
 import inspect
 import os
 import subprocess
@@ -27,7 +28,7 @@ from brsbench.datasets.importer import BALL_CONDITIONS
 from brsbench.datasets.read import read_manifest
 from brsbench.datasets.splits import make_split
 from brsbench.errors import invalid
-from brsbench.files import write_json_atomic
+from brsbench.files import atomic_path, write_json_atomic
 
 from .classical import iter_estimators, needs_frequencies
 from .features import Signal3D
@@ -35,7 +36,7 @@ from .persist import check_compatible, model_dir_of
 from .persist import save_model as save_model_to
 from .sim2real import (MARGIN, PLACEBO_FACTOR, balanced_accuracy, control_features,
                        fit_controls, normalize_by_recording, per_recording, placebo_frequencies)
-from .tasks import evaluate, targets
+from .tasks import BOOTSTRAP_DRAWS, bootstrap_interval, evaluate, targets
 
 
 @lru_cache(maxsize=4)
@@ -177,9 +178,78 @@ def _freqs_kw(cols, labels):
     return {"freqs": np.stack([labels[c] for c in cols], 1)} if cols else {}
 
 
+def content_hash(manifest: dict) -> str:
+    """The hash of a dataset's content: of its shards' sha256s, in order (the config hash
+    says how it was made; this, what it holds)."""
+    blob = "\n".join(sh["sha256"] for sh in manifest["shards"]).encode()
+    return hashlib.sha256(blob).hexdigest()[:16]
+
+
+def rows_hash(labels: dict) -> str:
+    """The hash of a set of rows by their keys (``sim_id``, ``window_index``, ``snr_db``):
+    two results with one hash were scored on the same windows."""
+    keys = sorted(zip(np.asarray(labels["sim_id"]).tolist(),
+                      np.asarray(labels["window_index"]).tolist(),
+                      np.asarray(labels["snr_db"], dtype=float).tolist()))
+    return hashlib.sha256(repr(keys).encode()).hexdigest()[:16]
+
+
+def machine() -> dict:
+    """The CPU and the thread settings a result was computed with."""
+    import platform
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            cpu = next((ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")),
+                       cpu)
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version()}
+
+
+def _torch_settings(estimator, n_threads: int | None) -> dict | None:
+    """With torch loaded (a torch model, the project's or an outside one): fix its thread
+    count, on which its results depend, and say so. None when torch is not in use."""
+    import sys
+
+    if "torch" not in sys.modules:
+        return None
+    import torch
+
+    from .training import TorchClassifier
+
+    if n_threads is not None:
+        torch.set_num_threads(n_threads)
+    return {"version": torch.__version__, "threads": torch.get_num_threads(),
+            # TorchClassifier trains with torch.use_deterministic_algorithms(True)
+            "deterministic_algorithms": isinstance(estimator, TorchClassifier),
+            "device": getattr(estimator, "device", None)}
+
+
+def _save_predictions(path: str, labels: dict, y: np.ndarray, proba: np.ndarray,
+                      class_names: list[str]) -> str:
+    """Per-window predictions beside a result: keys, the true class, one probability per
+    class (``brsbench-score`` reads the same layout)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    cols = {"sim_id": np.asarray(labels["sim_id"]),
+            "window_index": np.asarray(labels["window_index"]),
+            "snr_db": np.asarray(labels["snr_db"], dtype=np.float64), "y_true": y}
+    if "recording" in labels:
+        cols["recording"] = np.asarray(labels["recording"])
+    cols.update({f"p_{n}": proba[:, i] for i, n in enumerate(class_names)})
+    out = path[:-len(".json")] + ".predictions.parquet"
+    with atomic_path(out) as tmp:
+        pq.write_table(pa.table(cols), tmp)
+    return out
+
+
 def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, task: str,
         split: str, seed: int, split_kwargs: dict | None = None, config: dict | None = None,
-        progress: bool = False, normalize: str = "none", save_model: bool = False) -> dict:
+        progress: bool = False, normalize: str = "none", save_model: bool = False,
+        split_seed: int = 0, n_threads: int | None = None) -> dict:
     """Train and evaluate one model; write and return its results record. An estimator with
     a ``checkpoint_path`` parameter keeps its weights beside the record; one with a
     ``progress`` parameter shows its training progress when ``progress``.
@@ -190,6 +260,12 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
     per-recording figures of ``brsbench.models.sim2real``; a torch model with ``adabn=True``
     re-estimates its batch-norm statistics on those (unlabelled) windows first.
     ``save_model`` stores the fitted model beside the record (``brsbench.models.persist``).
+
+    The split is drawn with ``split_seed`` (fixed by default), not the model's ``seed``: every
+    model and seed is tested on the same simulations, whose keys' hash the record holds with
+    the dataset's content hash, the CPU and (torch models) the thread count, fixed to
+    ``n_threads`` when given. Per-window predictions are saved beside the record, and the
+    metrics carry 95 % intervals from a bootstrap over the test simulations.
     """
     if normalize not in NORMALIZE:
         raise invalid("normalize", normalize, f"one of {list(NORMALIZE)}",
@@ -204,7 +280,7 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
     if split == "sim2real" and not test_dir:
         raise invalid("split.test_dir", test_dir, "the path of a real dataset",
                       "import one with brsbench-import and pass split.test_dir=<its out_dir>")
-    sp = make_split(labels, split, seed, **kwargs)
+    sp = make_split(labels, split, split_seed, **kwargs)
     y, class_names, sizes = targets(task, labels, meta)
     x = inputs(data_dir, normalize)
     tr, va = sp.train, sp.val
@@ -219,6 +295,7 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
             raise ValueError(f"split={split} leaves the {part} part empty on {data_dir}; use a "
                              "dataset with more simulations")
     path = result_path(results_dir, task, split, model_name, seed)
+    torch_settings = _torch_settings(estimator, n_threads)
     params = _params(estimator)
     if "checkpoint_path" in params:
         estimator.set_params(checkpoint_path=path[:-len(".json")] + ".pt")
@@ -277,6 +354,10 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
                           normalize, cols)
     metrics = evaluate(task, test.y, proba, classes, len(class_names), sizes,
                        test.labels["snr_db"])
+    full = _full(proba, classes, len(class_names))
+    metrics["ci95"] = bootstrap_interval(np.asarray(test.labels["sim_id"]), test.y,
+                                         full.argmax(axis=1), len(class_names))
+    predictions = _save_predictions(path, test.labels, test.y, full, class_names)
     record = {
         "model": model_name, "task": task, "split": split, "seed": seed,
         "metrics": metrics, "class_names": class_names, "normalize": normalize,
@@ -284,8 +365,14 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
         "inference_windows_per_second": len(test.y) / max(infer_s, 1e-9),
         "n_train": int(len(tr)), "n_val": int(len(va)), "n_test": int(len(test.y)),
         "n_test_excluded": test.excluded, "held_out": sp.held_out, **extra,
+        "split_seed": split_seed, "test_rows_hash": rows_hash(test.labels),
+        "n_test_simulations": int(len(np.unique(test.labels["sim_id"]))),
+        "bootstrap": {"unit": "test simulation", "draws": BOOTSTRAP_DRAWS, "interval": 0.95},
+        "predictions": os.path.basename(predictions),
         "dataset": {"path": data_dir, "name": manifest["name"],
-                    "dataset_hash": manifest["dataset_hash"], "rows": manifest["rows"]},
+                    "dataset_hash": manifest["dataset_hash"],
+                    "content_hash": content_hash(manifest), "rows": manifest["rows"]},
+        "machine": machine(), "torch": torch_settings,
         "git_commit": git_commit(), "brsbench_version": brsbench.__version__,
         "config": config,
     }
@@ -302,7 +389,7 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
 def _dataset_info(data_dir: str) -> dict:
     _, _, _, man = load(data_dir)
     return {"path": data_dir, "name": man["name"], "dataset_hash": man["dataset_hash"],
-            "rows": man["rows"]}
+            "content_hash": content_hash(man), "rows": man["rows"]}
 
 
 def _full(proba, classes, n_classes):

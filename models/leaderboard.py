@@ -16,7 +16,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from .tasks import PRIMARY
+from .tasks import PRIMARY, bootstrap_draws, confusion_metrics, group_confusions
 
 METRICS = {"detect": ("accuracy", "macro_f1", "auroc"), "size": ("accuracy", "macro_f1", "mae_mm")}
 WDCNN_SNRS = (-4, -2, 0, 2, 4, 6, 8, 10)  # the WDCNN noise protocol, dB
@@ -34,7 +34,9 @@ def load_results(results_dir: str) -> list[dict]:
     records = []
     for p in paths:
         with open(p) as f:
-            records.append(json.load(f))
+            rec = json.load(f)
+        rec["_path"] = p
+        records.append(rec)
     hashes = defaultdict(list)
     for r, p in zip(records, paths):
         hashes[r["dataset"]["dataset_hash"]].append(p)
@@ -78,7 +80,58 @@ def aggregate(records: list[dict]) -> list[dict]:
     for r in rows:
         rank[(r["task"], r["split"])] += 1
         r["rank"] = rank[(r["task"], r["split"])]
+    _compare_to_best(rows, groups)
     return rows
+
+
+def _draws(rs: list[dict], metric: str) -> np.ndarray | None:
+    """The bootstrap distribution (over test simulations, the same draws for every model of a
+    test set) of a model's metric averaged over its seeds; None without saved predictions."""
+    import pyarrow.parquet as pq
+
+    per_seed = []
+    for r in rs:
+        if "predictions" not in r:
+            return None
+        path = os.path.join(os.path.dirname(r["_path"]), r["predictions"])
+        if not os.path.exists(path):
+            return None
+        t = pq.read_table(path).to_pydict()
+        names = r["class_names"]
+        proba = np.stack([t[f"p_{n}"] for n in names], axis=1)
+        _, counts = group_confusions(np.asarray(t["sim_id"]), np.asarray(t["y_true"]),
+                                     proba.argmax(axis=1), len(names))
+        conf = np.einsum("bg,gij->bij", bootstrap_draws(len(counts)), counts)
+        per_seed.append(confusion_metrics(conf)[metric])
+    return np.mean(per_seed, axis=0)
+
+
+def _compare_to_best(rows: list[dict], groups: dict) -> None:
+    """Per task and split: each entry's 95 % interval (bootstrap over test simulations), and
+    whether a paired bootstrap can tell it from the best entry's (the difference's interval
+    excludes 0). Entries scored on other test rows than the best (results of older runs)
+    are not compared."""
+    for key in {(r["task"], r["split"]) for r in rows}:
+        mine = [r for r in rows if (r["task"], r["split"]) == key]
+        metric = "balanced_accuracy" if key[1] == "sim2real" else PRIMARY
+        dist = {r["model"]: _draws(groups[(*key, r["model"])], metric) for r in mine}
+        hashes = {r["model"]: {x.get("test_rows_hash") for x in groups[(*key, r["model"])]}
+                  for r in mine}
+        best = next(r for r in mine if r["rank"] == 1)
+        for r in mine:
+            d = dist[r["model"]]
+            r["ci_lo"], r["ci_hi"] = ((float(np.percentile(d, 2.5)), float(np.percentile(d, 97.5)))
+                                      if d is not None else (math.nan, math.nan))
+            comparable = (d is not None and dist[best["model"]] is not None
+                          and len(hashes[r["model"]] | hashes[best["model"]]) == 1
+                          and None not in hashes[r["model"]])
+            if r is best or not comparable:
+                r["tied_with_best"] = r is best
+                continue
+            diff = d - dist[best["model"]]
+            r["diff_lo"], r["diff_hi"] = float(np.percentile(diff, 2.5)), float(
+                np.percentile(diff, 97.5))
+            r["tied_with_best"] = bool(r["diff_lo"] <= 0.0 <= r["diff_hi"])
 
 
 def _rank_metric(row: dict) -> str:
@@ -135,7 +188,7 @@ def summary_matrix(rows: list[dict]) -> list[str]:
             text = _fmt(r[key], r[key + "_std"], 2)
             if s == "sim2real" and not r["beats_controls"]:
                 text += " (not above its controls)"
-            cells.append(f"**{text}**" if r["rank"] == 1 else text)
+            cells.append(f"**{text}**" if r.get("tied_with_best") else text)
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
     return lines
 
@@ -145,8 +198,10 @@ def to_markdown(rows: list[dict], dataset: dict) -> str:
              f"{dataset['rows']} windows)", "",
              "Mean ± standard deviation over seeds, on the test part of each split; ranked by "
              "macro-F1 (sim2real: by balanced accuracy on the real windows).", "",
-             "## Macro-F1 by model and split (sim2real: real balanced accuracy; best in bold)",
-             "", *summary_matrix(rows), ""]
+             "## Macro-F1 by model and split (sim2real: real balanced accuracy)", "",
+             "Bold: the best entry of each column and every entry a paired bootstrap over the "
+             "test simulations (95 %, the same draws for every model) cannot tell from it.", "",
+             *summary_matrix(rows), ""]
     for task in sorted({r["task"] for r in rows}):
         ms = METRICS[task]
         for split in sorted({r["split"] for r in rows if r["task"] == task}):
@@ -154,17 +209,32 @@ def to_markdown(rows: list[dict], dataset: dict) -> str:
                 lines += sim2real_table(rows, task)
                 continue
             lines += [f"## {task} / {split}", "",
-                      "| rank | model | " + " | ".join(ms) + " | seeds | train s | "
-                      "inference windows/s |",
-                      "|---|---|" + "---|" * len(ms) + "---|---|---|"]
+                      "| rank | model | " + " | ".join(ms) + " | macro-F1 95 % interval | "
+                      "against the best | seeds | train s | inference windows/s |",
+                      "|---|---|" + "---|" * len(ms) + "---|---|---|---|---|"]
             for r in rows:
                 if r["task"] == task and r["split"] == split:
                     cells = [_fmt(r[m], r[m + "_std"]) for m in ms]
                     lines.append(f"| {r['rank']} | {r['model']} | " + " | ".join(cells) +
-                                 f" | {r['seeds']} | {r['train_seconds']:.1f} | "
+                                 f" | {_interval(r)} | {_versus(r)} | {r['seeds']} | "
+                                 f"{r['train_seconds']:.1f} | "
                                  f"{r['inference_windows_per_second']:,.0f} |")
             lines.append("")
     return "\n".join(lines)
+
+
+def _interval(r: dict) -> str:
+    return "-" if math.isnan(r.get("ci_lo", math.nan)) else f"[{r['ci_lo']:.2f}, {r['ci_hi']:.2f}]"
+
+
+def _versus(r: dict) -> str:
+    """The paired difference to the best entry: its interval, and whether it is a tie."""
+    if r["rank"] == 1:
+        return "best"
+    if "diff_lo" not in r:
+        return "-"
+    verdict = "not distinguishable" if r["tied_with_best"] else "worse"
+    return f"{verdict} [{r['diff_lo']:+.2f}, {r['diff_hi']:+.2f}]"
 
 
 def sim2real_table(rows: list[dict], task: str) -> list[str]:
@@ -177,16 +247,19 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
              "windows: an RMS and a kurtosis threshold fitted on the synthetic training "
              "windows, and the model with its envelope lines read at wrong frequencies "
              "(placebo). A model that does not beat every control by 0.05 at every seed says "
-             "so. Recording votes: the balanced accuracy of each recording's majority vote.",
+             "so. Recording votes: the balanced accuracy of each recording's majority vote. The "
+             "interval: a bootstrap over the test recordings (one healthy recording here: "
+             "wide by nature).",
              "",
-             "| rank | model | balanced accuracy | AUROC | RMS control | kurtosis control | "
-             "placebo | beats its controls | recording votes, balanced | seeds |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "| rank | model | balanced accuracy | 95 % interval | AUROC | RMS control | "
+             "kurtosis control | placebo | beats its controls | recording votes, balanced | "
+             "seeds |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rs:
         lines.append(
             f"| {r['rank']} | {r['model']} | "
             f"{_fmt(r['real_balanced_accuracy'], r['real_balanced_accuracy_std'])} | "
-            f"{_fmt(r['real_auroc'], r['real_auroc_std'])} | "
+            f"{_interval(r)} | {_fmt(r['real_auroc'], r['real_auroc_std'])} | "
             + " | ".join(_fmt(r[f"control_{c}"], None) for c in CONTROLS)
             + f" | {'yes' if r['beats_controls'] else '**no**'} | "
             f"{_fmt(r['vote_balanced_accuracy'], None, 2)} | {r['seeds']} |")

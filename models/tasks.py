@@ -65,3 +65,49 @@ def evaluate(task: str, y_true: np.ndarray, proba: np.ndarray, classes: Sequence
         by_snr["unknown"] = float((pred[sel] == y_true[sel]).mean())
     out["accuracy_by_snr"] = by_snr
     return out
+
+
+#: bootstrap draws of an interval
+BOOTSTRAP_DRAWS = 1000
+
+
+def group_confusions(groups: np.ndarray, y_true: np.ndarray, pred: np.ndarray,
+                     n_classes: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(group ids, confusion counts (n_groups, n_classes, n_classes))``: row = true class."""
+    ids, inv = np.unique(np.asarray(groups), return_inverse=True)
+    counts = np.zeros((len(ids), n_classes, n_classes))
+    np.add.at(counts, (inv.ravel(), np.asarray(y_true), np.asarray(pred)), 1.0)
+    return ids, counts
+
+
+def confusion_metrics(conf: np.ndarray) -> dict[str, np.ndarray]:
+    """Macro-F1 and balanced accuracy of confusion matrices ``(..., K, K)`` (row = true), over
+    the classes present (as ``evaluate`` scores them)."""
+    tp = np.diagonal(conf, axis1=-2, axis2=-1)
+    support = conf.sum(-1)
+    predicted = conf.sum(-2)
+    present = support > 0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        recall = np.where(present, tp / np.maximum(support, 1e-300), 0.0)
+        f1 = np.where(present, 2 * tp / np.maximum(support + predicted, 1e-300), 0.0)
+    n = np.maximum(present.sum(-1), 1)
+    return {"macro_f1": f1.sum(-1) / n, "balanced_accuracy": recall.sum(-1) / n}
+
+
+def bootstrap_draws(n_groups: int, seed: int = 0, draws: int = BOOTSTRAP_DRAWS) -> np.ndarray:
+    """How often each of ``n_groups`` test simulations is drawn in each bootstrap resample:
+    ``(draws, n_groups)``; the same for every model scored on the same test set."""
+    rng = np.random.default_rng([seed, n_groups, 0xB007])
+    return rng.multinomial(n_groups, np.full(n_groups, 1.0 / n_groups), size=draws).astype(float)
+
+
+def bootstrap_interval(groups: np.ndarray, y_true: np.ndarray, pred: np.ndarray,
+                       n_classes: int, seed: int = 0) -> dict[str, list[float]]:
+    """95 % percentile intervals of macro-F1 and balanced accuracy from a bootstrap over the
+    test simulations (``groups``: windows of one simulation are correlated and move
+    together)."""
+    _, counts = group_confusions(groups, y_true, pred, n_classes)
+    w = bootstrap_draws(len(counts), seed)
+    conf = np.einsum("bg,gij->bij", w, counts)
+    return {k: [float(np.percentile(v, 2.5)), float(np.percentile(v, 97.5))]
+            for k, v in confusion_metrics(conf).items()}

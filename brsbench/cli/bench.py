@@ -21,12 +21,15 @@ def run(cfg) -> None:
     rec = run_benchmark(cfg.model.name, estimator, data_dir=cfg.data_dir,
                         results_dir=cfg.results_dir, task=cfg.task.name, split=name,
                         seed=cfg.seed, split_kwargs=split, config=conf, progress=True,
-                        normalize=cfg.normalize, save_model=cfg.save_model)
+                        normalize=cfg.normalize, save_model=cfg.save_model,
+                        split_seed=cfg.split_seed, n_threads=cfg.n_threads)
     m = rec["metrics"]
     print(f"{rec['model']:>14} {rec['task']:>6} {rec['split']:>15} seed {rec['seed']}: "
           f"accuracy {m['accuracy']:.3f}, macro-F1 {m['macro_f1']:.3f}"
           + (f", AUROC {m['auroc']:.3f}" if "auroc" in m else f", MAE {m['mae_mm']:.3f} mm")
-          + f" ({rec['train_seconds']:.1f} s training)")
+          + f" ({rec['train_seconds']:.1f} s training); macro-F1 95 % interval "
+          f"[{m['ci95']['macro_f1'][0]:.3f}, {m['ci95']['macro_f1'][1]:.3f}] over "
+          f"{rec['n_test_simulations']} test simulations")
     if "sim2real" in rec:
         r = rec["sim2real"]
         ctl = ", ".join(f"{k} {v['balanced_accuracy']:.3f}" for k, v in r["controls"].items())

@@ -82,7 +82,40 @@ def test_the_sim2real_column_ranks_by_real_balanced_accuracy_and_names_its_contr
     assert a["real_balanced_accuracy"] == pytest.approx(0.91) and a["beats_controls"]
     assert math.isnan(b["control_placebo"]) and not b["beats_controls"]
     assert "## detect / sim2real: trained on synthetic, tested on `cwru`" in md
-    assert "| 1 | a | 0.910 ± 0.014 | 0.960 ± 0.014 | 0.500 | 0.600 | 0.550 | yes | 1.00 | 2 |" \
-        in md
-    assert "| 2 | b | 0.700 | 0.750 | 0.750 | 0.600 | - | **no** |" in md
+    assert ("| 1 | a | 0.910 ± 0.014 | - | 0.960 ± 0.014 | 0.500 | 0.600 | 0.550 | yes | 1.00 "
+            "| 2 |") in md  # no saved predictions here: no interval
+    assert "| 2 | b | 0.700 | - | 0.750 | 0.750 | 0.600 | - | **no** |" in md
     assert "0.70 (not above its controls)" in md  # the summary matrix says so too
+
+
+def test_intervals_and_paired_comparisons_from_saved_predictions(tmp_path, tiny_dir):
+    """Fixed test sets: every model and seed is scored on the same rows (one hash); the board
+    gives each entry a bootstrap interval over test simulations and says whether a paired
+    bootstrap can tell it from the best."""
+    from brsbench.models import benchmark
+    from brsbench.models.classical import make_logreg, make_majority, make_random_forest
+
+    recs = []
+    for name, make in (("rf", lambda s: make_random_forest(n_estimators=30, seed=s)),
+                       ("logreg", lambda s: make_logreg(seed=s)),
+                       ("majority", lambda s: make_majority(seed=s))):
+        for seed in (0, 1):
+            recs.append(benchmark.run(name, make(seed), data_dir=tiny_dir,
+                                      results_dir=str(tmp_path), task="size", split="iid",
+                                      seed=seed))
+    assert len({r["test_rows_hash"] for r in recs}) == 1  # the split ignores the model seed
+    assert all((tmp_path / "size" / "iid" / r["model"] / f"seed{r['seed']}.predictions.parquet"
+                ).exists() for r in recs)
+    for r in recs:
+        lo, hi = r["metrics"]["ci95"]["macro_f1"]
+        assert lo <= r["metrics"]["macro_f1"] <= hi
+    md, rows, _ = build(str(tmp_path), plots=False)
+    best = next(r for r in rows if r["rank"] == 1)
+    assert best["tied_with_best"] and best["ci_lo"] <= best["macro_f1"] <= best["ci_hi"]
+    for r in rows:
+        if r["rank"] > 1:
+            assert r["diff_lo"] <= r["diff_hi"] and isinstance(r["tied_with_best"], bool)
+            assert r["tied_with_best"] == (r["diff_lo"] <= 0 <= r["diff_hi"])
+    maj = next(r for r in rows if r["model"] == "majority")
+    assert not maj["tied_with_best"]  # a constant answer is told apart from the best
+    assert "| best |" in md and ("worse [" in md or "not distinguishable [" in md)
