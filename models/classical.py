@@ -74,6 +74,14 @@ def make_logreg(sample_rate_hz=25600.0, C=1.0, seed=0) -> Pipeline:
     return _pipeline(LogisticRegression(C=C, max_iter=2000, random_state=seed), sample_rate_hz)
 
 
+def make_rms_kurtosis_logreg(sample_rate_hz=25600.0, C=1.0, seed=0) -> Pipeline:
+    """The board's standing trivial baseline: logistic regression on each channel's log RMS
+    and log kurtosis (two numbers per channel), which reads no frequency."""
+    return Pipeline([("features", TimeStats(names=("rms", "kurtosis"), log=True)),
+                     ("scale", StandardScaler()),
+                     ("clf", LogisticRegression(C=C, max_iter=2000, random_state=seed))])
+
+
 def make_majority(sample_rate_hz=25600.0, seed=0) -> Pipeline:
     """The most frequent training class, whatever the input."""
     return Pipeline([("features", TimeStats()), ("clf", DummyClassifier(strategy="prior"))])

@@ -69,17 +69,38 @@ class Signal3D(TransformerMixin, BaseEstimator):
 
 class TimeStats(Signal3D):
     """Time-domain statistics per channel: RMS, kurtosis, skewness, crest, shape, impulse and
-    clearance factors, peak-to-peak (8 features per channel)."""
+    clearance factors, peak-to-peak (8 features per channel); ``names`` keeps some of them,
+    ``log`` takes their logarithms (for positive statistics: RMS, kurtosis, the factors)."""
 
     NAMES = TIME_STATISTICS
 
+    def __init__(self, names: tuple | None = None, log: bool = False):
+        self.names = names
+        self.log = log
+
+    def _names(self) -> tuple:
+        names = tuple(self.NAMES if self.names is None else self.names)
+        unknown = [n for n in names if n not in self.NAMES]
+        if unknown:
+            raise ValueError(f"names {unknown} are not time statistics; choose among "
+                             f"{list(self.NAMES)}")
+        if self.log and "skewness" in names:
+            raise ValueError("log=True takes positive statistics, and skewness is signed; "
+                             "drop it from names")
+        return names
+
     def _transform_rows(self, X):
         st = time_statistics(X)
-        return np.stack([st[n] for n in self.NAMES], axis=-1).reshape(len(X), -1)
+        out = np.stack([st[n] for n in self._names()], axis=-1)
+        if self.log:
+            out = np.log(np.maximum(out, _EPS))
+        return out.reshape(len(X), -1)
 
     def get_feature_names_out(self, input_features=None):
         check_is_fitted(self, "n_channels_")
-        return np.array([f"ch{c}_{n}" for c in range(self.n_channels_) for n in self.NAMES])
+        prefix = "log_" if self.log else ""
+        return np.array([f"ch{c}_{prefix}{n}" for c in range(self.n_channels_)
+                         for n in self._names()])
 
 
 class BandEnergies(Signal3D):

@@ -96,3 +96,23 @@ def test_metadata_routing_through_a_pipeline():
     with sklearn.config_context(enable_metadata_routing=True):
         model = make_logreg().fit(x, y, freqs=freqs)
         assert model.predict_proba(x, freqs=freqs).shape == (20, 2)
+
+
+def test_log_rms_and_kurtosis_of_a_sine():
+    import numpy as np
+    import pytest
+
+    from brsbench.models.features import TimeStats
+
+    t = np.arange(4096) / 4096.0
+    x = np.stack([3.0 * np.sin(2 * np.pi * 64 * t), np.sin(2 * np.pi * 32 * t)])[None]
+    ts = TimeStats(names=("rms", "kurtosis"), log=True).fit(x)
+    out = ts.transform(x)[0]
+    np.testing.assert_allclose(out, [np.log(3 / np.sqrt(2)), np.log(1.5),
+                                     np.log(1 / np.sqrt(2)), np.log(1.5)], rtol=1e-6)
+    assert list(ts.get_feature_names_out()) == ["ch0_log_rms", "ch0_log_kurtosis",
+                                                "ch1_log_rms", "ch1_log_kurtosis"]
+    with pytest.raises(ValueError, match="skewness is signed"):
+        TimeStats(names=("skewness",), log=True).fit(x).transform(x)
+    with pytest.raises(ValueError, match="not time statistics"):
+        TimeStats(names=("loudness",)).fit(x).transform(x)
