@@ -250,9 +250,11 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
         split: str, seed: int, split_kwargs: dict | None = None, config: dict | None = None,
         progress: bool = False, normalize: str = "none", save_model: bool = False,
         split_seed: int = 0, n_threads: int | None = None) -> dict:
-    """Train and evaluate one model; write and return its results record. An estimator with
-    a ``checkpoint_path`` parameter keeps its weights beside the record; one with a
-    ``progress`` parameter shows its training progress when ``progress``.
+    """Train and evaluate one model; write and return its results record. An estimator whose
+    ``fit`` names ``X_val`` and ``y_val`` gets the validation windows, one that names
+    ``groups`` the simulation of each training row; one with a ``checkpoint_path`` parameter
+    keeps its weights beside the record; one with a ``progress`` parameter shows its
+    training progress when ``progress``.
 
     ``normalize='recording'`` scales every window by its recording's RMS first (every model).
     ``split='sim2real'`` trains and validates on ``data_dir`` and tests on every ball-task
@@ -330,8 +332,11 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
                          "inference times add their measured cost per window"}
     else:
         fit_kw = _freqs_kw(cols, {k: v[tr] for k, v in labels.items()})
-        if {"X_val", "y_val"} <= set(inspect.signature(estimator.fit).parameters):
+        fit_params = set(inspect.signature(estimator.fit).parameters)
+        if {"X_val", "y_val"} <= fit_params:
             fit_kw.update(X_val=x[va], y_val=y[va])  # early stopping, checkpoint choice
+        if "groups" in fit_params:  # the simulation of each row, for grouped CV inside fit
+            fit_kw["groups"] = np.asarray(labels["sim_id"])[tr]
         t0 = time.perf_counter()
         with sklearn.config_context(enable_metadata_routing=True):
             estimator.fit(x[tr], y[tr], **fit_kw)

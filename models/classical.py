@@ -30,17 +30,32 @@ LINE_COLUMNS = ("fs_hz", "fc_hz", "fb_hz", "bpfo_hz")
 
 
 def features(sample_rate_hz: float = 25600.0, n_bands: int = 16,
-             band_hz: tuple = ENVELOPE_BAND_HZ) -> FeatureUnion:
-    """Time statistics, band energies and envelope lines at fs, fc, fb and bpfo, per channel."""
-    return FeatureUnion([
-        ("time", TimeStats()),
-        ("bands", BandEnergies(n_bands=n_bands)),
-        ("envelope", EnvelopeAmplitudes(sample_rate_hz=sample_rate_hz, band_hz=tuple(band_hz))),
-    ])
+             band_hz: tuple = ENVELOPE_BAND_HZ, frequencies: bool = True) -> FeatureUnion:
+    """Time statistics, band energies and envelope lines at fs, fc, fb and bpfo, per channel;
+    ``frequencies=False`` leaves the envelope lines out, so that the model gets no
+    speed-derived side information (as a CNN gets none)."""
+    parts = [("time", TimeStats()), ("bands", BandEnergies(n_bands=n_bands))]
+    if frequencies:
+        parts.append(("envelope", EnvelopeAmplitudes(sample_rate_hz=sample_rate_hz,
+                                                     band_hz=tuple(band_hz))))
+    return FeatureUnion(parts)
 
 
-def _pipeline(clf, sample_rate_hz: float, scale: bool = True) -> Pipeline:
-    steps = [("features", features(sample_rate_hz))]
+def on_features(classifier, sample_rate_hz: float = 25600.0, scale: bool = True,
+                frequencies: bool = True, seed: int = 0) -> Pipeline:
+    """Any scikit-learn classifier on the project's features (``features``): a model config
+    needs only ``{_target_: brsbench.models.classical.on_features, classifier: {_target_:
+    sklearn.ensemble.ExtraTreesClassifier}}``; ``frequencies=False`` drops the envelope
+    lines read at each row's characteristic frequencies. A classifier with a
+    ``random_state`` gets the run's seed."""
+    if "random_state" in classifier.get_params(deep=False):
+        classifier.set_params(random_state=seed)  # the run's seed, as every built-in model
+    return _pipeline(classifier, sample_rate_hz, scale=scale, frequencies=frequencies)
+
+
+def _pipeline(clf, sample_rate_hz: float, scale: bool = True,
+              frequencies: bool = True) -> Pipeline:
+    steps = [("features", features(sample_rate_hz, frequencies=frequencies))]
     if scale:
         steps.append(("scale", StandardScaler()))
     steps.append(("clf", clf))

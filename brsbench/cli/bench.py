@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from hydra.utils import instantiate
+import inspect
+
+from hydra.utils import get_object, instantiate
 from omegaconf import OmegaConf
 
 from brsbench.models.benchmark import load, run as run_benchmark
@@ -10,12 +12,28 @@ from brsbench.models.benchmark import load, run as run_benchmark
 from . import hydra_command
 
 
+def build_estimator(node, **offered):
+    """Instantiate a model config, passing each of ``offered`` (the run's ``seed``, the data's
+    ``sample_rate_hz``) only where the target accepts it (by name, or through ``**kwargs``):
+    any scikit-learn classifier or estimator with ``fit``/``predict_proba`` runs as it is."""
+    target = get_object(node["_target_"])
+    try:
+        params = inspect.signature(target).parameters
+    except (TypeError, ValueError):  # a builtin without a signature: offer nothing
+        params = {}
+    takes_all = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
+    given = set(node.keys())
+    kwargs = {k: v for k, v in offered.items()
+              if (k in params or takes_all) and k not in given}
+    return instantiate(node, **kwargs)
+
+
 def run(cfg) -> None:
     """``brsbench-bench``: train and evaluate one (model, task, split, seed); -m sweeps them."""
     conf = OmegaConf.to_container(cfg, resolve=True)
     _, _, meta, _ = load(cfg.data_dir)  # opened once: the harness reads the same cache
-    estimator = instantiate(cfg.model.estimator, seed=cfg.seed,
-                            sample_rate_hz=meta["config"]["sample_rate_hz"])
+    estimator = build_estimator(cfg.model.estimator, seed=cfg.seed,
+                                sample_rate_hz=meta["config"]["sample_rate_hz"])
     split = dict(conf["split"])
     name = split.pop("name")
     rec = run_benchmark(cfg.model.name, estimator, data_dir=cfg.data_dir,
