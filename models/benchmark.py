@@ -140,7 +140,7 @@ class TestSet:
     excluded: int = 0  # windows left out (race faults, sizes the training set lacks)
 
 
-def _ball_rows(labels: dict) -> np.ndarray:
+def ball_rows(labels: dict) -> np.ndarray:
     """Rows of the ball tasks: an imported dataset's race faults are left out."""
     if "condition" not in labels:
         return np.ones(len(labels["sim_id"]), dtype=bool)
@@ -156,7 +156,7 @@ def real_test_set(test_dir: str, task: str, meta: dict, normalize: str) -> TestS
     check_compatible({"sample_rate_hz": float(meta["config"]["sample_rate_hz"]),
                       "window": int(meta["window"]), "channels": list(meta["channels"])},
                      meta_r, test_dir)
-    keep = _ball_rows(lr)
+    keep = ball_rows(lr)
     if task == "detect":
         y = np.asarray(lr["defect"]).astype(np.int64)
     else:
@@ -227,7 +227,7 @@ def _torch_settings(estimator, n_threads: int | None) -> dict | None:
             "device": getattr(estimator, "device", None)}
 
 
-def _save_predictions(path: str, labels: dict, y: np.ndarray, proba: np.ndarray,
+def save_predictions(path: str, labels: dict, y: np.ndarray, proba: np.ndarray,
                       class_names: list[str]) -> str:
     """Per-window predictions beside a result: keys, the true class, one probability per
     class (``brsbench-score`` reads the same layout)."""
@@ -289,7 +289,7 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
     if split == "sim2real":
         test = real_test_set(test_dir, task, meta, normalize)
     else:
-        te = sp.test[_ball_rows(labels)[sp.test]]
+        te = sp.test[ball_rows(labels)[sp.test]]
         test = TestSet(x=x[te], labels={k: v[te] for k, v in labels.items()}, y=y[te],
                        data_dir=data_dir, rows=te, excluded=int(len(sp.test) - len(te)))
     for part, n in (("train", len(tr)), ("test", len(test.y))):
@@ -359,10 +359,10 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
                           normalize, cols)
     metrics = evaluate(task, test.y, proba, classes, len(class_names), sizes,
                        test.labels["snr_db"])
-    full = _full(proba, classes, len(class_names))
+    full = full_proba(proba, classes, len(class_names))
     metrics["ci95"] = bootstrap_interval(np.asarray(test.labels["sim_id"]), test.y,
                                          full.argmax(axis=1), len(class_names))
-    predictions = _save_predictions(path, test.labels, test.y, full, class_names)
+    predictions = save_predictions(path, test.labels, test.y, full, class_names)
     record = {
         "model": model_name, "task": task, "split": split, "seed": seed,
         "metrics": metrics, "class_names": class_names, "normalize": normalize,
@@ -397,7 +397,7 @@ def _dataset_info(data_dir: str) -> dict:
             "content_hash": content_hash(man), "rows": man["rows"]}
 
 
-def _full(proba, classes, n_classes):
+def full_proba(proba, classes, n_classes):
     out = np.zeros((len(proba), n_classes))
     out[:, np.asarray(classes)] = proba
     return out
@@ -411,7 +411,7 @@ def _sim2real_record(task, x_train, y_train, test: TestSet, proba, placebo, clas
     n = len(class_names)
 
     def scores(p, cls):
-        full = _full(p, cls, n)
+        full = full_proba(p, cls, n)
         pred = full.argmax(axis=1)
         out = {"balanced_accuracy": balanced_accuracy(test.y, pred)}
         if task == "detect" and len(np.unique(test.y)) == 2:

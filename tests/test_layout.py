@@ -40,7 +40,7 @@ def _command(name):
 
 COMMANDS = ["brsbench-simulate", "brsbench-generate", "brsbench-bench", "brsbench-leaderboard",
             "brsbench-bifurcation", "brsbench-stats", "brsbench-paper", "brsbench-import",
-            "brsbench-predict"]
+            "brsbench-predict", "brsbench-score"]
 
 
 def test_every_command_is_installed_and_resolves():

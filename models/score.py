@@ -1,0 +1,152 @@
+"""Scoring predictions made elsewhere: the fixed test windows of a split, exported by their
+keys, and a predictions file for them scored into the same results JSON as ``brsbench-bench``
+writes (so it joins the board).
+
+The test windows of a split depend on the dataset and the split's own seed only
+(``split_seed``, 0 by default), never on a model's seed: ``test_keys`` lists them with the
+dataset's content hash. ``score_predictions`` takes a table (CSV or Parquet) with the columns
+``sim_id``, ``window_index``, ``snr_db``, ``content_hash`` and one ``p_<class>`` per class of
+the task (``p_healthy``, ``p_defective``; or ``p_healthy``, ``p_0.15mm``...), checks that the
+content hash is the dataset's and that the rows are exactly the test windows, each once, and
+writes the results record.
+"""
+
+from __future__ import annotations
+
+import os
+from importlib import resources
+
+import numpy as np
+import yaml
+
+from .benchmark import (ball_rows, content_hash, full_proba, load, machine, result_path,
+                        rows_hash, save_predictions)
+from .tasks import BOOTSTRAP_DRAWS, bootstrap_interval, evaluate, targets
+
+
+def split_kwargs(split: str) -> dict:
+    """The keyword arguments of a split as its config in ``conf/split/`` gives them (what
+    ``brsbench-bench split=<name>`` uses)."""
+    path = resources.files("brsbench.conf") / "split" / f"{split}.yaml"
+    if not path.is_file():
+        names = sorted(p.name[:-5] for p in (resources.files("brsbench.conf") / "split")
+                       .iterdir() if p.name.endswith(".yaml"))
+        raise ValueError(f"split={split!r} is not a split of conf/split/; choose among {names}")
+    conf = yaml.safe_load(path.read_text())
+    conf.pop("name", None)
+    if split == "sim2real":
+        raise ValueError("split=sim2real tests on another dataset: export that dataset's "
+                         "windows with split=iid and fractions of your choosing, or score "
+                         "with brsbench-bench")
+    return conf
+
+
+def _test_rows(data_dir: str, task: str, split: str, split_seed: int) -> np.ndarray:
+    from brsbench.datasets.splits import make_split
+
+    _, labels, meta, _ = load(data_dir)
+    targets(task, labels, meta)  # refuses a task the dataset cannot pose
+    sp = make_split(labels, split, split_seed, **split_kwargs(split))
+    return sp.test[ball_rows(labels)[sp.test]]
+
+
+def test_keys(data_dir: str, task: str, split: str, split_seed: int = 0) -> tuple[dict, dict]:
+    """``(columns, info)``: the keys of every test window (``sim_id``, ``window_index``,
+    ``snr_db``, with the dataset's ``content_hash``) and what they are the test set of."""
+    _, labels, meta, manifest = load(data_dir)
+    rows = _test_rows(data_dir, task, split, split_seed)
+    h = content_hash(manifest)
+    cols = {"sim_id": np.asarray(labels["sim_id"])[rows],
+            "window_index": np.asarray(labels["window_index"])[rows],
+            "snr_db": np.asarray(labels["snr_db"], dtype=np.float64)[rows],
+            "content_hash": np.full(len(rows), h, dtype=object)}
+    _, class_names, _ = targets(task, labels, meta)
+    info = {"dataset": manifest["name"], "content_hash": h, "task": task, "split": split,
+            "split_seed": split_seed, "windows": int(len(rows)),
+            "test_rows_hash": rows_hash({k: v for k, v in cols.items()}),
+            "columns": ["sim_id", "window_index", "snr_db", "content_hash"]
+            + [f"p_{n}" for n in class_names]}
+    return cols, info
+
+
+def read_table(path: str) -> dict:
+    """A CSV or Parquet file as a mapping of column names to arrays."""
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f"{path}: no such file")
+    if path.endswith(".parquet"):
+        t = pq.read_table(path)
+    elif path.endswith(".csv"):
+        t = pacsv.read_csv(path)
+    else:
+        raise ValueError(f"{path}: give a .csv or .parquet file")
+    return {k: np.asarray(v) for k, v in t.to_pydict().items()}
+
+
+def score_predictions(predictions: str, data_dir: str, *, task: str, split: str, model: str,
+                      results_dir: str, seed: int = 0, split_seed: int = 0) -> dict:
+    """Check ``predictions`` against the fixed test windows and write the results record
+    (``<results_dir>/<task>/<split>/<model>/seed<k>.json``)."""
+    from brsbench.files import write_json_atomic
+
+    _, labels, meta, manifest = load(data_dir)
+    y, class_names, sizes = targets(task, labels, meta)
+    rows = _test_rows(data_dir, task, split, split_seed)
+    p = read_table(predictions)
+    need = ["sim_id", "window_index", "snr_db", "content_hash"] + [f"p_{n}" for n in class_names]
+    missing = [c for c in need if c not in p]
+    if missing:
+        raise ValueError(f"{predictions}: columns {missing} are missing; the file needs {need} "
+                         f"(brsbench-score keys {data_dir} --task {task} --split {split} lists "
+                         "the windows and the content hash)")
+    h = content_hash(manifest)
+    hashes = set(map(str, p["content_hash"]))
+    if hashes != {h}:
+        raise ValueError(f"{predictions}: made for dataset content {sorted(hashes)}, and "
+                         f"{data_dir} holds {h}; predict on the windows of this dataset")
+    want = {(int(s), int(w), float(n)) for s, w, n in zip(
+        np.asarray(labels["sim_id"])[rows], np.asarray(labels["window_index"])[rows],
+        np.asarray(labels["snr_db"], dtype=float)[rows])}
+    got = list(zip(p["sim_id"].astype(int).tolist(), p["window_index"].astype(int).tolist(),
+                   p["snr_db"].astype(float).tolist()))
+    if len(set(got)) != len(got):
+        raise ValueError(f"{predictions}: {len(got) - len(set(got))} windows appear twice; give "
+                         "each test window once")
+    extra, absent = set(got) - want, want - set(got)
+    if extra or absent:
+        raise ValueError(f"{predictions}: {len(absent)} test windows are missing and "
+                         f"{len(extra)} rows are not test windows of split={split} "
+                         f"(split_seed={split_seed}); predict exactly the exported keys")
+    index = {k: i for i, k in enumerate(zip(np.asarray(labels["sim_id"]).tolist(),
+                                            np.asarray(labels["window_index"]).tolist(),
+                                            np.asarray(labels["snr_db"], float).tolist()))}
+    order = np.array([index[k] for k in got])
+    proba = np.stack([p[f"p_{n}"].astype(float) for n in class_names], axis=1)
+    if not np.isfinite(proba).all() or (proba < 0).any():
+        raise ValueError(f"{predictions}: probabilities must be finite and non-negative")
+    proba = proba / np.maximum(proba.sum(axis=1, keepdims=True), 1e-300)
+    test_labels = {k: np.asarray(v)[order] for k, v in labels.items()}
+    metrics = evaluate(task, y[order], proba, np.arange(len(class_names)), len(class_names),
+                       sizes, test_labels["snr_db"])
+    full = full_proba(proba, np.arange(len(class_names)), len(class_names))
+    metrics["ci95"] = bootstrap_interval(test_labels["sim_id"], y[order], full.argmax(axis=1),
+                                         len(class_names))
+    path = result_path(results_dir, task, split, model, seed)
+    saved = save_predictions(path, test_labels, y[order], full, class_names)
+    record = {"model": model, "task": task, "split": split, "seed": seed, "metrics": metrics,
+              "class_names": class_names, "normalize": "none", "train_seconds": float("nan"),
+              "inference_seconds": float("nan"), "inference_windows_per_second": float("nan"),
+              "n_train": None, "n_val": None, "n_test": int(len(order)), "n_test_excluded": 0,
+              "split_seed": split_seed, "test_rows_hash": rows_hash(test_labels),
+              "n_test_simulations": int(len(np.unique(test_labels["sim_id"]))),
+              "bootstrap": {"unit": "test simulation", "draws": BOOTSTRAP_DRAWS,
+                            "interval": 0.95},
+              "predictions": os.path.basename(saved), "scored_from": os.path.abspath(predictions),
+              "dataset": {"path": data_dir, "name": manifest["name"],
+                          "dataset_hash": manifest["dataset_hash"], "content_hash": h,
+                          "rows": manifest["rows"]},
+              "machine": machine(), "torch": None, "config": None}
+    write_json_atomic(path, record)
+    return record
