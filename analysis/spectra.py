@@ -17,12 +17,13 @@ from scipy.signal import butter, hilbert, sosfiltfilt
 ENVELOPE_BAND_HZ = (2000.0, 10000.0)
 
 
-def amplitude_spectrum(x: np.ndarray, sample_rate_hz: float, window: str = "hann"
-                       ) -> tuple[np.ndarray, np.ndarray]:
+def amplitude_spectrum(x: np.ndarray, sample_rate_hz: float, window: str = "hann",
+                       n_fft: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Single-sided amplitude spectrum along the last axis: a sine of amplitude A reads A.
 
-    The mean is removed first; ``window`` is ``hann`` (amplitude-corrected) or ``boxcar``.
-    Returns ``(freqs_hz, amplitude)``, bin width ``sample_rate_hz / n``.
+    The mean is removed first; ``window`` is ``hann`` (amplitude-corrected) or ``boxcar``;
+    ``n_fft`` > n zero-pads (finer bins, the same amplitudes). Returns ``(freqs_hz,
+    amplitude)``, bin width ``sample_rate_hz / n_fft``.
     """
     x = np.asarray(x, dtype=np.float64)
     n = x.shape[-1]
@@ -35,8 +36,9 @@ def amplitude_spectrum(x: np.ndarray, sample_rate_hz: float, window: str = "hann
         w = np.ones(n)
     else:
         raise ValueError(f"window must be 'hann' or 'boxcar', got {window!r}")
-    amp = np.abs(np.fft.rfft(x * w, axis=-1)) * (2.0 / w.sum())
-    return np.fft.rfftfreq(n, 1.0 / sample_rate_hz), amp
+    n_fft = n if n_fft is None else int(n_fft)
+    amp = np.abs(np.fft.rfft(x * w, n=n_fft, axis=-1)) * (2.0 / w.sum())
+    return np.fft.rfftfreq(n_fft, 1.0 / sample_rate_hz), amp
 
 
 def envelope_band(band_hz: tuple[float, float], sample_rate_hz: float) -> tuple[float, float]:

@@ -116,7 +116,8 @@ def git_commit() -> str | None:
 
 
 #: Fitted attributes reported in the results when an estimator has them (the torch models').
-_REPORTED = {"n_params": "n_params_", "epochs": "epochs_run_",
+_REPORTED = {"n_params": "n_params_", "epochs": "epochs_run_", "best_epoch": "best_epoch_",
+             "validation_macro_f1": "val_macro_f1_",
              "train_windows_per_second": "train_windows_per_second_"}
 
 

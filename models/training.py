@@ -23,6 +23,39 @@ from brsbench.files import atomic_path
 from .cnn import ResNet1D, WDCNN, n_parameters
 
 MODULES: dict[str, Callable[..., nn.Module]] = {"wdcnn": WDCNN, "resnet1d": ResNet1D}
+#: what a torch model may see of a window (``represent``)
+REPRESENTATIONS = ("raw", "envelope", "log_envelope", "envelope_spectrum", "spectrum")
+
+
+def represent(x: np.ndarray, representation: str, sample_rate_hz: float | None) -> np.ndarray:
+    """A window as a model sees it, of the window's own length, by the project's one spectra
+    module: ``raw``; ``envelope`` (the Hilbert envelope of the signal band-passed to
+    ``ENVELOPE_BAND_HZ``); ``log_envelope`` (its logarithm); ``envelope_spectrum`` (the
+    amplitude spectrum of the envelope, zero-padded to twice the window, the first ``n``
+    bins: 0 to Nyquist); ``spectrum`` (the same of the raw window)."""
+    from brsbench.analysis.spectra import ENVELOPE_BAND_HZ, amplitude_spectrum, envelope
+
+    if representation not in REPRESENTATIONS:
+        raise ValueError(f"representation must be one of {list(REPRESENTATIONS)}, got "
+                         f"{representation!r}")
+    x = np.asarray(x, dtype=np.float32)
+    if representation == "raw":
+        return x
+    if sample_rate_hz is None:
+        raise ValueError(f"representation={representation!r} needs sample_rate_hz (the "
+                         "harness passes the dataset's)")
+    n = x.shape[-1]
+    out = np.empty_like(x)
+    for s in range(0, len(x), 1024):  # float64 temporaries stay bounded
+        block = x[s:s + 1024].astype(np.float64)
+        if representation != "spectrum":
+            block = envelope(block, sample_rate_hz, ENVELOPE_BAND_HZ)
+        if representation == "log_envelope":
+            block = np.log(block + 1e-12 * (np.abs(block).max() + 1e-30))
+        elif representation in ("envelope_spectrum", "spectrum"):
+            block = amplitude_spectrum(block, sample_rate_hz, n_fft=2 * n)[1][..., :n]
+        out[s:s + 1024] = block
+    return out
 
 
 def standardize(x: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
@@ -53,6 +86,13 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
     that grows with defect size; ``window`` scales each window to unit variance. ``adabn``:
     the harness calls :meth:`adapt` with the unlabelled test windows of a sim-to-real split
     before predicting (AdaBN, Li et al. 2018, the WDCNN paper's adaptation baseline).
+
+    The recipe beyond the published one: ``representation`` (``represent``: raw, envelope,
+    log_envelope, envelope_spectrum, spectrum); ``class_weight='balanced'`` (cross-entropy
+    weighted by inverse class frequency); ``schedule='cosine'`` (the learning rate annealed to
+    0 over ``epochs``); ``select='val_macro_f1'`` (keep the epoch of the best validation
+    macro-F1 rather than loss; ``patience=None`` trains the whole epoch budget); ``shift``
+    (each training window circularly shifted by a random offset per epoch).
     """
 
     def __init__(self, module: Any = "wdcnn", module_kwargs: dict | None = None,
@@ -61,7 +101,9 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
                  device: str = "auto", max_steps: int | None = None,
                  checkpoint_path: str | None = None, progress: bool = False,
                  normalize: str = "dataset", sample_rate_hz: float | None = None,
-                 adabn: bool = False):
+                 adabn: bool = False, representation: str = "raw",
+                 class_weight: str | None = None, schedule: str | None = None,
+                 select: str = "val_loss", shift: bool = False):
         self.module = module
         self.module_kwargs = module_kwargs
         self.epochs = epochs
@@ -77,6 +119,11 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         self.normalize = normalize
         self.sample_rate_hz = sample_rate_hz
         self.adabn = adabn
+        self.representation = representation
+        self.class_weight = class_weight
+        self.schedule = schedule
+        self.select = select
+        self.shift = shift
 
     def _device(self) -> torch.device:
         if self.device == "auto":
@@ -92,24 +139,53 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         return factory(n_channels=n_channels, n_classes=n_classes, n_timepoints=n_timepoints,
                        **(self.module_kwargs or {}))
 
-    def fit(self, X, y, X_val=None, y_val=None):
-        from tqdm.auto import tqdm
+    def _inputs(self, X) -> np.ndarray:
+        """Windows as the network sees them: the representation, then the scale."""
+        R = represent(X, self.representation, self.sample_rate_hz)
+        if self.offset_ is not None:  # a representation whose level is information
+            return (R - self.offset_) / self.scale_
+        return standardize(R, self.scale_)
 
+    def _check_recipe(self) -> None:
         if self.normalize not in ("dataset", "window"):
             raise ValueError(f"normalize must be 'dataset' or 'window', got {self.normalize!r}")
-        self.scale_ = _log_rms_scale(X) if self.normalize == "dataset" else None
-        X = standardize(X, self.scale_)
+        if self.class_weight not in (None, "balanced"):
+            raise ValueError(f"class_weight must be null or 'balanced', got "
+                             f"{self.class_weight!r}")
+        if self.schedule not in (None, "cosine"):
+            raise ValueError(f"schedule must be null or 'cosine', got {self.schedule!r}")
+        if self.select not in ("val_loss", "val_macro_f1"):
+            raise ValueError(f"select must be 'val_loss' or 'val_macro_f1', got "
+                             f"{self.select!r}")
+
+    def fit(self, X, y, X_val=None, y_val=None):
+        from sklearn.metrics import f1_score
+        from tqdm.auto import tqdm
+
+        self._check_recipe()
+        R = represent(X, self.representation, self.sample_rate_hz)
+        self.offset_ = None
+        if self.representation != "raw" and self.normalize == "dataset":
+            # an envelope or a spectrum carries the level in its mean, which removing each
+            # window's mean would lose: one offset and scale per channel, from the training set
+            self.offset_ = R.mean(axis=(0, 2), keepdims=True)
+            self.scale_ = R.std(axis=(0, 2), keepdims=True) + 1e-12
+            X = (R - self.offset_) / self.scale_
+        else:
+            self.scale_ = _log_rms_scale(R) if self.normalize == "dataset" else None
+            X = standardize(R, self.scale_)
+        del R
         y = np.asarray(y)
         self.classes_ = np.unique(y)
         index = {c: i for i, c in enumerate(self.classes_)}
         yi = np.array([index[c] for c in y], dtype=np.int64)
         has_val = X_val is not None and len(X_val) > 0
         if has_val:
-            Xv = torch.from_numpy(standardize(X_val, self.scale_))
             keep = np.isin(y_val, self.classes_)  # classes unseen in training cannot be scored
-            Xv = Xv[torch.from_numpy(keep)]
+            Xv = torch.from_numpy(self._inputs(np.asarray(X_val)[keep]))
             yv = torch.from_numpy(np.array([index[c] for c in np.asarray(y_val)[keep]],
                                            dtype=np.int64))
+            has_val = len(yv) > 0
         dev = self._device()
         torch.manual_seed(self.seed)
         gen = torch.Generator().manual_seed(self.seed)
@@ -120,9 +196,18 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
             net = self._build(X.shape[1], len(self.classes_), X.shape[2]).to(dev)
             self.n_params_ = n_parameters(net)
             opt = torch.optim.Adam(net.parameters(), lr=self.lr, weight_decay=self.weight_decay)
-            loss_fn = nn.CrossEntropyLoss()
+            sched = (torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=self.epochs)
+                     if self.schedule == "cosine" else None)
+            weight = None
+            if self.class_weight == "balanced":
+                counts = np.bincount(yi, minlength=len(self.classes_)).astype(np.float64)
+                weight = torch.tensor(len(yi) / (len(counts) * np.maximum(counts, 1)),
+                                      dtype=torch.float32, device=dev)
+            loss_fn = nn.CrossEntropyLoss(weight=weight)
+            eval_loss = nn.CrossEntropyLoss()  # validation loss, unweighted
             Xt, yt = torch.from_numpy(X), torch.from_numpy(yi)
-            best, best_state, bad, steps = np.inf, None, 0, 0
+            n_time = Xt.shape[-1]
+            best, best_state, bad, steps = -np.inf, None, 0, 0
             self.history_ = []
             t0 = time.perf_counter()
             seen = 0
@@ -136,7 +221,12 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
                     idx = order[s:s + self.batch_size]
                     if len(idx) < 2:  # batch norm needs two windows
                         continue
-                    xb, yb = Xt[idx].to(dev), yt[idx].to(dev)
+                    xb, yb = Xt[idx], yt[idx]
+                    if self.shift:  # a random circular shift per window
+                        off = torch.randint(0, n_time, (len(idx), 1), generator=gen)
+                        cols = (torch.arange(n_time)[None, :] + off) % n_time
+                        xb = xb.gather(2, cols[:, None, :].expand(-1, xb.shape[1], -1))
+                    xb, yb = xb.to(dev), yb.to(dev)
                     opt.zero_grad()
                     loss = loss_fn(net(xb), yb)
                     loss.backward()
@@ -146,17 +236,26 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
                     steps += 1
                     if self.max_steps is not None and steps >= self.max_steps:
                         break
-                val_loss = self._loss(net, Xv, yv, loss_fn, dev) if has_val and len(yv) else \
-                    total / max(len(Xt), 1)
-                self.history_.append({"epoch": epoch, "train_loss": total / max(len(Xt), 1),
-                                      "val_loss": val_loss})
-                bar.set_postfix(val_loss=f"{val_loss:.4f}")
-                if val_loss < best - 1e-6:
-                    best, best_state, bad = val_loss, copy.deepcopy(net.state_dict()), 0
+                if sched is not None:
+                    sched.step()
+                entry = {"epoch": epoch, "train_loss": total / max(len(Xt), 1)}
+                if has_val:
+                    entry["val_loss"], pred = self._evaluate(net, Xv, yv, eval_loss, dev)
+                    entry["val_macro_f1"] = float(f1_score(yv.numpy(), pred, average="macro"))
+                else:
+                    entry["val_loss"] = entry["train_loss"]
+                self.history_.append(entry)
+                score = (entry["val_macro_f1"] if self.select == "val_macro_f1" and has_val
+                         else -entry["val_loss"])
+                bar.set_postfix(val_loss=f"{entry['val_loss']:.4f}")
+                if score > best + 1e-6:
+                    best, best_state, bad = score, copy.deepcopy(net.state_dict()), 0
+                    self.best_epoch_ = epoch
+                    self.val_macro_f1_ = entry.get("val_macro_f1")
                 else:
                     bad += 1
-                if bad >= self.patience or (self.max_steps is not None and
-                                            steps >= self.max_steps):
+                if (self.patience is not None and bad >= self.patience) or (
+                        self.max_steps is not None and steps >= self.max_steps):
                     break
             self.train_seconds_ = time.perf_counter() - t0
             self.train_windows_per_second_ = seen / max(self.train_seconds_, 1e-9)
@@ -174,18 +273,20 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         return self
 
     @staticmethod
-    def _loss(net, Xv, yv, loss_fn, dev) -> float:
+    def _evaluate(net, Xv, yv, loss_fn, dev) -> tuple[float, np.ndarray]:
+        """Validation loss and predicted classes."""
         net.eval()
-        total = 0.0
+        total, preds = 0.0, []
         with torch.no_grad():
             for s in range(0, len(Xv), 512):
-                total += float(loss_fn(net(Xv[s:s + 512].to(dev)), yv[s:s + 512].to(dev))) * \
-                    len(yv[s:s + 512])
-        return total / len(yv)
+                out = net(Xv[s:s + 512].to(dev))
+                total += float(loss_fn(out, yv[s:s + 512].to(dev))) * len(yv[s:s + 512])
+                preds.append(out.argmax(dim=1).cpu().numpy())
+        return total / len(yv), np.concatenate(preds)
 
     def predict_proba(self, X) -> np.ndarray:
         check_is_fitted(self, "net_")
-        Xt = torch.from_numpy(standardize(X, self.scale_))
+        Xt = torch.from_numpy(self._inputs(X))
         dev = self._device()
         out = []
         with torch.no_grad():
@@ -201,7 +302,7 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         (unlabelled windows of the target domain), weights unchanged. The statistics are the
         exact averages over ``X`` (cumulative moving average, in batches of 512)."""
         check_is_fitted(self, "net_")
-        Xt = torch.from_numpy(standardize(X, self.scale_))
+        Xt = torch.from_numpy(self._inputs(X))
         bns = [m for m in self.net_.modules() if isinstance(m, (nn.BatchNorm1d, nn.BatchNorm2d))]
         if not bns or len(Xt) < 2:
             return self
@@ -238,6 +339,7 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
             params["module"] = f"{fn.__module__}:{getattr(fn, '__qualname__', fn.__name__)}"
         desc = {"params": params, "classes": self.classes_.tolist(),
                 "scale": None if self.scale_ is None else self.scale_.ravel().tolist(),
+                "offset": None if self.offset_ is None else self.offset_.ravel().tolist(),
                 "input_shape": list(self.input_shape_)}
         return desc, self.net_.state_dict()
 
@@ -256,6 +358,8 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
             params["module"] = obj
         est = cls(**params)
         est.classes_ = np.asarray(desc["classes"])
+        est.offset_ = (None if desc.get("offset") is None else
+                       np.asarray(desc["offset"], np.float32)[None, :, None])
         est.scale_ = (None if desc["scale"] is None else
                       np.asarray(desc["scale"], np.float32)[None, :, None])
         est.input_shape_ = tuple(desc["input_shape"])
