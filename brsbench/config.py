@@ -470,6 +470,9 @@ class BenchConfig:
     split_seed: int = _int(0, 0, 2**63 - 1, **_SEED)
     n_threads: Optional[int] = _int(None, 1, 4096, fix="torch's thread count (results depend "
                                                        "on it); null: torch's default")
+    # features computed once per dataset content and feature stage, reused across models,
+    # seeds, splits and processes; null: <results_dir>/_feature_cache, "off": not on disk
+    feature_cache: Optional[str] = None
 
 
 @dataclass

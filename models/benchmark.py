@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import inspect
+import json
 import os
 import subprocess
 import time
@@ -72,17 +73,44 @@ def inputs(data_dir: str, normalize: str = "none") -> np.ndarray:
 
 
 _FEATURES: dict = {}
+#: bump when a feature transformer's output changes: the disk cache keys on it
+FEATURES_VERSION = 1
 
 
-def _features(data_dir: str, step, normalize: str = "none"):
-    """The stateless feature stage of a pipeline over every row, computed once per process
-    (keyed by the dataset, the stage's parameters and the normalisation)."""
+def _features(data_dir: str, step, normalize: str = "none", cache_dir: str | None = None):
+    """The stateless feature stage of a pipeline over every row, computed once per dataset
+    content, stage parameters and normalisation: kept in memory for the process, and on disk
+    under ``cache_dir`` (when given) for every later process, model, seed and split."""
     key = (data_dir, repr(step), normalize)
     if key not in _FEATURES:
         if len(_FEATURES) >= 8:
             _FEATURES.pop(next(iter(_FEATURES)))
-        _FEATURES[key] = _compute_features(data_dir, step, normalize)
+        _FEATURES[key] = _cached_features(data_dir, step, normalize, cache_dir)
     return _FEATURES[key]
+
+
+def feature_key(data_dir: str, step, normalize: str) -> str:
+    """The disk cache's key: the dataset's content hash, the stage's parameters, the
+    normalisation and the feature code's version."""
+    _, _, _, manifest = load(data_dir)
+    blob = json.dumps([content_hash(manifest), repr(step), normalize, FEATURES_VERSION,
+                       brsbench.__version__])
+    return hashlib.sha256(blob.encode()).hexdigest()[:24]
+
+
+def _cached_features(data_dir: str, step, normalize: str, cache_dir: str | None):
+    if not cache_dir:
+        return _compute_features(data_dir, step, normalize)
+    path = os.path.join(cache_dir, feature_key(data_dir, step, normalize) + ".npz")
+    if os.path.exists(path):
+        with np.load(path) as f:
+            return f["features"], float(f["seconds_per_row"])
+    feats, per_row = _compute_features(data_dir, step, normalize)
+    os.makedirs(cache_dir, exist_ok=True)
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, features=feats, seconds_per_row=per_row)
+    return feats, per_row
 
 
 def _compute_features(data_dir: str, step, normalize: str = "none") -> tuple[np.ndarray, float]:
@@ -250,7 +278,8 @@ def save_predictions(path: str, labels: dict, y: np.ndarray, proba: np.ndarray,
 def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, task: str,
         split: str, seed: int, split_kwargs: dict | None = None, config: dict | None = None,
         progress: bool = False, normalize: str = "none", save_model: bool = False,
-        split_seed: int = 0, n_threads: int | None = None) -> dict:
+        split_seed: int = 0, n_threads: int | None = None,
+        feature_cache: str | None = None) -> dict:
     """Train and evaluate one model; write and return its results record. An estimator whose
     ``fit`` names ``X_val`` and ``y_val`` gets the validation windows, one that names
     ``groups`` the simulation of each training row; one with a ``checkpoint_path`` parameter
@@ -268,7 +297,9 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
     model and seed is tested on the same simulations, whose keys' hash the record holds with
     the dataset's content hash, the CPU and (torch models) the thread count, fixed to
     ``n_threads`` when given. Per-window predictions are saved beside the record, and the
-    metrics carry 95 % intervals from a bootstrap over the test simulations.
+    metrics carry 95 % intervals from a bootstrap over the test simulations. A pipeline's
+    stateless feature stage is computed once per dataset content and stage (on disk under
+    ``feature_cache``, when given).
     """
     if normalize not in NORMALIZE:
         raise invalid("normalize", normalize, f"one of {list(NORMALIZE)}",
@@ -309,13 +340,13 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
     fast = isinstance(estimator, Pipeline) and _stateless(estimator.steps[0][1])
     if fast:
         step = estimator.steps[0][1]
-        feats, per_row = _features(data_dir, step, normalize)
+        feats, per_row = _features(data_dir, step, normalize, feature_cache)
         with sklearn.config_context(enable_metadata_routing=True):
             # the cache may hold another, equal stage's features: this one learns its shapes
             # too, so that the whole pipeline is fitted (to save, or to apply elsewhere)
             step.fit(x[:2], None, **_freqs_kw(cols, {k: v[:2] for k, v in labels.items()}))
         head = estimator[1:]
-        f_test = (_features(test_dir, step, normalize)[0] if split == "sim2real"
+        f_test = (_features(test_dir, step, normalize, feature_cache)[0] if split == "sim2real"
                   else feats)[test.rows]
         t0 = time.perf_counter()
         with sklearn.config_context(enable_metadata_routing=True):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import inspect
+import os
 
 from hydra.utils import get_object, instantiate
 from omegaconf import OmegaConf
@@ -28,6 +29,14 @@ def build_estimator(node, **offered):
     return instantiate(node, **kwargs)
 
 
+def feature_cache(cfg) -> str | None:
+    """The disk cache of features: ``<results_dir>/_feature_cache`` unless set; off with
+    ``feature_cache=off``."""
+    if cfg.feature_cache == "off":
+        return None
+    return cfg.feature_cache or os.path.join(cfg.results_dir, "_feature_cache")
+
+
 def run(cfg) -> None:
     """``brsbench-bench``: train and evaluate one (model, task, split, seed); -m sweeps them."""
     conf = OmegaConf.to_container(cfg, resolve=True)
@@ -40,7 +49,8 @@ def run(cfg) -> None:
                         results_dir=cfg.results_dir, task=cfg.task.name, split=name,
                         seed=cfg.seed, split_kwargs=split, config=conf, progress=True,
                         normalize=cfg.normalize, save_model=cfg.save_model,
-                        split_seed=cfg.split_seed, n_threads=cfg.n_threads)
+                        split_seed=cfg.split_seed, n_threads=cfg.n_threads,
+                        feature_cache=feature_cache(cfg))
     m = rec["metrics"]
     print(f"{rec['model']:>14} {rec['task']:>6} {rec['split']:>15} seed {rec['seed']}: "
           f"accuracy {m['accuracy']:.3f}, macro-F1 {m['macro_f1']:.3f}"

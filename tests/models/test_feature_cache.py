@@ -1,0 +1,43 @@
+"""The feature cache: features computed once per dataset content and feature stage, read back
+by later runs (other models, seeds, processes) with the same results."""
+
+import numpy as np
+
+from brsbench.models import benchmark
+from brsbench.models.classical import make_logreg, make_random_forest
+
+
+def test_a_second_run_reads_the_features_and_gives_the_same_results(tiny_dir, tmp_path,
+                                                                     monkeypatch):
+    cache = tmp_path / "cache"
+    a = benchmark.run("logreg", make_logreg(), data_dir=tiny_dir, results_dir=str(tmp_path / "a"),
+                      task="detect", split="iid", seed=0, feature_cache=str(cache))
+    files = list(cache.glob("*.npz"))
+    assert len(files) == 1
+    # a fresh process: nothing in memory; computing again would fail
+    monkeypatch.setattr(benchmark, "_FEATURES", {})
+    monkeypatch.setattr(benchmark, "_compute_features",
+                        lambda *a, **k: (_ for _ in ()).throw(AssertionError("recomputed")))
+    b = benchmark.run("logreg", make_logreg(), data_dir=tiny_dir, results_dir=str(tmp_path / "b"),
+                      task="detect", split="iid", seed=0, feature_cache=str(cache))
+    assert a["metrics"] == b["metrics"]
+    # another model on the same feature stage shares the file
+    benchmark.run("rf", make_random_forest(n_estimators=10), data_dir=tiny_dir,
+                  results_dir=str(tmp_path / "c"), task="size", split="iid", seed=1,
+                  feature_cache=str(cache))
+    assert len(list(cache.glob("*.npz"))) == 1
+
+
+def test_the_key_follows_the_content_and_the_stage(tiny_dir, tmp_path):
+    from tinyset import tiny
+
+    other = tmp_path / "other"
+    tiny(other, seed=5)  # the same config but another seed: other content
+    step = make_logreg().steps[0][1]
+    k1 = benchmark.feature_key(tiny_dir, step, "none")
+    assert k1 == benchmark.feature_key(tiny_dir, make_logreg().steps[0][1], "none")
+    assert k1 != benchmark.feature_key(str(other), step, "none")
+    assert k1 != benchmark.feature_key(tiny_dir, step, "recording")
+    assert k1 != benchmark.feature_key(tiny_dir, make_logreg(sample_rate_hz=12800.0).steps[0][1],
+                                       "none")
+    assert len(k1) == 24
