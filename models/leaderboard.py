@@ -168,6 +168,22 @@ def _fmt(mean, std, digits=3):
     return f"{mean:.{digits}f} ± {std:.{digits}f}"
 
 
+def read_board(path: str) -> list[dict]:
+    """The rows of a ``leaderboard.csv``, typed back (numbers, booleans, lists)."""
+    def typed(v: str):
+        if v in ("True", "False"):
+            return v == "True"
+        if v == "":
+            return math.nan
+        try:
+            return int(v) if v.lstrip("-").isdigit() else float(v)
+        except ValueError:
+            return v
+
+    with open(path, newline="") as fh:
+        return [{k: typed(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
 def summary_matrix(rows: list[dict]) -> list[str]:
     """The ranking metric (macro-F1, mean ± std over seeds): a row per model, a column per
     task and split."""
