@@ -211,8 +211,7 @@ def _validate_case(c: SimulateConfig, defect_brg: Bearing, where: str = "") -> N
 
 def case_draws(seed: int) -> dict[str, float]:
     """The case's random start angles (rad), from the first child of ``SeedSequence(seed)``."""
-    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[0])
-    a = rng.uniform(0.0, 2.0 * np.pi, size=3)
+    a = seed_stream(seed, 0).uniform(0.0, 2.0 * np.pi, size=3)
     return {"theta0_front": float(a[0]), "theta0_rear": float(a[1]), "phi0": float(a[2])}
 
 
@@ -382,8 +381,7 @@ def sample_from(params: np.ndarray, y0: np.ndarray, t0: np.ndarray, t_first: np.
 def unit_noise(shape: tuple[int, ...], seed: int) -> np.ndarray:
     """The case's standard-normal measurement noise (float32, the signals' precision), from
     the second child of its seed."""
-    rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[1])
-    return rng.standard_normal(shape, dtype=np.float32)
+    return seed_stream(seed, 1).standard_normal(shape, dtype=np.float32)
 
 
 def add_noise(signals: np.ndarray, snr_db: float, seed: int,
