@@ -473,6 +473,8 @@ class BenchConfig:
     # features computed once per dataset content and feature stage, reused across models,
     # seeds, splits and processes; null: <results_dir>/_feature_cache, "off": not on disk
     feature_cache: Optional[str] = None
+    # train on a random subset of this many training windows (a model too slow for them all)
+    max_train_windows: Optional[int] = _int(None, 2, 10**9, fix="null trains on every window")
 
 
 @dataclass

@@ -50,7 +50,8 @@ def run(cfg) -> None:
                         seed=cfg.seed, split_kwargs=split, config=conf, progress=True,
                         normalize=cfg.normalize, save_model=cfg.save_model,
                         split_seed=cfg.split_seed, n_threads=cfg.n_threads,
-                        feature_cache=feature_cache(cfg))
+                        feature_cache=feature_cache(cfg),
+                        max_train_windows=cfg.max_train_windows)
     m = rec["metrics"]
     print(f"{rec['model']:>14} {rec['task']:>6} {rec['split']:>15} seed {rec['seed']}: "
           f"accuracy {m['accuracy']:.3f}, macro-F1 {m['macro_f1']:.3f}"

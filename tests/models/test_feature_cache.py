@@ -41,3 +41,13 @@ def test_the_key_follows_the_content_and_the_stage(tiny_dir, tmp_path):
     assert k1 != benchmark.feature_key(tiny_dir, make_logreg(sample_rate_hz=12800.0).steps[0][1],
                                        "none")
     assert len(k1) == 24
+
+
+def test_a_training_subsample_is_recorded_and_leaves_the_test_set_alone(tiny_dir, tmp_path):
+    full = benchmark.run("logreg", make_logreg(), data_dir=tiny_dir,
+                         results_dir=str(tmp_path / "a"), task="detect", split="iid", seed=0)
+    sub = benchmark.run("logreg", make_logreg(), data_dir=tiny_dir,
+                        results_dir=str(tmp_path / "b"), task="detect", split="iid", seed=0,
+                        max_train_windows=5)
+    assert sub["n_train"] == 5 and sub["train_subsample"] == {"of": full["n_train"], "kept": 5}
+    assert sub["test_rows_hash"] == full["test_rows_hash"] and full["train_subsample"] is None
