@@ -378,6 +378,10 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
             fit_kw.update(X_val=x[va], y_val=y[va])  # early stopping, checkpoint choice
         if "groups" in fit_params:  # the simulation of each row, for grouped CV inside fit
             fit_kw["groups"] = np.asarray(labels["sim_id"])[tr]
+        speed = getattr(estimator, "speed_input", False)
+        if speed:  # the shaft speed as an input of a torch model
+            fit_kw.update(speed=labels["fs_hz"][tr], speed_val=labels["fs_hz"][va])
+        test_kw = {"speed": test.labels["fs_hz"]} if speed else {}
         t0 = time.perf_counter()
         with sklearn.config_context(enable_metadata_routing=True):
             estimator.fit(x[tr], y[tr], **fit_kw)
@@ -385,9 +389,9 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
             model_dir = _save(estimator, path, model_name, task, class_names, meta, manifest,
                               normalize, cols) if save_model else None
             if split == "sim2real" and getattr(estimator, "adabn", False):
-                estimator.adapt(test.x)  # batch-norm statistics of the real windows
+                estimator.adapt(test.x, **test_kw)  # batch-norm statistics of the real windows
             t1 = time.perf_counter()
-            proba = estimator.predict_proba(test.x, **_freqs_kw(cols, test.labels))
+            proba = estimator.predict_proba(test.x, **_freqs_kw(cols, test.labels), **test_kw)
             infer_s = time.perf_counter() - t1
             if split == "sim2real" and cols:
                 placebo = estimator.predict_proba(

@@ -139,11 +139,13 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False) -> tuple[dict
     x = x[:, [list(meta["channels"]).index(c) for c in desc["channels"]]]
     kw = ({"freqs": np.stack([labels[c] for c in desc["frequency_columns"]], 1)}
           if desc["frequency_columns"] else {})
+    if getattr(est, "speed_input", False):
+        kw["speed"] = np.asarray(labels["fs_hz"])
     if adabn:
         if not hasattr(est, "adapt"):
             raise ValueError(f"adabn=true needs a torch model; {desc['model']} has no "
                              "batch-norm statistics to re-estimate")
-        est.adapt(x)
+        est.adapt(x, **({"speed": kw["speed"]} if "speed" in kw else {}))
     import sklearn
 
     with sklearn.config_context(enable_metadata_routing=True):

@@ -92,7 +92,10 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
     weighted by inverse class frequency); ``schedule='cosine'`` (the learning rate annealed to
     0 over ``epochs``); ``select='val_macro_f1'`` (keep the epoch of the best validation
     macro-F1 rather than loss; ``patience=None`` trains the whole epoch budget); ``shift``
-    (each training window circularly shifted by a random offset per epoch).
+    (each training window circularly shifted by a random offset per epoch). ``speed_input``:
+    the window's shaft speed as one more input channel (the side information the feature
+    models read as their frequencies); ``fit``, ``predict_proba`` and ``adapt`` then take
+    ``speed=`` (Hz).
     """
 
     def __init__(self, module: Any = "wdcnn", module_kwargs: dict | None = None,
@@ -103,7 +106,7 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
                  normalize: str = "dataset", sample_rate_hz: float | None = None,
                  adabn: bool = False, representation: str = "raw",
                  class_weight: str | None = None, schedule: str | None = None,
-                 select: str = "val_loss", shift: bool = False):
+                 select: str = "val_loss", shift: bool = False, speed_input: bool = False):
         self.module = module
         self.module_kwargs = module_kwargs
         self.epochs = epochs
@@ -124,6 +127,7 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         self.schedule = schedule
         self.select = select
         self.shift = shift
+        self.speed_input = speed_input
 
     def _device(self) -> torch.device:
         if self.device == "auto":
@@ -139,12 +143,28 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         return factory(n_channels=n_channels, n_classes=n_classes, n_timepoints=n_timepoints,
                        **(self.module_kwargs or {}))
 
-    def _inputs(self, X) -> np.ndarray:
-        """Windows as the network sees them: the representation, then the scale."""
+    def _inputs(self, X, speed=None) -> np.ndarray:
+        """Windows as the network sees them: the representation, then the scale (and the
+        speed channel, with ``speed_input``)."""
         R = represent(X, self.representation, self.sample_rate_hz)
         if self.offset_ is not None:  # a representation whose level is information
-            return (R - self.offset_) / self.scale_
-        return standardize(R, self.scale_)
+            R = (R - self.offset_) / self.scale_
+        else:
+            R = standardize(R, self.scale_)
+        return self._with_speed(R, speed)
+
+    def _with_speed(self, R: np.ndarray, speed) -> np.ndarray:
+        """``speed_input``: one more channel, constant over each window, holding its log
+        shaft frequency standardised over the training windows."""
+        if not self.speed_input:
+            return R
+        if speed is None:
+            raise ValueError("speed_input=True needs each window's shaft frequency: pass "
+                             "speed= (the harness passes the fs_hz column)")
+        z = (np.log(np.asarray(speed, dtype=np.float64)) - self.speed_stats_[0]) \
+            / self.speed_stats_[1]
+        col = np.broadcast_to(z.astype(np.float32)[:, None, None], (len(R), 1, R.shape[-1]))
+        return np.concatenate([R, col], axis=1)
 
     def _check_recipe(self) -> None:
         if self.normalize not in ("dataset", "window"):
@@ -158,7 +178,7 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
             raise ValueError(f"select must be 'val_loss' or 'val_macro_f1', got "
                              f"{self.select!r}")
 
-    def fit(self, X, y, X_val=None, y_val=None):
+    def fit(self, X, y, X_val=None, y_val=None, speed=None, speed_val=None):
         from sklearn.metrics import f1_score
         from tqdm.auto import tqdm
 
@@ -175,6 +195,13 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
             self.scale_ = _log_rms_scale(R) if self.normalize == "dataset" else None
             X = standardize(R, self.scale_)
         del R
+        if self.speed_input:
+            if speed is None:
+                raise ValueError("speed_input=True needs each window's shaft frequency: pass "
+                                 "speed= (the harness passes the fs_hz column)")
+            logs = np.log(np.asarray(speed, dtype=np.float64))
+            self.speed_stats_ = (float(logs.mean()), float(logs.std()) or 1.0)
+            X = self._with_speed(X, speed)
         y = np.asarray(y)
         self.classes_ = np.unique(y)
         index = {c: i for i, c in enumerate(self.classes_)}
@@ -182,7 +209,9 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         has_val = X_val is not None and len(X_val) > 0
         if has_val:
             keep = np.isin(y_val, self.classes_)  # classes unseen in training cannot be scored
-            Xv = torch.from_numpy(self._inputs(np.asarray(X_val)[keep]))
+            Xv = torch.from_numpy(self._inputs(
+                np.asarray(X_val)[keep],
+                None if speed_val is None else np.asarray(speed_val)[keep]))
             yv = torch.from_numpy(np.array([index[c] for c in np.asarray(y_val)[keep]],
                                            dtype=np.int64))
             has_val = len(yv) > 0
@@ -284,9 +313,9 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
                 preds.append(out.argmax(dim=1).cpu().numpy())
         return total / len(yv), np.concatenate(preds)
 
-    def predict_proba(self, X) -> np.ndarray:
+    def predict_proba(self, X, speed=None) -> np.ndarray:
         check_is_fitted(self, "net_")
-        Xt = torch.from_numpy(self._inputs(X))
+        Xt = torch.from_numpy(self._inputs(X, speed))
         dev = self._device()
         out = []
         with torch.no_grad():
@@ -294,15 +323,15 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
                 out.append(torch.softmax(self.net_(Xt[s:s + 512].to(dev)), dim=1).cpu().numpy())
         return np.concatenate(out) if out else np.empty((0, len(self.classes_)))
 
-    def predict(self, X) -> np.ndarray:
-        return self.classes_[self.predict_proba(X).argmax(axis=1)]
+    def predict(self, X, speed=None) -> np.ndarray:
+        return self.classes_[self.predict_proba(X, speed).argmax(axis=1)]
 
-    def adapt(self, X) -> "TorchClassifier":
+    def adapt(self, X, speed=None) -> "TorchClassifier":
         """AdaBN: re-estimate every batch-norm layer's running mean and variance on ``X``
         (unlabelled windows of the target domain), weights unchanged. The statistics are the
         exact averages over ``X`` (cumulative moving average, in batches of 512)."""
         check_is_fitted(self, "net_")
-        Xt = torch.from_numpy(self._inputs(X))
+        Xt = torch.from_numpy(self._inputs(X, speed))
         bns = [m for m in self.net_.modules() if isinstance(m, (nn.BatchNorm1d, nn.BatchNorm2d))]
         if not bns or len(Xt) < 2:
             return self
@@ -340,6 +369,7 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         desc = {"params": params, "classes": self.classes_.tolist(),
                 "scale": None if self.scale_ is None else self.scale_.ravel().tolist(),
                 "offset": None if self.offset_ is None else self.offset_.ravel().tolist(),
+                "speed_stats": list(getattr(self, "speed_stats_", ())) or None,
                 "input_shape": list(self.input_shape_)}
         return desc, self.net_.state_dict()
 
@@ -358,6 +388,8 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
             params["module"] = obj
         est = cls(**params)
         est.classes_ = np.asarray(desc["classes"])
+        if desc.get("speed_stats"):
+            est.speed_stats_ = tuple(desc["speed_stats"])
         est.offset_ = (None if desc.get("offset") is None else
                        np.asarray(desc["offset"], np.float32)[None, :, None])
         est.scale_ = (None if desc["scale"] is None else

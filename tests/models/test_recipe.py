@@ -75,3 +75,21 @@ def test_a_saved_recipe_model_predicts_as_in_memory(tmp_path):
     save_model(est, str(tmp_path / "m"), {"model": "x", "task": "detect"})
     loaded, _ = load_model(str(tmp_path / "m"))
     np.testing.assert_allclose(loaded.predict_proba(X), est.predict_proba(X), rtol=1e-6)
+
+
+def test_speed_input_is_one_more_channel_and_travels(tmp_path):
+    from brsbench.models.persist import load_model, save_model
+
+    X, y = _data()
+    speed = np.where(y == 1, 100.0, 50.0) * (1 + 0.01 * np.arange(len(y)) / len(y))
+    est = TorchClassifier(module="wdcnn", epochs=1, device="cpu", speed_input=True).fit(
+        X, y, speed=speed)
+    assert est.input_shape_ == (2, 2048)
+    with pytest.raises(ValueError, match="speed_input=True needs"):
+        est.predict_proba(X)
+    p = est.predict_proba(X, speed=speed)
+    save_model(est, str(tmp_path / "m"), {"model": "x", "task": "detect"})
+    loaded, _ = load_model(str(tmp_path / "m"))
+    np.testing.assert_allclose(loaded.predict_proba(X, speed=speed), p, rtol=1e-6)
+    # the speed reaches the network: another speed, other probabilities
+    assert not np.allclose(est.predict_proba(X, speed=speed * 3), p)
