@@ -19,11 +19,11 @@ install: $(STAMP)
 
 # the main job: generate the small dataset, train and evaluate a fast subset of models on both
 # tasks, print the leaderboard (scripts/run_leaderboard.sh runs every model, split and seed)
-MAIN_MODELS ?= random_forest,logreg,envelope_rule,majority,wdcnn
+MAIN_MODELS ?= random_forest,logreg,rms_kurtosis,envelope_rule,majority,wdcnn,wdcnn_logenv
 run: $(STAMP)
 	$(VENV)/bin/brsbench-generate dataset=small out_dir=data/small progress=false
 	$(VENV)/bin/brsbench-bench -m data_dir=data/small results_dir=results/main \
-	    model=$(MAIN_MODELS) task=detect,size split=iid seed=0
+	    model=$(MAIN_MODELS) task=detect,size split=iid seed=0 n_threads=2
 	$(VENV)/bin/brsbench-leaderboard results/main --no-plots
 
 # the sim-to-real track on the small CWRU-rig preset, when ../shared/data/cwru is there:
