@@ -316,13 +316,16 @@ def _plots(records: list[dict], out_dir: str) -> list[str]:
     for task in sorted({r["task"] for r in records}):
         for split in sorted({r["split"] for r in records if r["task"] == task}):
             rs = [r for r in records if r["task"] == task and r["split"] == split]
+            if not any(k not in ("inf", "unknown") for r in rs
+                       for k in r["metrics"]["accuracy_by_snr"]):
+                continue  # no SNR levels (a real test set, or noise-free data): no curve
             fig, ax = plt.subplots(figsize=(6, 4))
             for model in sorted({r["model"] for r in rs}):
                 per = defaultdict(list)
                 for r in rs:
                     if r["model"] == model:
                         for k, v in r["metrics"]["accuracy_by_snr"].items():
-                            if k != "inf":
+                            if k not in ("inf", "unknown"):  # unknown: a real recording's
                                 per[float(k)].append(v)
                 snrs = sorted(s for s in per if -4 <= s <= 10)
                 if snrs:
