@@ -53,16 +53,17 @@ def sim2real(name: str) -> str:
     by = {(r["model"], r["task"]): r for r in rows}
     models = sorted({r["model"] for r in rows},
                     key=lambda m: -_num(by.get((m, "detect"), {}).get("real_balanced_accuracy")))
-    out = ["| model | detect | AUROC | placebo | size (5 classes) | placebo | beats its controls |",
-           "|---|---|---|---|---|---|---|"]
+    out = ["| model | detect | AUROC | placebo | size (5 classes) | placebo | "
+           "beats its controls (detect / size) |", "|---|---|---|---|---|---|---|"]
     for m in models:
         d, s = by.get((m, "detect"), {}), by.get((m, "size"), {})
-        beats = [x.get("beats_controls") is True for x in (d, s) if x]
+        beats = " / ".join("-" if not x else ("yes" if x.get("beats_controls") is True
+                                               else "no") for x in (d, s))
         out.append(f"| {m} | {_pm(d.get('real_balanced_accuracy'), d.get('real_balanced_accuracy_std'))}"
                    f" | {_pm(d.get('real_auroc'), None)} | {_pm(d.get('control_placebo'), None)}"
                    f" | {_pm(s.get('real_balanced_accuracy'), s.get('real_balanced_accuracy_std'))}"
                    f" | {_pm(s.get('control_placebo'), None)} | "
-                   + ("yes" if beats and all(beats) else "no") + " |")
+                   + beats + " |")
     any_d = next(r for r in rows if r["task"] == "detect")
     any_s = next(r for r in rows if r["task"] == "size")
     for c in ("rms", "kurtosis"):
