@@ -2,9 +2,12 @@
 
 The model is a config node with ``_target_`` (``conf/model/*.yaml``): any scikit-learn-style
 classifier, a pipeline over the 3D feature transformers, or a :class:`TorchClassifier`. The
-harness loads the dataset once per process, splits it by simulation, trains on ``train``
-(torch models stop early on ``val``), evaluates on ``test`` and writes
-``<results_dir>/<task>/<split>/<model>/seed<k>.json`` atomically.
+harness loads the dataset once per process, splits it by simulation with the split's own
+seed (every model and seed meets the same test simulations), trains on ``train`` (torch
+models choose their epoch on ``val``), evaluates on ``test`` (or, for ``sim2real``, on a real
+dataset, beside its controls) and writes ``<results_dir>/<task>/<split>/<model>/seed<k>.json``
+atomically, with the per-window predictions, bootstrap intervals and the hashes that say which
+data it was scored on.
 """
 
 from __future__ import annotations
