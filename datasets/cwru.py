@@ -14,7 +14,6 @@ native sampling rate and the variable prefix. It handles the set's quirks:
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -89,27 +88,12 @@ def recordings(condition: str | None = None, sample_rate_hz: float | None = None
 
 def load_recording(src_dir: str, number: int, channel: str = "DE") -> tuple[np.ndarray, float]:
     """The ``channel`` (``DE``, ``FE`` or ``BA``) accelerometer of recording ``number`` under
-    ``src_dir``, in m/s^2 (float64), and its native sampling rate (Hz).
-
-    Refuses a missing file, a file without the variable, or non-finite samples, naming the
-    file."""
-    from scipy.io import loadmat
+    ``src_dir``, in m/s^2 (float64), and its native sampling rate (Hz): the importer's
+    reader (``brsbench.datasets.importer.read_signal``), which refuses a missing file, a file
+    without the variable, or non-finite samples, naming the file."""
+    from .importer import cwru_source, read_signal
 
     if number not in RECORDINGS:
         raise ValueError(f"number={number!r} is not a CWRU recording of the table; known: "
                          f"{sorted(RECORDINGS)}")
-    rec = RECORDINGS[number]
-    path = os.path.join(src_dir, rec.path)
-    if not os.path.isfile(path):
-        raise FileNotFoundError(f"{path}: no such file (CWRU recording {number}); check "
-                                "src_dir, which should hold the CWRU .mat files")
-    data = loadmat(path)
-    name = f"{rec.prefix}_{channel}_time"
-    if name not in data:
-        have = sorted(k for k in data if not k.startswith("__"))
-        raise ValueError(f"{path}: no variable {name!r} (the variables are {have}); pick a "
-                         "channel among DE, FE and BA that this file has")
-    x = np.asarray(data[name], dtype=np.float64).ravel() * G
-    if not np.isfinite(x).all():
-        raise ValueError(f"{path}: {name} has non-finite samples; the file is damaged")
-    return x, rec.sample_rate_hz
+    return read_signal(cwru_source(number, src_dir, channel)), RECORDINGS[number].sample_rate_hz

@@ -92,14 +92,19 @@ def cwru_sources(cfg: ImportConfig) -> list[Source]:
         if n not in cwru.RECORDINGS:
             raise invalid(f"recordings[{i}]", n, f"a CWRU file number of the table "
                           f"({sorted(cwru.RECORDINGS)})", "see brsbench.datasets.cwru")
-        r = cwru.RECORDINGS[n]
-        out.append(Source(recording=n, path=os.path.join(cfg.src_dir, r.path),
-                          variable=f"{r.prefix}_{cfg.sensor}_time",
-                          sample_rate_hz=r.sample_rate_hz, rpm=r.rpm, bearing=cwru.DRIVE_END,
-                          condition="healthy" if r.condition == "healthy" else r.condition,
-                          defect_mm=r.defect_mm, load_hp=r.load_hp, scale=cwru.G,
-                          front_bearing=cwru.FAN_END))
+        out.append(cwru_source(n, cfg.src_dir, cfg.sensor))
     return out
+
+
+def cwru_source(number: int, src_dir: str, sensor: str = "DE") -> Source:
+    """CWRU recording ``number`` under ``src_dir`` as the package's table labels it; the
+    variable of the ``sensor`` accelerometer, read in m/s^2."""
+    r = cwru.RECORDINGS[number]
+    return Source(recording=number, path=os.path.join(src_dir, r.path),
+                  variable=f"{r.prefix}_{sensor}_time", sample_rate_hz=r.sample_rate_hz,
+                  rpm=r.rpm, bearing=cwru.DRIVE_END, condition=r.condition,
+                  defect_mm=r.defect_mm, load_hp=r.load_hp, scale=cwru.G,
+                  front_bearing=cwru.FAN_END)
 
 
 _TABLE_COLUMNS = ("path", "variable", "sample_rate_hz", "rpm", "bearing", "condition",
@@ -265,8 +270,10 @@ def import_recordings(config: Any = None, *, command: str | None = None,
                              f"{cfg.sample_rate_hz:g} Hz hold no window of {cfg.window}; "
                              "shorten the window")
         signals.append(x)
+        local = S.locate(os.path.dirname(os.path.abspath(s.path)))
         hashes.append({"file": os.path.relpath(s.path, cfg.src_dir),
-                       "sha256": _sha256_file(s.path), "bytes": os.path.getsize(s.path)})
+                       "sha256": S.sha256_of(local, os.path.abspath(s.path)),
+                       "bytes": os.path.getsize(s.path)})
     sizes = sorted({0.0} | {s.defect_mm for s in sources if s.condition == "ball"})
     content = {k: v for k, v in dataclasses.asdict(cfg).items()
                if k not in ("src_dir", "out_dir", "overwrite", "progress", "table")}
@@ -286,14 +293,6 @@ def import_recordings(config: Any = None, *, command: str | None = None,
     windows = {s.recording: x.size // cfg.window for s, x in zip(sources, signals)}
     return ImportReport(out_dir=loc.uri, dataset_hash=h, rows=sum(windows.values()),
                         recordings=len(sources), windows=windows)
-
-
-def _sha256_file(path: str) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 22), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def _check_target(loc: S.Location, cfg: ImportConfig, h: str) -> None:

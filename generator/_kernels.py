@@ -65,7 +65,8 @@ P_DEF_PROFILE = P_SEN_MODES + 3 * MAX_MODES  # 0 paper (eq. 1), 1 edge
 P_DEF_EXIT = P_DEF_PROFILE + 1  # edge: the exit angle, rad
 P_DEF_WANDER = P_DEF_PROFILE + 2  # 1.0 when the spin axis wanders
 P_DEF_ZC = P_DEF_PROFILE + 3  # contact while the wander process is below this level
-P_DEF_WAND = P_DEF_PROFILE + 4  # (w rad/s, phase rad) of each wander component
+P_DEF_DEEP = P_DEF_PROFILE + 4  # edge: the deepest point Dw/2 (1 - cos(theta_R / 2)), m
+P_DEF_WAND = P_DEF_PROFILE + 5  # (w rad/s, phase rad) of each wander component
 WANDER_TERMS = 16
 N_PARAMS = P_DEF_WAND + 2 * WANDER_TERMS
 
@@ -124,8 +125,7 @@ def defect_displacement(t, p):
         # return over the exit angle x: the re-entry's rate grows with the depth and speed
         x = p[P_DEF_EXIT]
         if a > 0.5 * tr:
-            s = math.sin(0.25 * tr)
-            deepest = p[P_DEF_R] * 2.0 * s * s
+            deepest = p[P_DEF_DEEP]
             return deepest if a <= tr - x else deepest * (tr - a) / x
     s = math.sin(0.5 * a)
     return p[P_DEF_R] * 2.0 * s * s  # Dw/2 (1 - cos a), without cancellation

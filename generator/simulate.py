@@ -262,6 +262,8 @@ def pack_params(c: SimulateConfig, front: Bearing, rear: Bearing, draws: Mapping
         if dm.profile == "edge":
             p[K.P_DEF_PROFILE] = 1.0
             p[K.P_DEF_EXIT] = dm.exit_fraction * 0.5 * p[K.P_DEF_TR]
+            s = math.sin(0.25 * p[K.P_DEF_TR])
+            p[K.P_DEF_DEEP] = p[K.P_DEF_R] * 2.0 * s * s  # eq. 1 at theta_R / 2
         if dm.contact_share < 1.0:
             from scipy.stats import norm
 

@@ -28,7 +28,6 @@ from sklearn.pipeline import Pipeline
 
 import brsbench
 from brsbench.datasets import dataset_meta, load_windows, open_dataset
-from brsbench.datasets.importer import BALL_CONDITIONS
 from brsbench.datasets.read import read_manifest
 from brsbench.datasets.splits import make_split
 from brsbench.errors import invalid
@@ -38,9 +37,10 @@ from .classical import iter_estimators, needs_frequencies
 from .features import Signal3D
 from .persist import check_compatible, model_dir_of
 from .persist import save_model as save_model_to
-from .sim2real import (MARGIN, PLACEBO_FACTOR, balanced_accuracy, control_features,
-                       fit_controls, normalize_by_recording, per_recording, placebo_frequencies)
-from .tasks import BOOTSTRAP_DRAWS, bootstrap_interval, evaluate, targets
+from .sim2real import (MARGIN, PLACEBO_FACTOR, control_features, fit_controls,
+                       normalize_by_recording, per_recording, placebo_frequencies)
+from .tasks import (BOOTSTRAP_DRAWS, balanced_accuracy, ball_rows, bootstrap_interval, class_of,
+                    evaluate, targets)
 
 
 @lru_cache(maxsize=4)
@@ -172,11 +172,9 @@ class TestSet:
     excluded: int = 0  # windows left out (race faults, sizes the training set lacks)
 
 
-def ball_rows(labels: dict) -> np.ndarray:
-    """Rows of the ball tasks: an imported dataset's race faults are left out."""
-    if "condition" not in labels:
-        return np.ones(len(labels["sim_id"]), dtype=bool)
-    return np.isin(labels["condition"], BALL_CONDITIONS)
+def test_part(sp, labels: dict) -> np.ndarray:
+    """The rows a split tests on: its test part, less the windows the ball tasks leave out."""
+    return sp.test[ball_rows(labels)[sp.test]]
 
 
 def real_test_set(test_dir: str, task: str, meta: dict, normalize: str) -> TestSet:
@@ -188,17 +186,10 @@ def real_test_set(test_dir: str, task: str, meta: dict, normalize: str) -> TestS
     check_compatible({"sample_rate_hz": float(meta["config"]["sample_rate_hz"]),
                       "window": int(meta["window"]), "channels": list(meta["channels"])},
                      meta_r, test_dir)
-    keep = ball_rows(lr)
-    if task == "detect":
-        y = np.asarray(lr["defect"]).astype(np.int64)
-    else:
-        sizes = np.asarray(meta.get("class_sizes_mm") or [], dtype=np.float64)
-        if not len(sizes):
-            targets(task, lr, meta)  # raises the message for a training set without classes
-        d = np.asarray(lr["defect_mm"], dtype=np.float64)
-        match = np.abs(d[:, None] - sizes[None, :]) < 1e-3
-        keep &= match.any(axis=1)
-        y = np.where(match.any(axis=1), match.argmax(axis=1), -1).astype(np.int64)
+    if task == "size" and not meta.get("class_sizes_mm"):
+        targets(task, lr, meta)  # raises the message for a training set without classes
+    y = class_of(task, lr, meta.get("class_sizes_mm"))
+    keep = y >= 0
     rows = np.flatnonzero(keep)
     channels = [list(meta_r["channels"]).index(c) for c in meta["channels"]]
     x = inputs(test_dir, normalize)[rows][:, channels]
@@ -333,7 +324,7 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
     if split == "sim2real":
         test = real_test_set(test_dir, task, meta, normalize)
     else:
-        te = sp.test[ball_rows(labels)[sp.test]]
+        te = test_part(sp, labels)
         test = TestSet(x=x[te], labels={k: v[te] for k, v in labels.items()}, y=y[te],
                        data_dir=data_dir, rows=te, excluded=int(len(sp.test) - len(te)))
     for part, n in (("train", len(tr)), ("test", len(test.y))):
@@ -490,5 +481,6 @@ def _save(estimator, path, model_name, task, class_names, meta, manifest, normal
             "sample_rate_hz": float(meta["config"]["sample_rate_hz"]),
             "window": int(meta["window"]), "channels": list(meta["channels"]),
             "normalize": normalize, "frequency_columns": list(cols),
+            "class_sizes_mm": meta.get("class_sizes_mm") if task == "size" else None,
             "trained_on": {"name": manifest["name"], "dataset_hash": manifest["dataset_hash"]}}
     return save_model_to(estimator, model_dir_of(path), info)

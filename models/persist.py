@@ -130,7 +130,8 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False) -> tuple[dict
     windows' balanced accuracy. ``adabn``: re-estimate a torch model's batch-norm statistics
     on these windows first."""
     from .benchmark import inputs, load
-    from .sim2real import balanced_accuracy
+    from .sim2real import per_recording
+    from .tasks import balanced_accuracy, class_of
 
     est, desc = load_model(path)
     _, labels, meta, manifest = load(data_dir)
@@ -160,44 +161,14 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False) -> tuple[dict
     cols.update({f"p_{n}": full[:, i] for i, n in enumerate(names)})
     cols["predicted"] = np.asarray(names, dtype=object)[pred]
     recording = np.asarray(labels.get("recording", labels["sim_id"]))
-    truth = _truth(desc, labels, meta)
+    truth = class_of(desc["task"], labels, desc.get("class_sizes_mm"))
     summary = {"model": desc["model"], "task": desc["task"], "data_dir": data_dir,
                "dataset": {"name": manifest["name"], "dataset_hash": manifest["dataset_hash"]},
-               "adabn": adabn, "windows": int(len(x))}
-    groups = np.asarray(labels["sim_id"])
-    rows = []
-    for g in np.unique(groups):
-        sel = groups == g
-        counts = np.bincount(pred[sel], minlength=len(names))
-        t = int(truth[sel][0])
-        rows.append({"recording": int(recording[sel][0]),
-                     "true": names[t] if t >= 0 else None, "windows": int(sel.sum()),
-                     "shares": {n: float(counts[i] / sel.sum()) for i, n in enumerate(names)},
-                     "vote": names[int(np.argmax(counts))]})
-    summary["recordings"] = rows
+               "adabn": adabn, "windows": int(len(x)),
+               **per_recording(np.asarray(labels["sim_id"]), recording, truth, pred, names)}
     known = truth >= 0
     if known.any():  # scored where the labels hold one of the model's classes
         summary["windows_scored"] = int(known.sum())
         summary["balanced_accuracy"] = balanced_accuracy(truth[known], pred[known])
-        scored = [r for r in rows if r["true"] is not None]
-        summary["vote_accuracy"] = float(np.mean([r["true"] == r["vote"] for r in scored]))
     return cols, summary
 
-
-def _truth(desc: dict, labels: dict, meta: dict) -> np.ndarray:
-    """Each window's class in the model's classes, or -1 (unknown, a race fault, a width the
-    model has no class for)."""
-    n = len(labels["sim_id"])
-    ok = np.ones(n, dtype=bool)
-    if "condition" in labels:
-        ok &= np.isin(labels["condition"], ("healthy", "ball"))
-    if desc["task"] == "detect":
-        y = np.asarray(labels["defect"]).astype(np.int64)
-    else:
-        sizes = np.array([0.0 if c == "healthy" else float(c[:-2]) for c in
-                          desc["class_names"]])
-        d = np.asarray(labels["defect_mm"], dtype=np.float64)
-        match = np.abs(d[:, None] - sizes[None, :]) < 1e-3
-        ok &= match.any(axis=1)
-        y = match.argmax(axis=1)
-    return np.where(ok, y, -1)

@@ -19,8 +19,8 @@ from importlib import resources
 import numpy as np
 import yaml
 
-from .benchmark import (ball_rows, content_hash, full_proba, load, machine, result_path,
-                        rows_hash, save_predictions)
+from .benchmark import (content_hash, full_proba, load, machine, result_path, rows_hash,
+                        save_predictions, test_part)
 from .tasks import BOOTSTRAP_DRAWS, bootstrap_interval, evaluate, targets
 
 
@@ -47,7 +47,7 @@ def _test_rows(data_dir: str, task: str, split: str, split_seed: int) -> np.ndar
     _, labels, meta, _ = load(data_dir)
     targets(task, labels, meta)  # refuses a task the dataset cannot pose
     sp = make_split(labels, split, split_seed, **split_kwargs(split))
-    return sp.test[ball_rows(labels)[sp.test]]
+    return test_part(sp, labels)
 
 
 def test_keys(data_dir: str, task: str, split: str, split_seed: int = 0) -> tuple[dict, dict]:

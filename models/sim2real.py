@@ -26,6 +26,7 @@ import numpy as np
 from brsbench.analysis.spectra import time_statistics
 
 from .classical import EnvelopeRule
+from .tasks import balanced_accuracy
 
 #: the factor the placebo reads the characteristic frequencies at: far from every harmonic
 #: relation of the bearing's lines (fc, fb, bpfo... are no multiples of each other's 1.37)
@@ -62,30 +63,29 @@ def fit_controls(x_train: np.ndarray, y_train: np.ndarray) -> dict[str, Envelope
             for name, f in control_features(x_train).items()}
 
 
-def balanced_accuracy(y: np.ndarray, pred: np.ndarray) -> float:
-    """The mean recall over the classes present in ``y``."""
-    classes = np.unique(y)
-    return float(np.mean([(pred[y == c] == c).mean() for c in classes]))
-
-
 def per_recording(groups: np.ndarray, recording: np.ndarray, y: np.ndarray,
                   pred: np.ndarray, class_names: list[str]) -> dict:
-    """Per test recording: its true class, windows, the share of its windows given to each
-    class, and the majority vote; and the recording-level accuracy and balanced accuracy of
-    the votes."""
+    """Per recording: its true class (None where ``y`` is -1, unknown), windows, the share
+    of its windows given to each class, and the majority vote; and, over the recordings whose
+    class is known, the accuracy and balanced accuracy of the votes."""
     rows = []
     for g in np.unique(groups):
         sel = groups == g
         counts = np.bincount(pred[sel], minlength=len(class_names))
-        rows.append({"recording": int(recording[sel][0]), "true": class_names[int(y[sel][0])],
-                     "windows": int(sel.sum()),
+        t = int(y[sel][0])
+        rows.append({"recording": int(recording[sel][0]),
+                     "true": class_names[t] if t >= 0 else None, "windows": int(sel.sum()),
                      "shares": {c: float(counts[i] / sel.sum())
                                 for i, c in enumerate(class_names)},
                      "vote": class_names[int(np.argmax(counts))]})
-    truth = np.array([r["true"] for r in rows])
-    votes = np.array([r["vote"] for r in rows])
-    return {"recordings": rows, "vote_accuracy": float((truth == votes).mean()),
-            "vote_balanced_accuracy": balanced_accuracy(truth, votes)}
+    out = {"recordings": rows}
+    scored = [r for r in rows if r["true"] is not None]
+    if scored:
+        truth = np.array([r["true"] for r in scored])
+        votes = np.array([r["vote"] for r in scored])
+        out.update(vote_accuracy=float((truth == votes).mean()),
+                   vote_balanced_accuracy=balanced_accuracy(truth, votes))
+    return out
 
 
 def placebo_frequencies(freqs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:

@@ -15,6 +15,8 @@ from typing import Mapping, Sequence
 import numpy as np
 from sklearn.metrics import accuracy_score, confusion_matrix, f1_score, roc_auc_score
 
+from brsbench.datasets.importer import BALL_CONDITIONS
+
 TASKS = ("detect", "size")
 PRIMARY = "macro_f1"  # ranks the leaderboard: accuracy flatters the majority class on
 # imbalanced test sets (size_shift tests 24 defective simulations against 5 healthy ones)
@@ -36,6 +38,36 @@ def targets(task: str, labels: Mapping[str, np.ndarray], meta: Mapping
     raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
 
 
+def balanced_accuracy(y: np.ndarray, pred: np.ndarray) -> float:
+    """The mean recall over the classes present in ``y``."""
+    y, pred = np.asarray(y), np.asarray(pred)
+    return float(np.mean([(pred[y == c] == c).mean() for c in np.unique(y)]))
+
+
+def ball_rows(labels: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Rows of the ball tasks: an imported dataset's race faults are left out."""
+    if "condition" not in labels:
+        return np.ones(len(labels["sim_id"]), dtype=bool)
+    return np.isin(labels["condition"], BALL_CONDITIONS)
+
+
+def class_of(task: str, labels: Mapping[str, np.ndarray],
+             class_sizes_mm: Sequence[float] | None) -> np.ndarray:
+    """Each row's class for ``task`` among a model's classes (``class_sizes_mm``, for size),
+    or -1 where it has none: a race fault of an imported dataset (kept out of the ball
+    tasks), or a defect width the classes lack (matched within 1 um)."""
+    ok = ball_rows(labels)
+    if task == "detect":
+        y = np.asarray(labels["defect"]).astype(np.int64)
+    else:
+        sizes = np.asarray(class_sizes_mm or [], dtype=np.float64)
+        match = np.abs(np.asarray(labels["defect_mm"], np.float64)[:, None] - sizes[None, :]) \
+            < 1e-3
+        ok &= match.any(axis=1)
+        y = match.argmax(axis=1) if len(sizes) else np.zeros(len(ok), np.int64)
+    return np.where(ok, y, -1).astype(np.int64)
+
+
 def evaluate(task: str, y_true: np.ndarray, proba: np.ndarray, classes: Sequence[int],
              n_classes: int, sizes_mm: np.ndarray | None, snr_db: np.ndarray) -> dict:
     """Metrics of predictions ``proba`` (rows x ``classes``, the model's class order)."""
@@ -45,8 +77,7 @@ def evaluate(task: str, y_true: np.ndarray, proba: np.ndarray, classes: Sequence
     pred = full.argmax(axis=1)
     out = {"n": int(len(y_true)),
            "accuracy": float(accuracy_score(y_true, pred)),
-           "balanced_accuracy": float(np.mean([(pred[y_true == c] == c).mean()
-                                               for c in np.unique(y_true)])),
+           "balanced_accuracy": balanced_accuracy(y_true, pred),
            "macro_f1": float(f1_score(y_true, pred, average="macro",
                                       labels=np.unique(y_true), zero_division=0))}
     if task == "detect":

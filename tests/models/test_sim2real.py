@@ -104,7 +104,11 @@ def test_controls_on_cases_with_known_answers(synth, tmp_path):
     # a model no better than the RMS control on the loud set does not beat its controls
     assert not r1["beats_controls"]
     votes = r1["per_recording"]["recordings"]
-    assert [v["windows"] for v in votes] == [8, 8] and r1["per_recording"]["vote_accuracy"] >= 0
+    assert [v["windows"] for v in votes] == [8, 8]
+    assert [v["true"] for v in votes] == ["healthy", "defective"]
+    for v in votes:  # the shares are the windows' predictions, the vote their majority
+        assert sum(v["shares"].values()) == pytest.approx(1.0)
+        assert v["vote"] == max(v["shares"], key=v["shares"].get)
 
 
 def test_normalize_recording_removes_the_level_cue(synth, tmp_path):
@@ -139,6 +143,12 @@ def test_per_recording_shares_and_votes():
     assert r0["recording"] == 97 and r0["shares"]["defective"] == pytest.approx(1 / 3)
     assert r0["vote"] == "healthy" and r1["vote"] == "healthy"
     assert rec["vote_accuracy"] == 0.5 and rec["vote_balanced_accuracy"] == 0.5
+    # a recording of no known class (a race fault) is listed but not scored
+    rec = per_recording(np.array([0, 0, 1, 1]), np.array([97, 97, 130, 130]),
+                        np.array([0, 0, -1, -1]), np.array([0, 0, 1, 1]),
+                        ["healthy", "defective"])
+    assert rec["recordings"][1]["true"] is None and rec["recordings"][1]["vote"] == "defective"
+    assert rec["vote_accuracy"] == 1.0
 
 
 @pytest.mark.parametrize("make", ["random_forest", "logreg", "wdcnn"])
