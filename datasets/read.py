@@ -87,15 +87,23 @@ def read_table(ds: pads.Dataset, columns: Sequence[str] | None = None,
                filter: Any = None) -> pa.Table:
     """Read columns (and rows matching ``filter``, a ``pyarrow.dataset`` expression) shard by
     shard, naming the shard if one fails."""
-    parts = []
-    for frag in ds.get_fragments(filter=filter):
-        try:
-            parts.append(frag.to_table(columns=columns, filter=filter, schema=ds.schema))
-        except (pa.ArrowException, OSError) as err:
-            raise CorruptShardError(f"shard {frag.path} failed to read: {err}") from None
+    parts = [_read_fragment(frag, ds, filter, columns)
+             for frag in ds.get_fragments(filter=filter)]
     if not parts:
         return ds.schema.empty_table().select(list(columns) if columns else ds.schema.names)
     return pa.concat_tables(parts)
+
+
+def _read_fragment(frag, ds: pads.Dataset, filter: Any = None,
+                   columns: Sequence[str] | None = None, count: bool = False):
+    """One shard's rows matching ``filter`` (or, with ``count``, their number), naming the
+    shard if it fails to read."""
+    try:
+        if count:
+            return frag.count_rows(filter=filter)
+        return frag.to_table(columns=columns, filter=filter, schema=ds.schema)
+    except (pa.ArrowException, OSError) as err:
+        raise CorruptShardError(f"shard {frag.path} failed to read: {err}") from None
 
 
 def read_labels(ds: pads.Dataset, filter: Any = None) -> pa.Table:
@@ -130,6 +138,22 @@ def load_windows(path_or_ds: Any, channels: Sequence[str] | None = None, filter:
     unknown = sorted(set(channels) - set(meta["channels"]))
     if unknown:
         raise ValueError(f"channels {unknown} are not in this dataset; it has {meta['channels']}")
-    table = read_table(ds, None, filter)
-    labels = table.select([n for n in table.schema.names if n not in meta["channels"]])
-    return windows_array(table, channels), labels
+    names = [n for n in ds.schema.names if n not in meta["channels"]]
+    # shard by shard into one preallocated array: the peak is the signals plus one shard,
+    # not the whole table twice over
+    frags = list(ds.get_fragments(filter=filter))
+    counts = [_read_fragment(f, ds, filter, count=True) for f in frags]
+    window = ds.schema.field(channels[0]).type.list_size
+    out = np.empty((sum(counts), len(channels), window), np.float32)
+    parts, at = [], 0
+    for frag, n in zip(frags, counts):
+        part = _read_fragment(frag, ds, filter)
+        if part.num_rows != n:
+            raise CorruptShardError(f"shard {frag.path} gave {part.num_rows} rows, having "
+                                    f"counted {n}: it changed while read; read it again")
+        out[at:at + n] = windows_array(part, channels)
+        parts.append(part.select(names))
+        at += n
+    if not parts:
+        return out, ds.schema.empty_table().select(names)
+    return out, pa.concat_tables(parts)
