@@ -475,6 +475,8 @@ class BenchConfig:
     feature_cache: Optional[str] = None
     # train on a random subset of this many training windows (a model too slow for them all)
     max_train_windows: Optional[int] = _int(None, 2, 10**9, fix="null trains on every window")
+    # check each epoch against a random subset of this many validation windows (torch models)
+    max_val_windows: Optional[int] = _int(None, 2, 10**9, fix="null validates on every window")
 
 
 @dataclass

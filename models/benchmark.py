@@ -273,7 +273,8 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
         split: str, seed: int, split_kwargs: dict | None = None, config: dict | None = None,
         progress: bool = False, normalize: str = "none", save_model: bool = False,
         split_seed: int = 0, n_threads: int | None = None,
-        feature_cache: str | None = None, max_train_windows: int | None = None) -> dict:
+        feature_cache: str | None = None, max_train_windows: int | None = None,
+        max_val_windows: int | None = None) -> dict:
     """Train and evaluate one model; write and return its results record. An estimator whose
     ``fit`` names ``X_val`` and ``y_val`` gets the validation windows, one that names
     ``groups`` the simulation of each training row; one with a ``checkpoint_path`` parameter
@@ -294,7 +295,9 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
     metrics carry 95 % intervals from a bootstrap over the test simulations. A pipeline's
     stateless feature stage is computed once per dataset content and stage (on disk under
     ``feature_cache``, when given). ``max_train_windows`` trains on a random subset of the
-    training windows (for a model too slow for them all), recorded as ``train_subsample``.
+    training windows (for a model too slow for them all), recorded as ``train_subsample``;
+    ``max_val_windows`` does the same to the validation windows a model checks each epoch
+    against (``val_subsample``); the test set is never subsampled.
     """
     if normalize not in NORMALIZE:
         raise invalid("normalize", normalize, f"one of {list(NORMALIZE)}",
@@ -312,15 +315,10 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
     sp = make_split(labels, split, split_seed, **kwargs)
     y, class_names, sizes = targets(task, labels, meta)
     x = inputs(data_dir, normalize)
-    tr, va = sp.train, sp.val
-    subsampled = None
-    if max_train_windows is not None and len(tr) > max_train_windows:
-        # a model too slow for the whole training set on the machine at hand: a random
-        # subset of its windows (the run's seed), said in the record; val and test unchanged
-        sub = np.random.default_rng([seed, 0x5AB]).choice(len(tr), max_train_windows,
-                                                           replace=False)
-        subsampled = {"of": int(len(tr)), "kept": int(max_train_windows)}
-        tr = np.sort(tr[sub])
+    # a model too slow for the whole training (or validation) set on the machine at hand: a
+    # random subset of its windows (the run's seed), said in the record; the test set unchanged
+    tr, subsampled = _subsample(sp.train, max_train_windows, [seed, 0x5AB])
+    va, val_subsampled = _subsample(sp.val, max_val_windows, [seed, 0x5AC])
     if split == "sim2real":
         test = real_test_set(test_dir, task, meta, normalize)
     else:
@@ -409,7 +407,7 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
         "inference_windows_per_second": len(test.y) / max(infer_s, 1e-9),
         "n_train": int(len(tr)), "n_val": int(len(va)), "n_test": int(len(test.y)),
         "n_test_excluded": test.excluded, "held_out": sp.held_out, **extra,
-        "train_subsample": subsampled,
+        "train_subsample": subsampled, "val_subsample": val_subsampled,
         "split_seed": split_seed, "test_rows_hash": rows_hash(test.labels),
         "n_test_simulations": int(len(np.unique(test.labels["sim_id"]))),
         "bootstrap": {"unit": "test simulation", "draws": BOOTSTRAP_DRAWS, "interval": 0.95},
@@ -429,6 +427,14 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
                                               classes, class_names, metrics)
     write_json_atomic(path, record)
     return record
+
+
+def _subsample(ids: np.ndarray, limit: int | None, seed) -> tuple[np.ndarray, dict | None]:
+    """``ids``, or a random ``limit`` of them (sorted) with ``{"of", "kept"}`` to record."""
+    if limit is None or len(ids) <= limit:
+        return ids, None
+    keep = np.random.default_rng(seed).choice(len(ids), limit, replace=False)
+    return np.sort(ids[keep]), {"of": int(len(ids)), "kept": int(limit)}
 
 
 def _dataset_info(data_dir: str) -> dict:

@@ -51,7 +51,8 @@ def run(cfg) -> None:
                         normalize=cfg.normalize, save_model=cfg.save_model,
                         split_seed=cfg.split_seed, n_threads=cfg.n_threads,
                         feature_cache=feature_cache(cfg),
-                        max_train_windows=cfg.max_train_windows)
+                        max_train_windows=cfg.max_train_windows,
+                        max_val_windows=cfg.max_val_windows)
     m = rec["metrics"]
     print(f"{rec['model']:>14} {rec['task']:>6} {rec['split']:>15} seed {rec['seed']}: "
           f"accuracy {m['accuracy']:.3f}, macro-F1 {m['macro_f1']:.3f}"

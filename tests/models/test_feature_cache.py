@@ -2,6 +2,7 @@
 by later runs (other models, seeds, processes) with the same results."""
 
 import numpy as np
+from sklearn.dummy import DummyClassifier
 
 from brsbench.models import benchmark
 from brsbench.models.classical import make_logreg, make_random_forest
@@ -51,3 +52,27 @@ def test_a_training_subsample_is_recorded_and_leaves_the_test_set_alone(tiny_dir
                         max_train_windows=5)
     assert sub["n_train"] == 5 and sub["train_subsample"] == {"of": full["n_train"], "kept": 5}
     assert sub["test_rows_hash"] == full["test_rows_hash"] and full["train_subsample"] is None
+
+
+class _SeesValidation(DummyClassifier):
+    """A majority classifier that keeps what its fit was given as validation data."""
+
+    def fit(self, X, y, X_val=None, y_val=None):
+        self.val_rows_ = None if X_val is None else len(X_val)
+        self.val_classes_ = None if y_val is None else set(np.unique(y_val).tolist())
+        return super().fit(X.reshape(len(X), -1)[:, :1], y)
+
+    def predict_proba(self, X):
+        return super().predict_proba(X.reshape(len(X), -1)[:, :1])
+
+
+def test_a_validation_subsample_reaches_fit_and_is_recorded(tiny_dir, tmp_path):
+    full_est, sub_est = _SeesValidation(), _SeesValidation()
+    full = benchmark.run("spy", full_est, data_dir=tiny_dir, results_dir=str(tmp_path / "a"),
+                         task="detect", split="iid", seed=0)
+    sub = benchmark.run("spy", sub_est, data_dir=tiny_dir, results_dir=str(tmp_path / "b"),
+                        task="detect", split="iid", seed=0, max_val_windows=2)
+    assert full_est.val_rows_ == full["n_val"] > 2 and full["val_subsample"] is None
+    assert sub_est.val_rows_ == sub["n_val"] == 2
+    assert sub["val_subsample"] == {"of": full["n_val"], "kept": 2}
+    assert sub["n_train"] == full["n_train"] and sub["test_rows_hash"] == full["test_rows_hash"]
