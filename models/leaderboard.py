@@ -72,6 +72,9 @@ def aggregate(records: list[dict]) -> list[dict]:
         row["train_windows_per_second"], _ = _mean_std(
             r.get("train_windows_per_second") for r in rs)
         row["n_params"] = rs[0].get("n_params")
+        # the training windows the model saw, and of how many when subsampled
+        row["n_train"] = rs[0].get("n_train")
+        row["n_train_of"] = (rs[0].get("train_subsample") or {}).get("of")
         if split == "sim2real":
             _sim2real_row(row, rs)
         rows.append(row)
@@ -184,9 +187,9 @@ def read_board(path: str) -> list[dict]:
         return [{k: typed(v) for k, v in row.items()} for row in csv.DictReader(fh)]
 
 
-def summary_matrix(rows: list[dict]) -> list[str]:
+def summary_matrix(rows: list[dict], intervals: bool = False) -> list[str]:
     """The ranking metric (macro-F1, mean ± std over seeds): a row per model, a column per
-    task and split."""
+    task and split; with ``intervals``, each entry's 95 % interval after it."""
     cols = sorted({(r["task"], r["split"]) for r in rows})
     models = sorted({r["model"] for r in rows},
                     key=lambda m: -np.nanmean([r[PRIMARY] for r in rows if r["model"] == m]))
@@ -202,6 +205,8 @@ def summary_matrix(rows: list[dict]) -> list[str]:
                 continue
             key = _rank_metric(r)
             text = _fmt(r[key], r[key + "_std"], 2)
+            if intervals and not math.isnan(r.get("ci_lo", math.nan)):
+                text += " " + _interval(r)
             if s == "sim2real" and not r["beats_controls"]:
                 text += " (not above its controls)"
             cells.append(f"**{text}**" if r.get("tied_with_best") else text)
@@ -226,17 +231,27 @@ def to_markdown(rows: list[dict], dataset: dict) -> str:
                 continue
             lines += [f"## {task} / {split}", "",
                       "| rank | model | " + " | ".join(ms) + " | macro-F1 95 % interval | "
-                      "against the best | seeds | train s | inference windows/s |",
-                      "|---|---|" + "---|" * len(ms) + "---|---|---|---|---|"]
+                      "against the best | seeds | training windows | train s | "
+                      "inference windows/s |",
+                      "|---|---|" + "---|" * len(ms) + "---|---|---|---|---|---|"]
             for r in rows:
                 if r["task"] == task and r["split"] == split:
                     cells = [_fmt(r[m], r[m + "_std"]) for m in ms]
                     lines.append(f"| {r['rank']} | {r['model']} | " + " | ".join(cells) +
                                  f" | {_interval(r)} | {_versus(r)} | {r['seeds']} | "
-                                 f"{r['train_seconds']:.1f} | "
+                                 f"{_trained_on(r)} | {r['train_seconds']:.1f} | "
                                  f"{r['inference_windows_per_second']:,.0f} |")
             lines.append("")
     return "\n".join(lines)
+
+
+def _trained_on(r: dict) -> str:
+    """``129,600``, or ``10,000 of 129,600`` for a model trained on a subsample."""
+    n, of = (None if isinstance(v, float) and math.isnan(v) else v
+             for v in (r.get("n_train"), r.get("n_train_of")))
+    if n is None:
+        return "-"
+    return f"{int(n):,} of {int(of):,}" if of else f"{int(n):,}"
 
 
 def _interval(r: dict) -> str:

@@ -6,6 +6,7 @@ from sklearn.dummy import DummyClassifier
 
 from brsbench.models import benchmark
 from brsbench.models.classical import make_logreg, make_random_forest
+from brsbench.models.leaderboard import build
 
 
 def test_a_second_run_reads_the_features_and_gives_the_same_results(tiny_dir, tmp_path,
@@ -52,6 +53,9 @@ def test_a_training_subsample_is_recorded_and_leaves_the_test_set_alone(tiny_dir
                         max_train_windows=5)
     assert sub["n_train"] == 5 and sub["train_subsample"] == {"of": full["n_train"], "kept": 5}
     assert sub["test_rows_hash"] == full["test_rows_hash"] and full["train_subsample"] is None
+    md, _, _ = build(str(tmp_path / "b"), plots=False)  # the board says so
+    assert f"| 5 of {full['n_train']:,} |" in md
+    assert f"| {full['n_train']:,} |" in build(str(tmp_path / "a"), plots=False)[0]
 
 
 class _SeesValidation(DummyClassifier):

@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from brsbench.models.leaderboard import MixedDatasetsError, build
+from brsbench.models.leaderboard import MixedDatasetsError, build, summary_matrix
 
 
 def _write(root, model, seed, acc, task="detect", split="iid", dataset_hash="abc"):
@@ -119,3 +119,7 @@ def test_intervals_and_paired_comparisons_from_saved_predictions(tmp_path, tiny_
     maj = next(r for r in rows if r["model"] == "majority")
     assert not maj["tied_with_best"]  # a constant answer is told apart from the best
     assert "| best |" in md and ("worse [" in md or "not distinguishable [" in md)
+    with_ci = summary_matrix(rows, intervals=True)
+    line = next(x for x in with_ci if x.startswith("| majority |"))
+    assert f"[{maj['ci_lo']:.2f}, {maj['ci_hi']:.2f}]" in line
+    assert "[" not in next(x for x in summary_matrix(rows) if x.startswith("| majority |"))
