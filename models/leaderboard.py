@@ -1,7 +1,8 @@
 """The leaderboard: results JSONs -> mean +- std over seeds, ranked per task and split.
 
 ``build(results_dir)`` refuses results from different datasets (by dataset hash), writes
-``leaderboard.md`` and ``leaderboard.csv`` beside them, and the plots: the confusion matrices of
+``leaderboard.md`` and ``leaderboard.csv`` beside them, ``runs.csv`` (one row per result), and
+the plots: the confusion matrices of
 the size task, and accuracy against SNR for every model.
 """
 
@@ -360,7 +361,8 @@ def _plots(records: list[dict], out_dir: str) -> list[str]:
 
 
 def build(results_dir: str, plots: bool = True) -> tuple[str, list[dict], list[str]]:
-    """Aggregate ``results_dir``; write leaderboard.md/.csv (and plots); return the markdown."""
+    """Aggregate ``results_dir``; write leaderboard.md/.csv, runs.csv (and plots); return the
+    markdown."""
     records = load_results(results_dir)
     rows = aggregate(records)
     md = to_markdown(rows, records[0]["dataset"])
@@ -372,5 +374,44 @@ def build(results_dir: str, plots: bool = True) -> tuple[str, list[dict], list[s
         w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
         w.writeheader()
         w.writerows(rows)
+    write_runs(records, os.path.join(results_dir, "runs.csv"))
     written = _plots(records, results_dir) if plots else []
     return md, rows, written
+
+
+RUN_FIELDS = ("task", "split", "model", "seed", "macro_f1", "macro_f1_lo", "macro_f1_hi",
+              "accuracy", "auroc", "mae_mm", "n_train", "n_train_of", "n_val", "n_val_of",
+              "n_test", "n_test_simulations", "train_seconds", "inference_windows_per_second",
+              "torch_threads", "split_seed", "test_rows_hash", "content_hash", "git_commit",
+              "cpu")
+
+
+def run_row(r: dict) -> dict:
+    """One result as a flat row: its scores, what it trained on, and where it came from."""
+    m = r["metrics"]
+    lo, hi = m.get("ci95", {}).get("macro_f1", (None, None))
+    torch_ = r.get("torch") or {}
+    return {"task": r["task"], "split": r["split"], "model": r["model"], "seed": r["seed"],
+            "macro_f1": m.get("macro_f1"), "macro_f1_lo": lo, "macro_f1_hi": hi,
+            "accuracy": m.get("accuracy"), "auroc": m.get("auroc"), "mae_mm": m.get("mae_mm"),
+            "n_train": r.get("n_train"),
+            "n_train_of": (r.get("train_subsample") or {}).get("of"),
+            "n_val": r.get("n_val"), "n_val_of": (r.get("val_subsample") or {}).get("of"),
+            "n_test": r.get("n_test"), "n_test_simulations": r.get("n_test_simulations"),
+            "train_seconds": r.get("train_seconds"),
+            "inference_windows_per_second": r.get("inference_windows_per_second"),
+            "torch_threads": torch_.get("threads"), "split_seed": r.get("split_seed"),
+            "test_rows_hash": r.get("test_rows_hash"),
+            "content_hash": r["dataset"].get("content_hash"), "git_commit": r.get("git_commit"),
+            "cpu": (r.get("machine") or {}).get("cpu")}
+
+
+def write_runs(records: list[dict], path: str) -> None:
+    """``runs.csv``: every result file as one row (``run_row``), sorted by task, split, model
+    and seed: the board's provenance, small enough to publish beside it."""
+    rows = sorted((run_row(r) for r in records),
+                  key=lambda x: (x["task"], x["split"], x["model"], x["seed"]))
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=RUN_FIELDS)
+        w.writeheader()
+        w.writerows(rows)

@@ -39,11 +39,12 @@ def _pm(mean, std, digits=2) -> str:
     return f"{m:.{digits}f}" if math.isnan(s) else f"{m:.{digits}f} ± {s:.{digits}f}"
 
 
-def board(name: str) -> str:
+def board(name: str, intervals: bool = False) -> str:
     """The board's summary matrix (``brsbench.models.leaderboard.summary_matrix``): macro-F1
-    per model and task/split; bold, the best of each column and every entry a paired
-    bootstrap cannot tell from it."""
-    return "\n".join(summary_matrix([r for r in _rows(name) if r["split"] != "sim2real"]))
+    per model and task/split (with each entry's 95 % interval, if asked); bold, the best of
+    each column and every entry a paired bootstrap cannot tell from it."""
+    return "\n".join(summary_matrix([r for r in _rows(name) if r["split"] != "sim2real"],
+                                    intervals=intervals))
 
 
 def sim2real(name: str) -> str:
@@ -73,7 +74,9 @@ def sim2real(name: str) -> str:
     return "\n".join(out)
 
 
-TABLES = {"small": lambda: board("small"), "sim2real_cwru": lambda: sim2real("sim2real_cwru")}
+TABLES = {"small": lambda: board("small"),
+          "benchmark": lambda: board("benchmark", intervals=True),
+          "sim2real_cwru": lambda: sim2real("sim2real_cwru")}
 
 
 def render(text: str) -> str:

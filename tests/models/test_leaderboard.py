@@ -1,5 +1,6 @@
 """Does the leaderboard average seeds right, rank, refuse mixed datasets, and plot?"""
 
+import csv
 import json
 import math
 
@@ -119,6 +120,15 @@ def test_intervals_and_paired_comparisons_from_saved_predictions(tmp_path, tiny_
     maj = next(r for r in rows if r["model"] == "majority")
     assert not maj["tied_with_best"]  # a constant answer is told apart from the best
     assert "| best |" in md and ("worse [" in md or "not distinguishable [" in md)
+    with open(tmp_path / "runs.csv", newline="") as f:
+        runs = list(csv.DictReader(f))
+    assert len(runs) == len(recs) == 6  # one row per result, with its scores and provenance
+    for rec in recs:
+        row = next(x for x in runs if x["model"] == rec["model"] and int(x["seed"]) == rec["seed"])
+        assert float(row["macro_f1"]) == pytest.approx(rec["metrics"]["macro_f1"])
+        assert [float(row["macro_f1_lo"]), float(row["macro_f1_hi"])] == pytest.approx(
+            rec["metrics"]["ci95"]["macro_f1"])
+        assert row["test_rows_hash"] == rec["test_rows_hash"] and row["n_train_of"] == ""
     with_ci = summary_matrix(rows, intervals=True)
     line = next(x for x in with_ci if x.startswith("| majority |"))
     assert f"[{maj['ci_lo']:.2f}, {maj['ci_hi']:.2f}]" in line
