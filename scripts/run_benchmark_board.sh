@@ -16,32 +16,36 @@ streams=${STREAMS:-both}
 detect_splits='iid,size_shift,speed_shift,noise_shift,clearance_shift'
 size_splits='iid,speed_shift,noise_shift,clearance_shift'
 common=(data_dir="$data" results_dir="$results" n_threads=1)
+# seeds 1-2 only where asked (SEEDS=0,1,2), for the feature models: the majority, RMS-kurtosis,
+# logreg, envelope-rule and k-NN fits do not depend on the seed at all
+seeds=${SEEDS:-0}
 
+# the two streams balance the work (about 80 minutes each here): `torch` holds the torch
+# models, the SVM and the random forest's size runs, `features` every other feature run
 torch_models() {
     local sub=(max_train_windows=10000 max_val_windows=3000)
-    $bench -m "${common[@]}" "${sub[@]}" task=detect split=$detect_splits seed=0 \
-        model=wdcnn_logenv,wdcnn,resnet1d,wdcnn_logenv_speed
-    $bench -m "${common[@]}" "${sub[@]}" task=size split=$size_splits seed=0 \
-        model=wdcnn_logenv,wdcnn,resnet1d,wdcnn_logenv_speed
-}
-
-feature_models() {
-    # cheapest first; seeds 1-2 only where asked (SEEDS=0,1,2): the majority, RMS-kurtosis,
-    # logreg, envelope-rule and k-NN fits do not depend on the seed at all
-    local models=majority,rms_kurtosis,logreg,envelope_rule,knn,gboost,random_forest_nofreq,random_forest
-    local seeds=${SEEDS:-0}
-    $bench -m "${common[@]}" task=detect split=$detect_splits seed=$seeds model=$models
-    $bench -m "${common[@]}" task=size split=$size_splits seed=$seeds model=$models
+    local nets=wdcnn_logenv,wdcnn,resnet1d,wdcnn_logenv_speed
+    $bench -m "${common[@]}" "${sub[@]}" task=detect split=$detect_splits seed=0 model=$nets
+    $bench -m "${common[@]}" "${sub[@]}" task=size split=$size_splits seed=0 model=$nets
     $bench -m "${common[@]}" max_train_windows=20000 task=detect split=$detect_splits \
         seed=$seeds model=svm
     $bench -m "${common[@]}" max_train_windows=20000 task=size split=$size_splits \
         seed=$seeds model=svm
+    $bench -m "${common[@]}" task=size split=$size_splits seed=$seeds model=random_forest
+}
+
+feature_models() {
+    # cheapest first
+    local models=majority,rms_kurtosis,logreg,envelope_rule,knn,gboost,random_forest_nofreq
+    $bench -m "${common[@]}" task=detect split=$detect_splits seed=$seeds \
+        model=$models,random_forest
+    $bench -m "${common[@]}" task=size split=$size_splits seed=$seeds model=$models
 }
 
 case $streams in
     torch) torch_models ;;
     features) feature_models ;;
-    both) torch_models & t=$!; feature_models & f=$!; wait $t; wait $f ;;
+    both) torch_models & t=$!; feature_models & f=$!; wait $t; wait $f ;;  # each must succeed
     *) echo "STREAMS must be torch, features or both, got $streams" >&2; exit 2 ;;
 esac
 ${LEADERBOARD:-brsbench-leaderboard} "$results"
