@@ -21,7 +21,7 @@ common=(data_dir="$data" results_dir="$results" n_threads=1)
 seeds=${SEEDS:-0}
 
 # the two streams balance the work (about 80 minutes each here): `torch` holds the torch
-# models, the SVM and the random forest's size runs, `features` every other feature run
+# models and the SVM, `features` every other feature model
 torch_models() {
     local sub=(max_train_windows=10000 max_val_windows=3000)
     local nets=wdcnn_logenv,wdcnn,resnet1d,wdcnn_logenv_speed
@@ -31,14 +31,12 @@ torch_models() {
         seed=$seeds model=svm
     $bench -m "${common[@]}" max_train_windows=20000 task=size split=$size_splits \
         seed=$seeds model=svm
-    $bench -m "${common[@]}" task=size split=$size_splits seed=$seeds model=random_forest
 }
 
 feature_models() {
     # cheapest first
-    local models=majority,rms_kurtosis,logreg,envelope_rule,knn,gboost,random_forest_nofreq
-    $bench -m "${common[@]}" task=detect split=$detect_splits seed=$seeds \
-        model=$models,random_forest
+    local models=majority,rms_kurtosis,logreg,envelope_rule,knn,gboost,random_forest_nofreq,random_forest
+    $bench -m "${common[@]}" task=detect split=$detect_splits seed=$seeds model=$models
     $bench -m "${common[@]}" task=size split=$size_splits seed=$seeds model=$models
 }
 
