@@ -31,6 +31,14 @@ torch_models() {
         seed=$seeds model=svm
     $bench -m "${common[@]}" max_train_windows=20000 task=size split=$size_splits \
         seed=$seeds model=svm
+    # seeds 1-2 on iid for the recipe CNN, gradient boosting and the SVM: the spread over seeds
+    # of the two approaches' best
+    $bench -m "${common[@]}" "${sub[@]}" task=detect,size split=iid seed=1,2 model=wdcnn_logenv
+    if [[ $seeds == 0 ]]; then  # SEEDS=0,1,2 has run them
+        $bench -m "${common[@]}" task=detect,size split=iid seed=1,2 model=gboost
+        $bench -m "${common[@]}" max_train_windows=20000 task=detect,size split=iid seed=1,2 \
+            model=svm
+    fi
 }
 
 feature_models() {
