@@ -75,6 +75,7 @@ def sim2real(name: str) -> str:
 
 
 TABLES = {"small": lambda: board("small"),
+          "benchmark": lambda: board("benchmark", intervals=True),
           "sim2real_cwru": lambda: sim2real("sim2real_cwru")}
 
 
