@@ -34,7 +34,7 @@ sim2real: $(STAMP)
 
 # the `benchmark` preset's board as published in docs/results/benchmark: 216,000 windows
 # (3.3 GiB, about 2 minutes to generate), then every model on every split at seed 0
-# (scripts/run_benchmark_board.sh: the hours it takes and the subsamples are in its header)
+# (scripts/run_benchmark_board.sh: 90 minutes on 2 cores; its header says what is subsampled)
 board-benchmark: $(STAMP)
 	$(VENV)/bin/brsbench-generate dataset=benchmark out_dir=data/benchmark progress=false
 	BENCH=$(VENV)/bin/brsbench-bench LEADERBOARD=$(VENV)/bin/brsbench-leaderboard \

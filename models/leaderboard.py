@@ -2,8 +2,7 @@
 
 ``build(results_dir)`` refuses results from different datasets (by dataset hash), writes
 ``leaderboard.md`` and ``leaderboard.csv`` beside them, ``runs.csv`` (one row per result), and
-the plots: the confusion matrices of
-the size task, and accuracy against SNR for every model.
+the plots: the confusion matrices of the size task, and accuracy against SNR for every model.
 """
 
 from __future__ import annotations

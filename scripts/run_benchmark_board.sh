@@ -20,7 +20,7 @@ common=(data_dir="$data" results_dir="$results" n_threads=1)
 # logreg, envelope-rule and k-NN fits do not depend on the seed at all
 seeds=${SEEDS:-0}
 
-# the two streams balance the work (about 80 minutes each here): `torch` holds the torch
+# the two streams balance the work (84 and 90 minutes on the 2-core machine): `torch` holds the torch
 # models and the SVM, `features` every other feature model
 torch_models() {
     local sub=(max_train_windows=10000 max_val_windows=3000)
