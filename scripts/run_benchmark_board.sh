@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The leaderboard of the `benchmark` preset (216,000 windows) on a 2-core machine: every model
-# on every split (seed 0; SEEDS=0,1,2 adds seeds for the feature models), on the fixed test
-# sets (split_seed 0, never subsampled). Two streams share the cores, one thread each:
+# on every split (seed 0, seeds 1-2 on iid; SEEDS=0,1,2 adds seeds for the feature models
+# everywhere), on the fixed test sets (split_seed 0, never subsampled). Two streams share the
+# cores, one thread each:
 #   torch models: a random 10,000 of the ~130,000 training windows and 3,000 of the ~43,000
 #                 validation windows (max_train_windows / max_val_windows, in each record);
 #   feature models: every training window, except the RBF SVM (20,000: its fit is quadratic).
@@ -20,7 +21,7 @@ common=(data_dir="$data" results_dir="$results" n_threads=1)
 # logreg, envelope-rule and k-NN fits do not depend on the seed at all
 seeds=${SEEDS:-0}
 
-# the two streams balance the work (84 and 90 minutes on the 2-core machine): `torch` holds the torch
+# the two streams balance the work (84 and 109 minutes on the 2-core machine): `torch` holds the torch
 # models and the SVM, `features` every other feature model
 torch_models() {
     local sub=(max_train_windows=10000 max_val_windows=3000)
@@ -31,11 +32,11 @@ torch_models() {
         seed=$seeds model=svm
     $bench -m "${common[@]}" max_train_windows=20000 task=size split=$size_splits \
         seed=$seeds model=svm
-    # seeds 1-2 on iid for the recipe CNN, gradient boosting and the SVM: the spread over seeds
-    # of the two approaches' best
-    $bench -m "${common[@]}" "${sub[@]}" task=detect,size split=iid seed=1,2 model=wdcnn_logenv
+    # seeds 1-2 on iid for every model whose fit depends on its seed (but the forest without
+    # the frequency lines): the spread over seeds where the intervals are tightest
+    $bench -m "${common[@]}" "${sub[@]}" task=detect,size split=iid seed=1,2 model=$nets
     if [[ $seeds == 0 ]]; then  # SEEDS=0,1,2 has run them
-        $bench -m "${common[@]}" task=detect,size split=iid seed=1,2 model=gboost
+        $bench -m "${common[@]}" task=detect,size split=iid seed=1,2 model=gboost,random_forest
         $bench -m "${common[@]}" max_train_windows=20000 task=detect,size split=iid seed=1,2 \
             model=svm
     fi
