@@ -146,12 +146,15 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
     def _inputs(self, X, speed=None) -> np.ndarray:
         """Windows as the network sees them: the representation, then the scale (and the
         speed channel, with ``speed_input``)."""
-        R = represent(X, self.representation, self.sample_rate_hz)
-        if self.offset_ is not None:  # a representation whose level is information
-            R = (R - self.offset_) / self.scale_
-        else:
-            R = standardize(R, self.scale_)
-        return self._with_speed(R, speed)
+        return self._with_speed(self._scaled(represent(X, self.representation,
+                                                       self.sample_rate_hz)), speed)
+
+    def _scaled(self, R: np.ndarray) -> np.ndarray:
+        """A represented window scaled as in training: by the per-channel offset and scale of
+        a representation whose level is information, else by ``standardize``."""
+        if self.offset_ is not None:
+            return (R - self.offset_) / self.scale_
+        return standardize(R, self.scale_)
 
     def _with_speed(self, R: np.ndarray, speed) -> np.ndarray:
         """``speed_input``: one more channel, constant over each window, holding its log
@@ -190,18 +193,14 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
             # window's mean would lose: one offset and scale per channel, from the training set
             self.offset_ = R.mean(axis=(0, 2), keepdims=True)
             self.scale_ = R.std(axis=(0, 2), keepdims=True) + 1e-12
-            X = (R - self.offset_) / self.scale_
         else:
             self.scale_ = _log_rms_scale(R) if self.normalize == "dataset" else None
-            X = standardize(R, self.scale_)
+        X = self._scaled(R)
         del R
-        if self.speed_input:
-            if speed is None:
-                raise ValueError("speed_input=True needs each window's shaft frequency: pass "
-                                 "speed= (the harness passes the fs_hz column)")
+        if self.speed_input and speed is not None:  # (without it _with_speed says what is due)
             logs = np.log(np.asarray(speed, dtype=np.float64))
             self.speed_stats_ = (float(logs.mean()), float(logs.std()) or 1.0)
-            X = self._with_speed(X, speed)
+        X = self._with_speed(X, speed)
         y = np.asarray(y)
         self.classes_ = np.unique(y)
         index = {c: i for i, c in enumerate(self.classes_)}

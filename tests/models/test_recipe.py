@@ -85,8 +85,10 @@ def test_speed_input_is_one_more_channel_and_travels(tmp_path):
     est = TorchClassifier(module="wdcnn", epochs=1, device="cpu", speed_input=True).fit(
         X, y, speed=speed)
     assert est.input_shape_ == (2, 2048)
-    with pytest.raises(ValueError, match="speed_input=True needs"):
+    with pytest.raises(ValueError, match="speed_input=True needs"):  # due in prediction
         est.predict_proba(X)
+    with pytest.raises(ValueError, match="speed_input=True needs"):  # and in training
+        TorchClassifier(module="wdcnn", epochs=1, device="cpu", speed_input=True).fit(X, y)
     p = est.predict_proba(X, speed=speed)
     save_model(est, str(tmp_path / "m"), {"model": "x", "task": "detect"})
     loaded, _ = load_model(str(tmp_path / "m"))
