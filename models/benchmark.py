@@ -39,8 +39,8 @@ from .persist import check_compatible, model_dir_of
 from .persist import save_model as save_model_to
 from .sim2real import (MARGIN, PLACEBO_FACTOR, control_features, fit_controls,
                        normalize_by_recording, per_recording, placebo_frequencies)
-from .tasks import (BOOTSTRAP_DRAWS, balanced_accuracy, ball_rows, bootstrap_interval, class_of,
-                    evaluate, targets)
+from .tasks import (BOOTSTRAP, balanced_accuracy, ball_rows, class_of, full_proba, targets,
+                    test_metrics)
 
 
 @lru_cache(maxsize=4)
@@ -208,13 +208,17 @@ def content_hash(manifest: dict) -> str:
     return hashlib.sha256(blob).hexdigest()[:16]
 
 
+def window_keys(labels) -> list[tuple[int, int, float]]:
+    """Each row's key, ``(sim_id, window_index, snr_db)``: a window of a dataset."""
+    return list(zip(np.asarray(labels["sim_id"]).astype(np.int64).tolist(),
+                    np.asarray(labels["window_index"]).astype(np.int64).tolist(),
+                    np.asarray(labels["snr_db"], dtype=float).tolist()))
+
+
 def rows_hash(labels: dict) -> str:
-    """The hash of a set of rows by their keys (``sim_id``, ``window_index``, ``snr_db``):
-    two results with one hash were scored on the same windows."""
-    keys = sorted(zip(np.asarray(labels["sim_id"]).tolist(),
-                      np.asarray(labels["window_index"]).tolist(),
-                      np.asarray(labels["snr_db"], dtype=float).tolist()))
-    return hashlib.sha256(repr(keys).encode()).hexdigest()[:16]
+    """The hash of a set of rows by their keys (``window_keys``): two results with one hash
+    were scored on the same windows."""
+    return hashlib.sha256(repr(sorted(window_keys(labels))).encode()).hexdigest()[:16]
 
 
 def machine() -> dict:
@@ -394,11 +398,8 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
     if fast and save_model:
         model_dir = _save(estimator, path, model_name, task, class_names, meta, manifest,
                           normalize, cols)
-    metrics = evaluate(task, test.y, proba, classes, len(class_names), sizes,
-                       test.labels["snr_db"])
-    full = full_proba(proba, classes, len(class_names))
-    metrics["ci95"] = bootstrap_interval(np.asarray(test.labels["sim_id"]), test.y,
-                                         full.argmax(axis=1), len(class_names))
+    metrics, full = test_metrics(task, test.y, proba, classes, len(class_names), sizes,
+                                 test.labels)
     predictions = save_predictions(path, test.labels, test.y, full, class_names)
     record = {
         "model": model_name, "task": task, "split": split, "seed": seed,
@@ -410,11 +411,8 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
         "train_subsample": subsampled, "val_subsample": val_subsampled,
         "split_seed": split_seed, "test_rows_hash": rows_hash(test.labels),
         "n_test_simulations": int(len(np.unique(test.labels["sim_id"]))),
-        "bootstrap": {"unit": "test simulation", "draws": BOOTSTRAP_DRAWS, "interval": 0.95},
-        "predictions": os.path.basename(predictions),
-        "dataset": {"path": data_dir, "name": manifest["name"],
-                    "dataset_hash": manifest["dataset_hash"],
-                    "content_hash": content_hash(manifest), "rows": manifest["rows"]},
+        "bootstrap": dict(BOOTSTRAP), "predictions": os.path.basename(predictions),
+        "dataset": dataset_info(data_dir),
         "machine": machine(), "torch": torch_settings,
         "git_commit": git_commit(), "brsbench_version": brsbench.__version__,
         "config": config,
@@ -422,7 +420,7 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
     if save_model:
         record["model_dir"] = model_dir
     if split == "sim2real":
-        record["test_dataset"] = _dataset_info(test_dir)
+        record["test_dataset"] = dataset_info(test_dir)
         record["sim2real"] = _sim2real_record(task, x[tr], y[tr], test, proba, placebo,
                                               classes, class_names, metrics)
     write_json_atomic(path, record)
@@ -437,16 +435,11 @@ def _subsample(ids: np.ndarray, limit: int | None, seed) -> tuple[np.ndarray, di
     return np.sort(ids[keep]), {"of": int(len(ids)), "kept": int(limit)}
 
 
-def _dataset_info(data_dir: str) -> dict:
+def dataset_info(data_dir: str) -> dict:
+    """What a record says of the dataset it was trained or scored on."""
     _, _, _, man = load(data_dir)
     return {"path": data_dir, "name": man["name"], "dataset_hash": man["dataset_hash"],
             "content_hash": content_hash(man), "rows": man["rows"]}
-
-
-def full_proba(proba, classes, n_classes):
-    out = np.zeros((len(proba), n_classes))
-    out[:, np.asarray(classes)] = proba
-    return out
 
 
 def _sim2real_record(task, x_train, y_train, test: TestSet, proba, placebo, classes,

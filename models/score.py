@@ -19,9 +19,9 @@ from importlib import resources
 import numpy as np
 import yaml
 
-from .benchmark import (content_hash, full_proba, load, machine, result_path, rows_hash,
-                        save_predictions, test_part)
-from .tasks import BOOTSTRAP_DRAWS, bootstrap_interval, evaluate, targets
+from .benchmark import (content_hash, dataset_info, load, machine, result_path, rows_hash,
+                        save_predictions, test_part, window_keys)
+from .tasks import BOOTSTRAP, targets, test_metrics
 
 
 def split_kwargs(split: str) -> dict:
@@ -63,7 +63,7 @@ def test_keys(data_dir: str, task: str, split: str, split_seed: int = 0) -> tupl
     _, class_names, _ = targets(task, labels, meta)
     info = {"dataset": manifest["name"], "content_hash": h, "task": task, "split": split,
             "split_seed": split_seed, "windows": int(len(rows)),
-            "test_rows_hash": rows_hash({k: v for k, v in cols.items()}),
+            "test_rows_hash": rows_hash(cols),
             "columns": ["sim_id", "window_index", "snr_db", "content_hash"]
             + [f"p_{n}" for n in class_names]}
     return cols, info
@@ -106,11 +106,9 @@ def score_predictions(predictions: str, data_dir: str, *, task: str, split: str,
     if hashes != {h}:
         raise ValueError(f"{predictions}: made for dataset content {sorted(hashes)}, and "
                          f"{data_dir} holds {h}; predict on the windows of this dataset")
-    want = {(int(s), int(w), float(n)) for s, w, n in zip(
-        np.asarray(labels["sim_id"])[rows], np.asarray(labels["window_index"])[rows],
-        np.asarray(labels["snr_db"], dtype=float)[rows])}
-    got = list(zip(p["sim_id"].astype(int).tolist(), p["window_index"].astype(int).tolist(),
-                   p["snr_db"].astype(float).tolist()))
+    keys = window_keys(labels)
+    want = {keys[i] for i in rows}
+    got = window_keys(p)
     if len(set(got)) != len(got):
         raise ValueError(f"{predictions}: {len(got) - len(set(got))} windows appear twice; give "
                          "each test window once")
@@ -119,20 +117,15 @@ def score_predictions(predictions: str, data_dir: str, *, task: str, split: str,
         raise ValueError(f"{predictions}: {len(absent)} test windows are missing and "
                          f"{len(extra)} rows are not test windows of split={split} "
                          f"(split_seed={split_seed}); predict exactly the exported keys")
-    index = {k: i for i, k in enumerate(zip(np.asarray(labels["sim_id"]).tolist(),
-                                            np.asarray(labels["window_index"]).tolist(),
-                                            np.asarray(labels["snr_db"], float).tolist()))}
+    index = {k: i for i, k in enumerate(keys)}
     order = np.array([index[k] for k in got])
     proba = np.stack([p[f"p_{n}"].astype(float) for n in class_names], axis=1)
     if not np.isfinite(proba).all() or (proba < 0).any():
         raise ValueError(f"{predictions}: probabilities must be finite and non-negative")
     proba = proba / np.maximum(proba.sum(axis=1, keepdims=True), 1e-300)
     test_labels = {k: np.asarray(v)[order] for k, v in labels.items()}
-    metrics = evaluate(task, y[order], proba, np.arange(len(class_names)), len(class_names),
-                       sizes, test_labels["snr_db"])
-    full = full_proba(proba, np.arange(len(class_names)), len(class_names))
-    metrics["ci95"] = bootstrap_interval(test_labels["sim_id"], y[order], full.argmax(axis=1),
-                                         len(class_names))
+    metrics, full = test_metrics(task, y[order], proba, np.arange(len(class_names)),
+                                 len(class_names), sizes, test_labels)
     path = result_path(results_dir, task, split, model, seed)
     saved = save_predictions(path, test_labels, y[order], full, class_names)
     record = {"model": model, "task": task, "split": split, "seed": seed, "metrics": metrics,
@@ -141,12 +134,8 @@ def score_predictions(predictions: str, data_dir: str, *, task: str, split: str,
               "n_train": None, "n_val": None, "n_test": int(len(order)), "n_test_excluded": 0,
               "split_seed": split_seed, "test_rows_hash": rows_hash(test_labels),
               "n_test_simulations": int(len(np.unique(test_labels["sim_id"]))),
-              "bootstrap": {"unit": "test simulation", "draws": BOOTSTRAP_DRAWS,
-                            "interval": 0.95},
-              "predictions": os.path.basename(saved), "scored_from": os.path.abspath(predictions),
-              "dataset": {"path": data_dir, "name": manifest["name"],
-                          "dataset_hash": manifest["dataset_hash"], "content_hash": h,
-                          "rows": manifest["rows"]},
+              "bootstrap": dict(BOOTSTRAP), "predictions": os.path.basename(saved),
+              "scored_from": os.path.abspath(predictions), "dataset": dataset_info(data_dir),
               "machine": machine(), "torch": None, "config": None}
     write_json_atomic(path, record)
     return record

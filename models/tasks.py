@@ -68,12 +68,18 @@ def class_of(task: str, labels: Mapping[str, np.ndarray],
     return np.where(ok, y, -1).astype(np.int64)
 
 
+def full_proba(proba: np.ndarray, classes: Sequence[int], n_classes: int) -> np.ndarray:
+    """Probabilities over every class of the task (columns ``classes`` from ``proba``, the
+    model's class order; 0 for a class unseen in training)."""
+    full = np.zeros((len(proba), n_classes))
+    full[:, np.asarray(classes)] = proba
+    return full
+
+
 def evaluate(task: str, y_true: np.ndarray, proba: np.ndarray, classes: Sequence[int],
              n_classes: int, sizes_mm: np.ndarray | None, snr_db: np.ndarray) -> dict:
     """Metrics of predictions ``proba`` (rows x ``classes``, the model's class order)."""
-    classes = np.asarray(classes)
-    full = np.zeros((len(y_true), n_classes))  # every class, even one unseen in training
-    full[:, classes] = proba
+    full = full_proba(proba, classes, n_classes)
     pred = full.argmax(axis=1)
     out = {"n": int(len(y_true)),
            "accuracy": float(accuracy_score(y_true, pred)),
@@ -98,8 +104,9 @@ def evaluate(task: str, y_true: np.ndarray, proba: np.ndarray, classes: Sequence
     return out
 
 
-#: bootstrap draws of an interval
+#: bootstrap draws of an interval, and how a record describes its intervals
 BOOTSTRAP_DRAWS = 1000
+BOOTSTRAP = {"unit": "test simulation", "draws": BOOTSTRAP_DRAWS, "interval": 0.95}
 
 
 def group_confusions(groups: np.ndarray, y_true: np.ndarray, pred: np.ndarray,
@@ -142,3 +149,15 @@ def bootstrap_interval(groups: np.ndarray, y_true: np.ndarray, pred: np.ndarray,
     conf = np.einsum("bg,gij->bij", w, counts)
     return {k: [float(np.percentile(v, 2.5)), float(np.percentile(v, 97.5))]
             for k, v in confusion_metrics(conf).items()}
+
+
+def test_metrics(task: str, y_true: np.ndarray, proba: np.ndarray, classes: Sequence[int],
+                 n_classes: int, sizes_mm: np.ndarray | None, labels: Mapping[str, np.ndarray]
+                 ) -> tuple[dict, np.ndarray]:
+    """``(metrics, probabilities over every class)`` of a test set: ``evaluate`` and the 95 %
+    intervals of a bootstrap over its simulations (``labels``: ``sim_id``, ``snr_db``)."""
+    metrics = evaluate(task, y_true, proba, classes, n_classes, sizes_mm, labels["snr_db"])
+    full = full_proba(proba, classes, n_classes)
+    metrics["ci95"] = bootstrap_interval(np.asarray(labels["sim_id"]), y_true,
+                                         full.argmax(axis=1), n_classes)
+    return metrics, full

@@ -4,13 +4,13 @@ predictions file for them, into the results JSON of ``brsbench-bench``)."""
 from __future__ import annotations
 
 import argparse
-import json
 import os
 
 import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
+from brsbench.files import atomic_path, write_json_atomic
 from brsbench.models.score import score_predictions, test_keys
 
 from . import guarded
@@ -42,12 +42,12 @@ def run(argv: list[str] | None = None) -> None:
         cols, info = test_keys(a.data_dir, a.task, a.split, a.split_seed)
         table = pa.table(cols)
         os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
-        if a.out.endswith(".csv"):
-            pacsv.write_csv(table, a.out)
-        else:
-            pq.write_table(table, a.out)
-        with open(a.out + ".json", "w") as fh:
-            json.dump(info, fh, indent=1)
+        with atomic_path(a.out) as tmp:  # an interrupted export leaves no partial file
+            if a.out.endswith(".csv"):
+                pacsv.write_csv(table, tmp)
+            else:
+                pq.write_table(table, tmp)
+        write_json_atomic(a.out + ".json", info)
         print(f"{info['windows']} test windows of {a.task}/{a.split} (split_seed "
               f"{a.split_seed}) of {info['dataset']} (content {info['content_hash']}) -> {a.out}"
               f"; predictions need the columns {info['columns']}")
