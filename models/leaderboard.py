@@ -16,7 +16,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from .tasks import PRIMARY, bootstrap_draws, confusion_metrics, group_confusions
+from .tasks import PRIMARY, bootstrap_metrics
 
 METRICS = {"detect": ("accuracy", "macro_f1", "auroc"), "size": ("accuracy", "macro_f1", "mae_mm")}
 WDCNN_SNRS = (-4, -2, 0, 2, 4, 6, 8, 10)  # the WDCNN noise protocol, dB
@@ -102,10 +102,8 @@ def _draws(rs: list[dict], metric: str) -> np.ndarray | None:
         t = pq.read_table(path).to_pydict()
         names = r["class_names"]
         proba = np.stack([t[f"p_{n}"] for n in names], axis=1)
-        _, counts = group_confusions(np.asarray(t["sim_id"]), np.asarray(t["y_true"]),
-                                     proba.argmax(axis=1), len(names))
-        conf = np.einsum("bg,gij->bij", bootstrap_draws(len(counts)), counts)
-        per_seed.append(confusion_metrics(conf)[metric])
+        per_seed.append(bootstrap_metrics(np.asarray(t["sim_id"]), np.asarray(t["y_true"]),
+                                          proba.argmax(axis=1), len(names))[metric])
     return np.mean(per_seed, axis=0)
 
 
@@ -247,11 +245,10 @@ def to_markdown(rows: list[dict], dataset: dict) -> str:
 
 def _trained_on(r: dict) -> str:
     """``129,600``, or ``10,000 of 129,600`` for a model trained on a subsample."""
-    n, of = (None if isinstance(v, float) and math.isnan(v) else v
-             for v in (r.get("n_train"), r.get("n_train_of")))
+    n, of = r.get("n_train"), r.get("n_train_of")
     if n is None:
         return "-"
-    return f"{int(n):,} of {int(of):,}" if of else f"{int(n):,}"
+    return f"{n:,} of {of:,}" if of else f"{n:,}"
 
 
 def _interval(r: dict) -> str:

@@ -139,16 +139,21 @@ def bootstrap_draws(n_groups: int, seed: int = 0, draws: int = BOOTSTRAP_DRAWS) 
     return rng.multinomial(n_groups, np.full(n_groups, 1.0 / n_groups), size=draws).astype(float)
 
 
+def bootstrap_metrics(groups: np.ndarray, y_true: np.ndarray, pred: np.ndarray,
+                      n_classes: int, seed: int = 0) -> dict[str, np.ndarray]:
+    """Macro-F1 and balanced accuracy in each bootstrap resample of the test simulations
+    (``groups``: windows of one simulation are correlated and move together): ``(draws,)``
+    each, on the same draws for every model of a test set (paired comparisons)."""
+    _, counts = group_confusions(groups, y_true, pred, n_classes)
+    conf = np.einsum("bg,gij->bij", bootstrap_draws(len(counts), seed), counts)
+    return confusion_metrics(conf)
+
+
 def bootstrap_interval(groups: np.ndarray, y_true: np.ndarray, pred: np.ndarray,
                        n_classes: int, seed: int = 0) -> dict[str, list[float]]:
-    """95 % percentile intervals of macro-F1 and balanced accuracy from a bootstrap over the
-    test simulations (``groups``: windows of one simulation are correlated and move
-    together)."""
-    _, counts = group_confusions(groups, y_true, pred, n_classes)
-    w = bootstrap_draws(len(counts), seed)
-    conf = np.einsum("bg,gij->bij", w, counts)
+    """95 % percentile intervals of ``bootstrap_metrics``."""
     return {k: [float(np.percentile(v, 2.5)), float(np.percentile(v, 97.5))]
-            for k, v in confusion_metrics(conf).items()}
+            for k, v in bootstrap_metrics(groups, y_true, pred, n_classes, seed).items()}
 
 
 def test_metrics(task: str, y_true: np.ndarray, proba: np.ndarray, classes: Sequence[int],
