@@ -161,7 +161,8 @@ def _sim2real_row(row: dict, rs: list[dict]) -> None:
     row["beats_controls"] = all(x["beats_controls"] for x in s2r)
 
 
-def _fmt(mean, std, digits=3):
+def format_mean_std(mean, std, digits=3) -> str:
+    """``0.876 ± 0.012``; the mean alone without a spread (one seed); ``-`` without a mean."""
     if mean is None or (isinstance(mean, float) and math.isnan(mean)):
         return "-"
     if std is None or math.isnan(std):
@@ -202,7 +203,7 @@ def summary_matrix(rows: list[dict], intervals: bool = False) -> list[str]:
                 cells.append("-")
                 continue
             key = _rank_metric(r)
-            text = _fmt(r[key], r[key + "_std"], 2)
+            text = format_mean_std(r[key], r[key + "_std"], 2)
             if intervals and not math.isnan(r.get("ci_lo", math.nan)):
                 text += " " + _interval(r)
             if s == "sim2real" and not r["beats_controls"]:
@@ -234,7 +235,7 @@ def to_markdown(rows: list[dict], dataset: dict) -> str:
                       "|---|---|" + "---|" * len(ms) + "---|---|---|---|---|---|"]
             for r in rows:
                 if r["task"] == task and r["split"] == split:
-                    cells = [_fmt(r[m], r[m + "_std"]) for m in ms]
+                    cells = [format_mean_std(r[m], r[m + "_std"]) for m in ms]
                     lines.append(f"| {r['rank']} | {r['model']} | " + " | ".join(cells) +
                                  f" | {_interval(r)} | {_versus(r)} | {r['seeds']} | "
                                  f"{_trained_on(r)} | {r['train_seconds']:.1f} | "
@@ -286,11 +287,11 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
     for r in rs:
         lines.append(
             f"| {r['rank']} | {r['model']} | "
-            f"{_fmt(r['real_balanced_accuracy'], r['real_balanced_accuracy_std'])} | "
-            f"{_interval(r)} | {_fmt(r['real_auroc'], r['real_auroc_std'])} | "
-            + " | ".join(_fmt(r[f"control_{c}"], None) for c in CONTROLS)
+            f"{format_mean_std(r['real_balanced_accuracy'], r['real_balanced_accuracy_std'])} | "
+            f"{_interval(r)} | {format_mean_std(r['real_auroc'], r['real_auroc_std'])} | "
+            + " | ".join(format_mean_std(r[f"control_{c}"], None) for c in CONTROLS)
             + f" | {'yes' if r['beats_controls'] else '**no**'} | "
-            f"{_fmt(r['vote_balanced_accuracy'], None, 2)} | {r['seeds']} |")
+            f"{format_mean_std(r['vote_balanced_accuracy'], None, 2)} | {r['seeds']} |")
     return lines + [""]
 
 

@@ -16,27 +16,13 @@ import re
 import sys
 from pathlib import Path
 
-from brsbench.models.leaderboard import read_board, summary_matrix
+from brsbench.models.leaderboard import format_mean_std, read_board, summary_matrix
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def _rows(name: str) -> list[dict]:
     return read_board(str(ROOT / "docs" / "results" / name / "leaderboard.csv"))
-
-
-def _num(v) -> float:
-    try:
-        return float(v)
-    except (TypeError, ValueError):
-        return math.nan
-
-
-def _pm(mean, std, digits=2) -> str:
-    m, s = _num(mean), _num(std)
-    if math.isnan(m):
-        return "-"
-    return f"{m:.{digits}f}" if math.isnan(s) else f"{m:.{digits}f} ± {s:.{digits}f}"
 
 
 def board(name: str, intervals: bool = False) -> str:
@@ -50,26 +36,29 @@ def board(name: str, intervals: bool = False) -> str:
 def sim2real(name: str) -> str:
     """The sim-to-real board: real balanced accuracy per task with its placebo, the controls,
     and whether the model beats them."""
+    def pm(mean, std) -> str:
+        return format_mean_std(mean, std, 2)
+
     rows = [r for r in _rows(name) if r["split"] == "sim2real"]
     by = {(r["model"], r["task"]): r for r in rows}
     models = sorted({r["model"] for r in rows},
-                    key=lambda m: -_num(by.get((m, "detect"), {}).get("real_balanced_accuracy")))
+                    key=lambda m: -by.get((m, "detect"), {}).get("real_balanced_accuracy", math.nan))
     out = ["| model | detect | AUROC | placebo | size (5 classes) | placebo | "
            "beats its controls (detect / size) |", "|---|---|---|---|---|---|---|"]
     for m in models:
         d, s = by.get((m, "detect"), {}), by.get((m, "size"), {})
         beats = " / ".join("-" if not x else ("yes" if x.get("beats_controls") is True
                                                else "no") for x in (d, s))
-        out.append(f"| {m} | {_pm(d.get('real_balanced_accuracy'), d.get('real_balanced_accuracy_std'))}"
-                   f" | {_pm(d.get('real_auroc'), None)} | {_pm(d.get('control_placebo'), None)}"
-                   f" | {_pm(s.get('real_balanced_accuracy'), s.get('real_balanced_accuracy_std'))}"
-                   f" | {_pm(s.get('control_placebo'), None)} | "
+        out.append(f"| {m} | {pm(d.get('real_balanced_accuracy'), d.get('real_balanced_accuracy_std'))}"
+                   f" | {pm(d.get('real_auroc'), None)} | {pm(d.get('control_placebo'), None)}"
+                   f" | {pm(s.get('real_balanced_accuracy'), s.get('real_balanced_accuracy_std'))}"
+                   f" | {pm(s.get('control_placebo'), None)} | "
                    + beats + " |")
     any_d = next(r for r in rows if r["task"] == "detect")
     any_s = next(r for r in rows if r["task"] == "size")
     for c in ("rms", "kurtosis"):
         out.append(f"| {c.upper() if c == 'rms' else c} control | "
-                   f"{_pm(any_d[f'control_{c}'], None)} | | | {_pm(any_s[f'control_{c}'], None)}"
+                   f"{pm(any_d[f'control_{c}'], None)} | | | {pm(any_s[f'control_{c}'], None)}"
                    " | | |")
     return "\n".join(out)
 
