@@ -106,3 +106,13 @@ def test_an_outside_model_runs_through_brsbench_bench(model, outside, tiny_dir):
         # the same validation set and groups as a built-in model gets
         assert call["rows"] == rec["n_train"] and call["val"] == rec["n_val"]
         assert call["groups"] == len(np.unique(labels["sim_id"][sp.train]))
+    if model == "tinynet":  # the user's module, with the config's width, in the trainer
+        import mymodels_outside
+
+        from brsbench.models.benchmark import load
+
+        n_channels = len(load(tiny_dir)[2]["channels"])
+        net = mymodels_outside.TinyNet(n_channels=n_channels, n_classes=2, n_timepoints=0,
+                                       width=6)
+        assert rec["n_params"] == sum(p.numel() for p in net.parameters())
+        assert 1 <= rec["epochs"] <= 2 and rec["torch"]["threads"] >= 1
