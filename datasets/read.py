@@ -1,9 +1,12 @@
 """Read a dataset: checked against its manifest and schema, corrupt shards named.
 
 ``open_dataset(path)`` returns a ``pyarrow.dataset.Dataset`` over the shards; projecting label
-columns reads no signal (each channel is its own column). Page checksums, written with every
-shard, are verified on read, so flipped bytes fail loudly; ``read_table`` and the torch reader
-name the shard that failed.
+columns reads no signal (each channel is its own column). What is read is what was written:
+every shard's size and sha256 are checked against the manifest when the dataset is opened (the
+sha256 once per shard file and process: a file whose size and modification time are those of
+a verified one is not hashed again), so a shard replaced by another valid shard is refused by
+name; page checksums, written with every shard, are verified on read, so flipped bytes fail
+loudly; ``read_table`` and the torch reader name the shard that failed.
 """
 
 from __future__ import annotations
@@ -21,16 +24,61 @@ from . import shards as S
 from .schema import check_schema
 
 
-def read_manifest(path: str) -> tuple[S.Location, dict]:
-    loc = S.locate(path)
+def read_manifest(path: str, key: str = "data_dir") -> tuple[S.Location, dict]:
+    """The dataset's location and manifest; ``key`` names the setting that gave ``path`` in
+    the messages (``data_dir``, ``split.test_dir``)."""
+    loc = S.locate(path, key)
     man = loc.path(S.MANIFEST)
     if not S.exists(loc, man):
         recs = S.records(loc)
         raise FileNotFoundError(
-            f"{path!r} has no {S.MANIFEST}: it is not a finished brsbench dataset "
-            f"({len(recs)} shard(s) recorded so far); rerun brsbench-generate with the same "
-            "config to finish it")
-    return loc, S.read_json(loc, man)
+            f"{key}={path!r} has no {S.MANIFEST}: it is not a finished brsbench dataset "
+            f"({len(recs)} shard(s) recorded so far); rerun the command that made it "
+            "(brsbench-generate or brsbench-import, its card's or shell's history says which) "
+            "with the same config to finish it")
+    try:
+        manifest = S.read_json(loc, man)
+    except (ValueError, UnicodeDecodeError) as err:
+        raise CorruptShardError(f"{key}={path!r}: {S.MANIFEST} is not valid JSON ({err}); "
+                                "the dataset is damaged: rewrite it") from None
+    _check_manifest(manifest, f"{key}={path!r}")
+    return loc, manifest
+
+
+def _check_manifest(manifest: Any, where: str) -> None:
+    """The manifest's fields that a reader relies on, of their types."""
+    fix = "the dataset is damaged or not brsbench's: rewrite it"
+    if not isinstance(manifest, dict) or manifest.get("format") != S.FORMAT:
+        raise CorruptShardError(f"{where}: {S.MANIFEST} is not a brsbench dataset manifest "
+                                f"(format {getattr(manifest, 'get', lambda k: None)('format')!r}"
+                                f"); {fix}")
+    shards = manifest.get("shards")
+    if not isinstance(manifest.get("dataset_hash"), str) or not isinstance(shards, list) \
+            or not shards:
+        raise CorruptShardError(f"{where}: {S.MANIFEST} lacks its dataset_hash or shards; {fix}")
+    for i, sh in enumerate(shards):
+        ok = (isinstance(sh, dict) and isinstance(sh.get("file"), str)
+              and sh["file"].startswith(S.DATA_DIR + "/") and ".." not in sh["file"].split("/")
+              and isinstance(sh.get("bytes"), int) and isinstance(sh.get("sha256"), str))
+        if not ok:
+            raise CorruptShardError(f"{where}: {S.MANIFEST} shards[{i}] = {sh!r} is not a "
+                                    f"shard entry (file under {S.DATA_DIR}/, bytes, sha256); "
+                                    f"{fix}")
+
+
+#: sha256s verified in this process: (path, size, mtime_ns) -> sha256
+_VERIFIED: dict[tuple[str, int, int], str] = {}
+
+
+def _sha256_cached(loc: S.Location, path: str) -> str:
+    """The shard's sha256, computed once per file content in this process: a file with the
+    size and modification time of one already hashed is taken to be unchanged."""
+    info = loc.fs.get_file_info(path)
+    mtime = info.mtime_ns if info.mtime_ns is not None else -1
+    key = (f"{loc.uri}|{path}", int(info.size), int(mtime))
+    if key not in _VERIFIED or mtime < 0:
+        _VERIFIED[key] = S.sha256_of(loc, path)
+    return _VERIFIED[key]
 
 
 def _format() -> pads.ParquetFileFormat:
@@ -38,8 +86,9 @@ def _format() -> pads.ParquetFileFormat:
     return pads.ParquetFileFormat(default_fragment_scan_options=opts)
 
 
-def verify_shards(loc: S.Location, manifest: dict, checksum: bool = False) -> None:
-    """Every shard of the manifest is there, of its size, with a readable footer (and sha256)."""
+def verify_shards(loc: S.Location, manifest: dict, checksum: bool = True) -> None:
+    """Every shard of the manifest is there, of its size and sha256 (``checksum``, once per
+    file and process), with a readable footer."""
     for shard in manifest["shards"]:
         path = loc.path(shard["file"])
         if not S.exists(loc, path):
@@ -56,18 +105,28 @@ def verify_shards(loc: S.Location, manifest: dict, checksum: bool = False) -> No
         except (pa.ArrowException, OSError) as err:
             raise CorruptShardError(f"shard {shard['file']} cannot be read ({err}); delete it "
                                     "and rerun brsbench-generate") from None
-        if checksum and S.sha256_of(loc, path) != shard["sha256"]:
-            raise CorruptShardError(f"shard {shard['file']} does not match its sha256 in the "
-                                    "manifest; delete it and rerun brsbench-generate")
+        if checksum and _sha256_cached(loc, path) != shard["sha256"]:
+            raise CorruptShardError(f"shard {shard['file']} of {loc.uri} does not match its "
+                                    "sha256 in the manifest: it was replaced or damaged; "
+                                    "delete it and rerun the command that wrote the dataset")
 
 
-def open_dataset(path: str, *, checksum: bool = False) -> pads.Dataset:
+def open_dataset(path: str, *, checksum: bool = True, key: str = "data_dir") -> pads.Dataset:
     """The dataset at ``path`` (local or URI) as a ``pyarrow.dataset.Dataset``.
 
-    Checks the manifest, each shard's size and footer (``checksum=True`` also its sha256) and
-    the schema, raising an error that names any bad shard.
+    Checks the manifest, each shard's size, sha256 (once per shard file and process;
+    ``checksum=False`` skips it, for a reader that has just verified the files) and footer, and
+    the schema, raising an error that names any bad shard. ``key`` names the setting that gave
+    ``path`` in the messages.
     """
-    loc, manifest = read_manifest(path)
+    return open_verified(path, checksum=checksum, key=key)[0]
+
+
+def open_verified(path: str, *, checksum: bool = True, key: str = "data_dir"
+                  ) -> tuple[pads.Dataset, dict]:
+    """``(dataset, manifest)``: ``open_dataset``'s dataset with the manifest it was verified
+    against (read once, so the two cannot disagree)."""
+    loc, manifest = read_manifest(path, key)
     verify_shards(loc, manifest, checksum)
     files = [loc.path(s["file"]) for s in manifest["shards"]]
     ds = pads.dataset(files, filesystem=loc.fs, format=_format())
@@ -75,7 +134,7 @@ def open_dataset(path: str, *, checksum: bool = False) -> pads.Dataset:
     if meta["dataset_hash"] != manifest["dataset_hash"]:
         raise CorruptShardError(f"{path}: the shards' dataset hash {meta['dataset_hash']} is not "
                                 f"the manifest's {manifest['dataset_hash']}")
-    return ds
+    return ds, manifest
 
 
 def dataset_meta(ds: pads.Dataset) -> dict:

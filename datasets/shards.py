@@ -43,16 +43,17 @@ class Location:
         return "/".join([self.root.rstrip("/"), *parts])
 
 
-def locate(uri_or_path: str) -> Location:
-    """A local path or any URI that ``pyarrow.fs.FileSystem.from_uri`` opens (``file://``, ``s3://``...)."""
-    s = str(uri_or_path)
+def locate(uri_or_path: str, key: str = "out_dir") -> Location:
+    """A local path or any URI that ``pyarrow.fs.FileSystem.from_uri`` opens (``file://``,
+    ``s3://``...); ``key`` names the setting it came from in the messages."""
+    s = str(uri_or_path) if uri_or_path is not None else ""
     if not s or s == "???":
-        raise ValueError("out_dir is not set; pass out_dir=<path or URI>, e.g. out_dir=data/tiny")
+        raise ValueError(f"{key} is not set; pass {key}=<path or URI>, e.g. {key}=data/tiny")
     if "://" in s:
         try:
             fs, root = pafs.FileSystem.from_uri(s)
         except Exception as err:  # pyarrow raises several types for unknown schemes
-            raise ValueError(f"out_dir={s!r} cannot be opened by pyarrow.fs ({err}); use a local "
+            raise ValueError(f"{key}={s!r} cannot be opened by pyarrow.fs ({err}); use a local "
                              "path or a URI such as file:///abs/path or s3://bucket/prefix") from None
         return Location(fs, root, s)
     return Location(pafs.LocalFileSystem(), os.path.abspath(s), s)

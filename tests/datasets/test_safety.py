@@ -283,7 +283,7 @@ def test_corrupted_shard_is_named_on_read(tiny_dir, tmp_path):
     shard.write_bytes(bytes(data))
     with pytest.raises(CorruptShardError, match="part-00001-of-00002"):
         open_dataset(str(out), checksum=True)
-    ds = open_dataset(str(out))  # size and footer are intact...
+    ds = open_dataset(str(out), checksum=False)  # size and footer are intact...
     with pytest.raises(CorruptShardError, match="part-00001-of-00002"):
         read_table(ds)  # ...but the page checksums are not
     with pytest.raises(CorruptShardError, match="part-00001-of-00002"):
@@ -292,7 +292,7 @@ def test_corrupted_shard_is_named_on_read(tiny_dir, tmp_path):
 
 def test_missing_manifest_says_how_to_finish(tmp_path):
     tiny(tmp_path / "ds", shard={"count": 2, "index": 0})
-    with pytest.raises(FileNotFoundError, match="rerun brsbench-generate"):
+    with pytest.raises(FileNotFoundError, match="rerun the command.*brsbench-generate"):
         open_dataset(str(tmp_path / "ds"))
 
 
