@@ -27,8 +27,8 @@ import sklearn
 from sklearn.pipeline import Pipeline
 
 import brsbench
-from brsbench.datasets import dataset_meta, load_windows, open_dataset
-from brsbench.datasets.read import read_manifest
+from brsbench.datasets import dataset_meta, load_windows
+from brsbench.datasets.read import open_verified, read_manifest
 from brsbench.datasets.splits import make_split
 from brsbench.errors import invalid
 from brsbench.files import atomic_path, write_json_atomic
@@ -45,12 +45,12 @@ from .tasks import (BOOTSTRAP, balanced_accuracy, ball_rows, class_of, full_prob
 
 @lru_cache(maxsize=4)
 def load(data_dir: str):
-    """``(windows, labels, metadata, manifest)`` of a dataset, read once per process."""
-    ds = open_dataset(data_dir)
+    """``(windows, labels, metadata, manifest)`` of a dataset, read once per process, its
+    shards verified against the manifest's sizes and sha256s (``brsbench.datasets.read``)."""
+    ds, manifest = open_verified(data_dir)
     meta = dataset_meta(ds)
     x, labels = load_windows(ds)
     labels = {k: np.asarray(v) for k, v in labels.to_pydict().items()}
-    _, manifest = read_manifest(data_dir)
     return x, labels, meta, manifest
 
 
@@ -106,13 +106,35 @@ def _cached_features(data_dir: str, step, normalize: str, cache_dir: str | None)
         return _compute_features(data_dir, step, normalize)
     path = os.path.join(cache_dir, feature_key(data_dir, step, normalize) + ".npz")
     if os.path.exists(path):
-        with np.load(path) as f:
-            return f["features"], float(f["seconds_per_row"])
+        cached = _read_cache(path, len(load(data_dir)[0]))
+        if cached is not None:
+            return cached
     feats, per_row = _compute_features(data_dir, step, normalize)
     os.makedirs(cache_dir, exist_ok=True)
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as fh:
             np.savez(fh, features=feats, seconds_per_row=per_row)
+    return feats, per_row
+
+
+def _read_cache(path: str, rows: int) -> tuple[np.ndarray, float] | None:
+    """A cached feature matrix of ``rows`` rows, or None when the file is damaged, truncated
+    or of another shape (then it is computed again and replaced): a cache is never trusted
+    over the data. Read without pickle, so a planted file cannot run code."""
+    import warnings
+    import zipfile
+
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            feats, per_row = f["features"], float(f["seconds_per_row"])
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as err:
+        warnings.warn(f"feature cache {path} is unreadable ({err}); computing it again",
+                      stacklevel=3)
+        return None
+    if feats.ndim != 2 or len(feats) != rows or not np.issubdtype(feats.dtype, np.floating):
+        warnings.warn(f"feature cache {path} holds {feats.shape} {feats.dtype} features for "
+                      f"{rows} rows; computing it again", stacklevel=3)
+        return None
     return feats, per_row
 
 
@@ -177,12 +199,15 @@ def test_part(sp, labels: dict) -> np.ndarray:
     return sp.test[ball_rows(labels)[sp.test]]
 
 
-def real_test_set(test_dir: str, task: str, meta: dict, normalize: str) -> TestSet:
+def real_test_set(test_dir: str, task: str, meta: dict, normalize: str,
+                  train: tuple[str, dict] | None = None) -> TestSet:
     """Every ball-task window of the dataset ``test_dir`` (a real one, by ``brsbench-import``),
     as a test set for a model trained on a dataset with metadata ``meta``: its rate, window
     and channels must match; for ``size``, its defect widths must be among the training
-    classes (a window of another width is left out and counted)."""
-    xr, lr, meta_r, _ = load(test_dir)
+    classes (a window of another width is left out and counted). ``train``: the training
+    dataset's ``(path, manifest)``, which may share no source file and no content with it."""
+    xr, lr, meta_r, manifest_r = load(test_dir)
+    check_real_test_set(test_dir, meta_r, manifest_r, train)
     check_compatible({"sample_rate_hz": float(meta["config"]["sample_rate_hz"]),
                       "window": int(meta["window"]), "channels": list(meta["channels"])},
                      meta_r, test_dir)
@@ -197,6 +222,31 @@ def real_test_set(test_dir: str, task: str, meta: dict, normalize: str) -> TestS
                    data_dir=test_dir, rows=rows, excluded=int(len(keep) - len(rows)))
 
 
+def check_real_test_set(test_dir: str, meta_r: dict, manifest_r: dict,
+                        train: tuple[str, dict] | None) -> None:
+    """Refuse a sim-to-real test set that is not a real import, or that shares a source file
+    (by sha256) or its content with the training dataset: a score on it would not measure
+    the transfer to a machine the model never saw."""
+    if not (meta_r.get("real") and manifest_r.get("real")):
+        raise invalid("split.test_dir", test_dir, "a real dataset (made by brsbench-import)",
+                      f"{test_dir} is synthetic ({manifest_r.get('name')!r}); import the "
+                      "real recordings with brsbench-import and test on those")
+    if train is None:
+        return
+    train_dir, manifest_t = train
+    if content_hash(manifest_t) == content_hash(manifest_r):
+        raise invalid("split.test_dir", test_dir, "a dataset other than the training set",
+                      f"it holds the same shards as data_dir={train_dir}; test on real "
+                      "recordings the model did not train on")
+    shared = ({s["sha256"] for s in manifest_t.get("sources", [])}
+              & {s["sha256"] for s in manifest_r.get("sources", [])})
+    if shared:
+        files = sorted(s["file"] for s in manifest_r["sources"] if s["sha256"] in shared)
+        raise invalid("split.test_dir", test_dir, "recordings the training set does not hold",
+                      f"{len(shared)} source file(s) are in both it and data_dir={train_dir} "
+                      f"({files[:5]}); test on recordings kept out of training")
+
+
 def _freqs_kw(cols, labels):
     return {"freqs": np.stack([labels[c] for c in cols], 1)} if cols else {}
 
@@ -209,10 +259,16 @@ def content_hash(manifest: dict) -> str:
 
 
 def window_keys(labels) -> list[tuple[int, int, float]]:
-    """Each row's key, ``(sim_id, window_index, snr_db)``: a window of a dataset."""
+    """Each row's key, ``(sim_id, window_index, snr_db)``: a window of a dataset. A real
+    recording's SNR is unknown (NaN); every NaN is the one object ``math.nan`` here, so that
+    two keys of one window compare and hash equal (NaN never equals NaN, but tuples and sets
+    compare identical objects as equal) and the key's text stays ``nan``."""
+    import math
+
+    snr = [math.nan if v != v else v
+           for v in np.asarray(labels["snr_db"], dtype=float).tolist()]
     return list(zip(np.asarray(labels["sim_id"]).astype(np.int64).tolist(),
-                    np.asarray(labels["window_index"]).astype(np.int64).tolist(),
-                    np.asarray(labels["snr_db"], dtype=float).tolist()))
+                    np.asarray(labels["window_index"]).astype(np.int64).tolist(), snr))
 
 
 def rows_hash(labels: dict) -> str:
@@ -313,9 +369,12 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
     x_raw, labels, meta, manifest = load(data_dir)
     kwargs = dict(split_kwargs or {})
     test_dir = kwargs.pop("test_dir", None)
-    if split == "sim2real" and not test_dir:
-        raise invalid("split.test_dir", test_dir, "the path of a real dataset",
-                      "import one with brsbench-import and pass split.test_dir=<its out_dir>")
+    if split == "sim2real":
+        if test_dir in (None, "", "???"):
+            raise invalid("split.test_dir", test_dir, "the path of a real dataset",
+                          "import one with brsbench-import and pass split.test_dir=<its "
+                          "out_dir>")
+        read_manifest(test_dir, "split.test_dir")  # an unset or unfinished one, by its key
     sp = make_split(labels, split, split_seed, **kwargs)
     y, class_names, sizes = targets(task, labels, meta)
     x = inputs(data_dir, normalize)
@@ -324,7 +383,7 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
     tr, subsampled = _subsample(sp.train, max_train_windows, [seed, 0x5AB])
     va, val_subsampled = _subsample(sp.val, max_val_windows, [seed, 0x5AC])
     if split == "sim2real":
-        test = real_test_set(test_dir, task, meta, normalize)
+        test = real_test_set(test_dir, task, meta, normalize, train=(data_dir, manifest))
     else:
         te = test_part(sp, labels)
         test = TestSet(x=x[te], labels={k: v[te] for k, v in labels.items()}, y=y[te],

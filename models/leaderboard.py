@@ -33,8 +33,7 @@ def load_results(results_dir: str) -> list[dict]:
                                 "<task>/<split>/<model>/seed<k>.json); run brsbench-bench first")
     records = []
     for p in paths:
-        with open(p) as f:
-            rec = json.load(f)
+        rec = read_record(p)
         rec["_path"] = p
         records.append(rec)
     hashes = defaultdict(list)
@@ -45,6 +44,56 @@ def load_results(results_dir: str) -> list[dict]:
         raise MixedDatasetsError(f"{results_dir!r} mixes results from {len(hashes)} datasets "
                                  f"({desc}); keep each dataset's results in their own directory")
     return records
+
+
+#: what a results file must hold for the board, with the type of each
+_RECORD_FIELDS = {"model": str, "task": str, "split": str, "seed": int, "metrics": dict,
+                  "class_names": list, "dataset": dict}
+
+
+def read_record(path: str) -> dict:
+    """One results JSON, checked for the fields the board reads: an error names the file and
+    the field, never a traceback."""
+    fix = "delete it or rerun the brsbench-bench run that writes it"
+    try:
+        with open(path) as f:
+            rec = json.load(f)
+    except (ValueError, UnicodeDecodeError) as err:
+        raise ValueError(f"{path} is not valid JSON ({err}); {fix}") from None
+    if not isinstance(rec, dict):
+        raise ValueError(f"{path} holds a {type(rec).__name__}, not a results record; {fix}")
+    for key, kind in _RECORD_FIELDS.items():
+        if not isinstance(rec.get(key), kind) or isinstance(rec.get(key), bool):
+            raise ValueError(f"{path}: {key} must be a {kind.__name__}, got "
+                             f"{rec.get(key)!r}; {fix}")
+    if not isinstance(rec["dataset"].get("dataset_hash"), str):
+        raise ValueError(f"{path}: dataset.dataset_hash is missing; {fix}")
+    if rec["task"] not in METRICS:
+        raise ValueError(f"{path}: task {rec['task']!r} is not one of {sorted(METRICS)}; {fix}")
+    if rec["split"] == "sim2real" and not isinstance(
+            (rec.get("test_dataset") or {}).get("dataset_hash"), str):
+        raise ValueError(f"{path}: a sim2real result without test_dataset.dataset_hash; {fix}")
+    return rec
+
+
+def test_set_of(r: dict) -> tuple:
+    """What a result was scored on: the rows' hash, and for sim-to-real the real dataset."""
+    real = r.get("test_dataset") or {}
+    return (r.get("test_rows_hash"), real.get("dataset_hash"), real.get("content_hash"))
+
+
+def _check_one_test_set(key: tuple, rs: list[dict]) -> None:
+    """The seeds of one (task, split, model) averaged into one entry must have been scored on
+    one test set: a sim-to-real model's seeds on two real sets are two results, not one."""
+    sets = defaultdict(list)
+    for r in rs:
+        sets[test_set_of(r)].append(r.get("_path", f"seed {r.get('seed')}"))
+    if len(sets) > 1:
+        desc = "; ".join(f"{v[0]}" + (f" (+{len(v) - 1})" if len(v) > 1 else "")
+                         for v in sets.values())
+        raise MixedDatasetsError(
+            f"{'/'.join(key)}: the seeds were scored on {len(sets)} different test sets "
+            f"({desc}); keep each test set's results in their own results directory")
 
 
 def _mean_std(values):
@@ -62,6 +111,7 @@ def aggregate(records: list[dict]) -> list[dict]:
         groups[(r["task"], r["split"], r["model"])].append(r)
     rows = []
     for (task, split, model), rs in groups.items():
+        _check_one_test_set((task, split, model), rs)
         row = {"task": task, "split": split, "model": model, "seeds": len(rs),
                "seed_list": sorted(r["seed"] for r in rs)}
         for m in METRICS[task]:

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import inspect
 import os
+import re
 
 from hydra.utils import get_object, instantiate
 from omegaconf import OmegaConf
 
+from brsbench.config import BenchConfig, load as load_config
 from brsbench.models.benchmark import load, run as run_benchmark
 
 from . import hydra_command
@@ -37,16 +39,44 @@ def feature_cache(cfg) -> str | None:
     return cfg.feature_cache or os.path.join(cfg.results_dir, "_feature_cache")
 
 
+def _check_groups(cfg: BenchConfig) -> None:
+    """The config groups a run needs, of the shapes ``conf/model``, ``conf/task`` and
+    ``conf/split`` give them."""
+    from brsbench.errors import invalid
+
+    if cfg.data_dir in ("", "???"):
+        raise invalid("data_dir", cfg.data_dir, "the path of a dataset",
+                      "pass data_dir=<a dataset made by brsbench-generate>")
+    for group, fields in (("model", ("name", "estimator")), ("task", ("name",)),
+                          ("split", ("name",))):
+        node = getattr(cfg, group)
+        if not isinstance(node, dict) or any(f not in node for f in fields):
+            raise invalid(group, node, f"a mapping with {list(fields)}",
+                          f"choose one of conf/{group}/ ({group}=<name>)")
+    name = cfg.model["name"]
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.+-]*", name):
+        raise invalid("model.name", name, "a name of letters, digits and _.+- (it names the "
+                      "results folder)", "rename the model config")
+    est = cfg.model["estimator"]
+    if not isinstance(est, dict) or "_target_" not in est:
+        raise invalid("model.estimator", est, "a mapping with a _target_",
+                      "see conf/model/*.yaml for the shape of a model config")
+
+
 def run(cfg) -> None:
     """``brsbench-bench``: train and evaluate one (model, task, split, seed); -m sweeps them."""
-    conf = OmegaConf.to_container(cfg, resolve=True)
+    conf = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=False)
+    # every key of the run typed and range-checked (seed, split_seed, n_threads, the
+    # subsample sizes) before anything is read: a bad value is named with its fix
+    cfg = load_config(BenchConfig, conf)
+    _check_groups(cfg)
     _, _, meta, _ = load(cfg.data_dir)  # opened once: the harness reads the same cache
-    estimator = build_estimator(cfg.model.estimator, seed=cfg.seed,
+    estimator = build_estimator(OmegaConf.create(cfg.model["estimator"]), seed=cfg.seed,
                                 sample_rate_hz=meta["config"]["sample_rate_hz"])
     split = dict(conf["split"])
     name = split.pop("name")
-    rec = run_benchmark(cfg.model.name, estimator, data_dir=cfg.data_dir,
-                        results_dir=cfg.results_dir, task=cfg.task.name, split=name,
+    rec = run_benchmark(cfg.model["name"], estimator, data_dir=cfg.data_dir,
+                        results_dir=cfg.results_dir, task=cfg.task["name"], split=name,
                         seed=cfg.seed, split_kwargs=split, config=conf, progress=True,
                         normalize=cfg.normalize, save_model=cfg.save_model,
                         split_seed=cfg.split_seed, n_threads=cfg.n_threads,
