@@ -74,15 +74,65 @@ def read_table(path: str) -> dict:
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
 
+    import pyarrow as pa
+
     if not os.path.isfile(path):
         raise FileNotFoundError(f"{path}: no such file")
-    if path.endswith(".parquet"):
-        t = pq.read_table(path)
-    elif path.endswith(".csv"):
-        t = pacsv.read_csv(path)
-    else:
+    if not path.endswith((".parquet", ".csv")):
         raise ValueError(f"{path}: give a .csv or .parquet file")
+    try:
+        t = pq.read_table(path) if path.endswith(".parquet") else pacsv.read_csv(path)
+    except (pa.ArrowException, OSError) as err:
+        raise ValueError(f"{path} cannot be read as {'Parquet' if path.endswith('.parquet') else 'CSV'}"
+                         f" ({' '.join(str(err).split())[:200]}); give the predictions "
+                         "table") from None
     return {k: np.asarray(v) for k, v in t.to_pydict().items()}
+
+
+#: how far a row's probabilities may sum from 1 (float32 rounding of a softmax is ~1e-7)
+SUM_TOLERANCE = 1e-3
+
+
+def check_probabilities(p: dict, class_names: list[str], where: str) -> np.ndarray:
+    """The ``p_<class>`` columns as an ``(n, n_classes)`` array of probabilities: numbers,
+    finite, in [0, 1], each row summing to 1 within ``SUM_TOLERANCE`` (never renormalised: a
+    row that does not sum to 1 is not a distribution over these classes, and is refused with
+    the rows named)."""
+    cols = []
+    for n in class_names:
+        try:
+            cols.append(np.asarray(p[f"p_{n}"], dtype=np.float64))
+        except (TypeError, ValueError):
+            raise ValueError(f"{where}: column p_{n} is not numeric; give each class's "
+                             "probability as a number") from None
+    proba = np.stack(cols, axis=1) if cols else np.empty((0, 0))
+    bad = ~np.isfinite(proba).all(axis=1) | (proba < 0).any(axis=1) | (proba > 1).any(axis=1)
+    if bad.any():
+        raise ValueError(f"{where}: {int(bad.sum())} rows hold probabilities that are not finite "
+                         f"numbers in [0, 1] (first at row {int(np.flatnonzero(bad)[0])}); give "
+                         "each class's probability")
+    total = proba.sum(axis=1)
+    off = np.abs(total - 1.0) > SUM_TOLERANCE
+    if off.any():
+        i = int(np.flatnonzero(off)[0])
+        raise ValueError(f"{where}: {int(off.sum())} rows' probabilities do not sum to 1 (row {i} "
+                         f"sums to {total[i]:.6g}, over {[f'p_{n}' for n in class_names]}); "
+                         "give a distribution over the task's classes, e.g. a softmax")
+    return proba
+
+
+#: a model's name: it names a folder under the results directory
+MODEL_NAME = r"[A-Za-z0-9][A-Za-z0-9_.+-]*"
+
+
+def check_model_name(model: str) -> str:
+    """A model name that names one folder under the results directory (no path, no ``..``)."""
+    import re
+
+    if not isinstance(model, str) or not re.fullmatch(MODEL_NAME, model) or ".." in model:
+        raise ValueError(f"--model must be a name of letters, digits and _.+- (it names the "
+                         f"results folder), got {model!r}; e.g. --model my_cnn")
+    return model
 
 
 def score_predictions(predictions: str, data_dir: str, *, task: str, split: str, model: str,
@@ -91,6 +141,7 @@ def score_predictions(predictions: str, data_dir: str, *, task: str, split: str,
     (``<results_dir>/<task>/<split>/<model>/seed<k>.json``)."""
     from brsbench.files import write_json_atomic
 
+    check_model_name(model)
     _, labels, meta, manifest = load(data_dir)
     y, class_names, sizes = targets(task, labels, meta)
     rows = _test_rows(data_dir, task, split, split_seed)
@@ -119,10 +170,7 @@ def score_predictions(predictions: str, data_dir: str, *, task: str, split: str,
                          f"(split_seed={split_seed}); predict exactly the exported keys")
     index = {k: i for i, k in enumerate(keys)}
     order = np.array([index[k] for k in got])
-    proba = np.stack([p[f"p_{n}"].astype(float) for n in class_names], axis=1)
-    if not np.isfinite(proba).all() or (proba < 0).any():
-        raise ValueError(f"{predictions}: probabilities must be finite and non-negative")
-    proba = proba / np.maximum(proba.sum(axis=1, keepdims=True), 1e-300)
+    proba = check_probabilities(p, class_names, predictions)
     test_labels = {k: np.asarray(v)[order] for k, v in labels.items()}
     metrics, full = test_metrics(task, y[order], proba, np.arange(len(class_names)),
                                  len(class_names), sizes, test_labels)

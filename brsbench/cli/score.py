@@ -39,6 +39,9 @@ def run(argv: list[str] | None = None) -> None:
             s.add_argument("--seed", type=int, default=0)
     a = ap.parse_args(argv)
     if a.cmd == "keys":
+        if not a.out.endswith((".csv", ".parquet")) or os.path.isdir(a.out):
+            raise ValueError(f"--out must be a .csv or .parquet file, got {a.out!r}; e.g. --out "
+                             "keys.csv")
         cols, info = test_keys(a.data_dir, a.task, a.split, a.split_seed)
         table = pa.table(cols)
         os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
