@@ -373,8 +373,8 @@ class RandomizeConfig:
     written as the label column named by the key with ``_`` for ``.`` and ``[i]``."""
 
     key: str = "???"
-    low: float = _num(0.0)
-    high: float = _num(0.0)
+    low: Optional[float] = _num(None)  # both required: an entry without one is refused
+    high: Optional[float] = _num(None)
 
 
 @dataclass

@@ -17,6 +17,7 @@ import numpy as np
 from scipy.stats import qmc
 
 from brsbench.config import GenerateConfig, Range
+from brsbench.errors import invalid
 from brsbench.generator.geometry import get_bearing
 
 AXES = ("speed_rpm", "defect_mm", "clearance_um")
@@ -199,6 +200,11 @@ def check_randomize(cfg: GenerateConfig) -> None:
         if r.key in seen:
             raise ValueError(f"{where}.key = {r.key!r} is randomised twice; keep one entry")
         seen.add(r.key)
+        for bound in ("low", "high"):
+            if getattr(r, bound) is None:
+                raise invalid(f"{where}.{bound}", None, f"a number in the range of {r.key}",
+                              f"give every randomize entry its key, low and high, e.g. "
+                              f"{{key: {r.key}, low: ..., high: ...}}")
         rng.check(f"{where}.low", r.low, fix=f"the range of {r.key}")
         rng.check(f"{where}.high", r.high, fix=f"the range of {r.key}")
         if r.high < r.low:
