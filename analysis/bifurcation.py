@@ -30,7 +30,7 @@ from brsbench.config import BifurcationConfig, SimulateConfig, SpeedGridConfig, 
 from brsbench.errors import SimulationError, invalid
 from brsbench.files import atomic_path, write_text_atomic
 from brsbench.generator.simulate import (STATE_CHANNELS, integrator_settings, parse_channels,
-                                         prepare, sample_from, validate_integrator)
+                                         prepare, sample_from)
 
 from .motion import Motion, classify_motion, largest_lyapunov
 
@@ -95,7 +95,6 @@ def poincare_sections(cfg: BifurcationConfig | dict | None = None, **overrides: 
         if not name.startswith("disp_"):
             raise invalid(f"channels[{i}]", name, "a displacement channel disp_<x|y><node>",
                           "the section samples displacements, e.g. channels=[disp_x4,disp_y4]")
-    validate_integrator(c.integrator)
     preps = []
     for k, rpm in enumerate(speeds):
         sc = load(SimulateConfig, {"speed_rpm": float(rpm), "defect_mm": c.defect_mm,

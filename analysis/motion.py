@@ -25,6 +25,8 @@ from typing import Callable
 
 import numpy as np
 
+from brsbench.errors import UserError
+
 #: The motion classes, in the order the bifurcation tables list them.
 MOTIONS = ("period-1", "period-n", "quasi-periodic", "chaotic")
 
@@ -34,10 +36,10 @@ def _as_channels(x: np.ndarray, name: str = "x") -> np.ndarray:
     if a.ndim == 1:
         a = a[None, :]
     if a.ndim != 2 or a.shape[1] < 2:
-        raise ValueError(f"{name} must be a section of shape (n_points,) or (n_channels, "
-                         f"n_points) with n_points >= 2, got shape {np.shape(x)}")
+        raise UserError(f"{name} must be a section of shape (n_points,) or (n_channels, "
+                        f"n_points) with n_points >= 2, got shape {np.shape(x)}")
     if not np.isfinite(a).all():
-        raise ValueError(f"{name} holds NaN or infinite values; the motion cannot be classified")
+        raise UserError(f"{name} holds NaN or infinite values; the motion cannot be classified")
     return a
 
 
@@ -54,13 +56,13 @@ def find_period(x: np.ndarray, max_period: int = 8, rtol: float = 1e-3, atol: fl
     """
     a = _as_channels(x)
     if not (isinstance(max_period, (int, np.integer)) and max_period >= 1):
-        raise ValueError(f"max_period must be an integer >= 1, got {max_period!r}")
+        raise UserError(f"max_period must be an integer >= 1, got {max_period!r}")
     if a.shape[1] < 2 * max_period:
-        raise ValueError(f"a section of {a.shape[1]} points cannot show periods up to "
-                         f"max_period={max_period}; record at least {2 * max_period} "
-                         "revolutions (revolutions=)")
+        raise UserError(f"a section of {a.shape[1]} points cannot show periods up to "
+                        f"max_period={max_period}; record at least {2 * max_period} "
+                        "revolutions (revolutions=)")
     if rtol < 0 or atol < 0:
-        raise ValueError(f"rtol and atol must be >= 0, got rtol={rtol!r}, atol={atol!r}")
+        raise UserError(f"rtol and atol must be >= 0, got rtol={rtol!r}, atol={atol!r}")
     s = np.ptp(a, axis=1) if scale is None else np.broadcast_to(
         np.asarray(scale, dtype=np.float64), (a.shape[0],))
     tol = (atol + rtol * s)[:, None]
@@ -85,8 +87,8 @@ def zero_one_test(x: np.ndarray, n_c: int = 100, seed: int = 0) -> float:
     """
     a = np.asarray(x, dtype=np.float64).ravel()
     if a.size < 20 or not np.isfinite(a).all():
-        raise ValueError(f"the 0-1 test needs a finite series of at least 20 points, got "
-                         f"{a.size} points" + ("" if np.isfinite(a).all() else " with NaN/inf"))
+        raise UserError(f"the 0-1 test needs a finite series of at least 20 points, got "
+                        f"{a.size} points" + ("" if np.isfinite(a).all() else " with NaN/inf"))
     n_pts = a.size
     sd = a.std()
     if sd == 0.0 or sd <= 1e-12 * max(np.abs(a).max(), 1e-300):
@@ -132,9 +134,9 @@ def largest_lyapunov(advance: Callable[[np.ndarray, np.ndarray, int], tuple],
     y = np.array(y0, dtype=np.float64, ndmin=2)
     n_sys, n_state = y.shape
     if not (isinstance(n_intervals, (int, np.integer)) and n_intervals >= 1):
-        raise ValueError(f"n_intervals must be an integer >= 1, got {n_intervals!r}")
+        raise UserError(f"n_intervals must be an integer >= 1, got {n_intervals!r}")
     if not (np.isfinite(d0) and d0 > 0):
-        raise ValueError(f"d0 must be a distance > 0, got {d0!r}")
+        raise UserError(f"d0 must be a distance > 0, got {d0!r}")
     w = np.ones(n_state) if weights is None else np.asarray(weights, dtype=np.float64)
     e = (1.0 / w) if direction is None else np.asarray(direction, dtype=np.float64)
     e = np.broadcast_to(e, (n_sys, n_state))
@@ -148,7 +150,7 @@ def largest_lyapunov(advance: Callable[[np.ndarray, np.ndarray, int], tuple],
         dy = yn - y
         d = np.linalg.norm(w * dy, axis=1)
         if not np.all(np.isfinite(d)):
-            raise ValueError(f"interval {i}: a trajectory became NaN or infinite")
+            raise UserError(f"interval {i}: a trajectory became NaN or infinite")
         # a companion that landed on the reference (a superstable point) keeps the floor
         d = np.maximum(d, np.finfo(float).tiny)
         total += np.log(d / d0)
@@ -185,10 +187,10 @@ def classify_motion(x: np.ndarray, max_period: int = 8, rtol: float = 1e-3, atol
     test (chaotic when K > ``chaos_k`` on any channel). K is computed in both cases."""
     a = _as_channels(x)
     if not 0.0 < chaos_k < 1.0:
-        raise ValueError(f"chaos_k must be in (0, 1), got {chaos_k!r}; 0.5 splits the 0-1 "
-                         "test's two outcomes evenly")
+        raise UserError(f"chaos_k must be in (0, 1), got {chaos_k!r}; 0.5 splits the 0-1 "
+                        "test's two outcomes evenly")
     if not (np.isfinite(chaos_lyapunov) and chaos_lyapunov >= 0):
-        raise ValueError(f"chaos_lyapunov must be >= 0 (per revolution), got {chaos_lyapunov!r}")
+        raise UserError(f"chaos_lyapunov must be >= 0 (per revolution), got {chaos_lyapunov!r}")
     lam = None if lyapunov is None else float(lyapunov)
     n = find_period(a, max_period=max_period, rtol=rtol, atol=atol, scale=scale)
     if n is not None:

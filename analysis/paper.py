@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from brsbench.errors import UserError
 from brsbench.files import atomic_path, write_text_atomic
 from brsbench.generator import simulate
 
@@ -153,12 +154,12 @@ def write_paper(out_dir: str, duration_s: float = 1.0, table_duration_s: float =
     import io
 
     if not out_dir:
-        raise ValueError("out_dir must be a directory path, got an empty value; e.g. "
-                         "--out docs/paper")
+        raise UserError("out_dir must be a directory path, got an empty value; e.g. "
+                        "--out docs/paper")
     for key, v in (("duration_s", duration_s), ("table_duration_s", table_duration_s)):
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.25):
-            raise ValueError(f"{key} must be a time >= 0.25 s, got {v!r}; the spectra need "
-                             "several cage revolutions (fc is about 29 Hz at 4000 rpm)")
+            raise UserError(f"{key} must be a time >= 0.25 s, got {v!r}; the spectra need "
+                            "several cage revolutions (fc is about 29 Hz at 4000 rpm)")
     os.makedirs(out_dir, exist_ok=True)
     sims = figure4(duration_s=duration_s, seed=seed)
     fig_rows = figure4_rows(sims)

@@ -14,6 +14,8 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from brsbench.errors import UserError
+
 from .spectra import (ENVELOPE_BAND_HZ, amplitude_spectrum, band_shares, envelope_spectrum,
                       line_prominence, time_statistics)
 
@@ -36,7 +38,7 @@ def record_summary(x: np.ndarray, sample_rate_hz: float, freqs: Mapping[str, flo
     x = np.asarray(x, dtype=np.float64)
     n_win = x.size // window
     if n_win < 1:
-        raise ValueError(f"a record of {x.size} samples holds no window of {window}")
+        raise UserError(f"a record of {x.size} samples holds no window of {window}")
     wins = x[:n_win * window].reshape(n_win, window)
     ts = time_statistics(wins)
     shares = band_shares(wins, sample_rate_hz, list(BANDS_HZ)).mean(axis=0)

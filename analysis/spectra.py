@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import butter, hilbert, sosfiltfilt
 
+from brsbench.errors import UserError
+
 #: The band (Hz) every envelope analysis of the project passes by default: above the rotor's
 #: first modes (319 and 519 Hz) and the ball-pass lines, below the 12.8 kHz Nyquist of the
 #: default 25.6 kHz record, where the defect's pulses excite the journal's resonances.
@@ -28,14 +30,14 @@ def amplitude_spectrum(x: np.ndarray, sample_rate_hz: float, window: str = "hann
     x = np.asarray(x, dtype=np.float64)
     n = x.shape[-1]
     if n < 2:
-        raise ValueError(f"a spectrum needs at least 2 samples, got {n}")
+        raise UserError(f"a spectrum needs at least 2 samples, got {n}")
     x = x - x.mean(axis=-1, keepdims=True)
     if window == "hann":
         w = np.hanning(n)
     elif window == "boxcar":
         w = np.ones(n)
     else:
-        raise ValueError(f"window must be 'hann' or 'boxcar', got {window!r}")
+        raise UserError(f"window must be 'hann' or 'boxcar', got {window!r}")
     n_fft = n if n_fft is None else int(n_fft)
     amp = np.abs(np.fft.rfft(x * w, n=n_fft, axis=-1)) * (2.0 / w.sum())
     return np.fft.rfftfreq(n_fft, 1.0 / sample_rate_hz), amp
@@ -47,11 +49,11 @@ def envelope_band(band_hz: tuple[float, float], sample_rate_hz: float) -> tuple[
     lo, hi = float(band_hz[0]), float(band_hz[1])
     nyq = 0.5 * sample_rate_hz
     if not (0 < lo < hi):
-        raise ValueError(f"band_hz must be (low, high) with 0 < low < high, got {band_hz!r}")
+        raise UserError(f"band_hz must be (low, high) with 0 < low < high, got {band_hz!r}")
     hi = min(hi, 0.98 * nyq)
     if lo >= hi:
-        raise ValueError(f"band_hz={band_hz!r} lies above the Nyquist frequency {nyq:g} Hz; "
-                         "pick a band below it")
+        raise UserError(f"band_hz={band_hz!r} lies above the Nyquist frequency {nyq:g} Hz; "
+                        "pick a band below it")
     return lo, hi
 
 
@@ -88,7 +90,7 @@ def peak_near(freqs: np.ndarray, amp: np.ndarray, f0: float, search_bins: int = 
     i0 = int(round(f0 / df))
     lo, hi = max(i0 - search_bins, 0), min(i0 + search_bins + 1, freqs.size)
     if lo >= hi:
-        raise ValueError(f"f0={f0:g} Hz is outside the spectrum (0-{freqs[-1]:g} Hz)")
+        raise UserError(f"f0={f0:g} Hz is outside the spectrum (0-{freqs[-1]:g} Hz)")
     seg = np.asarray(amp)[..., lo:hi]
     k = np.argmax(seg, axis=-1)
     return freqs[lo + k], np.take_along_axis(seg, np.expand_dims(k, -1), -1)[..., 0]
@@ -103,7 +105,7 @@ def refined_peak(freqs: np.ndarray, amp: np.ndarray, f0: float, rel: float = 0.0
     lo = max(int(np.floor(f0 * (1 - rel) / df)), 1)
     hi = min(int(np.ceil(f0 * (1 + rel) / df)) + 1, len(freqs) - 1)
     if lo >= hi:
-        raise ValueError(f"f0={f0:g} Hz is outside the spectrum (0-{freqs[-1]:g} Hz)")
+        raise UserError(f"f0={f0:g} Hz is outside the spectrum (0-{freqs[-1]:g} Hz)")
     k = lo + int(np.argmax(amp[lo:hi]))
     a, b, c = np.log(np.asarray(amp[k - 1:k + 2], dtype=np.float64) + 1e-300)
     den = a - 2 * b + c
@@ -186,8 +188,8 @@ def resample(x: np.ndarray, rate_in_hz: float, rate_out_hz: float) -> np.ndarray
 
     ratio = Fraction(rate_out_hz / rate_in_hz).limit_denominator(1000)
     if ratio <= 0 or abs(float(ratio) - rate_out_hz / rate_in_hz) > 1e-9 * rate_out_hz / rate_in_hz:
-        raise ValueError(f"cannot resample {rate_in_hz:g} Hz to {rate_out_hz:g} Hz by a ratio of "
-                         "integers up to 1000; pick a rate whose ratio to the input's is one")
+        raise UserError(f"cannot resample {rate_in_hz:g} Hz to {rate_out_hz:g} Hz by a ratio of "
+                        "integers up to 1000; pick a rate whose ratio to the input's is one")
     if ratio == 1:
         return np.asarray(x, dtype=np.float64)
     return resample_poly(np.asarray(x, dtype=np.float64), ratio.numerator, ratio.denominator,

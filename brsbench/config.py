@@ -23,6 +23,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, List, Optional
 
+from brsbench.errors import UserError
+
 # --------------------------------------------------------------------------- ranges
 
 
@@ -74,9 +76,36 @@ class Range:
             bad = bad or (self.integer and v != int(v))
         if bad:
             why = f" ({self.why})" if self.why else ""
-            raise ValueError(f"{key} must be {self.describe()}{why}, got {value!r}; "
-                             f"{fix or self.fix or 'pass a value in that range'}")
+            raise UserError(f"{key} must be {self.describe()}{why}, got {value!r}; "
+                            f"{fix or self.fix or 'pass a value in that range'}")
         return int(v) if self.integer else v
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The values a string key may take, each with what it means (``values``: name ->
+    meaning); ``fix`` says what to pass. Checked by :func:`load` with the message shape of
+    :class:`Range`."""
+
+    values: tuple
+    fix: str = ""
+
+    def describe(self) -> str:
+        names = [v for v, _ in self.values]
+        return "one of " + ", ".join(repr(v) for v in names)
+
+    def check(self, key: str, value: Any, fix: str = "") -> str:
+        """``value``, or a ValueError that names the key, the value, the choices and the fix."""
+        if value not in [v for v, _ in self.values]:
+            meanings = "; ".join(f"{v}: {m}" for v, m in self.values if m)
+            raise UserError(f"{key} must be {self.describe()}, got {value!r}; "
+                            f"{fix or self.fix or meanings or 'pick one of them'}")
+        return value
+
+
+def _choice(default: str, *values: tuple, fix: str = "") -> Any:
+    """A string field whose value is one of ``values`` (``(name, meaning)`` pairs)."""
+    return field(default=default, metadata={"choice": Choice(tuple(values), fix)})
 
 
 def _num(default: Any, lo=None, hi=None, *, unit: str = "", lo_open: bool = False,
@@ -177,8 +206,10 @@ class RotorConfig:
     g: float = _num(9.81, 0.0, 100.0, unit="m/s^2", fix=_ROTOR_FIX)  # gravity along -y
     front_bearing: Any = "7012C"  # at node 2
     rear_bearing: Any = "7009C"  # at node 4
-    defect_bearing: str = "rear"  # which bearing has the defective ball: front or rear
-    series: str = "harris"
+    defect_bearing: str = _choice("rear", ("front", "the bearing at node 2"),
+                                  ("rear", "the bearing at node 4"))
+    series: str = _choice("harris", ("harris", "the consistent series combination (default)"),
+                          ("paper_eq3", "the paper's eq. 3 as printed"))
     # rigid housings (false: the paper's model) or a housing mass per bearing in the state
     flexible_housings: bool = False
     front_housing: HousingConfig = field(default_factory=HousingConfig)
@@ -221,7 +252,9 @@ class DefectModelConfig:
     slow random wander.
     """
 
-    profile: str = "paper"
+    profile: str = _choice("paper", ("paper", "eq. 1 (default)"),
+                           ("edge", "eq. 1 going in, an exit-edge impact coming out"),
+                           fix="docs/model.md section 12 describes each")
     exit_fraction: float = _num(0.5, 0.0, 1.0, lo_open=True, fix=_DEFECT_FIX)
     contact_share: float = _num(1.0, 0.0, 1.0, fix=_DEFECT_FIX)
     wander_hz: float = _num(2.0, 0.0, 1000.0, lo_open=True, unit="Hz", fix=_DEFECT_FIX)
@@ -269,7 +302,8 @@ class IntegratorConfig:
     reference mode.
     """
 
-    method: str = "dopri5"
+    method: str = _choice("dopri5", ("dopri5", "the adaptive default"),
+                          ("rk4", "the fixed-step reference"))
     rtol: float = _num(1.0e-8, 1e-14, 1e-1, why="dopri5's relative tolerance")
     atol_disp_m: float = _num(1.0e-12, 0.0, 1e-3, lo_open=True, unit="m")
     atol_vel_m_s: float = _num(1.0e-9, 0.0, 1.0, lo_open=True, unit="m/s")
@@ -344,7 +378,8 @@ class SweepConfig:
     clearance_um: List[float] = _num([1.0], **_CLEARANCE, fix=_AXIS_FIX)
     snr_db: List[float] = _num([math.inf], **_SNR)
     drawn: List[str] = field(default_factory=list)
-    draw: str = "lhs"
+    draw: str = _choice("lhs", ("lhs", "a Latin hypercube over the drawn axes"),
+                        ("random", "each point drawn independently"))
     n_draws: int = _int(0, 0, 10**7)
     replicates: int = _int(1, 1, 10**6, fix="every point is simulated this many times")
 
@@ -464,7 +499,8 @@ class BenchConfig:
     model: Any = None
     task: Any = None
     split: Any = None
-    normalize: str = "none"  # or recording: each window by the RMS of its recording
+    normalize: str = _choice("none", ("none", "the windows as recorded"),
+                             ("recording", "each window by the RMS of its recording"))
     save_model: bool = False  # keep the fitted model beside its results (brsbench-predict)
     # the split's own seed: every model and seed is tested on the same simulations
     split_seed: int = _int(0, 0, 2**63 - 1, **_SEED)
@@ -591,7 +627,7 @@ def _expected(cls: type, key: str) -> str:
     return _KINDS.get(hint, "a value of its declared type")
 
 
-def _omegaconf_error(cls: type, err: Exception) -> ValueError:
+def _omegaconf_error(cls: type, err: Exception) -> UserError:
     """An OmegaConf error as the project's message: the key, the value, what was expected."""
     from omegaconf.errors import ConfigKeyError
 
@@ -600,10 +636,10 @@ def _omegaconf_error(cls: type, err: Exception) -> ValueError:
         parent = key.rsplit(".", 1)[0] if "." in key else ""
         schema = _schema_at(cls, parent)
         keys = sorted(f.name for f in dataclasses.fields(schema))
-        return ValueError(f"{key} is not a key of {schema.__name__}; the keys are {keys} "
-                          "(see brsbench.config)")
-    return ValueError(f"{key} must be {_expected(cls, key)}, got {getattr(err, 'value', None)!r}"
-                      f"; see brsbench.config.{cls.__name__} for its type and unit")
+        return UserError(f"{key} is not a key of {schema.__name__}; the keys are {keys} "
+                         "(see brsbench.config)")
+    return UserError(f"{key} must be {_expected(cls, key)}, got {getattr(err, 'value', None)!r}"
+                     f"; see brsbench.config.{cls.__name__} for its type and unit")
 
 
 def _schema_at(cls: type, dotted: str) -> type:
@@ -621,7 +657,7 @@ def check_ranges(cfg: Any, where: str = "") -> None:
     for f in dataclasses.fields(cfg):
         value = getattr(cfg, f.name)
         key = f"{where}{f.name}"
-        rng = f.metadata.get("range")
+        rng = f.metadata.get("range") or f.metadata.get("choice")
         if dataclasses.is_dataclass(value):
             check_ranges(value, key + ".")
         elif isinstance(value, list) and value and dataclasses.is_dataclass(value[0]):
@@ -661,8 +697,8 @@ def _load_omegaconf(cls: type, parts: tuple) -> Any:
                 continue
             plain = _plain(part)
             if not isinstance(plain, dict):
-                raise ValueError(f"config must be a mapping of keys to values, got {part!r}; "
-                                 f"see brsbench.config.{cls.__name__} for the keys")
+                raise UserError(f"config must be a mapping of keys to values, got {part!r}; "
+                                f"see brsbench.config.{cls.__name__} for the keys")
             conf = OmegaConf.merge(conf, plain)
         # values are converted to their types on merge; "???" (a mandatory key not yet set)
         # stays a string, for the consumer to name with its fix

@@ -1,8 +1,11 @@
 """The project's error types, and the one shape of a message about bad input.
 
-A user error (bad input, a failed simulation, a damaged dataset) is one of ``USER_ERRORS``: the
-commands print its message on one line and exit 2. Anything else is a bug and keeps its
-traceback (``brsbench.cli.command``).
+A user error (bad input, a failed simulation, a damaged dataset or file) is a
+:class:`UserError` (or an operating system's error about a path the user gave): the commands
+print its message on one line and exit 2 (``brsbench.cli.guarded``). Anything else, a
+``ValueError`` raised inside numpy by a bug included, is a bug and keeps its traceback.
+``UserError`` derives from ``ValueError`` so that callers of the Python API may keep catching
+bad values as they always have.
 """
 
 from __future__ import annotations
@@ -10,23 +13,34 @@ from __future__ import annotations
 from typing import Any
 
 
-class SimulationError(RuntimeError):
+class UserError(ValueError):
+    """Bad input: a value, a file or a dataset the user gave; the message names it, says what
+    was expected and how to fix it."""
+
+
+class MissingInputError(UserError, FileNotFoundError):
+    """A file or dataset the user named is not there."""
+
+
+class SimulationError(UserError, RuntimeError):
     """A case whose integration failed; the message names the case, its seed and parameters."""
 
 
-class CorruptShardError(RuntimeError):
-    """A shard is missing, truncated or corrupted; the message names it."""
+class CorruptShardError(UserError, RuntimeError):
+    """A shard or a manifest is missing, truncated, corrupted or replaced; the message names
+    it."""
 
 
-class DatasetExistsError(ValueError):
+class DatasetExistsError(UserError):
     """The output directory holds a dataset made from another config."""
 
 
-#: What a command reports in one line with exit status 2.
-USER_ERRORS = (ValueError, FileNotFoundError, NotADirectoryError, PermissionError,
-               SimulationError, CorruptShardError)
+#: What a command reports in one line with exit status 2: the project's user errors, and the
+#: operating system's errors about a path the user gave.
+USER_ERRORS = (UserError, FileNotFoundError, NotADirectoryError, IsADirectoryError,
+               PermissionError, FileExistsError)
 
 
-def invalid(key: str, value: Any, expected: str, fix: str) -> ValueError:
+def invalid(key: str, value: Any, expected: str, fix: str) -> UserError:
     """``<key> must be <expected>, got <value>; <fix>``: the message of every bad value."""
-    return ValueError(f"{key} must be {expected}, got {value!r}; {fix}")
+    return UserError(f"{key} must be {expected}, got {value!r}; {fix}")

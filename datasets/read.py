@@ -18,7 +18,7 @@ import pyarrow as pa
 import pyarrow.dataset as pads
 import pyarrow.parquet as pq
 
-from brsbench.errors import CorruptShardError
+from brsbench.errors import CorruptShardError, UserError
 
 from . import shards as S
 from .schema import check_schema
@@ -196,7 +196,7 @@ def load_windows(path_or_ds: Any, channels: Sequence[str] | None = None, filter:
     channels = list(channels or meta["channels"])
     unknown = sorted(set(channels) - set(meta["channels"]))
     if unknown:
-        raise ValueError(f"channels {unknown} are not in this dataset; it has {meta['channels']}")
+        raise UserError(f"channels {unknown} are not in this dataset; it has {meta['channels']}")
     names = [n for n in ds.schema.names if n not in meta["channels"]]
     # shard by shard into one preallocated array: the peak is the signals plus one shard,
     # not the whole table twice over

@@ -13,6 +13,8 @@ from typing import Any, Sequence
 
 import pyarrow as pa
 
+from brsbench.errors import UserError
+
 SCHEMA_VERSION = "1.0"
 META_KEY = b"brsbench"
 
@@ -77,8 +79,8 @@ def schema_meta(schema: pa.Schema) -> dict[str, Any]:
     """The ``brsbench`` metadata of a schema; ValueError if it has none."""
     raw = (schema.metadata or {}).get(META_KEY)
     if raw is None:
-        raise ValueError("this Parquet data has no brsbench metadata: it was not written by "
-                         "brsbench-generate (or its schema metadata was stripped)")
+        raise UserError("this Parquet data has no brsbench metadata: it was not written by "
+                        "brsbench-generate (or its schema metadata was stripped)")
     return json.loads(raw)
 
 
@@ -86,14 +88,14 @@ def check_schema(schema: pa.Schema, where: str) -> dict[str, Any]:
     """Check a schema against the one its own metadata describes; return the metadata."""
     meta = schema_meta(schema)
     if meta.get("schema_version") != SCHEMA_VERSION:
-        raise ValueError(f"{where}: schema version {meta.get('schema_version')!r}, this brsbench "
-                         f"reads {SCHEMA_VERSION!r}; regenerate the dataset or install the "
-                         "brsbench version that wrote it")
+        raise UserError(f"{where}: schema version {meta.get('schema_version')!r}, this brsbench "
+                        f"reads {SCHEMA_VERSION!r}; regenerate the dataset or install the "
+                        "brsbench version that wrote it")
     want = build_schema(meta["channels"], meta["window"], meta)
     for f in want:
         if f.name not in schema.names:
-            raise ValueError(f"{where}: column {f.name!r} is missing")
+            raise UserError(f"{where}: column {f.name!r} is missing")
         got = schema.field(f.name).type
         if got != f.type:
-            raise ValueError(f"{where}: column {f.name!r} has type {got}, expected {f.type}")
+            raise UserError(f"{where}: column {f.name!r} has type {got}, expected {f.type}")
     return meta

@@ -22,6 +22,7 @@ from typing import Any
 
 import pyarrow.fs as pafs
 
+from brsbench.errors import UserError
 from brsbench.files import json_text, temp_name
 
 DATA_DIR = "data"
@@ -48,13 +49,13 @@ def locate(uri_or_path: str, key: str = "out_dir") -> Location:
     ``s3://``...); ``key`` names the setting it came from in the messages."""
     s = str(uri_or_path) if uri_or_path is not None else ""
     if not s or s == "???":
-        raise ValueError(f"{key} is not set; pass {key}=<path or URI>, e.g. {key}=data/tiny")
+        raise UserError(f"{key} is not set; pass {key}=<path or URI>, e.g. {key}=data/tiny")
     if "://" in s:
         try:
             fs, root = pafs.FileSystem.from_uri(s)
         except Exception as err:  # pyarrow raises several types for unknown schemes
-            raise ValueError(f"{key}={s!r} cannot be opened by pyarrow.fs ({err}); use a local "
-                             "path or a URI such as file:///abs/path or s3://bucket/prefix") from None
+            raise UserError(f"{key}={s!r} cannot be opened by pyarrow.fs ({err}); use a local "
+                            "path or a URI such as file:///abs/path or s3://bucket/prefix") from None
         return Location(fs, root, s)
     return Location(pafs.LocalFileSystem(), os.path.abspath(s), s)
 

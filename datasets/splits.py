@@ -21,6 +21,8 @@ from typing import Mapping
 
 import numpy as np
 
+from brsbench.errors import UserError
+
 SPLITS = ("iid", "speed_shift", "noise_shift", "clearance_shift", "size_shift", "sim2real")
 PARTS = ("train", "val", "test")
 
@@ -73,8 +75,8 @@ def _by_value(ids: np.ndarray, values: np.ndarray, sizes: np.ndarray, what: str,
     least one value); the rest split into train and val, stratified by defect size."""
     distinct = np.unique(values)
     if len(distinct) < 2:
-        raise ValueError(f"a {what} shift needs at least two distinct {what} values in the "
-                         f"dataset, got {distinct.tolist()}; use a dataset that sweeps {what}")
+        raise UserError(f"a {what} shift needs at least two distinct {what} values in the "
+                        f"dataset, got {distinct.tolist()}; use a dataset that sweeps {what}")
     n_test = max(1, int(round(len(distinct) / 4)))
     threshold = distinct[-n_test]
     test = ids[values >= threshold]
@@ -96,7 +98,7 @@ def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
     stratified by defect size on every split.
     """
     if name not in SPLITS:
-        raise ValueError(f"split must be one of {list(SPLITS)}, got {name!r}")
+        raise UserError(f"split must be one of {list(SPLITS)}, got {name!r}")
     rng = np.random.default_rng([seed, SPLITS.index(name)])
     ids, first = _groups(labels)
     per_sim = {k: np.asarray(labels[k])[first] for k in ("defect_mm", "speed_rpm",
@@ -119,7 +121,7 @@ def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
     elif name == "size_shift":
         sizes = np.unique(per_sim["defect_mm"][per_sim["defect_mm"] > 0])
         if len(sizes) < 2:
-            raise ValueError(f"size_shift needs at least two defect sizes, got {sizes.tolist()}")
+            raise UserError(f"size_shift needs at least two defect sizes, got {sizes.tolist()}")
         n_small = max(1, int(round(len(sizes) / 3)))
         small = sizes[:n_small]
         healthy = ids[per_sim["defect_mm"] == 0]
@@ -135,8 +137,8 @@ def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
         train, val, test = _stratified(ids, per_sim["defect_mm"], fractions, rng)
         high, low = snr >= high_snr_db, snr <= low_snr_db
         if not high.any() or not low.any():
-            raise ValueError(f"noise_shift needs rows at SNR >= {high_snr_db:g} dB and <= "
-                             f"{low_snr_db:g} dB; this dataset has {np.unique(snr).tolist()}")
+            raise UserError(f"noise_shift needs rows at SNR >= {high_snr_db:g} dB and <= "
+                            f"{low_snr_db:g} dB; this dataset has {np.unique(snr).tolist()}")
         rows = {
             "train": np.flatnonzero(np.isin(sim, train) & high),
             "val": np.flatnonzero(np.isin(sim, val) & high),

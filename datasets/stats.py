@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 import pyarrow.parquet as pq
 
+from brsbench.errors import UserError
 from brsbench.analysis.spectra import (ENVELOPE_BAND_HZ, band_energies, envelope_spectrum,
                                        refined_peak, time_statistics)
 
@@ -238,11 +239,11 @@ def load_summary(path: str) -> dict:
     with open(path) as f:
         d = json.load(f)
     if d.get("format") != FORMAT:
-        raise ValueError(f"{path} is not a brsbench-stats summary (format {d.get('format')!r}); "
-                         "make one with brsbench-stats summarize DATASET --out FILE")
+        raise UserError(f"{path} is not a brsbench-stats summary (format {d.get('format')!r}); "
+                        "make one with brsbench-stats summarize DATASET --out FILE")
     if d.get("version") != VERSION:
-        raise ValueError(f"{path} is a version {d.get('version')} summary, this brsbench reads "
-                         f"version {VERSION}; summarize the baseline dataset again")
+        raise UserError(f"{path} is a version {d.get('version')} summary, this brsbench reads "
+                        f"version {VERSION}; summarize the baseline dataset again")
     return d
 
 

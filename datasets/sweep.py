@@ -17,7 +17,7 @@ import numpy as np
 from scipy.stats import qmc
 
 from brsbench.config import GenerateConfig, Range
-from brsbench.errors import invalid
+from brsbench.errors import UserError, invalid
 from brsbench.generator.geometry import get_bearing
 
 AXES = ("speed_rpm", "defect_mm", "clearance_um")
@@ -48,10 +48,10 @@ def _values(key: str, spec: list[float]) -> list[float]:
     """An axis of the normalised sweep (its values typed and ranged by the schema): non-empty,
     without repeats."""
     if not spec:
-        raise ValueError(f"sweep.{key} is empty; give at least one value. {_fix(key)}")
+        raise UserError(f"sweep.{key} is empty; give at least one value. {_fix(key)}")
     out = [float(v) for v in spec]
     if len(set(out)) != len(out):
-        raise ValueError(f"sweep.{key} repeats a value: {out}; use sweep.replicates for repeats")
+        raise UserError(f"sweep.{key} repeats a value: {out}; use sweep.replicates for repeats")
     return out
 
 
@@ -65,8 +65,7 @@ def _design(kind: str, n: int, d: int, rng: np.random.Generator) -> np.ndarray:
         return rng.random((n, d))
     if kind == "lhs":
         return qmc.LatinHypercube(d=d, seed=rng).random(n)
-    raise ValueError(f"sweep.draw must be 'random' or 'lhs', got {kind!r}; random draws each "
-                     "axis independently, lhs as a Latin hypercube")
+    raise AssertionError(f"sweep.draw={kind!r} passed the schema's Choice")  # a bug
 
 
 def sim_seed(base_seed: int, sim_id: int) -> int:
@@ -79,8 +78,8 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
     sw, noise = cfg.sweep, cfg.noise
     rotor = cfg.rotor
     if rotor.defect_bearing not in ("front", "rear"):
-        raise ValueError(f"rotor.defect_bearing must be 'front' or 'rear', got "
-                         f"{rotor.defect_bearing!r}")
+        raise UserError(f"rotor.defect_bearing must be 'front' or 'rear', got "
+                        f"{rotor.defect_bearing!r}")
     defective = get_bearing(rotor.front_bearing if rotor.defect_bearing == "front"
                             else rotor.rear_bearing,
                             f"rotor.{rotor.defect_bearing}_bearing")
@@ -95,18 +94,18 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
     drawn = list(sw.drawn)
     for i, k in enumerate(drawn):
         if k not in AXES:
-            raise ValueError(f"sweep.drawn[{i}] = {k!r} is not a drawable axis; expected some of "
-                             f"{list(AXES)}")
+            raise UserError(f"sweep.drawn[{i}] = {k!r} is not a drawable axis; expected some of "
+                            f"{list(AXES)}")
         if len(axes[k]) != 2 or not axes[k][0] < axes[k][1]:
-            raise ValueError(f"sweep.{k} is drawn (in sweep.drawn), so it must be [low, high] "
-                             f"with low < high, got {axes[k]}")
+            raise UserError(f"sweep.{k} is drawn (in sweep.drawn), so it must be [low, high] "
+                            f"with low < high, got {axes[k]}")
     if len(set(drawn)) != len(drawn):
-        raise ValueError(f"sweep.drawn repeats an axis: {drawn}")
+        raise UserError(f"sweep.drawn repeats an axis: {drawn}")
     ranged = [k for k in AXES if k in drawn]
     if ranged:
         if sw.n_draws < 1:  # typed and ranged by the schema; >= 1 only with a drawn axis
-            raise ValueError(f"sweep.n_draws must be an integer >= 1 when an axis is a range "
-                             f"({', '.join('sweep.' + k for k in ranged)}), got {sw.n_draws!r}")
+            raise UserError(f"sweep.n_draws must be an integer >= 1 when an axis is a range "
+                            f"({', '.join('sweep.' + k for k in ranged)}), got {sw.n_draws!r}")
         rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 0x5EE9]))
         u = _design(sw.draw, sw.n_draws, len(ranged), rng)
         draws = [{k: axes[k][0] + row[j] * (axes[k][1] - axes[k][0])
@@ -159,34 +158,34 @@ def _field(cfg: GenerateConfig, key: str, where: str) -> tuple[Range, list[str],
     if not m or path[0] not in RANDOMIZABLE or len(path) < 2:
         extra = (" (draw the sweep's axes with sweep.drawn)"
                  if path and path[0] in ("speed_rpm", "defect_mm", "clearance_um") else "")
-        raise ValueError(f"{where}.key = {key!r} is not a randomisable key{extra}; {fix}")
+        raise UserError(f"{where}.key = {key!r} is not a randomisable key{extra}; {fix}")
     obj = cfg
     for part in path[:-1]:
         inner = getattr(obj, part, None)
         if not dataclasses.is_dataclass(inner):
-            raise ValueError(f"{where}.key = {key!r}: {part!r} is not a group of "
-                             f"{type(obj).__name__}; {fix}")
+            raise UserError(f"{where}.key = {key!r}: {part!r} is not a group of "
+                            f"{type(obj).__name__}; {fix}")
         obj = inner
     schema = type(obj)
     fields = {f.name: f for f in dataclasses.fields(schema)}
     f = fields.get(path[-1])
     rng = f.metadata.get("range") if f is not None else None
     if rng is None or rng.integer:
-        raise ValueError(f"{where}.key = {key!r} is not a real-valued key of "
-                         f"{schema.__name__} (its keys are {sorted(fields)}); {fix}")
+        raise UserError(f"{where}.key = {key!r} is not a real-valued key of "
+                        f"{schema.__name__} (its keys are {sorted(fields)}); {fix}")
     index = None if m.group(2) is None else int(m.group(2))
     value = getattr(obj, path[-1])
     name = ".".join(path)
     if isinstance(value, list) and index is None:
-        raise ValueError(f"{where}.key = {key!r}: {name} is a list; name one element, "
-                         f"{name}[i] (the list itself is set in the config)")
+        raise UserError(f"{where}.key = {key!r}: {name} is a list; name one element, "
+                        f"{name}[i] (the list itself is set in the config)")
     if isinstance(value, list) and index >= len(value):
-        raise ValueError(f"{where}.key = {key!r}: {name} holds no element {index} (it has "
-                         f"{len(value)}); set the list in the config first, then draw an "
-                         "element of it")
+        raise UserError(f"{where}.key = {key!r}: {name} holds no element {index} (it has "
+                        f"{len(value)}); set the list in the config first, then draw an "
+                        "element of it")
     if not isinstance(value, list) and index is not None:
-        raise ValueError(f"{where}.key = {key!r}: {name} is a number, not a list; drop the "
-                         f"[{index}]")
+        raise UserError(f"{where}.key = {key!r}: {name} is a number, not a list; drop the "
+                        f"[{index}]")
     return rng, path, index
 
 
@@ -198,7 +197,7 @@ def check_randomize(cfg: GenerateConfig) -> None:
         where = f"randomize[{i}]"
         rng, _, _ = _field(cfg, r.key, where)
         if r.key in seen:
-            raise ValueError(f"{where}.key = {r.key!r} is randomised twice; keep one entry")
+            raise UserError(f"{where}.key = {r.key!r} is randomised twice; keep one entry")
         seen.add(r.key)
         for bound in ("low", "high"):
             if getattr(r, bound) is None:
@@ -208,8 +207,8 @@ def check_randomize(cfg: GenerateConfig) -> None:
         rng.check(f"{where}.low", r.low, fix=f"the range of {r.key}")
         rng.check(f"{where}.high", r.high, fix=f"the range of {r.key}")
         if r.high < r.low:
-            raise ValueError(f"{where} must have low <= high, got [{r.low:g}, {r.high:g}]; "
-                             "swap them")
+            raise UserError(f"{where} must have low <= high, got [{r.low:g}, {r.high:g}]; "
+                            "swap them")
 
 
 def randomized_case(cfg: GenerateConfig, point: SimPoint) -> dict[str, Any]:

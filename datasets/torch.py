@@ -17,7 +17,7 @@ import pyarrow as pa
 import torch
 from torch.utils.data import IterableDataset, get_worker_info
 
-from brsbench.errors import CorruptShardError
+from brsbench.errors import CorruptShardError, UserError
 from brsbench.files import atomic_path
 
 from .read import dataset_meta, open_dataset, read_table, windows_array
@@ -78,10 +78,10 @@ class ShardedWindows(IterableDataset):
         self.channels = list(channels or meta["channels"])
         unknown = sorted(set(self.channels) - set(meta["channels"]))
         if unknown:
-            raise ValueError(f"channels {unknown} are not in {path}; it has {meta['channels']}")
+            raise UserError(f"channels {unknown} are not in {path}; it has {meta['channels']}")
         missing = sorted(set(labels) - set(ds.schema.names) | set(labels) & set(meta["channels"]))
         if missing:
-            raise ValueError(f"labels {missing} are not label columns of {path}")
+            raise UserError(f"labels {missing} are not label columns of {path}")
         self.labels = list(labels)
         self.filter = filter
         self.batch_size = batch_size

@@ -25,7 +25,7 @@ import pyarrow.parquet as pq
 
 import brsbench
 from brsbench.config import GenerateConfig, load
-from brsbench.errors import DatasetExistsError, SimulationError
+from brsbench.errors import DatasetExistsError, SimulationError, UserError
 from brsbench.files import temp_name
 from brsbench.generator import characteristic_frequencies, get_bearing, resolve_config
 from brsbench.generator.simulate import add_noise, simulate_batch, unit_noise
@@ -106,26 +106,26 @@ def validate(config: Any = None, **overrides: Any
     on several keys."""
     cfg = to_generate_config(config, **overrides)
     if cfg.out_dir in ("", "???"):
-        raise ValueError(f"out_dir must be a path or URI, got {cfg.out_dir!r}; pass "
-                         "out_dir=<path or URI>, e.g. out_dir=data/tiny")
+        raise UserError(f"out_dir must be a path or URI, got {cfg.out_dir!r}; pass "
+                        "out_dir=<path or URI>, e.g. out_dir=data/tiny")
     if not cfg.name:
-        raise ValueError("name must be a non-empty string, got ''; name the dataset, e.g. "
-                         "name=my_sweep")
+        raise UserError("name must be a non-empty string, got ''; name the dataset, e.g. "
+                        "name=my_sweep")
     points = build_points(cfg)
     snrs = snr_levels(cfg)
     resolve_config(**simulate_kwargs(cfg), speed_rpm=points[0].speed_actual_rpm)
     n_samples = int(round(cfg.duration_s * cfg.sample_rate_hz))
     if cfg.window > n_samples:
-        raise ValueError(f"window must be an integer in [16, {n_samples}] (the samples of one "
-                         f"record: duration_s x sample_rate_hz), got {cfg.window!r}; shorten "
-                         "the window or lengthen duration_s")
+        raise UserError(f"window must be an integer in [16, {n_samples}] (the samples of one "
+                        f"record: duration_s x sample_rate_hz), got {cfg.window!r}; shorten "
+                        "the window or lengthen duration_s")
     sh = cfg.shard
     if sh.index is not None and sh.index >= sh.count:
-        raise ValueError(f"shard.index must be in [0, {sh.count - 1}] or null (every shard), got "
-                         f"{sh.index!r}; a multirun writes shard.index=range(0,{sh.count})")
+        raise UserError(f"shard.index must be in [0, {sh.count - 1}] or null (every shard), got "
+                        f"{sh.index!r}; a multirun writes shard.index=range(0,{sh.count})")
     if sh.count > len(points):
-        raise ValueError(f"shard.count={sh.count} exceeds the {len(points)} simulations of the "
-                         f"sweep: some shards would be empty; use shard.count<={len(points)}")
+        raise UserError(f"shard.count={sh.count} exceeds the {len(points)} simulations of the "
+                        f"sweep: some shards would be empty; use shard.count<={len(points)}")
     return cfg, points, snrs
 
 

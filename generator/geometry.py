@@ -20,7 +20,7 @@ from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
 from brsbench.config import BearingConfig, load
-from brsbench.errors import invalid
+from brsbench.errors import UserError, invalid
 
 #: Ways of combining the inner and outer contact into one ball stiffness k_n (docs/model.md,
 #: section 4).
@@ -73,17 +73,17 @@ def bearing_from_mapping(spec: Mapping[str, Any], where: str = "bearing") -> Bea
     spec = {k: v for k, v in dict(spec).items() if k != "defaults"}
     for key in ("name", "ball_mm", "n_balls"):
         if key not in spec or spec[key] in (None, "???"):
-            raise ValueError(f"{where}.{key} is missing; every bearing needs name, ball_mm, "
-                             "n_balls and either pitch_mm or both raceway diameters")
+            raise UserError(f"{where}.{key} is missing; every bearing needs name, ball_mm, "
+                            "n_balls and either pitch_mm or both raceway diameters")
     spec["name"] = str(spec["name"])  # a numeric name (6205) parsed as a number by YAML
     try:
         cfg = load(BearingConfig, spec)
     except ValueError as err:
-        raise ValueError(f"{where}.{err}") from None
+        raise UserError(f"{where}.{err}") from None
     pitch = cfg.pitch_mm
     if pitch is None:
         if cfg.inner_raceway_mm is None or cfg.outer_raceway_mm is None:
-            raise ValueError(
+            raise UserError(
                 f"{where}.pitch_mm is missing and cannot be derived: give pitch_mm, or both "
                 "inner_raceway_mm and outer_raceway_mm (their mean is the pitch diameter)")
         pitch = 0.5 * (cfg.inner_raceway_mm + cfg.outer_raceway_mm)
@@ -126,17 +126,17 @@ def get_bearing(spec: Any, where: str = "bearing") -> Bearing:
         if s.endswith((".yaml", ".yml")):
             p = Path(s)
             if not p.is_file():
-                raise ValueError(f"{where} = {s!r} is not an existing bearing file; pass the "
-                                 "path of a YAML file with the fields of BearingConfig, or the "
-                                 f"name of a shipped bearing ({bearing_names()})")
+                raise UserError(f"{where} = {s!r} is not an existing bearing file; pass the "
+                                "path of a YAML file with the fields of BearingConfig, or the "
+                                f"name of a shipped bearing ({bearing_names()})")
             return bearing_from_mapping(_read_yaml(p), where=s)
         if not (resources.files("brsbench.conf") / "bearing" / f"{s}.yaml").is_file():
-            raise ValueError(
+            raise UserError(
                 f"{where} = {s!r} is not a known bearing; shipped bearings are "
                 f"{bearing_names()}. Add one as a YAML file in conf/bearing/, or pass a path "
                 "to such a file or a mapping of its fields")
         return _load_named(s)
-    raise ValueError(
+    raise UserError(
         f"{where} must be a bearing name (one of {bearing_names()}), a YAML path or a "
         f"mapping, got {spec!r}")
 
@@ -154,7 +154,7 @@ def characteristic_frequencies(bearing: Any, speed_rpm: float) -> dict[str, floa
     b = get_bearing(bearing)
     speed = float(speed_rpm)
     if not (math.isfinite(speed) and speed > 0):
-        raise ValueError(f"speed_rpm must be a finite number > 0, got {speed_rpm!r}")
+        raise UserError(f"speed_rpm must be a finite number > 0, got {speed_rpm!r}")
     fs = speed / 60.0
     g = b.gamma
     fc = 0.5 * fs * (1.0 - g)
@@ -190,7 +190,7 @@ def contact_curvatures(bearing: Any, race: str) -> tuple[float, float, float, fl
         return 2 / dw, 2 / dw, (2 / dw) * g / (1 - g), -1 / (b.f_i * dw)
     if race == "outer":
         return 2 / dw, 2 / dw, -(2 / dw) * g / (1 + g), -1 / (b.f_o * dw)
-    raise ValueError(f"race must be 'inner' or 'outer', got {race!r}")
+    raise UserError(f"race must be 'inner' or 'outer', got {race!r}")
 
 
 def hertz_coefficient(bearing: Any, race: str) -> float:
@@ -216,8 +216,8 @@ def ball_stiffness(bearing: Any, series: str = "harris") -> float:
         return (ki ** (-2 / 3) + ko ** (-2 / 3)) ** -1.5
     if series == "paper_eq3":
         return 1.0 / (ki ** -1.5 + ko ** -1.5) ** (2 / 3)
-    raise ValueError(f"rotor.series must be one of {SERIES}, got {series!r}; "
-                     "use harris (default) or paper_eq3 (the paper's eq. 3 as printed)")
+    raise UserError(f"rotor.series must be one of {SERIES}, got {series!r}; "
+                    "use harris (default) or paper_eq3 (the paper's eq. 3 as printed)")
 
 
 def defect_span(bearing: Any, defect_mm: float) -> float:

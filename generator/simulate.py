@@ -21,7 +21,7 @@ from scipy.signal import resample_poly
 
 from brsbench.config import (MAX_SENSOR_MODES, IntegratorConfig, Range, RotorConfig,
                              SimulateConfig, load)
-from brsbench.errors import SimulationError, invalid
+from brsbench.errors import SimulationError, UserError, invalid
 
 from . import _kernels as K
 from .geometry import (Bearing, ball_stiffness, characteristic_frequencies, defect_span,
@@ -90,16 +90,16 @@ def channel_dof(name: str, where: str = "channels", flexible: bool = True) -> tu
     section 10)."""
     m = CHANNEL_RE.match(str(name))
     if not m or (m.group(3) and m.group(4) not in "24"):
-        raise ValueError(
+        raise UserError(
             f"{where} = {name!r} is not a channel; expected <disp|vel|acc>_<x|y><node 1-5> "
             "(a rotor node) or <disp|vel|acc>_<x|y>h<2|4> (the housing of the bearing at node 2 "
             "or 4), such as 'acc_y4' (acceleration, vertical, node 4) or 'acc_yh4'")
     kind, axis, housing, node = m.groups()
     if housing:
         if not flexible:
-            raise ValueError(f"{where} = {name!r} is a housing channel, and the housings are "
-                             "rigid; set rotor.flexible_housings=true (docs/model.md section "
-                             "10) or record a rotor node such as 'acc_y4'")
+            raise UserError(f"{where} = {name!r} is a housing channel, and the housings are "
+                            "rigid; set rotor.flexible_housings=true (docs/model.md section "
+                            "10) or record a rotor node such as 'acc_y4'")
         b = 0 if node == "2" else 1
         return _KINDS[kind], (10 if axis == "x" else 12) + b
     return _KINDS[kind], (0 if axis == "x" else 5) + int(node) - 1
@@ -115,16 +115,16 @@ def parse_channels(channels: Iterable[str], flexible: bool = True, sensor: str |
         channels = [channels]
     names = tuple(channels)
     if not names:
-        raise ValueError("channels must name at least one channel, got []; e.g. "
-                         "channels=['acc_x4', 'acc_y4']")
+        raise UserError("channels must name at least one channel, got []; e.g. "
+                        "channels=['acc_x4', 'acc_y4']")
     codes = np.empty((len(names), 2), dtype=np.int64)
     for i, name in enumerate(names):
         codes[i] = channel_dof(name, f"channels[{i}]", flexible)
         if sensor is not None and name == sensor:
             codes[i, 0] = K.CH_SENSOR
     if len(set(names)) != len(names):
-        raise ValueError(f"channels must name each channel once, got {list(names)}; drop the "
-                         "duplicates")
+        raise UserError(f"channels must name each channel once, got {list(names)}; drop the "
+                        "duplicates")
     return names, codes
 
 
@@ -134,26 +134,14 @@ def _kn(bearing: Bearing, series: str) -> float:
 
 
 def _validate_rotor(r: RotorConfig) -> tuple[Bearing, Bearing]:
-    """The choices of a rotor its schema cannot range-check, and its two bearings."""
+    """What of a rotor its schema cannot check (its string choices are the schema's
+    ``Choice``s, checked by ``brsbench.config.load``), and its two bearings."""
     if len(r.masses_kg) != 5:
         raise invalid("rotor.masses_kg", list(r.masses_kg), "a list of 5 masses",
                       "give m1..m5 in kg, e.g. [1.5, 2.0, 4.0, 1.5, 1.0]")
-    if r.defect_bearing not in ("front", "rear"):
-        raise invalid("rotor.defect_bearing", r.defect_bearing, "'front' or 'rear'",
-                      "the front bearing sits at node 2, the rear at node 4")
-    if r.series not in ("harris", "paper_eq3"):
-        raise invalid("rotor.series", r.series, "'harris' or 'paper_eq3'",
-                      "use harris (default) or paper_eq3 (the paper's eq. 3 as printed)")
     front = get_bearing(r.front_bearing, "rotor.front_bearing")
     rear = get_bearing(r.rear_bearing, "rotor.rear_bearing")
     return front, rear
-
-
-def validate_integrator(it: IntegratorConfig) -> None:
-    """The integrator's method (its numbers are ranged by the schema)."""
-    if it.method not in _METHODS:
-        raise invalid("integrator.method", it.method, f"one of {sorted(_METHODS)}",
-                      "dopri5 is the adaptive default, rk4 the fixed-step reference")
 
 
 def _validate_recording(c: SimulateConfig) -> None:
@@ -183,10 +171,6 @@ def _validate_options(c: SimulateConfig) -> None:
     elif n:
         raise invalid("sensor.channel", None, "the channel the mount modes apply to",
                       "set sensor.channel (e.g. acc_yh4), or drop sensor.freq_hz")
-    if c.defect_model.profile not in ("paper", "edge"):
-        raise invalid("defect_model.profile", c.defect_model.profile, "'paper' or 'edge'",
-                      "paper is eq. 1 (default); edge adds the exit-edge impact "
-                      "(docs/model.md section 12)")
     m = c.measurement
     if len(m.tones_rms) != len(m.tones_hz):
         raise invalid("measurement.tones_rms", list(m.tones_rms),
@@ -399,7 +383,7 @@ def add_noise(signals: np.ndarray, snr_db: float, seed: int,
     """
     snr = float(snr_db)
     if math.isnan(snr):
-        raise ValueError("snr_db must be a number in dB or inf, got nan")
+        raise UserError("snr_db must be a number in dB or inf, got nan")
     if math.isinf(snr) and snr > 0:
         return signals
     x = np.asarray(signals)
@@ -497,7 +481,6 @@ def _recording(config: Any, overrides: Mapping[str, Any]) -> SimulateConfig:
     integrator (a case's own keys are checked by ``prepare``)."""
     cfg = load(SimulateConfig, config, overrides)
     _validate_recording(cfg)
-    validate_integrator(cfg.integrator)
     return cfg
 
 
@@ -538,8 +521,8 @@ def simulate_batch(cases: Sequence[Mapping[str, Any]], config: Any = None, *,
     import numba
 
     if isinstance(cases, Mapping):
-        raise ValueError("cases must be a sequence of mappings, got a single mapping; wrap it "
-                         "in a list")
+        raise UserError("cases must be a sequence of mappings, got a single mapping; wrap it "
+                        "in a list")
     cases = list(cases)
     if not cases:
         return []
@@ -548,17 +531,17 @@ def simulate_batch(cases: Sequence[Mapping[str, Any]], config: Any = None, *,
     for i, case in enumerate(cases):
         unknown = sorted(set(case) - set(CASE_KEYS))
         if unknown:
-            raise ValueError(f"cases[{i}] has key(s) {unknown} that cannot vary within a batch; "
-                             f"per-case keys are {list(CASE_KEYS)}, set the others once")
+            raise UserError(f"cases[{i}] has key(s) {unknown} that cannot vary within a batch; "
+                            f"per-case keys are {list(CASE_KEYS)}, set the others once")
         try:
             cfg = load(SimulateConfig, base, case) if case else base
         except ValueError as err:
-            raise ValueError(f"cases[{i}].{err}") from None
+            raise UserError(f"cases[{i}].{err}") from None
         preps.append(prepare(cfg, where=f"cases[{i}]."))
     names, codes = preps[0].channel_codes()
     for i, p in enumerate(preps):
         if p.y0.shape != preps[0].y0.shape or not np.array_equal(p.channel_codes()[1], codes):
-            raise ValueError(
+            raise UserError(
                 f"cases[{i}] has another state layout than cases[0] (rotor.flexible_housings, "
                 "the number of sensor modes or sensor.channel differ); a batch shares them: "
                 "simulate such cases in separate batches")

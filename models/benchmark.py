@@ -12,6 +12,7 @@ data it was scored on.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import inspect
 import json
@@ -27,10 +28,11 @@ import sklearn
 from sklearn.pipeline import Pipeline
 
 import brsbench
+from brsbench.config import BenchConfig
 from brsbench.datasets import dataset_meta, load_windows
 from brsbench.datasets.read import open_verified, read_manifest
 from brsbench.datasets.splits import make_split
-from brsbench.errors import invalid
+from brsbench.errors import UserError, invalid
 from brsbench.files import atomic_path, write_json_atomic
 
 from .classical import iter_estimators, needs_frequencies
@@ -55,8 +57,11 @@ def load(data_dir: str):
 
 
 #: how the harness scales windows before any model sees them: ``none``, or ``recording``
-#: (each window by the RMS of its recording: a simulation at one SNR, or a real file)
-NORMALIZE = ("none", "recording")
+#: (each window by the RMS of its recording: a simulation at one SNR, or a real file); the
+#: schema's Choice, also for callers of ``run`` that do not pass through ``config.load``
+_NORMALIZE = next(f for f in dataclasses.fields(BenchConfig)
+                  if f.name == "normalize").metadata["choice"]
+NORMALIZE = tuple(v for v, _ in _NORMALIZE.values)
 
 
 def recording_groups(labels: dict) -> np.ndarray:
@@ -359,13 +364,11 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
     ``max_val_windows`` does the same to the validation windows a model checks each epoch
     against (``val_subsample``); the test set is never subsampled.
     """
-    if normalize not in NORMALIZE:
-        raise invalid("normalize", normalize, f"one of {list(NORMALIZE)}",
-                      "recording scales each window by the RMS of its recording")
+    _NORMALIZE.check("normalize", normalize)
     if task == "size" and split == "size_shift":
-        raise ValueError("split=size_shift is a detection split: its test defects are sizes "
-                         "unseen in training, so a size classifier cannot name them; use "
-                         "task=detect, or another split for task=size")
+        raise UserError("split=size_shift is a detection split: its test defects are sizes "
+                        "unseen in training, so a size classifier cannot name them; use "
+                        "task=detect, or another split for task=size")
     x_raw, labels, meta, manifest = load(data_dir)
     kwargs = dict(split_kwargs or {})
     test_dir = kwargs.pop("test_dir", None)
@@ -390,8 +393,8 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
                        data_dir=data_dir, rows=te, excluded=int(len(sp.test) - len(te)))
     for part, n in (("train", len(tr)), ("test", len(test.y))):
         if n == 0:
-            raise ValueError(f"split={split} leaves the {part} part empty on {data_dir}; use a "
-                             "dataset with more simulations")
+            raise UserError(f"split={split} leaves the {part} part empty on {data_dir}; use a "
+                            "dataset with more simulations")
     path = result_path(results_dir, task, split, model_name, seed)
     torch_settings = _torch_settings(estimator, n_threads)
     params = _params(estimator)

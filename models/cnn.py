@@ -8,6 +8,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from brsbench.errors import UserError
+
 
 def _block(c_in: int, c_out: int, kernel: int, stride: int = 1, padding: int = 0) -> nn.Sequential:
     return nn.Sequential(nn.Conv1d(c_in, c_out, kernel, stride=stride, padding=padding),
@@ -28,8 +30,8 @@ class WDCNN(nn.Module):
     def __init__(self, n_channels: int = 1, n_classes: int = 10, n_timepoints: int = 2048):
         super().__init__()
         if n_timepoints != 2048:
-            raise ValueError(f"WDCNN takes windows of 2048 samples (its published input), got "
-                             f"{n_timepoints}; set window=2048 when generating the dataset")
+            raise UserError(f"WDCNN takes windows of 2048 samples (its published input), got "
+                            f"{n_timepoints}; set window=2048 when generating the dataset")
         self.features = nn.Sequential(
             _block(n_channels, 16, 64, stride=16, padding=24),  # 2048 -> 128 -> 64
             _block(16, 32, 3, padding=1),  # 64 -> 32

@@ -13,6 +13,7 @@ import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted
 
+from brsbench.errors import UserError
 from brsbench.analysis.spectra import (ENVELOPE_BAND_HZ, TIME_STATISTICS, band_energies,
                                        envelope_band, envelope_spectrum, time_statistics)
 
@@ -22,12 +23,12 @@ _EPS = 1e-30
 def check_3d(X, where: str) -> np.ndarray:
     X = np.asarray(X)
     if X.ndim != 3:
-        raise ValueError(f"{where} takes X of shape (n_cases, n_channels, n_timepoints), got "
-                         f"an array of shape {X.shape}")
+        raise UserError(f"{where} takes X of shape (n_cases, n_channels, n_timepoints), got "
+                        f"an array of shape {X.shape}")
     if not np.issubdtype(X.dtype, np.floating):
         X = X.astype(np.float64)
     if not np.all(np.isfinite(X)):
-        raise ValueError(f"{where}: X contains NaN or infinity")
+        raise UserError(f"{where}: X contains NaN or infinity")
     return X
 
 
@@ -56,8 +57,8 @@ class Signal3D(TransformerMixin, BaseEstimator):
         check_is_fitted(self, "n_channels_")
         X = check_3d(X, type(self).__name__)
         if X.shape[1:] != (self.n_channels_, self.n_timepoints_):
-            raise ValueError(f"{type(self).__name__} was fitted on (n, {self.n_channels_}, "
-                             f"{self.n_timepoints_}) and got {X.shape}")
+            raise UserError(f"{type(self).__name__} was fitted on (n, {self.n_channels_}, "
+                            f"{self.n_timepoints_}) and got {X.shape}")
         return X
 
     def __sklearn_tags__(self):
@@ -82,11 +83,11 @@ class TimeStats(Signal3D):
         names = tuple(self.NAMES if self.names is None else self.names)
         unknown = [n for n in names if n not in self.NAMES]
         if unknown:
-            raise ValueError(f"names {unknown} are not time statistics; choose among "
-                             f"{list(self.NAMES)}")
+            raise UserError(f"names {unknown} are not time statistics; choose among "
+                            f"{list(self.NAMES)}")
         if self.log and "skewness" in names:
-            raise ValueError("log=True takes positive statistics, and skewness is signed; "
-                             "drop it from names")
+            raise UserError("log=True takes positive statistics, and skewness is signed; "
+                            "drop it from names")
         return names
 
     def _transform_rows(self, X):
@@ -114,8 +115,8 @@ class BandEnergies(Signal3D):
         super().fit(X, y)
         if not (isinstance(self.n_bands, (int, np.integer)) and
                 1 <= self.n_bands <= self.n_timepoints_ // 2):
-            raise ValueError(f"n_bands must be an integer in [1, {self.n_timepoints_ // 2}], "
-                             f"got {self.n_bands!r}")
+            raise UserError(f"n_bands must be an integer in [1, {self.n_timepoints_ // 2}], "
+                            f"got {self.n_bands!r}")
         return self
 
     def _transform_rows(self, X):
@@ -156,14 +157,14 @@ class EnvelopeAmplitudes(Signal3D):
     def transform(self, X, freqs=None):
         X = self._check(X)
         if freqs is None:
-            raise ValueError("EnvelopeAmplitudes needs freqs, the rows' characteristic "
-                             "frequencies (n_cases, n_lines) in Hz, passed as metadata: "
-                             "pipeline.fit(X, y, freqs=F) under "
-                             "sklearn.config_context(enable_metadata_routing=True)")
+            raise UserError("EnvelopeAmplitudes needs freqs, the rows' characteristic "
+                            "frequencies (n_cases, n_lines) in Hz, passed as metadata: "
+                            "pipeline.fit(X, y, freqs=F) under "
+                            "sklearn.config_context(enable_metadata_routing=True)")
         freqs = np.asarray(freqs, dtype=np.float64)
         if freqs.shape != (len(X), len(self.lines)):
-            raise ValueError(f"freqs must have shape ({len(X)}, {len(self.lines)}) for lines "
-                             f"{list(self.lines)}, got {freqs.shape}")
+            raise UserError(f"freqs must have shape ({len(X)}, {len(self.lines)}) for lines "
+                            f"{list(self.lines)}, got {freqs.shape}")
         return np.concatenate([self._lines(X[s:s + self._BLOCK], freqs[s:s + self._BLOCK])
                                for s in range(0, max(len(X), 1), self._BLOCK)])
 

@@ -16,13 +16,15 @@ from collections import defaultdict
 
 import numpy as np
 
+from brsbench.errors import UserError
+
 from .tasks import PRIMARY, bootstrap_metrics
 
 METRICS = {"detect": ("accuracy", "macro_f1", "auroc"), "size": ("accuracy", "macro_f1", "mae_mm")}
 WDCNN_SNRS = (-4, -2, 0, 2, 4, 6, 8, 10)  # the WDCNN noise protocol, dB
 
 
-class MixedDatasetsError(ValueError):
+class MixedDatasetsError(UserError):
     """Results of different datasets cannot share a leaderboard."""
 
 
@@ -59,20 +61,20 @@ def read_record(path: str) -> dict:
         with open(path) as f:
             rec = json.load(f)
     except (ValueError, UnicodeDecodeError) as err:
-        raise ValueError(f"{path} is not valid JSON ({err}); {fix}") from None
+        raise UserError(f"{path} is not valid JSON ({err}); {fix}") from None
     if not isinstance(rec, dict):
-        raise ValueError(f"{path} holds a {type(rec).__name__}, not a results record; {fix}")
+        raise UserError(f"{path} holds a {type(rec).__name__}, not a results record; {fix}")
     for key, kind in _RECORD_FIELDS.items():
         if not isinstance(rec.get(key), kind) or isinstance(rec.get(key), bool):
-            raise ValueError(f"{path}: {key} must be a {kind.__name__}, got "
-                             f"{rec.get(key)!r}; {fix}")
+            raise UserError(f"{path}: {key} must be a {kind.__name__}, got "
+                            f"{rec.get(key)!r}; {fix}")
     if not isinstance(rec["dataset"].get("dataset_hash"), str):
-        raise ValueError(f"{path}: dataset.dataset_hash is missing; {fix}")
+        raise UserError(f"{path}: dataset.dataset_hash is missing; {fix}")
     if rec["task"] not in METRICS:
-        raise ValueError(f"{path}: task {rec['task']!r} is not one of {sorted(METRICS)}; {fix}")
+        raise UserError(f"{path}: task {rec['task']!r} is not one of {sorted(METRICS)}; {fix}")
     if rec["split"] == "sim2real" and not isinstance(
             (rec.get("test_dataset") or {}).get("dataset_hash"), str):
-        raise ValueError(f"{path}: a sim2real result without test_dataset.dataset_hash; {fix}")
+        raise UserError(f"{path}: a sim2real result without test_dataset.dataset_hash; {fix}")
     return rec
 
 

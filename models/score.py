@@ -19,6 +19,8 @@ from importlib import resources
 import numpy as np
 import yaml
 
+from brsbench.errors import UserError
+
 from .benchmark import (content_hash, dataset_info, load, machine, result_path, rows_hash,
                         save_predictions, test_part, window_keys)
 from .tasks import BOOTSTRAP, targets, test_metrics
@@ -31,13 +33,13 @@ def split_kwargs(split: str) -> dict:
     if not path.is_file():
         names = sorted(p.name[:-5] for p in (resources.files("brsbench.conf") / "split")
                        .iterdir() if p.name.endswith(".yaml"))
-        raise ValueError(f"split={split!r} is not a split of conf/split/; choose among {names}")
+        raise UserError(f"split={split!r} is not a split of conf/split/; choose among {names}")
     conf = yaml.safe_load(path.read_text())
     conf.pop("name", None)
     if split == "sim2real":
-        raise ValueError("split=sim2real tests on another dataset: export that dataset's "
-                         "windows with split=iid and fractions of your choosing, or score "
-                         "with brsbench-bench")
+        raise UserError("split=sim2real tests on another dataset: export that dataset's "
+                        "windows with split=iid and fractions of your choosing, or score "
+                        "with brsbench-bench")
     return conf
 
 
@@ -79,13 +81,13 @@ def read_table(path: str) -> dict:
     if not os.path.isfile(path):
         raise FileNotFoundError(f"{path}: no such file")
     if not path.endswith((".parquet", ".csv")):
-        raise ValueError(f"{path}: give a .csv or .parquet file")
+        raise UserError(f"{path}: give a .csv or .parquet file")
     try:
         t = pq.read_table(path) if path.endswith(".parquet") else pacsv.read_csv(path)
     except (pa.ArrowException, OSError) as err:
-        raise ValueError(f"{path} cannot be read as {'Parquet' if path.endswith('.parquet') else 'CSV'}"
-                         f" ({' '.join(str(err).split())[:200]}); give the predictions "
-                         "table") from None
+        raise UserError(f"{path} cannot be read as {'Parquet' if path.endswith('.parquet') else 'CSV'}"
+                        f" ({' '.join(str(err).split())[:200]}); give the predictions "
+                        "table") from None
     return {k: np.asarray(v) for k, v in t.to_pydict().items()}
 
 
@@ -103,21 +105,21 @@ def check_probabilities(p: dict, class_names: list[str], where: str) -> np.ndarr
         try:
             cols.append(np.asarray(p[f"p_{n}"], dtype=np.float64))
         except (TypeError, ValueError):
-            raise ValueError(f"{where}: column p_{n} is not numeric; give each class's "
-                             "probability as a number") from None
+            raise UserError(f"{where}: column p_{n} is not numeric; give each class's "
+                            "probability as a number") from None
     proba = np.stack(cols, axis=1) if cols else np.empty((0, 0))
     bad = ~np.isfinite(proba).all(axis=1) | (proba < 0).any(axis=1) | (proba > 1).any(axis=1)
     if bad.any():
-        raise ValueError(f"{where}: {int(bad.sum())} rows hold probabilities that are not finite "
-                         f"numbers in [0, 1] (first at row {int(np.flatnonzero(bad)[0])}); give "
-                         "each class's probability")
+        raise UserError(f"{where}: {int(bad.sum())} rows hold probabilities that are not finite "
+                        f"numbers in [0, 1] (first at row {int(np.flatnonzero(bad)[0])}); give "
+                        "each class's probability")
     total = proba.sum(axis=1)
     off = np.abs(total - 1.0) > SUM_TOLERANCE
     if off.any():
         i = int(np.flatnonzero(off)[0])
-        raise ValueError(f"{where}: {int(off.sum())} rows' probabilities do not sum to 1 (row {i} "
-                         f"sums to {total[i]:.6g}, over {[f'p_{n}' for n in class_names]}); "
-                         "give a distribution over the task's classes, e.g. a softmax")
+        raise UserError(f"{where}: {int(off.sum())} rows' probabilities do not sum to 1 (row {i} "
+                        f"sums to {total[i]:.6g}, over {[f'p_{n}' for n in class_names]}); "
+                        "give a distribution over the task's classes, e.g. a softmax")
     return proba
 
 
@@ -130,8 +132,8 @@ def check_model_name(model: str) -> str:
     import re
 
     if not isinstance(model, str) or not re.fullmatch(MODEL_NAME, model) or ".." in model:
-        raise ValueError(f"--model must be a name of letters, digits and _.+- (it names the "
-                         f"results folder), got {model!r}; e.g. --model my_cnn")
+        raise UserError(f"--model must be a name of letters, digits and _.+- (it names the "
+                        f"results folder), got {model!r}; e.g. --model my_cnn")
     return model
 
 
@@ -149,25 +151,25 @@ def score_predictions(predictions: str, data_dir: str, *, task: str, split: str,
     need = ["sim_id", "window_index", "snr_db", "content_hash"] + [f"p_{n}" for n in class_names]
     missing = [c for c in need if c not in p]
     if missing:
-        raise ValueError(f"{predictions}: columns {missing} are missing; the file needs {need} "
-                         f"(brsbench-score keys {data_dir} --task {task} --split {split} lists "
-                         "the windows and the content hash)")
+        raise UserError(f"{predictions}: columns {missing} are missing; the file needs {need} "
+                        f"(brsbench-score keys {data_dir} --task {task} --split {split} lists "
+                        "the windows and the content hash)")
     h = content_hash(manifest)
     hashes = set(map(str, p["content_hash"]))
     if hashes != {h}:
-        raise ValueError(f"{predictions}: made for dataset content {sorted(hashes)}, and "
-                         f"{data_dir} holds {h}; predict on the windows of this dataset")
+        raise UserError(f"{predictions}: made for dataset content {sorted(hashes)}, and "
+                        f"{data_dir} holds {h}; predict on the windows of this dataset")
     keys = window_keys(labels)
     want = {keys[i] for i in rows}
     got = window_keys(p)
     if len(set(got)) != len(got):
-        raise ValueError(f"{predictions}: {len(got) - len(set(got))} windows appear twice; give "
-                         "each test window once")
+        raise UserError(f"{predictions}: {len(got) - len(set(got))} windows appear twice; give "
+                        "each test window once")
     extra, absent = set(got) - want, want - set(got)
     if extra or absent:
-        raise ValueError(f"{predictions}: {len(absent)} test windows are missing and "
-                         f"{len(extra)} rows are not test windows of split={split} "
-                         f"(split_seed={split_seed}); predict exactly the exported keys")
+        raise UserError(f"{predictions}: {len(absent)} test windows are missing and "
+                        f"{len(extra)} rows are not test windows of split={split} "
+                        f"(split_seed={split_seed}); predict exactly the exported keys")
     index = {k: i for i, k in enumerate(keys)}
     order = np.array([index[k] for k in got])
     proba = check_probabilities(p, class_names, predictions)

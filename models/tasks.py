@@ -16,6 +16,7 @@ import numpy as np
 from sklearn.metrics import accuracy_score, confusion_matrix, f1_score, roc_auc_score
 
 from brsbench.datasets.importer import BALL_CONDITIONS
+from brsbench.errors import UserError
 
 TASKS = ("detect", "size")
 PRIMARY = "macro_f1"  # ranks the leaderboard: accuracy flatters the majority class on
@@ -30,12 +31,12 @@ def targets(task: str, labels: Mapping[str, np.ndarray], meta: Mapping
     if task == "size":
         names = list(meta.get("class_names") or [])
         if not names:
-            raise ValueError("task=size needs defect-size classes, and this dataset draws its "
-                             "sizes from a range (size_class = -1); generate a dataset whose "
-                             "sweep.defect_mm is a list")
+            raise UserError("task=size needs defect-size classes, and this dataset draws its "
+                            "sizes from a range (size_class = -1); generate a dataset whose "
+                            "sweep.defect_mm is a list")
         return (np.asarray(labels["size_class"]).astype(np.int64), names,
                 np.asarray(meta["class_sizes_mm"], dtype=np.float64))
-    raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
+    raise UserError(f"task must be one of {list(TASKS)}, got {task!r}")
 
 
 def balanced_accuracy(y: np.ndarray, pred: np.ndarray) -> float:

@@ -10,6 +10,7 @@ import pyarrow as pa
 import pyarrow.csv as pacsv
 import pyarrow.parquet as pq
 
+from brsbench.errors import UserError
 from brsbench.files import atomic_path, write_json_atomic
 from brsbench.models.score import score_predictions, test_keys
 
@@ -40,8 +41,8 @@ def run(argv: list[str] | None = None) -> None:
     a = ap.parse_args(argv)
     if a.cmd == "keys":
         if not a.out.endswith((".csv", ".parquet")) or os.path.isdir(a.out):
-            raise ValueError(f"--out must be a .csv or .parquet file, got {a.out!r}; e.g. --out "
-                             "keys.csv")
+            raise UserError(f"--out must be a .csv or .parquet file, got {a.out!r}; e.g. --out "
+                            "keys.csv")
         cols, info = test_keys(a.data_dir, a.task, a.split, a.split_seed)
         table = pa.table(cols)
         os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)

@@ -99,7 +99,7 @@ FLEX = dict(flexible_housings=True)
      "set sensor.channel"),
     (dict(sensor=dict(channel="acc_y4", freq_hz=[1e3] * 5, zeta=[0.1] * 5, gain=[1.0] * 5)),
      "sensor.freq_hz", "at most 4"),
-    (dict(defect_model=dict(profile="spall")), "defect_model.profile", "'paper' or 'edge'"),
+    (dict(defect_model=dict(profile="spall")), "defect_model.profile", "'paper', 'edge'"),
     (dict(defect_model=dict(exit_fraction=0.0)), "defect_model.exit_fraction", "(0, 1]"),
     (dict(defect_model=dict(contact_share=1.5)), "defect_model.contact_share", "[0, 1]"),
     (dict(defect_model=dict(wander_hz=0.0)), "defect_model.wander_hz", "Hz"),
