@@ -423,17 +423,19 @@ class ImportConfig:
     """``brsbench-import``: real recordings as a dataset in the schema of a generated one.
 
     ``source``: ``cwru`` (the CWRU files under ``src_dir``, labelled by the package's table,
-    ``brsbench.datasets.cwru``) or ``files`` (anyone's recordings, listed in the CSV ``table``:
-    one row per recording with ``path`` (relative to ``src_dir``), ``variable`` (a .mat or
-    .npz key, a .csv or .parquet column), ``sample_rate_hz``, ``rpm``, ``bearing``,
-    ``condition`` (healthy, ball, inner_race, outer_race), ``defect_mm`` and optionally
-    ``scale`` (to m/s^2, e.g. 9.80665 for g) and ``recording`` (an id)). Each recording is
+    ``brsbench.datasets.cwru``; ``cwru_sensor`` picks the accelerometer) or ``files``
+    (anyone's recordings, listed in the CSV ``table``: one row per recording with ``path``,
+    ``variable`` (a .mat or .npz key, a .csv or .parquet column), ``sample_rate_hz``, ``rpm``,
+    ``bearing``, ``condition`` (healthy, ball, inner_race, outer_race), ``defect_mm`` and
+    optionally ``scale`` (to m/s^2, e.g. 9.80665 for g), ``recording`` (an integer id) and
+    ``load_hp``). A relative ``path`` is taken under ``src_dir`` when it is given, else under
+    the table's own folder; ``src_dir`` is required for ``cwru`` only. Each recording is
     resampled to ``sample_rate_hz`` through the simulator's anti-aliasing path, cut into
     ``window``-sample windows, and stored under the channel ``channel``.
     """
 
     source: str = "cwru"
-    src_dir: str = "???"
+    src_dir: Optional[str] = None  # cwru: the CWRU folder; files: the base of relative paths
     table: Optional[str] = None
     out_dir: str = "???"
     name: Optional[str] = None  # default: the source's name
@@ -442,7 +444,9 @@ class ImportConfig:
                                  fix="the rate to store the windows at, e.g. 12000")
     window: int = _like(GenerateConfig, "window")
     channel: str = "acc_yh4"  # the housing channel the sensor's signal stands for
-    sensor: str = "DE"  # cwru: the accelerometer, DE (drive end), FE (fan end) or BA (base)
+    # cwru: the accelerometer, DE (drive end), FE (fan end) or BA (base); not ``sensor``,
+    # which Hydra reads as the simulator's config group
+    cwru_sensor: str = "DE"
     recordings: List[int] = field(default_factory=list)  # cwru: file numbers; [] = all
     shard_count: int = _int(1, 1, 10**4)
     progress: bool = True

@@ -8,26 +8,34 @@ CWRU drive-end sensor), in m/s^2, with the generated schema's labels. Each recor
 group (``sim_id``), so no split cuts a recording. Four label columns are added: ``recording``
 (its number), ``condition`` (healthy, ball, inner_race, outer_race), ``load_hp`` (-1 when
 unknown) and ``source_file``. Labels a recording does not know (clearance, slip, SNR) are NaN.
-The manifest lists the sha256 of every source file; the dataset hash is taken of them and of
-the import's settings.
+The manifest lists every source (its labels, its file and the file's sha256); the dataset
+hash is taken of them and of the import's settings, so two imports that differ in any label
+or setting differ in hash.
 
-Everything is checked before the first shard is written: a missing file, an unknown variable,
-a rate that cannot be resampled, a recording shorter than a window, or a non-finite sample is
-refused with the file named.
+Everything is checked before anything under ``out_dir`` is touched: every label against its
+column's type and range, the table's columns, each file (its format, the variable's type and
+shape, every sample finite once scaled and stored as float32), a rate that cannot be
+resampled, a recording shorter than a window, a file listed twice. The shards are then written
+under hidden temporary names; only once all of them are complete is the directory's previous
+dataset (there only with ``overwrite=true`` or the same hash) replaced. A refused or
+interrupted import leaves the previous dataset as it was.
 """
 
 from __future__ import annotations
 
 import csv
 import dataclasses
+import difflib
 import hashlib
 import math
 import os
+import re
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.fs as pafs
 import pyarrow.parquet as pq
 
 import brsbench
@@ -36,10 +44,12 @@ from brsbench.config import SPEED_RANGE, ImportConfig, Range, load
 from brsbench.errors import DatasetExistsError, invalid
 from brsbench.files import json_text, temp_name
 from brsbench.generator import characteristic_frequencies, get_bearing
+from brsbench.generator.simulate import channel_dof
 
 from . import cwru
 from . import shards as S
 from .schema import LABELS, SCHEMA_VERSION, build_schema, class_names
+from .stats import STATS
 
 CONDITIONS = ("healthy", "ball", "inner_race", "outer_race")
 #: the conditions of the ball tasks (detect and size a ball defect); race faults are kept out
@@ -48,6 +58,18 @@ BALL_CONDITIONS = ("healthy", "ball")
 EXTRA = [("recording", "int32"), ("condition", "string"), ("load_hp", "int32"),
          ("source_file", "string")]
 _FORMATS = (".mat", ".npz", ".csv", ".parquet")
+CWRU_SENSORS = ("DE", "FE", "BA")
+
+#: the range of each numeric label, as the table and the package's CWRU table must give it
+RECORDING_RANGE = Range(0, 2**31 - 1, integer=True,
+                        fix="give each recording a whole-number id from 0 to 2147483647 "
+                            "(the recording column is int32)")
+LOAD_RANGE = Range(-1, 10**5, integer=True, unit="hp",
+                   fix="give the motor load in whole hp, or -1 when unknown")
+RATE_RANGE = Range(100.0, 1e7, unit="Hz", fix="give the file's sampling rate in Hz")
+DEFECT_RANGE = Range(0.0, 200.0, unit="mm", fix="give the defect width in mm (0 = healthy)")
+SCALE_RANGE = Range(0.0, 1e9, lo_open=True,
+                    fix="give the factor from the file's unit to m/s^2 (9.80665 for g)")
 
 
 @dataclass(frozen=True)
@@ -80,25 +102,33 @@ def to_import_config(config: Any = None, **overrides: Any) -> ImportConfig:
     return load(ImportConfig, config, overrides)
 
 
+def _unset(value: Any) -> bool:
+    return value is None or str(value).strip() in ("", "???")
+
+
 def cwru_sources(cfg: ImportConfig) -> list[Source]:
     """The CWRU recordings ``cfg.recordings`` (all of the table when empty), labelled by the
     package's table."""
+    if _unset(cfg.src_dir):
+        raise invalid("src_dir", cfg.src_dir, "the folder of the CWRU files",
+                      "pass src_dir=<folder>, e.g. src_dir=../shared/data/cwru")
+    if cfg.cwru_sensor not in CWRU_SENSORS:
+        raise invalid("cwru_sensor", cfg.cwru_sensor, "DE, FE or BA",
+                      "DE is the drive-end accelerometer, at the bearing with the seeded "
+                      "defect; FE the fan end, BA the base")
     numbers = list(cfg.recordings) or list(cwru.RECORDINGS)
-    if cfg.sensor not in ("DE", "FE", "BA"):
-        raise invalid("sensor", cfg.sensor, "DE, FE or BA", "DE is the drive-end accelerometer, "
-                      "at the bearing with the seeded defect")
     out = []
     for i, n in enumerate(numbers):
         if n not in cwru.RECORDINGS:
             raise invalid(f"recordings[{i}]", n, f"a CWRU file number of the table "
                           f"({sorted(cwru.RECORDINGS)})", "see brsbench.datasets.cwru")
-        out.append(cwru_source(n, cfg.src_dir, cfg.sensor))
+        out.append(cwru_source(n, cfg.src_dir, cfg.cwru_sensor))
     return out
 
 
 def cwru_source(number: int, src_dir: str, sensor: str = "DE") -> Source:
     """CWRU recording ``number`` under ``src_dir`` as the package's table labels it; the
-    variable of the ``sensor`` accelerometer, read in m/s^2."""
+    variable of the ``sensor`` accelerometer (DE, FE or BA), read in m/s^2."""
     r = cwru.RECORDINGS[number]
     return Source(recording=number, path=os.path.join(src_dir, r.path),
                   variable=f"{r.prefix}_{sensor}_time", sample_rate_hz=r.sample_rate_hz,
@@ -109,49 +139,110 @@ def cwru_source(number: int, src_dir: str, sensor: str = "DE") -> Source:
 
 _TABLE_COLUMNS = ("path", "variable", "sample_rate_hz", "rpm", "bearing", "condition",
                   "defect_mm")
+_OPTIONAL_COLUMNS = ("scale", "recording", "load_hp")
+
+
+def _base_dir(cfg: ImportConfig) -> str:
+    """Where a relative path of the table is taken from: ``src_dir`` when given, else the
+    table's own folder."""
+    if not _unset(cfg.src_dir):
+        return cfg.src_dir
+    return os.path.dirname(os.path.abspath(cfg.table))
+
+
+def _read_table(table: str) -> tuple[list[str], list[dict]]:
+    """The header and rows of a CSV table (UTF-8, with or without a byte-order mark)."""
+    try:
+        with open(table, newline="", encoding="utf-8-sig") as fh:
+            reader = csv.reader(fh)
+            lines = list(reader)
+    except UnicodeDecodeError as err:
+        raise ValueError(f"{table}: not UTF-8 text (byte {err.object[err.start:err.start + 1]!r}"
+                         f" at offset {err.start}); save the table as a UTF-8 CSV") from None
+    except csv.Error as err:
+        raise ValueError(f"{table}: not a readable CSV table ({err}); save it as CSV with a "
+                         "header row") from None
+    lines = [ln for ln in lines if any(cell.strip() for cell in ln)]
+    if not lines:
+        raise ValueError(f"{table}: the table is empty; give a header row "
+                         f"{list(_TABLE_COLUMNS)} and one row per file")
+    header = [h.strip() for h in lines[0]]
+    repeated = sorted({h for h in header if header.count(h) > 1})
+    if repeated:
+        raise ValueError(f"{table}: columns {repeated} appear more than once in the header; "
+                         "give each column once")
+    allowed = _TABLE_COLUMNS + _OPTIONAL_COLUMNS
+    for h in header:
+        if h not in allowed:
+            close = difflib.get_close_matches(h.lower(), allowed, n=1, cutoff=0.6)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            raise ValueError(f"{table}: unknown column {h!r}; {hint}the table's columns are "
+                             f"{list(_TABLE_COLUMNS)} and optionally {list(_OPTIONAL_COLUMNS)}")
+    missing = [c for c in _TABLE_COLUMNS if c not in header]
+    if missing:
+        raise ValueError(f"{table}: columns {missing} are missing; the table needs "
+                         f"{list(_TABLE_COLUMNS)} (and optionally {list(_OPTIONAL_COLUMNS)})")
+    rows = []
+    for i, cells in enumerate(lines[1:]):
+        if len(cells) > len(header):
+            raise ValueError(f"{table} row {i + 1}: {len(cells)} fields, the header has "
+                             f"{len(header)}; quote a value that holds a comma")
+        rows.append({h: (cells[k] if k < len(cells) else "").strip()
+                     for k, h in enumerate(header)})
+    if not rows:
+        raise ValueError(f"{table}: the table lists no recording; add one row per file")
+    return header, rows
 
 
 def table_sources(cfg: ImportConfig) -> list[Source]:
     """The recordings of a ``source=files`` table (CSV; see ImportConfig)."""
-    if not cfg.table:
+    if _unset(cfg.table):
         raise invalid("table", cfg.table, "the path of a CSV table of recordings",
                       f"pass table=<file.csv> with the columns {list(_TABLE_COLUMNS)}")
     if not os.path.isfile(cfg.table):
         raise FileNotFoundError(f"table={cfg.table!r}: no such file; pass the CSV table of "
                                 "recordings")
-    with open(cfg.table, newline="") as fh:
-        rows = list(csv.DictReader(fh))
-    if not rows:
-        raise ValueError(f"{cfg.table}: the table lists no recording; add one row per file")
-    missing = [c for c in _TABLE_COLUMNS if c not in rows[0]]
-    if missing:
-        raise ValueError(f"{cfg.table}: columns {missing} are missing; the table needs "
-                         f"{list(_TABLE_COLUMNS)} (and optionally scale, recording)")
+    _, rows = _read_table(cfg.table)
+    base = _base_dir(cfg)
     out = []
     for i, row in enumerate(rows):
         where = f"{cfg.table} row {i + 1}"
 
-        def num(key, default=None, rng=None):
-            text = (row.get(key) or "").strip()
+        def num(key, rng, default=None):
+            text = row.get(key, "")
             if not text:
                 if default is None:
-                    raise ValueError(f"{where}: {key} is empty; give a number")
+                    raise ValueError(f"{where}: {key} is empty; give {rng.describe()}")
                 return default
-            return (rng or Range()).check(f"{where}: {key}", text)
+            return rng.check(f"{where}: {key}", text)
+
+        def text(key):
+            value = row[key]
+            if not value:
+                raise ValueError(f"{where}: {key} is empty; give the file's {key}")
+            return value
 
         out.append(Source(
-            recording=int(num("recording", i)), path=os.path.join(cfg.src_dir, row["path"]),
-            variable=row["variable"].strip(),
-            sample_rate_hz=num("sample_rate_hz", rng=Range(100.0, 1e7, unit="Hz")),
-            rpm=num("rpm", rng=SPEED_RANGE), bearing=row["bearing"].strip(),
-            condition=row["condition"].strip(),
-            defect_mm=num("defect_mm", rng=Range(0.0, 200.0, unit="mm")),
-            scale=num("scale", 1.0, Range(0.0, 1e9, lo_open=True))))
+            recording=num("recording", RECORDING_RANGE, i),
+            path=os.path.join(base, os.path.expanduser(text("path"))),
+            variable=text("variable"),
+            sample_rate_hz=num("sample_rate_hz", RATE_RANGE), rpm=num("rpm", SPEED_RANGE),
+            bearing=text("bearing"), condition=text("condition"),
+            defect_mm=num("defect_mm", DEFECT_RANGE), load_hp=num("load_hp", LOAD_RANGE, -1),
+            scale=num("scale", SCALE_RANGE, 1.0)))
     return out
 
 
-def read_signal(src: Source) -> np.ndarray:
-    """The recording's samples in m/s^2 (float64), or an error naming the file."""
+# --------------------------------------------------------------------------- reading a file
+
+
+def _file_error(path: str, what: str, err: BaseException, fix: str) -> ValueError:
+    detail = " ".join(str(err).split()) or type(err).__name__
+    return ValueError(f"{path}: cannot be read as {what} ({type(err).__name__}: {detail}); "
+                      f"{fix}")
+
+
+def _check_file(src: Source) -> None:
     path = src.path
     ext = os.path.splitext(path)[1].lower()
     if ext not in _FORMATS:
@@ -159,41 +250,151 @@ def read_signal(src: Source) -> np.ndarray:
     if not os.path.isfile(path):
         raise FileNotFoundError(f"{path}: no such file (recording {src.recording}); check "
                                 "src_dir and the table's path")
+
+
+def _no_variable(path: str, variable: str, keys) -> ValueError:
+    return ValueError(f"{path}: no variable {variable!r} (it has {sorted(keys)}); name one of "
+                      "them")
+
+
+def _arrow_column(path: str, table: pa.Table, variable: str) -> np.ndarray:
+    if variable not in table.column_names:
+        raise _no_variable(path, variable, table.column_names)
+    col = table.column(variable)
+    if not (pa.types.is_integer(col.type) or pa.types.is_floating(col.type)):
+        sample = next((v for v in col.to_pylist() if not _is_number(v)), None)
+        raise ValueError(f"{path}: column {variable!r} holds {col.type} values (such as "
+                         f"{sample!r}), not numbers; give a column of samples, one number a "
+                         "row")
+    return col.to_numpy()
+
+
+def _is_number(v: Any) -> bool:
+    try:
+        float(v)
+        return True
+    except (TypeError, ValueError):
+        return False
+
+
+def _load_variable(src: Source) -> np.ndarray:
+    """The variable's array as the file stores it, or an error naming the file."""
+    path, var = src.path, src.variable
+    ext = os.path.splitext(path)[1].lower()
     if ext == ".mat":
         from scipy.io import loadmat
 
-        data = loadmat(path)
+        try:
+            data = loadmat(path)
+        except Exception as err:  # scipy raises many types for a damaged or foreign file
+            raise _file_error(path, "a MATLAB .mat file (v4 to v7.2)", err,
+                              "the file is damaged or not a .mat file; save it again "
+                              "(MATLAB v7.3 files: save with -v7)") from None
         keys = [k for k in data if not k.startswith("__")]
-    elif ext == ".npz":
-        data = np.load(path, allow_pickle=False)
-        keys = list(data.files)
-    elif ext == ".csv":
-        import pyarrow.csv as pacsv
+        if var not in keys:
+            raise _no_variable(path, var, keys)
+        return np.asarray(data[var])
+    if ext == ".npz":
+        try:
+            archive = np.load(path, allow_pickle=False)
+        except Exception as err:  # a pickle, a damaged zip, not an archive at all
+            raise _file_error(path, "a numpy .npz archive", err,
+                              "the file is damaged or not an .npz archive; save it with "
+                              "numpy.savez") from None
+        if not isinstance(archive, np.lib.npyio.NpzFile):
+            raise ValueError(f"{path}: a single .npy array, not an .npz archive of named "
+                             "arrays; save it with numpy.savez(path, <variable>=x)")
+        with archive:
+            if var not in archive.files:
+                raise _no_variable(path, var, archive.files)
+            try:
+                return np.asarray(archive[var])
+            except Exception as err:  # an object array (needs pickle), a damaged member
+                raise _file_error(path, f"an .npz archive with a numeric {var!r}", err,
+                                  "store the samples as a numeric array (object arrays are "
+                                  "read only through pickle, which could run code)") from None
+    try:
+        if ext == ".csv":
+            import pyarrow.csv as pacsv
 
-        data = pacsv.read_csv(path)
-        keys = data.column_names
-    else:
-        data = pq.read_table(path)
-        keys = data.column_names
-    if src.variable not in keys:
-        raise ValueError(f"{path}: no variable {src.variable!r} (it has {sorted(keys)}); name "
-                         "one of them")
-    raw = data[src.variable]
-    if isinstance(raw, (pa.ChunkedArray, pa.Array)):
-        raw = raw.to_numpy(zero_copy_only=False)
-    x = np.asarray(raw, dtype=np.float64).ravel() * src.scale
-    if not np.isfinite(x).all():
-        raise ValueError(f"{path}: {src.variable} has non-finite samples "
-                         f"({int((~np.isfinite(x)).sum())} of {x.size}); the file is damaged")
+            table = pacsv.read_csv(path)
+        else:
+            table = pq.read_table(path)
+    except (pa.ArrowException, OSError, ValueError) as err:
+        raise _file_error(path, f"a {ext[1:].upper()} table", err,
+                          "the file is damaged or of another format") from None
+    return _arrow_column(path, table, var)
+
+
+def _float32_checked(path: str, variable: str, x: np.ndarray, after: str) -> np.ndarray:
+    """``x`` as the float32 the dataset stores, refused if a sample becomes non-finite."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        x32 = x.astype(np.float32)
+    bad = ~np.isfinite(x32)
+    if bad.any():
+        big = float(np.max(np.abs(x[np.isfinite(x)]), initial=0.0))
+        raise ValueError(f"{path}: {variable} has {int(bad.sum())} of {x.size} samples beyond "
+                         f"float32's range (|x| up to {big:.3g} m/s^2 {after}), which the "
+                         "dataset stores as float32; check scale (the factor to m/s^2) and "
+                         "the file")
+    return x32
+
+
+def read_signal(src: Source) -> np.ndarray:
+    """The recording's samples in m/s^2 (float64), or an error naming the file: a 1-D
+    variable, or a 2-D one with a single column or row, of finite numbers that stay finite
+    once scaled and stored as float32."""
+    _check_file(src)
+    path, var = src.path, src.variable
+    a = _load_variable(src)
+    if a.dtype.kind not in "iuf":
+        raise ValueError(f"{path}: {var} holds {a.dtype} values (dtype kind {a.dtype.kind!r}), "
+                         "not real numbers; store the samples as a numeric array")
+    if not (a.ndim == 1 or (a.ndim == 2 and 1 in a.shape)):
+        raise ValueError(
+            f"{path}: {var} has shape {a.shape}; the importer reads one signal per variable "
+            "(1-D, or 2-D with one column or row), never interleaves channels: store the "
+            f"channel you mean as its own variable (e.g. {var}_0 = {var}[:, 0]) and list it "
+            "on its own row")
+    if a.size == 0:
+        raise ValueError(f"{path}: {var} holds no sample; name the variable of the recording")
+    with np.errstate(over="ignore", invalid="ignore"):
+        x = a.astype(np.float64).ravel() * src.scale
+    bad = ~np.isfinite(x)
+    if bad.any():
+        raw_ok = np.isfinite(a.astype(np.float64)).all()
+        why = (f"after scale={src.scale:g}; check scale" if raw_ok else "the file is damaged")
+        raise ValueError(f"{path}: {var} has non-finite samples ({int(bad.sum())} of "
+                         f"{x.size}, the first at sample {int(np.argmax(bad))}); {why}")
+    _float32_checked(path, var, x, f"after scale={src.scale:g}")
     return x
 
 
+# --------------------------------------------------------------------------- checks
+
+
+def _check_settings(cfg: ImportConfig) -> None:
+    # the signal's column: a simulator channel name, which no label column has
+    channel_dof(cfg.channel, "channel")
+
+
 def _check(cfg: ImportConfig, sources: list[Source]) -> None:
+    """Every label of every source against its column's type and range, and what depends on
+    several of them; nothing is read or written."""
     ids = [s.recording for s in sources]
     if len(set(ids)) != len(ids):
-        raise ValueError(f"recording ids repeat: {sorted(ids)}; give each recording its own")
+        rep = sorted({i for i in ids if ids.count(i) > 1})
+        raise ValueError(f"recording ids {rep} repeat; give each recording its own")
     for s in sources:
         where = f"recording {s.recording} ({s.path})"
+        RECORDING_RANGE.check(f"{where}: recording", s.recording)
+        LOAD_RANGE.check(f"{where}: load_hp", s.load_hp)
+        RATE_RANGE.check(f"{where}: sample_rate_hz", s.sample_rate_hz)
+        SPEED_RANGE.check(f"{where}: rpm", s.rpm)
+        DEFECT_RANGE.check(f"{where}: defect_mm", s.defect_mm)
+        SCALE_RANGE.check(f"{where}: scale", s.scale)
+        if not s.variable:
+            raise ValueError(f"{where}: the variable is empty; name the file's variable")
         if s.condition not in CONDITIONS:
             raise ValueError(f"{where}: condition {s.condition!r} is not one of "
                              f"{list(CONDITIONS)}; label it so")
@@ -201,13 +402,48 @@ def _check(cfg: ImportConfig, sources: list[Source]) -> None:
             raise ValueError(f"{where}: condition {s.condition} with defect_mm "
                              f"{s.defect_mm:g}; a healthy recording has defect_mm 0 and a "
                              "faulty one a width above 0")
-        get_bearing(s.bearing, f"{where}: bearing")
+        b = get_bearing(s.bearing, f"{where}: bearing")
+        if s.front_bearing:
+            get_bearing(s.front_bearing, f"{where}: front_bearing")
+        if s.defect_mm >= b.ball_mm:
+            raise ValueError(f"{where}: defect_mm must be below the ball diameter of the "
+                             f"{b.name} ({b.ball_mm:g} mm), got {s.defect_mm:g}; give the "
+                             "width in mm (inches x 25.4), or name the recording's bearing")
         ratio = cfg.sample_rate_hz / s.sample_rate_hz
         if ratio > 1.0 + 1e-9:
             raise ValueError(f"{where}: sampled at {s.sample_rate_hz:g} Hz, below "
                              f"sample_rate_hz={cfg.sample_rate_hz:g}; import at "
                              f"sample_rate_hz<={s.sample_rate_hz:g} (upsampling adds no "
                              "information)")
+
+
+#: the labels one recording has, whichever of its variables is read
+_RECORDING_LABELS = ("condition", "defect_mm", "rpm", "load_hp")
+
+
+def _check_duplicates(sources: list[Source], hashes: list[dict]) -> None:
+    """One file's variable on two rows would be one recording in two groups (a split could
+    train and test on it); one file labelled twice in two ways is a contradiction."""
+    seen: dict[str, tuple[Source, dict]] = {}
+    for s, h in zip(sources, hashes):
+        other = seen.get(h["sha256"])
+        if other is None:
+            seen[h["sha256"]] = (s, h)
+            continue
+        o = other[0]
+        both = (f"recording {o.recording} ({o.path}) and recording {s.recording} ({s.path}) "
+                f"are the same file (sha256 {h['sha256'][:16]})")
+        if o.variable == s.variable:
+            raise ValueError(f"{both}, variable {s.variable!r}: one recording listed twice "
+                             "would sit in two groups; list it once")
+        for key in _RECORDING_LABELS:
+            if getattr(o, key) != getattr(s, key):
+                raise ValueError(f"{both}, labelled {key}={getattr(o, key)!r} and "
+                                 f"{key}={getattr(s, key)!r}: one recording has one {key}; "
+                                 "fix the table")
+
+
+# --------------------------------------------------------------------------- rows
 
 
 def _rows(cfg: ImportConfig, ids: list[int], sources: list[Source], signals: list[np.ndarray],
@@ -220,13 +456,15 @@ def _rows(cfg: ImportConfig, ids: list[int], sources: list[Source], signals: lis
     for sim_id, s, x in zip(ids, sources, signals):
         nw = x.size // w
         chunks.append(x[:nw * w].astype(np.float32))
-        f = characteristic_frequencies(get_bearing(s.bearing), s.rpm)
+        b = get_bearing(s.bearing)
+        f = characteristic_frequencies(b, s.rpm)
         size_class = sizes.index(s.defect_mm) if s.condition in BALL_CONDITIONS else -1
+        front = get_bearing(s.front_bearing).name if s.front_bearing else ""
         row = {"sim_id": sim_id, "seed": 0, "defect": s.condition != "healthy",
                "defect_mm": s.defect_mm, "size_class": size_class, "speed_rpm": s.rpm,
                "speed_actual_rpm": s.rpm, "slip_pct": math.nan, "clearance_um": math.nan,
                "snr_db": math.nan, "sample_rate_hz": cfg.sample_rate_hz,
-               "front_bearing": s.front_bearing, "rear_bearing": s.bearing,
+               "front_bearing": front, "rear_bearing": b.name,
                "defect_bearing": "rear", "fs_hz": f["fs"], "fc_hz": f["fc"], "fb_hz": f["fb"],
                "bpfo_hz": f["bpfo"], "bpfi_hz": f["bpfi"]}
         for name, _, _ in LABELS:
@@ -243,22 +481,46 @@ def _rows(cfg: ImportConfig, ids: list[int], sources: list[Source], signals: lis
     return arrays
 
 
+#: keys that do not change a dataset's content (where and how it is written)
+_RUN_KEYS = ("src_dir", "out_dir", "overwrite", "progress", "table")
+
+
+def _source_record(s: Source, base: str, sha256: str, size: int) -> dict:
+    """A source as the manifest lists it and the hash covers it: every field of the Source
+    (the path relative to the base folder, so the hash does not depend on where the files
+    lie), the bearing's geometry, and the file's sha256 and size."""
+    rec = dataclasses.asdict(s)
+    rec["file"] = os.path.relpath(rec.pop("path"), base)
+    rec["bearing_geometry"] = dataclasses.asdict(get_bearing(s.bearing))
+    rec.update(sha256=sha256, bytes=size)
+    return rec
+
+
 def import_recordings(config: Any = None, *, command: str | None = None,
                       **overrides: Any) -> ImportReport:
     """Import real recordings as a dataset under ``out_dir``; see ImportConfig."""
     cfg = to_import_config(config, **overrides)
-    for key in ("src_dir", "out_dir"):
-        if getattr(cfg, key) in ("", "???"):
-            raise invalid(key, getattr(cfg, key), "a path", f"pass {key}=<path>")
+    if _unset(cfg.out_dir):
+        raise invalid("out_dir", cfg.out_dir, "a path", "pass out_dir=<path>")
+    _check_settings(cfg)
     if cfg.source == "cwru":
         sources = cwru_sources(cfg)
+        base = cfg.src_dir
     elif cfg.source == "files":
         sources = table_sources(cfg)
+        base = _base_dir(cfg)
     else:
         raise invalid("source", cfg.source, "'cwru' or 'files'",
                       "cwru imports the CWRU files; files imports the recordings of table=")
     _check(cfg, sources)
-    signals, hashes = [], []
+    records = []
+    for s in sources:
+        _check_file(s)
+        local = S.locate(os.path.dirname(os.path.abspath(s.path)))
+        records.append(_source_record(s, base, S.sha256_of(local, os.path.abspath(s.path)),
+                                      os.path.getsize(s.path)))
+    _check_duplicates(sources, records)
+    signals = []
     for s in sources:
         x = read_signal(s)
         try:
@@ -269,15 +531,11 @@ def import_recordings(config: Any = None, *, command: str | None = None,
             raise ValueError(f"recording {s.recording} ({s.path}): {x.size} samples at "
                              f"{cfg.sample_rate_hz:g} Hz hold no window of {cfg.window}; "
                              "shorten the window")
-        signals.append(x)
-        local = S.locate(os.path.dirname(os.path.abspath(s.path)))
-        hashes.append({"file": os.path.relpath(s.path, cfg.src_dir),
-                       "sha256": S.sha256_of(local, os.path.abspath(s.path)),
-                       "bytes": os.path.getsize(s.path)})
+        signals.append(_float32_checked(s.path, s.variable, x,
+                                        f"after resampling to {cfg.sample_rate_hz:g} Hz"))
     sizes = sorted({0.0} | {s.defect_mm for s in sources if s.condition == "ball"})
-    content = {k: v for k, v in dataclasses.asdict(cfg).items()
-               if k not in ("src_dir", "out_dir", "overwrite", "progress", "table")}
-    content["sources"] = hashes
+    content = {k: v for k, v in dataclasses.asdict(cfg).items() if k not in _RUN_KEYS}
+    content["sources"] = records
     h = hashlib.sha256(json_text(content).encode()).hexdigest()[:16]
     name = cfg.name or ("cwru" if cfg.source == "cwru" else "recordings")
     meta = {"schema_version": SCHEMA_VERSION, "generator_version": brsbench.__version__,
@@ -289,60 +547,145 @@ def import_recordings(config: Any = None, *, command: str | None = None,
     schema = build_schema([cfg.channel], cfg.window, meta)
     loc = S.locate(cfg.out_dir)
     _check_target(loc, cfg, h)
-    _write(loc, cfg, schema, sources, signals, sizes, h, meta, hashes, command)
+    _write(loc, cfg, schema, sources, signals, sizes, h, meta, records, command)
     windows = {s.recording: x.size // cfg.window for s, x in zip(sources, signals)}
     return ImportReport(out_dir=loc.uri, dataset_hash=h, rows=sum(windows.values()),
                         recordings=len(sources), windows=windows)
 
 
+# --------------------------------------------------------------------------- the target
+
+
+_SHARD_RE = re.compile(r"^part-\d{5}-of-\d{5}\.(parquet|json)$")
+
+
+def _present(loc: S.Location) -> list[str]:
+    """The files under ``out_dir`` that an import writes or replaces (relative names):
+    the manifest, the card, the statistics, and every visible file of ``data/`` and
+    ``_shards/``."""
+    out = [n for n in (S.MANIFEST, S.CARD, STATS) if S.exists(loc, loc.path(n))]
+    for sub in (S.DATA_DIR, S.RECORDS_DIR):
+        for p in S.list_files(loc, sub):
+            base = p.rsplit("/", 1)[1]
+            if not base.startswith("."):
+                out.append(f"{sub}/{base}")
+    return out
+
+
+def _hash_of(loc: S.Location, rel: str) -> str | None:
+    """The dataset hash a manifest or shard record of ours names; None when the file is not
+    one (unreadable, not JSON, another format)."""
+    try:
+        obj = S.read_json(loc, loc.path(rel))
+    except (OSError, ValueError, pa.ArrowException):
+        return None
+    if not isinstance(obj, dict) or not isinstance(obj.get("dataset_hash"), str):
+        return None
+    if rel == S.MANIFEST and obj.get("format") != S.FORMAT:
+        return None
+    return obj["dataset_hash"]
+
+
 def _check_target(loc: S.Location, cfg: ImportConfig, h: str) -> None:
-    man = loc.path(S.MANIFEST)
-    if S.exists(loc, man) and S.read_json(loc, man).get("dataset_hash") != h \
-            and not cfg.overwrite:
-        raise DatasetExistsError(f"out_dir={loc.uri!r} holds another dataset; pick another "
-                                 "out_dir, or pass overwrite=true to replace it")
+    """Refuse an ``out_dir`` holding anything but this very dataset (or an interrupted import
+    of it: its shard records and no manifest yet), unless overwrite=true. Only JSON is read;
+    nothing is changed."""
+    if loc.fs.get_file_info(loc.root).type == pafs.FileType.File:
+        raise NotADirectoryError(f"out_dir={loc.uri!r} is a file; pass a folder to write the "
+                                 "dataset in")
+    present = _present(loc)
+    if cfg.overwrite or not present:
+        return
+    man_hash = _hash_of(loc, S.MANIFEST) if S.MANIFEST in present else None
+    recs = {rel: _hash_of(loc, rel) for rel in present if rel.startswith(S.RECORDS_DIR + "/")}
+    ours = man_hash == h if S.MANIFEST in present else bool(recs)
+    if ours and all(v == h for v in recs.values()):
+        return
+    if man_hash is not None and man_hash != h:
+        what = f"another dataset (hash {man_hash})"
+    elif S.MANIFEST in present and man_hash is None:
+        what = f"a {S.MANIFEST} that is not a brsbench manifest"
+    elif any(v not in (None, h) for v in recs.values()):
+        what = ("the shards of another dataset (hash "
+                f"{', '.join(sorted({v for v in recs.values() if v not in (None, h)}))})")
+    else:
+        what = (f"files that are not this dataset ({', '.join(present[:4])}"
+                f"{f' and {len(present) - 4} more' if len(present) > 4 else ''})")
+    raise DatasetExistsError(f"out_dir={loc.uri!r} holds {what}, not this import (dataset "
+                             f"hash {h}); pick another out_dir, or pass overwrite=true to "
+                             "replace it")
 
 
-def _write(loc, cfg, schema, sources, signals, sizes, h, meta, hashes, command) -> None:
-    """Shards (one group of whole recordings each), then the card, then the manifest."""
-    man = loc.path(S.MANIFEST)
-    if S.exists(loc, man):
-        loc.fs.delete_file(man)  # the directory never reads as complete while rewritten
-    for old in S.list_files(loc, S.DATA_DIR):
-        loc.fs.delete_file(old)
-    for old in S.list_files(loc, S.RECORDS_DIR):
-        loc.fs.delete_file(old)
+def _write(loc, cfg, schema, sources, signals, sizes, h, meta, records, command) -> None:
+    """Every shard (one group of whole recordings each) under a hidden temporary name first;
+    only when all are complete is the previous dataset replaced: its manifest goes, the
+    shards move into place after their records, the previous layout's files go, then the
+    card and, last, the manifest. A failure before the replacement removes the temporaries
+    and leaves ``out_dir`` as it was."""
     count = min(cfg.shard_count, len(sources))
-    shards = []
-    for i in range(count):
-        mine = list(range(i, len(sources), count))
-        part = [sources[k] for k in mine]
-        arrays = _rows(cfg, mine, part, [signals[k] for k in mine], sizes)
-        table = pa.Table.from_arrays(arrays, schema=schema)
-        final = S.shard_path(loc, i, count)
-        tmp = temp_name(final)
+    created = [p for p in (loc.root, loc.path(S.DATA_DIR))
+               if loc.fs.get_file_info(p).type == pafs.FileType.NotFound]
+    staged: list[tuple[str, str, dict]] = []  # (temporary, final, record)
+    try:
         loc.fs.create_dir(loc.path(S.DATA_DIR), recursive=True)
-        try:
+        for i in range(count):
+            mine = list(range(i, len(sources), count))
+            part = [sources[k] for k in mine]
+            arrays = _rows(cfg, mine, part, [signals[k] for k in mine], sizes)
+            table = pa.Table.from_arrays(arrays, schema=schema)
+            final = S.shard_path(loc, i, count)
+            tmp = temp_name(final)
+            staged.append((tmp, final, {}))
             with loc.fs.open_output_stream(tmp) as out:
                 pq.write_table(table, out, compression="zstd", write_page_checksum=True)
-            rec = {"file": f"{S.DATA_DIR}/{S.shard_name(i, count)}", "index": i,
-                   "n_shards": count, "rows": table.num_rows, "simulations": len(part),
-                   "bytes": S.size_of(loc, tmp), "sha256": S.sha256_of(loc, tmp),
-                   "dataset_hash": h}
-            S.write_json_atomic(loc, S.record_path(loc, i, count), rec)
-            loc.fs.move(tmp, final)
-        except BaseException:
+            staged[-1][2].update({
+                "file": f"{S.DATA_DIR}/{S.shard_name(i, count)}", "index": i,
+                "n_shards": count, "rows": table.num_rows, "simulations": len(part),
+                "bytes": S.size_of(loc, tmp), "sha256": S.sha256_of(loc, tmp),
+                "dataset_hash": h})
+            del table, arrays
+    except BaseException:
+        for tmp, _, _ in staged:
             if S.exists(loc, tmp):
                 loc.fs.delete_file(tmp)
-            raise
-        shards.append(rec)
+        for d in reversed(created):  # the folders this run made, now empty again
+            try:
+                loc.fs.delete_dir(d)
+            except OSError:
+                pass
+        raise
+    # everything is checked and written: replace the previous dataset
+    man = loc.path(S.MANIFEST)
+    if S.exists(loc, man):
+        loc.fs.delete_file(man)  # the directory never reads as complete while replaced
+    keep = set()
+    try:
+        for tmp, final, rec in staged:
+            S.write_json_atomic(loc, S.record_path(loc, rec["index"], count), rec)
+            loc.fs.move(tmp, final)
+            keep.add(final.rsplit("/", 1)[1])
+            keep.add(S.record_path(loc, rec["index"], count).rsplit("/", 1)[1])
+    except BaseException:
+        for tmp, _, _ in staged:
+            if S.exists(loc, tmp):
+                loc.fs.delete_file(tmp)
+        raise
+    for sub in (S.DATA_DIR, S.RECORDS_DIR):  # the previous layout's shards and records
+        for p in S.list_files(loc, sub):
+            base = p.rsplit("/", 1)[1]
+            if _SHARD_RE.match(base) and base not in keep:
+                loc.fs.delete_file(p)
+    S.remove_temps(loc, older_than_s=S.STALE_TEMP_S)  # an interrupted writer's leftovers
+    if S.exists(loc, loc.path(STATS)):
+        loc.fs.delete_file(loc.path(STATS))  # the previous dataset's summary
+    shards = [rec for _, _, rec in staged]
     manifest = {"format": S.FORMAT, "schema_version": SCHEMA_VERSION,
                 "generator_version": brsbench.__version__, "name": meta["name"],
                 "dataset_hash": h, "n_shards": count, "rows": sum(r["rows"] for r in shards),
                 "simulations": len(sources),
                 "shards": [{k: r[k] for k in ("file", "rows", "simulations", "bytes", "sha256")}
                            for r in shards],
-                "sources": hashes, "real": True, "command": command, "config": meta["config"]}
+                "sources": records, "real": True, "command": command, "config": meta["config"]}
     S.write_bytes_atomic(loc, loc.path(S.CARD), _card(manifest, sources, signals, cfg).encode())
     S.write_json_atomic(loc, man, manifest)
 

@@ -111,5 +111,5 @@ def test_cwru_refusals(tmp_path):
         import_recordings(src_dir=str(tmp_path), out_dir=str(tmp_path / "o"), recordings=[5])
     with pytest.raises(FileNotFoundError, match=r"118.mat: no such file"):
         import_recordings(src_dir=str(tmp_path), out_dir=str(tmp_path / "o"), recordings=[118])
-    with pytest.raises(ValueError, match="sensor"):
-        import_recordings(src_dir=str(tmp_path), out_dir=str(tmp_path / "o"), sensor="XX")
+    with pytest.raises(ValueError, match="cwru_sensor"):
+        import_recordings(src_dir=str(tmp_path), out_dir=str(tmp_path / "o"), cwru_sensor="XX")
