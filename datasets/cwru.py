@@ -89,8 +89,9 @@ def recordings(condition: str | None = None, sample_rate_hz: float | None = None
 def load_recording(src_dir: str, number: int, channel: str = "DE") -> tuple[np.ndarray, float]:
     """The ``channel`` (``DE``, ``FE`` or ``BA``) accelerometer of recording ``number`` under
     ``src_dir``, in m/s^2 (float64), and its native sampling rate (Hz): the importer's
-    reader (``brsbench.datasets.importer.read_signal``), which refuses a missing file, a file
-    without the variable, or non-finite samples, naming the file."""
+    reader (``brsbench.datasets.importer.read_signal``), which refuses a missing, damaged or
+    foreign file, a file without the variable, a variable that is not one signal, or samples
+    not finite in float32, naming the file."""
     from .importer import cwru_source, read_signal
 
     if number not in RECORDINGS:
