@@ -18,6 +18,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 from torch import nn
 
+from brsbench.errors import invalid
 from brsbench.files import atomic_path
 
 from .cnn import ResNet1D, WDCNN, n_parameters
@@ -373,28 +374,145 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         return desc, self.net_.state_dict()
 
     @classmethod
-    def from_state(cls, desc: dict, state_dict: dict) -> "TorchClassifier":
-        """The fitted model ``export_state`` described, rebuilt around its weights."""
-        params = dict(desc["params"])
-        module = params["module"]
-        if ":" in module:  # an outside module, by its import path
-            import importlib
+    def from_state(cls, desc: dict, state_dict: dict, module: Any = None,
+                   source: str = "the model description",
+                   weights_source: str = "the weights") -> "TorchClassifier":
+        """The fitted model ``export_state`` described, rebuilt around its weights.
 
-            mod, _, name = module.partition(":")
-            obj = importlib.import_module(mod)
-            for part in name.split("."):
-                obj = getattr(obj, part)
-            params["module"] = obj
+        ``desc`` is someone else's file until checked (``source`` names it in every refusal,
+        ``weights_source`` the weights' file): each field must be of its plain JSON type, and
+        it may name as its network only one of ``MODULES``. A model of an outside network
+        names that network's import path, which is never imported from here: the caller
+        passes the network as ``module`` (an import path ``pkg.mod:Name`` or the callable
+        itself), as the user gives it."""
+        def bad(key, value, expected):
+            return invalid(f"{source}: torch.{key}", value, expected,
+                           "the file was damaged or edited; re-save the model with "
+                           "brsbench-bench ... save_model=true")
+
+        params = desc.get("params")
+        if not isinstance(params, dict):
+            raise bad("params", params, "an object of the model's parameters")
+        known = set(cls._get_param_names()) - {"checkpoint_path", "progress"}
+        unknown = sorted(set(params) - known)
+        if unknown:
+            raise bad("params", unknown, f"parameters among {sorted(known)}")
+        for key, value in params.items():
+            if key != "module_kwargs" and not _plain(value):
+                raise bad(f"params.{key}", value, "a plain value (number, string, boolean, "
+                          "null)")
+        kwargs = params.get("module_kwargs")
+        if kwargs is not None and not (isinstance(kwargs, dict) and all(
+                isinstance(k, str) and (_plain(v) or (isinstance(v, list)
+                                                      and all(_plain(e) for e in v)))
+                for k, v in kwargs.items())):
+            raise bad("params.module_kwargs", kwargs, "null or an object of plain values "
+                      "(numbers, strings, booleans, null, lists of those)")
+        params = dict(params)
+        named = params.get("module", "wdcnn")
+        if named in MODULES:
+            if module is not None:
+                raise ValueError(f"module={module!r} names a network of your own, and "
+                                 f"{source} is a {named} (a registered network); leave "
+                                 "module out")
+        elif isinstance(named, str) and ":" in named:
+            if module is None:
+                raise ValueError(f"{source} was trained on the network {named!r}, which is "
+                                 "not one of brsbench's and is never imported because a file "
+                                 f"names it; if you trust it, pass module={named} "
+                                 "(brsbench-predict ... module=..., or load_model(path, "
+                                 "module=...))")
+            params["module"] = resolve_module(module)
+        else:
+            raise bad("params.module", named, f"one of {sorted(MODULES)}, or the import path "
+                      "pkg.mod:Name of an outside network")
+        classes = desc.get("classes")
+        if not (isinstance(classes, list) and classes and all(
+                isinstance(c, int) and not isinstance(c, bool) and c >= 0 for c in classes)
+                and len(set(classes)) == len(classes)):
+            raise bad("classes", classes, "a list of distinct class indices (whole numbers "
+                      ">= 0)")
+        shape = desc.get("input_shape")
+        if not (isinstance(shape, list) and len(shape) == 2 and all(
+                isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in shape)):
+            raise bad("input_shape", shape, "[channels, samples], two positive whole numbers")
+        n_channels = shape[0] - (1 if params.get("speed_input") else 0)
+        for key in ("scale", "offset"):
+            value = desc.get(key)
+            if value is not None and not (isinstance(value, list) and len(value) == n_channels
+                                          and all(_number(v) for v in value)):
+                raise bad(key, value, f"null or {n_channels} numbers (one per channel)")
+        stats = desc.get("speed_stats")
+        if params.get("speed_input") and not (isinstance(stats, list) and len(stats) == 2
+                                              and all(_number(v) for v in stats)
+                                              and stats[1] > 0):
+            raise bad("speed_stats", stats, "[mean, standard deviation > 0] of the log shaft "
+                      "frequency (speed_input=true)")
+        if params.get("representation", "raw") not in REPRESENTATIONS:
+            raise bad("params.representation", params["representation"],
+                      f"one of {list(REPRESENTATIONS)}")
         est = cls(**params)
-        est.classes_ = np.asarray(desc["classes"])
-        if desc.get("speed_stats"):
-            est.speed_stats_ = tuple(desc["speed_stats"])
+        try:
+            est._check_recipe()
+            est._device()
+        except (ValueError, RuntimeError) as err:
+            raise ValueError(f"{source}: {err}; re-save the model with brsbench-bench ... "
+                             "save_model=true") from None
+        est.classes_ = np.asarray(classes)
+        if stats:
+            est.speed_stats_ = tuple(stats)
         est.offset_ = (None if desc.get("offset") is None else
                        np.asarray(desc["offset"], np.float32)[None, :, None])
-        est.scale_ = (None if desc["scale"] is None else
+        est.scale_ = (None if desc.get("scale") is None else
                       np.asarray(desc["scale"], np.float32)[None, :, None])
-        est.input_shape_ = tuple(desc["input_shape"])
-        net = est._build(est.input_shape_[0], len(est.classes_), est.input_shape_[1])
-        net.load_state_dict(state_dict)
+        est.input_shape_ = tuple(shape)
+        try:
+            net = est._build(est.input_shape_[0], len(est.classes_), est.input_shape_[1])
+        except TypeError as err:  # the user's network does not take the file's arguments
+            raise ValueError(f"{est.module!r} does not build from {source}'s module_kwargs "
+                             f"{kwargs} ({err}); pass module= the network the model was "
+                             "trained on") from None
+        try:
+            net.load_state_dict(state_dict)
+        except RuntimeError as err:
+            detail = " ".join(str(err).split())
+            raise ValueError(f"{weights_source} does not fit the network {named!r} of "
+                             f"{source} ({detail[:300]}); re-save the model with "
+                             "brsbench-bench ... save_model=true, or pass module= the "
+                             "network it was trained on") from None
         est.net_ = net.to(est._device()).eval()
         return est
+
+
+def _plain(value: Any) -> bool:
+    """A JSON scalar: a finite number, a string, a boolean or null."""
+    return value is None or isinstance(value, (str, bool)) or _number(value)
+
+
+def _number(value: Any) -> bool:
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and bool(np.isfinite(value)))
+
+
+def resolve_module(module: Any) -> Callable[..., nn.Module]:
+    """The user's own network: a callable, or its import path ``pkg.mod:Name`` (the user's
+    word, never a file's)."""
+    if callable(module):
+        return module
+    if not (isinstance(module, str) and ":" in module):
+        raise invalid("module", module, "the import path pkg.mod:Name of your network",
+                      "e.g. module=mynets:TinyNet (the module on the Python path)")
+    import importlib
+
+    mod, _, name = module.partition(":")
+    try:
+        obj = importlib.import_module(mod)
+        for part in name.split("."):
+            obj = getattr(obj, part)
+    except (ImportError, AttributeError) as err:
+        raise ValueError(f"module={module} cannot be imported ({err}); put its module on "
+                         "the Python path (PYTHONPATH) or fix the name") from None
+    if not callable(obj):
+        raise invalid("module", module, "a callable (n_channels, n_classes, n_timepoints) "
+                      "-> nn.Module", "name the network's class or factory")
+    return obj
