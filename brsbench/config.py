@@ -484,12 +484,16 @@ class PredictConfig:
     """``brsbench-predict``: a saved model (``brsbench-bench ... save_model=true``) applied to
     every window of ``data_dir``. ``model``: the results JSON or its ``.model`` folder;
     ``out_dir``: where ``predictions.parquet`` and ``summary.json`` go; ``adabn``:
-    re-estimate a torch model's batch-norm statistics on these windows first."""
+    re-estimate a torch model's batch-norm statistics on these windows first; ``module``: the
+    network of a torch model trained on a module of your own, by its import path
+    (``mypkg.nets:TinyNet``): a model folder may name only brsbench's networks by itself, and
+    is never the reason a module is imported."""
 
     model: str = "???"
     data_dir: str = "???"
     out_dir: str = "predictions"
     adabn: bool = False
+    module: Optional[str] = None
 
 
 @dataclass

@@ -18,6 +18,7 @@ import json
 import os
 import subprocess
 import time
+import uuid
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -382,8 +383,8 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
         with sklearn.config_context(enable_metadata_routing=True):
             estimator.fit(x[tr], y[tr], **fit_kw)
             train_s = time.perf_counter() - t0
-            model_dir = _save(estimator, path, model_name, task, class_names, meta, manifest,
-                              normalize, cols) if save_model else None
+            saved = _save(estimator, path, model_name, task, class_names, meta, manifest,
+                          normalize, cols) if save_model else None
             if split == "sim2real" and getattr(estimator, "adabn", False):
                 estimator.adapt(test.x, **test_kw)  # batch-norm statistics of the real windows
             t1 = time.perf_counter()
@@ -396,8 +397,8 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
         extra = {key: getattr(estimator, attr) for key, attr in _REPORTED.items()
                  if hasattr(estimator, attr)}
     if fast and save_model:
-        model_dir = _save(estimator, path, model_name, task, class_names, meta, manifest,
-                          normalize, cols)
+        saved = _save(estimator, path, model_name, task, class_names, meta, manifest,
+                      normalize, cols)
     metrics, full = test_metrics(task, test.y, proba, classes, len(class_names), sizes,
                                  test.labels)
     predictions = save_predictions(path, test.labels, test.y, full, class_names)
@@ -418,7 +419,7 @@ def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, tas
         "config": config,
     }
     if save_model:
-        record["model_dir"] = model_dir
+        record.update(saved)  # the folder, and the run id its model.json holds
     if split == "sim2real":
         record["test_dataset"] = dataset_info(test_dir)
         record["sim2real"] = _sim2real_record(task, x[tr], y[tr], test, proba, placebo,
@@ -475,11 +476,15 @@ def _sim2real_record(task, x_train, y_train, test: TestSet, proba, placebo, clas
 
 
 def _save(estimator, path, model_name, task, class_names, meta, manifest, normalize,
-          cols) -> str:
-    info = {"model": model_name, "task": task, "class_names": class_names,
+          cols) -> dict:
+    """Save the fitted model beside the record: ``{"model_dir", "model_id"}`` for the record,
+    the id also in the folder's model.json, so that the record and the folder are known to
+    be of one run (a later run without save_model leaves an older folder in place)."""
+    run_id = uuid.uuid4().hex
+    info = {"model": model_name, "run_id": run_id, "task": task, "class_names": class_names,
             "sample_rate_hz": float(meta["config"]["sample_rate_hz"]),
             "window": int(meta["window"]), "channels": list(meta["channels"]),
             "normalize": normalize, "frequency_columns": list(cols),
             "class_sizes_mm": meta.get("class_sizes_mm") if task == "size" else None,
             "trained_on": {"name": manifest["name"], "dataset_hash": manifest["dataset_hash"]}}
-    return save_model_to(estimator, model_dir_of(path), info)
+    return {"model_dir": save_model_to(estimator, model_dir_of(path), info), "model_id": run_id}

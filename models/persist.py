@@ -3,26 +3,58 @@ applied to any dataset whose recording they were trained on.
 
 A saved model is a folder ``<results>.model/`` holding ``model.json`` (what it is, what it
 was trained on: task, classes, sample rate, window, channels, normalisation, the frequency
-columns it reads; the library versions) and its fitted state: ``weights.pt`` (a torch state
-dict, loaded with ``weights_only=True``) for the torch models, ``estimator.skops`` (scikit-
-learn's own objects in skops' format, which loads without running pickled code) for the
-rest. ``load_model`` accepts only the types of brsbench, scikit-learn, numpy and scipy from a
-skops file, and refuses any other by name.
+columns it reads; the id of the run that wrote it; the library versions) and its fitted
+state: ``weights.pt`` (a torch state dict, loaded with ``weights_only=True``) for the torch
+models, ``estimator.skops`` (scikit-learn's own objects in skops' format, which loads without
+running pickled code) for the rest.
+
+A model folder is someone else's file until checked, and nothing in it can run code:
+``load_model`` accepts from a skops file only the types skops trusts by itself (scikit-learn's
+estimators, numpy's and scipy's ufuncs, plain containers) and the exact names of
+``ALLOWED_TYPES``, the few more that the project's own models hold, and refuses any other by
+name; a torch model's ``model.json`` may name only a registered network
+(``training.MODULES``); a network of the user's own is named by the user
+(``load_model(..., module=...)``, ``brsbench-predict ... module=``), never imported because
+the file says so. Every field read from ``model.json`` is checked; a bad one is refused in
+one line naming the file, the field and the fix.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
+import uuid
 from typing import Any
 
 import numpy as np
 
+from brsbench.errors import invalid
 from brsbench.files import atomic_path, write_json_atomic
 
 FORMAT = "brsbench-model"
-#: modules whose types a saved scikit-learn model may hold
-TRUSTED_PREFIXES = ("brsbench.", "sklearn.", "numpy.", "scipy.", "builtins.", "collections.")
+#: The exact names, beyond skops' own trusted set, of the types a saved brsbench model may
+#: hold: the union of ``skops.io.get_untrusted_types`` over the dumps of every shipped
+#: non-torch model (conf/model/*.yaml), each fitted by ``benchmark.run(..., save_model=True)``
+#: on the tiny dataset for both tasks (tests/models/test_persist.py re-derives it and fails
+#: when a model needs a name missing here). No function, method or callable of builtins,
+#: collections or operator is or may be on it: skops reports a function by its name
+#: (``builtins.exec``) and a bound method as ``<type>.<method>``, so an exact list refuses
+#: them, where a module prefix let them through.
+ALLOWED_TYPES = (
+    "brsbench.models.classical.EnvelopeRule",
+    "brsbench.models.features.BandEnergies",
+    "brsbench.models.features.EnvelopeAmplitudes",
+    "brsbench.models.features.TimeStats",
+    "sklearn.calibration._CalibratedClassifier",
+    "sklearn.calibration._SigmoidCalibration",
+    "sklearn.ensemble._hist_gradient_boosting.predictor.TreePredictor",
+    "sklearn.tree._tree.Tree",
+)
+#: what re-saving takes, said in every refusal of a damaged or edited model folder
+RESAVE = "re-save the model with brsbench-bench ... save_model=true"
+TASKS = ("detect", "size")
+DETECT_CLASSES = ["healthy", "defective"]
 
 
 def versions() -> dict:
@@ -50,11 +82,12 @@ def model_dir_of(results_path: str) -> str:
 
 def save_model(estimator: Any, model_dir: str, info: dict) -> str:
     """Write a fitted estimator and its description (``info``: task, class names, sample
-    rate, window, channels, normalisation, frequency columns) to ``model_dir``."""
+    rate, window, channels, normalisation, frequency columns; ``run_id``, the id its results
+    record holds, a fresh one when not given) to ``model_dir``."""
     from .training import TorchClassifier
 
     os.makedirs(model_dir, exist_ok=True)
-    desc = {"format": FORMAT, **info, "versions": versions()}
+    desc = {"format": FORMAT, "run_id": uuid.uuid4().hex, **info, "versions": versions()}
     if isinstance(estimator, TorchClassifier):
         import torch
 
@@ -72,46 +105,211 @@ def save_model(estimator: Any, model_dir: str, info: dict) -> str:
     return model_dir
 
 
-def load_model(path: str) -> tuple[Any, dict]:
-    """``(estimator, description)`` of a saved model (its folder or its results JSON)."""
+def _read_json(path: str, what: str) -> dict:
+    """A JSON object from ``path``, or a one-line refusal naming it."""
+    try:
+        with open(path) as fh:
+            out = json.load(fh)
+    except UnicodeDecodeError as err:
+        raise ValueError(f"{path} is not a {what} (not text: {err.reason}); {RESAVE}") from None
+    except json.JSONDecodeError as err:
+        raise ValueError(f"{path} is not a {what} (not JSON: {err.msg} at line {err.lineno}); "
+                         f"{RESAVE}") from None
+    if not isinstance(out, dict):
+        raise ValueError(f"{path} is not a {what} (a JSON {type(out).__name__}, not an "
+                         f"object); {RESAVE}")
+    return out
+
+
+def is_number(value: Any) -> bool:
+    """A finite JSON number (not a boolean)."""
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and math.isfinite(value))
+
+
+def _strings(value: Any, empty: bool = False) -> bool:
+    return (isinstance(value, list) and (empty or len(value) > 0)
+            and all(isinstance(v, str) for v in value))
+
+
+def field(file: str, key: str, value: Any, ok: bool, expected: str) -> None:
+    """Refuse a bad field of a model description: its file, key and value, and the fix."""
+    if not ok:
+        raise invalid(f"{file}: {key}", value, expected,
+                      f"the file was damaged or edited; {RESAVE}")
+
+
+def load_model(path: str, module: Any = None) -> tuple[Any, dict]:
+    """``(estimator, description)`` of a saved model (its folder, or its results JSON, whose
+    run must be the one that wrote the folder). ``module``: the network of a torch model
+    trained on a module of the user's own (an import path ``pkg.mod:Name`` or the callable),
+    which the folder may name but is never imported for."""
     model_dir = model_dir_of(path)
     meta_path = os.path.join(model_dir, "model.json")
+    if path.endswith(".json") and not os.path.isfile(path):
+        raise FileNotFoundError(f"{path}: no such results file; give a results JSON of a run "
+                                "made with brsbench-bench ... save_model=true, or its .model "
+                                "folder")
     if not os.path.isfile(meta_path):
         raise FileNotFoundError(f"{meta_path}: no saved model; train it with "
                                 "brsbench-bench ... save_model=true")
-    with open(meta_path) as fh:
-        desc = json.load(fh)
-    if desc.get("format") != FORMAT:
-        raise ValueError(f"{meta_path} is not a brsbench model (format {desc.get('format')!r})")
-    if desc["kind"] == "torch":
-        import torch
+    desc = _read_json(meta_path, "brsbench model description")
+    field(meta_path, "format", desc.get("format"), desc.get("format") == FORMAT, repr(FORMAT))
+    field(meta_path, "run_id", desc.get("run_id"),
+          desc.get("run_id") is None or isinstance(desc["run_id"], str), "a string")
+    if path.endswith(".json"):
+        _check_run(path, model_dir, desc)
+    kind = desc.get("kind")
+    field(meta_path, "kind", kind, kind in ("torch", "sklearn"), "'torch' or 'sklearn'")
+    if kind == "torch":
+        return _load_torch(model_dir, meta_path, desc, module), desc
+    if module is not None:
+        raise ValueError(f"module={module!r} names the network of a torch model, and "
+                         f"{model_dir} holds a scikit-learn model; leave module out")
+    return _load_skops(os.path.join(model_dir, "estimator.skops"), meta_path, desc), desc
 
-        from .training import TorchClassifier
 
-        weights = torch.load(os.path.join(model_dir, "weights.pt"), weights_only=True,
-                             map_location="cpu")
-        return TorchClassifier.from_state(desc["torch"], weights), desc
+def _check_run(path: str, model_dir: str, desc: dict) -> None:
+    """A results JSON and the model folder beside it must be of one run: a run made without
+    ``save_model`` leaves an older run's folder in place, which is not this record's model."""
+    record = _read_json(path, "results record")
+    if record.get("model_id") is None:
+        raise ValueError(f"{path} records no saved model of its run (it was made without "
+                         f"save_model=true, or before models carried their run's id), so "
+                         f"{model_dir} is not its model; rerun it with brsbench-bench ... "
+                         "save_model=true, or pass model=<the .model folder> to apply that "
+                         "folder's model as it is")
+    if record["model_id"] != desc.get("run_id"):
+        raise ValueError(f"{model_dir} was written by another run than {path} (run id "
+                         f"{desc.get('run_id')!r}, the record's {record['model_id']!r}); "
+                         "rerun it with brsbench-bench ... save_model=true, or pass "
+                         f"model={model_dir} to apply that folder's model as it is")
+
+
+def _load_torch(model_dir: str, meta_path: str, desc: dict, module: Any):
+    import pickle
+
+    import torch
+
+    from .training import TorchClassifier
+
+    file = os.path.join(model_dir, "weights.pt")
+    if not os.path.isfile(file):
+        raise FileNotFoundError(f"{file}: missing beside {meta_path}; {RESAVE}")
+    try:
+        weights = torch.load(file, weights_only=True, map_location="cpu")
+    except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, TypeError,
+            AttributeError, KeyError, OSError) as err:
+        # a damaged or crafted file: weights_only refuses what is not plain tensors, and any
+        # of these is the file's fault, not a bug here
+        msg = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise ValueError(f"{file} is not a readable torch state dict ({msg[:200]}); "
+                         f"{RESAVE}") from None
+    if not (isinstance(weights, dict) and weights
+            and all(isinstance(k, str) and isinstance(v, torch.Tensor)
+                    for k, v in weights.items())):
+        raise ValueError(f"{file} is not a torch state dict (a {type(weights).__name__}, not "
+                         f"a mapping of names to tensors); {RESAVE}")
+    state = desc.get("torch")
+    field(meta_path, "torch", type(state).__name__, isinstance(state, dict),
+          "the model's description (an object)")
+    return TorchClassifier.from_state(state, weights, module=module, source=meta_path,
+                                      weights_source=file)
+
+
+def _load_skops(file: str, meta_path: str, desc: dict):
     import skops.io as sio
 
-    file = os.path.join(model_dir, "estimator.skops")
-    untrusted = sio.get_untrusted_types(file=file)
-    refused = [t for t in untrusted if not t.startswith(TRUSTED_PREFIXES)]
+    if not os.path.isfile(file):
+        raise FileNotFoundError(f"{file}: missing beside {meta_path}; {RESAVE}")
+    try:
+        untrusted = sio.get_untrusted_types(file=file)
+    except Exception as err:  # noqa: BLE001 - a damaged or crafted zip fails in any way
+        raise ValueError(f"{file} is not a readable skops file ({type(err).__name__}: "
+                         f"{str(err)[:200]}); {RESAVE}") from None
+    refused = [t for t in untrusted if t not in ALLOWED_TYPES]
     if refused:
-        raise ValueError(f"{file} holds types outside brsbench, scikit-learn, numpy and scipy: "
-                         f"{refused}; load it with skops.io.load yourself if you trust them")
-    return sio.load(file, trusted=untrusted), desc
+        raise ValueError(f"{file} holds types no brsbench model holds, refused: {refused}; "
+                         "a saved model may hold scikit-learn's estimators and "
+                         f"{list(ALLOWED_TYPES)} (load it with skops.io.load yourself only "
+                         "if you trust who made it)")
+    try:
+        est = sio.load(file, trusted=untrusted)
+    except Exception as err:  # noqa: BLE001 - as above: only allowed types are built
+        raise ValueError(f"{file} is not a readable skops file ({type(err).__name__}: "
+                         f"{str(err)[:200]}); {RESAVE}") from None
+    classes = getattr(est, "classes_", None)
+    if classes is None or not callable(getattr(est, "predict_proba", None)):
+        raise ValueError(f"{file} holds a {type(est).__name__}, not a fitted classifier; "
+                         f"{RESAVE}")
+    field(meta_path, "classes", desc.get("classes"),
+          desc.get("classes") == np.asarray(classes).tolist(),
+          f"the estimator's classes {np.asarray(classes).tolist()}")
+    return est
+
+
+def check_description(desc: dict, est: Any, meta_path: str) -> None:
+    """Every field of ``model.json`` that applying the model reads: its task, class names
+    (those of the task, covering the estimator's classes), sample rate, window, channels,
+    normalisation and frequency columns."""
+    from brsbench.datasets.schema import class_names
+
+    from .benchmark import NORMALIZE
+    from .classical import needs_frequencies
+
+    field(meta_path, "model", desc.get("model"), isinstance(desc.get("model"), str),
+          "the model's name (a string)")
+    task = desc.get("task")
+    field(meta_path, "task", task, task in TASKS, f"one of {list(TASKS)}")
+    field(meta_path, "normalize", desc.get("normalize"), desc.get("normalize") in NORMALIZE,
+          f"one of {list(NORMALIZE)}")
+    names = desc.get("class_names")
+    sizes = desc.get("class_sizes_mm")
+    if task == "detect":
+        field(meta_path, "class_names", names, names == DETECT_CLASSES,
+              f"{DETECT_CLASSES} (the detect task's classes)")
+        field(meta_path, "class_sizes_mm", sizes, sizes is None, "null for task 'detect'")
+    else:
+        field(meta_path, "class_sizes_mm", sizes,
+              isinstance(sizes, list) and len(sizes) > 0
+              and all(is_number(s) and s >= 0 for s in sizes)
+              and sizes == sorted(set(sizes)),
+              "the size classes in mm (ascending numbers >= 0)")
+        field(meta_path, "class_names", names, names == class_names(sizes),
+              f"{class_names(sizes)} (the names of class_sizes_mm)")
+    classes = np.asarray(est.classes_)
+    field(meta_path, "class_names", names,
+          classes.dtype.kind in "iu" and len(np.unique(classes)) == len(classes)
+          and classes.min(initial=0) >= 0 and classes.max(initial=-1) < len(names),
+          f"a name for each of the estimator's classes {classes.tolist()}")
+    rate = desc.get("sample_rate_hz")
+    field(meta_path, "sample_rate_hz", rate, is_number(rate) and rate > 0,
+          "a positive number (Hz)")
+    window = desc.get("window")
+    field(meta_path, "window", window,
+          isinstance(window, int) and not isinstance(window, bool) and window > 0,
+          "a positive whole number of samples")
+    field(meta_path, "channels", desc.get("channels"), _strings(desc.get("channels"))
+          and len(set(desc["channels"])) == len(desc["channels"]),
+          "a list of distinct channel names")
+    cols = desc.get("frequency_columns")
+    want = [] if getattr(est, "net_", None) is not None else list(needs_frequencies(est))
+    field(meta_path, "frequency_columns", cols, cols == want,
+          f"{want} (the label columns the estimator's envelope lines read)")
 
 
 def check_compatible(desc: dict, meta: dict, data_dir: str) -> None:
-    """Refuse a dataset whose sample rate, window or channels the model was not trained on."""
+    """Refuse a dataset whose sample rate, window or channels the model was not trained on
+    (``desc`` checked by ``check_description``)."""
     rate = float(meta["config"]["sample_rate_hz"])
     if abs(rate - desc["sample_rate_hz"]) > 1e-9 * rate:
         raise ValueError(f"{data_dir} is sampled at {rate:g} Hz and the model was trained at "
                          f"{desc['sample_rate_hz']:g} Hz; import or generate the data at "
                          f"sample_rate_hz={desc['sample_rate_hz']:g}")
     if int(meta["window"]) != desc["window"]:
-        raise ValueError(f"{data_dir} has windows of {meta['window']} samples and the model "
-                         f"takes {desc['window']}; re-cut the data with window={desc['window']}")
+        raise ValueError(f"{data_dir} has windows of {int(meta['window'])} samples and the "
+                         f"model takes {desc['window']}; re-cut the data with "
+                         f"window={desc['window']}")
     missing = [c for c in desc["channels"] if c not in meta["channels"]]
     if missing:
         raise ValueError(f"{data_dir} has channels {meta['channels']}, and the model reads "
@@ -120,7 +318,8 @@ def check_compatible(desc: dict, meta: dict, data_dir: str) -> None:
                          "channel=acc_yh4)")
 
 
-def predict_dataset(path: str, data_dir: str, adabn: bool = False) -> tuple[dict, dict]:
+def predict_dataset(path: str, data_dir: str, adabn: bool = False,
+                    module: Any = None) -> tuple[dict, dict]:
     """Apply a saved model to every window of ``data_dir``: ``(columns, summary)``.
 
     ``columns``: per window its keys (``sim_id``, ``window_index``, ``recording`` where the
@@ -128,14 +327,21 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False) -> tuple[dict
     predicted class. ``summary``: per recording (``sim_id``) the share of its windows given to
     each class and the majority vote, and where the labels hold the model's classes, the
     windows' balanced accuracy. ``adabn``: re-estimate a torch model's batch-norm statistics
-    on these windows first."""
+    on these windows first. ``module``: the user's own network (``load_model``)."""
     from .benchmark import inputs, load
     from .sim2real import per_recording
     from .tasks import balanced_accuracy, class_of
 
-    est, desc = load_model(path)
+    est, desc = load_model(path, module=module)
+    check_description(desc, est, os.path.join(model_dir_of(path), "model.json"))
     _, labels, meta, manifest = load(data_dir)
     check_compatible(desc, meta, data_dir)
+    needed = list(desc["frequency_columns"]) + (
+        ["fs_hz"] if getattr(est, "speed_input", False) else [])
+    absent = [c for c in needed if c not in labels]
+    if absent:
+        raise ValueError(f"{data_dir} has no label columns {absent}, which the model reads; "
+                         "import the data with each recording's rpm and bearing")
     x = inputs(data_dir, desc["normalize"])
     x = x[:, [list(meta["channels"]).index(c) for c in desc["channels"]]]
     kw = ({"freqs": np.stack([labels[c] for c in desc["frequency_columns"]], 1)}

@@ -13,9 +13,21 @@ from brsbench.models.persist import predict_dataset
 from . import hydra_command
 
 
+def check_out_dir(out_dir: str) -> None:
+    """Refuse an ``out_dir`` that is, or lies under, a file: it could never be written."""
+    path = os.path.abspath(out_dir)
+    while not os.path.exists(path):
+        path = os.path.dirname(path)
+    if not os.path.isdir(path):
+        raise NotADirectoryError(f"out_dir={out_dir}: {path} is a file, not a folder; pass "
+                                 "out_dir=<a folder> for predictions.parquet and summary.json")
+
+
 def run(cfg) -> None:
     """``brsbench-predict``: a saved model applied to every window of a dataset."""
-    cols, summary = predict_dataset(cfg.model, cfg.data_dir, adabn=cfg.adabn)
+    check_out_dir(cfg.out_dir)  # before the prediction, not after all its work
+    cols, summary = predict_dataset(cfg.model, cfg.data_dir, adabn=cfg.adabn,
+                                    module=cfg.module)
     os.makedirs(cfg.out_dir, exist_ok=True)
     with atomic_path(os.path.join(cfg.out_dir, "predictions.parquet")) as tmp:
         pq.write_table(pa.table(cols), tmp)
