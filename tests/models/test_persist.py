@@ -7,6 +7,7 @@ import collections
 import functools
 import glob
 import json
+import operator
 import os
 import shutil
 
@@ -156,6 +157,8 @@ def _hostile(kind, marker):
         steps = [FunctionTransformer(functools.partial(eval, code))]
     elif kind == "getattr":
         steps = [FunctionTransformer(getattr, kw_args={"name": "tofile"})]
+    elif kind == "methodcaller":  # X.tofile(marker): writes the file
+        steps = [FunctionTransformer(operator.methodcaller("tofile", str(marker)))]
     elif kind == "bound_method_of_an_allowed_type":  # a project type's method, not its data
         steps = [FunctionTransformer(TimeStats()._transform_rows)]
     else:
@@ -164,7 +167,7 @@ def _hostile(kind, marker):
 
 
 @pytest.mark.parametrize("kind", ["exec_of_userstring", "partial_exec", "eval", "getattr",
-                                  "bound_method_of_an_allowed_type"])
+                                  "methodcaller", "bound_method_of_an_allowed_type"])
 def test_a_skops_file_of_callables_is_refused_and_never_runs(kind, copy_of, tmp_path,
                                                              tiny_dir, capsys):
     folder = copy_of("logreg")  # a genuine model.json beside a hostile estimator
