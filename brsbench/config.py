@@ -469,7 +469,8 @@ class ImportConfig:
     ``window``-sample windows, and stored under the channel ``channel``.
     """
 
-    source: str = "cwru"
+    source: str = _choice("cwru", ("cwru", "the CWRU files under src_dir, by the package's table"),
+                          ("files", "the recordings listed in table="))
     src_dir: Optional[str] = None  # cwru: the CWRU folder; files: the base of relative paths
     table: Optional[str] = None
     out_dir: str = "???"
@@ -481,7 +482,9 @@ class ImportConfig:
     channel: str = "acc_yh4"  # the housing channel the sensor's signal stands for
     # cwru: the accelerometer, DE (drive end), FE (fan end) or BA (base); not ``sensor``,
     # which Hydra reads as the simulator's config group
-    cwru_sensor: str = "DE"
+    cwru_sensor: str = _choice("DE", ("DE", "the drive-end accelerometer, at the bearing with "
+                                            "the seeded defect"),
+                               ("FE", "the fan end"), ("BA", "the base"))
     recordings: List[int] = field(default_factory=list)  # cwru: file numbers; [] = all
     shard_count: int = _int(1, 1, 10**4)
     progress: bool = True

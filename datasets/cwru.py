@@ -18,6 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from brsbench.errors import UserError
+
 #: standard gravity, m/s^2 per g (the files' unit)
 G = 9.80665
 #: CWRU's drive-end bearing and fan-end bearing
@@ -95,6 +97,6 @@ def load_recording(src_dir: str, number: int, channel: str = "DE") -> tuple[np.n
     from .importer import cwru_source, read_signal
 
     if number not in RECORDINGS:
-        raise ValueError(f"number={number!r} is not a CWRU recording of the table; known: "
-                         f"{sorted(RECORDINGS)}")
+        raise UserError(f"number={number!r} is not a CWRU recording of the table; known: "
+                        f"{sorted(RECORDINGS)}")
     return read_signal(cwru_source(number, src_dir, channel)), RECORDINGS[number].sample_rate_hz

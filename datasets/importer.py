@@ -41,7 +41,7 @@ import pyarrow.parquet as pq
 import brsbench
 from brsbench.analysis.spectra import resample
 from brsbench.config import SPEED_RANGE, ImportConfig, Range, load
-from brsbench.errors import DatasetExistsError, invalid
+from brsbench.errors import DatasetExistsError, UserError, invalid
 from brsbench.files import json_text, temp_name
 from brsbench.generator import characteristic_frequencies, get_bearing
 from brsbench.generator.simulate import channel_dof
@@ -58,7 +58,6 @@ BALL_CONDITIONS = ("healthy", "ball")
 EXTRA = [("recording", "int32"), ("condition", "string"), ("load_hp", "int32"),
          ("source_file", "string")]
 _FORMATS = (".mat", ".npz", ".csv", ".parquet")
-CWRU_SENSORS = ("DE", "FE", "BA")
 
 #: the range of each numeric label, as the table and the package's CWRU table must give it
 RECORDING_RANGE = Range(0, 2**31 - 1, integer=True,
@@ -112,10 +111,6 @@ def cwru_sources(cfg: ImportConfig) -> list[Source]:
     if _unset(cfg.src_dir):
         raise invalid("src_dir", cfg.src_dir, "the folder of the CWRU files",
                       "pass src_dir=<folder>, e.g. src_dir=../shared/data/cwru")
-    if cfg.cwru_sensor not in CWRU_SENSORS:
-        raise invalid("cwru_sensor", cfg.cwru_sensor, "DE, FE or BA",
-                      "DE is the drive-end accelerometer, at the bearing with the seeded "
-                      "defect; FE the fan end, BA the base")
     numbers = list(cfg.recordings) or list(cwru.RECORDINGS)
     out = []
     for i, n in enumerate(numbers):
@@ -157,40 +152,40 @@ def _read_table(table: str) -> tuple[list[str], list[dict]]:
             reader = csv.reader(fh)
             lines = list(reader)
     except UnicodeDecodeError as err:
-        raise ValueError(f"{table}: not UTF-8 text (byte {err.object[err.start:err.start + 1]!r}"
-                         f" at offset {err.start}); save the table as a UTF-8 CSV") from None
+        raise UserError(f"{table}: not UTF-8 text (byte {err.object[err.start:err.start + 1]!r}"
+                        f" at offset {err.start}); save the table as a UTF-8 CSV") from None
     except csv.Error as err:
-        raise ValueError(f"{table}: not a readable CSV table ({err}); save it as CSV with a "
-                         "header row") from None
+        raise UserError(f"{table}: not a readable CSV table ({err}); save it as CSV with a "
+                        "header row") from None
     lines = [ln for ln in lines if any(cell.strip() for cell in ln)]
     if not lines:
-        raise ValueError(f"{table}: the table is empty; give a header row "
-                         f"{list(_TABLE_COLUMNS)} and one row per file")
+        raise UserError(f"{table}: the table is empty; give a header row "
+                        f"{list(_TABLE_COLUMNS)} and one row per file")
     header = [h.strip() for h in lines[0]]
     repeated = sorted({h for h in header if header.count(h) > 1})
     if repeated:
-        raise ValueError(f"{table}: columns {repeated} appear more than once in the header; "
-                         "give each column once")
+        raise UserError(f"{table}: columns {repeated} appear more than once in the header; "
+                        "give each column once")
     allowed = _TABLE_COLUMNS + _OPTIONAL_COLUMNS
     for h in header:
         if h not in allowed:
             close = difflib.get_close_matches(h.lower(), allowed, n=1, cutoff=0.6)
             hint = f"did you mean {close[0]!r}? " if close else ""
-            raise ValueError(f"{table}: unknown column {h!r}; {hint}the table's columns are "
-                             f"{list(_TABLE_COLUMNS)} and optionally {list(_OPTIONAL_COLUMNS)}")
+            raise UserError(f"{table}: unknown column {h!r}; {hint}the table's columns are "
+                            f"{list(_TABLE_COLUMNS)} and optionally {list(_OPTIONAL_COLUMNS)}")
     missing = [c for c in _TABLE_COLUMNS if c not in header]
     if missing:
-        raise ValueError(f"{table}: columns {missing} are missing; the table needs "
-                         f"{list(_TABLE_COLUMNS)} (and optionally {list(_OPTIONAL_COLUMNS)})")
+        raise UserError(f"{table}: columns {missing} are missing; the table needs "
+                        f"{list(_TABLE_COLUMNS)} (and optionally {list(_OPTIONAL_COLUMNS)})")
     rows = []
     for i, cells in enumerate(lines[1:]):
         if len(cells) > len(header):
-            raise ValueError(f"{table} row {i + 1}: {len(cells)} fields, the header has "
-                             f"{len(header)}; quote a value that holds a comma")
+            raise UserError(f"{table} row {i + 1}: {len(cells)} fields, the header has "
+                            f"{len(header)}; quote a value that holds a comma")
         rows.append({h: (cells[k] if k < len(cells) else "").strip()
                      for k, h in enumerate(header)})
     if not rows:
-        raise ValueError(f"{table}: the table lists no recording; add one row per file")
+        raise UserError(f"{table}: the table lists no recording; add one row per file")
     return header, rows
 
 
@@ -212,14 +207,14 @@ def table_sources(cfg: ImportConfig) -> list[Source]:
             text = row.get(key, "")
             if not text:
                 if default is None:
-                    raise ValueError(f"{where}: {key} is empty; give {rng.describe()}")
+                    raise UserError(f"{where}: {key} is empty; give {rng.describe()}")
                 return default
             return rng.check(f"{where}: {key}", text)
 
         def text(key):
             value = row[key]
             if not value:
-                raise ValueError(f"{where}: {key} is empty; give the file's {key}")
+                raise UserError(f"{where}: {key} is empty; give the file's {key}")
             return value
 
         out.append(Source(
@@ -236,25 +231,25 @@ def table_sources(cfg: ImportConfig) -> list[Source]:
 # --------------------------------------------------------------------------- reading a file
 
 
-def _file_error(path: str, what: str, err: BaseException, fix: str) -> ValueError:
+def _file_error(path: str, what: str, err: BaseException, fix: str) -> UserError:
     detail = " ".join(str(err).split()) or type(err).__name__
-    return ValueError(f"{path}: cannot be read as {what} ({type(err).__name__}: {detail}); "
-                      f"{fix}")
+    return UserError(f"{path}: cannot be read as {what} ({type(err).__name__}: {detail}); "
+                     f"{fix}")
 
 
 def _check_file(src: Source) -> None:
     path = src.path
     ext = os.path.splitext(path)[1].lower()
     if ext not in _FORMATS:
-        raise ValueError(f"{path}: unknown format {ext!r}; give a {', '.join(_FORMATS)} file")
+        raise UserError(f"{path}: unknown format {ext!r}; give a {', '.join(_FORMATS)} file")
     if not os.path.isfile(path):
         raise FileNotFoundError(f"{path}: no such file (recording {src.recording}); check "
                                 "src_dir and the table's path")
 
 
-def _no_variable(path: str, variable: str, keys) -> ValueError:
-    return ValueError(f"{path}: no variable {variable!r} (it has {sorted(keys)}); name one of "
-                      "them")
+def _no_variable(path: str, variable: str, keys) -> UserError:
+    return UserError(f"{path}: no variable {variable!r} (it has {sorted(keys)}); name one of "
+                     "them")
 
 
 def _arrow_column(path: str, table: pa.Table, variable: str) -> np.ndarray:
@@ -263,9 +258,9 @@ def _arrow_column(path: str, table: pa.Table, variable: str) -> np.ndarray:
     col = table.column(variable)
     if not (pa.types.is_integer(col.type) or pa.types.is_floating(col.type)):
         sample = next((v for v in col.to_pylist() if not _is_number(v)), None)
-        raise ValueError(f"{path}: column {variable!r} holds {col.type} values (such as "
-                         f"{sample!r}), not numbers; give a column of samples, one number a "
-                         "row")
+        raise UserError(f"{path}: column {variable!r} holds {col.type} values (such as "
+                        f"{sample!r}), not numbers; give a column of samples, one number a "
+                        "row")
     return col.to_numpy()
 
 
@@ -302,8 +297,8 @@ def _load_variable(src: Source) -> np.ndarray:
                               "the file is damaged or not an .npz archive; save it with "
                               "numpy.savez") from None
         if not isinstance(archive, np.lib.npyio.NpzFile):
-            raise ValueError(f"{path}: a single .npy array, not an .npz archive of named "
-                             "arrays; save it with numpy.savez(path, <variable>=x)")
+            raise UserError(f"{path}: a single .npy array, not an .npz archive of named "
+                            "arrays; save it with numpy.savez(path, <variable>=x)")
         with archive:
             if var not in archive.files:
                 raise _no_variable(path, var, archive.files)
@@ -333,10 +328,10 @@ def _float32_checked(path: str, variable: str, x: np.ndarray, after: str) -> np.
     bad = ~np.isfinite(x32)
     if bad.any():
         big = float(np.max(np.abs(x[np.isfinite(x)]), initial=0.0))
-        raise ValueError(f"{path}: {variable} has {int(bad.sum())} of {x.size} samples beyond "
-                         f"float32's range (|x| up to {big:.3g} m/s^2 {after}), which the "
-                         "dataset stores as float32; check scale (the factor to m/s^2) and "
-                         "the file")
+        raise UserError(f"{path}: {variable} has {int(bad.sum())} of {x.size} samples beyond "
+                        f"float32's range (|x| up to {big:.3g} m/s^2 {after}), which the "
+                        "dataset stores as float32; check scale (the factor to m/s^2) and "
+                        "the file")
     return x32
 
 
@@ -348,24 +343,24 @@ def read_signal(src: Source) -> np.ndarray:
     path, var = src.path, src.variable
     a = _load_variable(src)
     if a.dtype.kind not in "iuf":
-        raise ValueError(f"{path}: {var} holds {a.dtype} values (dtype kind {a.dtype.kind!r}), "
-                         "not real numbers; store the samples as a numeric array")
+        raise UserError(f"{path}: {var} holds {a.dtype} values (dtype kind {a.dtype.kind!r}), "
+                        "not real numbers; store the samples as a numeric array")
     if not (a.ndim == 1 or (a.ndim == 2 and 1 in a.shape)):
-        raise ValueError(
+        raise UserError(
             f"{path}: {var} has shape {a.shape}; the importer reads one signal per variable "
             "(1-D, or 2-D with one column or row), never interleaves channels: store the "
             f"channel you mean as its own variable (e.g. {var}_0 = {var}[:, 0]) and list it "
             "on its own row")
     if a.size == 0:
-        raise ValueError(f"{path}: {var} holds no sample; name the variable of the recording")
+        raise UserError(f"{path}: {var} holds no sample; name the variable of the recording")
     with np.errstate(over="ignore", invalid="ignore"):
         x = a.astype(np.float64).ravel() * src.scale
     bad = ~np.isfinite(x)
     if bad.any():
         raw_ok = np.isfinite(a.astype(np.float64)).all()
         why = (f"after scale={src.scale:g}; check scale" if raw_ok else "the file is damaged")
-        raise ValueError(f"{path}: {var} has non-finite samples ({int(bad.sum())} of "
-                         f"{x.size}, the first at sample {int(np.argmax(bad))}); {why}")
+        raise UserError(f"{path}: {var} has non-finite samples ({int(bad.sum())} of "
+                        f"{x.size}, the first at sample {int(np.argmax(bad))}); {why}")
     _float32_checked(path, var, x, f"after scale={src.scale:g}")
     return x
 
@@ -384,7 +379,7 @@ def _check(cfg: ImportConfig, sources: list[Source]) -> None:
     ids = [s.recording for s in sources]
     if len(set(ids)) != len(ids):
         rep = sorted({i for i in ids if ids.count(i) > 1})
-        raise ValueError(f"recording ids {rep} repeat; give each recording its own")
+        raise UserError(f"recording ids {rep} repeat; give each recording its own")
     for s in sources:
         where = f"recording {s.recording} ({s.path})"
         RECORDING_RANGE.check(f"{where}: recording", s.recording)
@@ -394,27 +389,27 @@ def _check(cfg: ImportConfig, sources: list[Source]) -> None:
         DEFECT_RANGE.check(f"{where}: defect_mm", s.defect_mm)
         SCALE_RANGE.check(f"{where}: scale", s.scale)
         if not s.variable:
-            raise ValueError(f"{where}: the variable is empty; name the file's variable")
+            raise UserError(f"{where}: the variable is empty; name the file's variable")
         if s.condition not in CONDITIONS:
-            raise ValueError(f"{where}: condition {s.condition!r} is not one of "
-                             f"{list(CONDITIONS)}; label it so")
+            raise UserError(f"{where}: condition {s.condition!r} is not one of "
+                            f"{list(CONDITIONS)}; label it so")
         if (s.condition == "healthy") != (s.defect_mm == 0):
-            raise ValueError(f"{where}: condition {s.condition} with defect_mm "
-                             f"{s.defect_mm:g}; a healthy recording has defect_mm 0 and a "
-                             "faulty one a width above 0")
+            raise UserError(f"{where}: condition {s.condition} with defect_mm "
+                            f"{s.defect_mm:g}; a healthy recording has defect_mm 0 and a "
+                            "faulty one a width above 0")
         b = get_bearing(s.bearing, f"{where}: bearing")
         if s.front_bearing:
             get_bearing(s.front_bearing, f"{where}: front_bearing")
         if s.defect_mm >= b.ball_mm:
-            raise ValueError(f"{where}: defect_mm must be below the ball diameter of the "
-                             f"{b.name} ({b.ball_mm:g} mm), got {s.defect_mm:g}; give the "
-                             "width in mm (inches x 25.4), or name the recording's bearing")
+            raise UserError(f"{where}: defect_mm must be below the ball diameter of the "
+                            f"{b.name} ({b.ball_mm:g} mm), got {s.defect_mm:g}; give the "
+                            "width in mm (inches x 25.4), or name the recording's bearing")
         ratio = cfg.sample_rate_hz / s.sample_rate_hz
         if ratio > 1.0 + 1e-9:
-            raise ValueError(f"{where}: sampled at {s.sample_rate_hz:g} Hz, below "
-                             f"sample_rate_hz={cfg.sample_rate_hz:g}; import at "
-                             f"sample_rate_hz<={s.sample_rate_hz:g} (upsampling adds no "
-                             "information)")
+            raise UserError(f"{where}: sampled at {s.sample_rate_hz:g} Hz, below "
+                            f"sample_rate_hz={cfg.sample_rate_hz:g}; import at "
+                            f"sample_rate_hz<={s.sample_rate_hz:g} (upsampling adds no "
+                            "information)")
 
 
 #: the labels one recording has, whichever of its variables is read
@@ -434,13 +429,13 @@ def _check_duplicates(sources: list[Source], hashes: list[dict]) -> None:
         both = (f"recording {o.recording} ({o.path}) and recording {s.recording} ({s.path}) "
                 f"are the same file (sha256 {h['sha256'][:16]})")
         if o.variable == s.variable:
-            raise ValueError(f"{both}, variable {s.variable!r}: one recording listed twice "
-                             "would sit in two groups; list it once")
+            raise UserError(f"{both}, variable {s.variable!r}: one recording listed twice "
+                            "would sit in two groups; list it once")
         for key in _RECORDING_LABELS:
             if getattr(o, key) != getattr(s, key):
-                raise ValueError(f"{both}, labelled {key}={getattr(o, key)!r} and "
-                                 f"{key}={getattr(s, key)!r}: one recording has one {key}; "
-                                 "fix the table")
+                raise UserError(f"{both}, labelled {key}={getattr(o, key)!r} and "
+                                f"{key}={getattr(s, key)!r}: one recording has one {key}; "
+                                "fix the table")
 
 
 # --------------------------------------------------------------------------- rows
@@ -503,15 +498,12 @@ def import_recordings(config: Any = None, *, command: str | None = None,
     if _unset(cfg.out_dir):
         raise invalid("out_dir", cfg.out_dir, "a path", "pass out_dir=<path>")
     _check_settings(cfg)
-    if cfg.source == "cwru":
+    if cfg.source == "cwru":  # the schema's Choice: cwru or files
         sources = cwru_sources(cfg)
         base = cfg.src_dir
-    elif cfg.source == "files":
+    else:
         sources = table_sources(cfg)
         base = _base_dir(cfg)
-    else:
-        raise invalid("source", cfg.source, "'cwru' or 'files'",
-                      "cwru imports the CWRU files; files imports the recordings of table=")
     _check(cfg, sources)
     records = []
     for s in sources:
@@ -526,11 +518,11 @@ def import_recordings(config: Any = None, *, command: str | None = None,
         try:
             x = resample(x, s.sample_rate_hz, cfg.sample_rate_hz)
         except ValueError as err:
-            raise ValueError(f"recording {s.recording} ({s.path}): {err}") from None
+            raise UserError(f"recording {s.recording} ({s.path}): {err}") from None
         if x.size < cfg.window:
-            raise ValueError(f"recording {s.recording} ({s.path}): {x.size} samples at "
-                             f"{cfg.sample_rate_hz:g} Hz hold no window of {cfg.window}; "
-                             "shorten the window")
+            raise UserError(f"recording {s.recording} ({s.path}): {x.size} samples at "
+                            f"{cfg.sample_rate_hz:g} Hz hold no window of {cfg.window}; "
+                            "shorten the window")
         signals.append(_float32_checked(s.path, s.variable, x,
                                         f"after resampling to {cfg.sample_rate_hz:g} Hz"))
     sizes = sorted({0.0} | {s.defect_mm for s in sources if s.condition == "ball"})

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from brsbench.errors import invalid
+from brsbench.errors import UserError, invalid
 from brsbench.files import atomic_path, write_json_atomic
 
 FORMAT = "brsbench-model"
@@ -111,13 +111,13 @@ def _read_json(path: str, what: str) -> dict:
         with open(path) as fh:
             out = json.load(fh)
     except UnicodeDecodeError as err:
-        raise ValueError(f"{path} is not a {what} (not text: {err.reason}); {RESAVE}") from None
+        raise UserError(f"{path} is not a {what} (not text: {err.reason}); {RESAVE}") from None
     except json.JSONDecodeError as err:
-        raise ValueError(f"{path} is not a {what} (not JSON: {err.msg} at line {err.lineno}); "
-                         f"{RESAVE}") from None
+        raise UserError(f"{path} is not a {what} (not JSON: {err.msg} at line {err.lineno}); "
+                        f"{RESAVE}") from None
     if not isinstance(out, dict):
-        raise ValueError(f"{path} is not a {what} (a JSON {type(out).__name__}, not an "
-                         f"object); {RESAVE}")
+        raise UserError(f"{path} is not a {what} (a JSON {type(out).__name__}, not an "
+                        f"object); {RESAVE}")
     return out
 
 
@@ -164,8 +164,8 @@ def load_model(path: str, module: Any = None) -> tuple[Any, dict]:
     if kind == "torch":
         return _load_torch(model_dir, meta_path, desc, module), desc
     if module is not None:
-        raise ValueError(f"module={module!r} names the network of a torch model, and "
-                         f"{model_dir} holds a scikit-learn model; leave module out")
+        raise UserError(f"module={module!r} names the network of a torch model, and "
+                        f"{model_dir} holds a scikit-learn model; leave module out")
     return _load_skops(os.path.join(model_dir, "estimator.skops"), meta_path, desc), desc
 
 
@@ -174,16 +174,16 @@ def _check_run(path: str, model_dir: str, desc: dict) -> None:
     ``save_model`` leaves an older run's folder in place, which is not this record's model."""
     record = _read_json(path, "results record")
     if record.get("model_id") is None:
-        raise ValueError(f"{path} records no saved model of its run (it was made without "
-                         f"save_model=true, or before models carried their run's id), so "
-                         f"{model_dir} is not its model; rerun it with brsbench-bench ... "
-                         "save_model=true, or pass model=<the .model folder> to apply that "
-                         "folder's model as it is")
+        raise UserError(f"{path} records no saved model of its run (it was made without "
+                        f"save_model=true, or before models carried their run's id), so "
+                        f"{model_dir} is not its model; rerun it with brsbench-bench ... "
+                        "save_model=true, or pass model=<the .model folder> to apply that "
+                        "folder's model as it is")
     if record["model_id"] != desc.get("run_id"):
-        raise ValueError(f"{model_dir} was written by another run than {path} (run id "
-                         f"{desc.get('run_id')!r}, the record's {record['model_id']!r}); "
-                         "rerun it with brsbench-bench ... save_model=true, or pass "
-                         f"model={model_dir} to apply that folder's model as it is")
+        raise UserError(f"{model_dir} was written by another run than {path} (run id "
+                        f"{desc.get('run_id')!r}, the record's {record['model_id']!r}); "
+                        "rerun it with brsbench-bench ... save_model=true, or pass "
+                        f"model={model_dir} to apply that folder's model as it is")
 
 
 def _load_torch(model_dir: str, meta_path: str, desc: dict, module: Any):
@@ -203,13 +203,13 @@ def _load_torch(model_dir: str, meta_path: str, desc: dict, module: Any):
         # a damaged or crafted file: weights_only refuses what is not plain tensors, and any
         # of these is the file's fault, not a bug here
         msg = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise ValueError(f"{file} is not a readable torch state dict ({msg[:200]}); "
-                         f"{RESAVE}") from None
+        raise UserError(f"{file} is not a readable torch state dict ({msg[:200]}); "
+                        f"{RESAVE}") from None
     if not (isinstance(weights, dict) and weights
             and all(isinstance(k, str) and isinstance(v, torch.Tensor)
                     for k, v in weights.items())):
-        raise ValueError(f"{file} is not a torch state dict (a {type(weights).__name__}, not "
-                         f"a mapping of names to tensors); {RESAVE}")
+        raise UserError(f"{file} is not a torch state dict (a {type(weights).__name__}, not "
+                        f"a mapping of names to tensors); {RESAVE}")
     state = desc.get("torch")
     field(meta_path, "torch", type(state).__name__, isinstance(state, dict),
           "the model's description (an object)")
@@ -225,23 +225,23 @@ def _load_skops(file: str, meta_path: str, desc: dict):
     try:
         untrusted = sio.get_untrusted_types(file=file)
     except Exception as err:  # noqa: BLE001 - a damaged or crafted zip fails in any way
-        raise ValueError(f"{file} is not a readable skops file ({type(err).__name__}: "
-                         f"{str(err)[:200]}); {RESAVE}") from None
+        raise UserError(f"{file} is not a readable skops file ({type(err).__name__}: "
+                        f"{str(err)[:200]}); {RESAVE}") from None
     refused = [t for t in untrusted if t not in ALLOWED_TYPES]
     if refused:
-        raise ValueError(f"{file} holds types no brsbench model holds, refused: {refused}; "
-                         "a saved model may hold scikit-learn's estimators and "
-                         f"{list(ALLOWED_TYPES)} (load it with skops.io.load yourself only "
-                         "if you trust who made it)")
+        raise UserError(f"{file} holds types no brsbench model holds, refused: {refused}; "
+                        "a saved model may hold scikit-learn's estimators and "
+                        f"{list(ALLOWED_TYPES)} (load it with skops.io.load yourself only "
+                        "if you trust who made it)")
     try:
         est = sio.load(file, trusted=untrusted)
     except Exception as err:  # noqa: BLE001 - as above: only allowed types are built
-        raise ValueError(f"{file} is not a readable skops file ({type(err).__name__}: "
-                         f"{str(err)[:200]}); {RESAVE}") from None
+        raise UserError(f"{file} is not a readable skops file ({type(err).__name__}: "
+                        f"{str(err)[:200]}); {RESAVE}") from None
     classes = getattr(est, "classes_", None)
     if classes is None or not callable(getattr(est, "predict_proba", None)):
-        raise ValueError(f"{file} holds a {type(est).__name__}, not a fitted classifier; "
-                         f"{RESAVE}")
+        raise UserError(f"{file} holds a {type(est).__name__}, not a fitted classifier; "
+                        f"{RESAVE}")
     field(meta_path, "classes", desc.get("classes"),
           desc.get("classes") == np.asarray(classes).tolist(),
           f"the estimator's classes {np.asarray(classes).tolist()}")
@@ -303,19 +303,19 @@ def check_compatible(desc: dict, meta: dict, data_dir: str) -> None:
     (``desc`` checked by ``check_description``)."""
     rate = float(meta["config"]["sample_rate_hz"])
     if abs(rate - desc["sample_rate_hz"]) > 1e-9 * rate:
-        raise ValueError(f"{data_dir} is sampled at {rate:g} Hz and the model was trained at "
-                         f"{desc['sample_rate_hz']:g} Hz; import or generate the data at "
-                         f"sample_rate_hz={desc['sample_rate_hz']:g}")
+        raise UserError(f"{data_dir} is sampled at {rate:g} Hz and the model was trained at "
+                        f"{desc['sample_rate_hz']:g} Hz; import or generate the data at "
+                        f"sample_rate_hz={desc['sample_rate_hz']:g}")
     if int(meta["window"]) != desc["window"]:
-        raise ValueError(f"{data_dir} has windows of {int(meta['window'])} samples and the "
-                         f"model takes {desc['window']}; re-cut the data with "
-                         f"window={desc['window']}")
+        raise UserError(f"{data_dir} has windows of {int(meta['window'])} samples and the "
+                        f"model takes {desc['window']}; re-cut the data with "
+                        f"window={desc['window']}")
     missing = [c for c in desc["channels"] if c not in meta["channels"]]
     if missing:
-        raise ValueError(f"{data_dir} has channels {meta['channels']}, and the model reads "
-                         f"{desc['channels']}; record or import {missing} (a real sensor's "
-                         "signal goes under the housing channel it stands for, e.g. "
-                         "channel=acc_yh4)")
+        raise UserError(f"{data_dir} has channels {meta['channels']}, and the model reads "
+                        f"{desc['channels']}; record or import {missing} (a real sensor's "
+                        "signal goes under the housing channel it stands for, e.g. "
+                        "channel=acc_yh4)")
 
 
 def predict_dataset(path: str, data_dir: str, adabn: bool = False,
@@ -340,8 +340,8 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
         ["fs_hz"] if getattr(est, "speed_input", False) else [])
     absent = [c for c in needed if c not in labels]
     if absent:
-        raise ValueError(f"{data_dir} has no label columns {absent}, which the model reads; "
-                         "import the data with each recording's rpm and bearing")
+        raise UserError(f"{data_dir} has no label columns {absent}, which the model reads; "
+                        "import the data with each recording's rpm and bearing")
     x = inputs(data_dir, desc["normalize"])
     x = x[:, [list(meta["channels"]).index(c) for c in desc["channels"]]]
     kw = ({"freqs": np.stack([labels[c] for c in desc["frequency_columns"]], 1)}
@@ -350,8 +350,8 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
         kw["speed"] = np.asarray(labels["fs_hz"])
     if adabn:
         if not hasattr(est, "adapt"):
-            raise ValueError(f"adabn=true needs a torch model; {desc['model']} has no "
-                             "batch-norm statistics to re-estimate")
+            raise UserError(f"adabn=true needs a torch model; {desc['model']} has no "
+                            "batch-norm statistics to re-estimate")
         est.adapt(x, **({"speed": kw["speed"]} if "speed" in kw else {}))
     import sklearn
 

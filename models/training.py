@@ -18,7 +18,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 from torch import nn
 
-from brsbench.errors import invalid
+from brsbench.errors import UserError, invalid
 from brsbench.files import atomic_path
 
 from .cnn import ResNet1D, WDCNN, n_parameters
@@ -37,14 +37,14 @@ def represent(x: np.ndarray, representation: str, sample_rate_hz: float | None) 
     from brsbench.analysis.spectra import ENVELOPE_BAND_HZ, amplitude_spectrum, envelope
 
     if representation not in REPRESENTATIONS:
-        raise ValueError(f"representation must be one of {list(REPRESENTATIONS)}, got "
-                         f"{representation!r}")
+        raise UserError(f"representation must be one of {list(REPRESENTATIONS)}, got "
+                        f"{representation!r}")
     x = np.asarray(x, dtype=np.float32)
     if representation == "raw":
         return x
     if sample_rate_hz is None:
-        raise ValueError(f"representation={representation!r} needs sample_rate_hz (the "
-                         "harness passes the dataset's)")
+        raise UserError(f"representation={representation!r} needs sample_rate_hz (the "
+                        "harness passes the dataset's)")
     n = x.shape[-1]
     out = np.empty_like(x)
     for s in range(0, len(x), 1024):  # float64 temporaries stay bounded
@@ -139,8 +139,8 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         factory = MODULES.get(self.module, self.module) if isinstance(self.module, str) \
             else self.module
         if isinstance(factory, str):
-            raise ValueError(f"module must be one of {sorted(MODULES)} or a callable, got "
-                             f"{self.module!r}")
+            raise UserError(f"module must be one of {sorted(MODULES)} or a callable, got "
+                            f"{self.module!r}")
         return factory(n_channels=n_channels, n_classes=n_classes, n_timepoints=n_timepoints,
                        **(self.module_kwargs or {}))
 
@@ -163,8 +163,8 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         if not self.speed_input:
             return R
         if speed is None:
-            raise ValueError("speed_input=True needs each window's shaft frequency: pass "
-                             "speed= (the harness passes the fs_hz column)")
+            raise UserError("speed_input=True needs each window's shaft frequency: pass "
+                            "speed= (the harness passes the fs_hz column)")
         z = (np.log(np.asarray(speed, dtype=np.float64)) - self.speed_stats_[0]) \
             / self.speed_stats_[1]
         col = np.broadcast_to(z.astype(np.float32)[:, None, None], (len(R), 1, R.shape[-1]))
@@ -172,15 +172,15 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
 
     def _check_recipe(self) -> None:
         if self.normalize not in ("dataset", "window"):
-            raise ValueError(f"normalize must be 'dataset' or 'window', got {self.normalize!r}")
+            raise UserError(f"normalize must be 'dataset' or 'window', got {self.normalize!r}")
         if self.class_weight not in (None, "balanced"):
-            raise ValueError(f"class_weight must be null or 'balanced', got "
-                             f"{self.class_weight!r}")
+            raise UserError(f"class_weight must be null or 'balanced', got "
+                            f"{self.class_weight!r}")
         if self.schedule not in (None, "cosine"):
-            raise ValueError(f"schedule must be null or 'cosine', got {self.schedule!r}")
+            raise UserError(f"schedule must be null or 'cosine', got {self.schedule!r}")
         if self.select not in ("val_loss", "val_macro_f1"):
-            raise ValueError(f"select must be 'val_loss' or 'val_macro_f1', got "
-                             f"{self.select!r}")
+            raise UserError(f"select must be 'val_loss' or 'val_macro_f1', got "
+                            f"{self.select!r}")
 
     def fit(self, X, y, X_val=None, y_val=None, speed=None, speed_val=None):
         from sklearn.metrics import f1_score
@@ -412,16 +412,16 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         named = params.get("module", "wdcnn")
         if named in MODULES:
             if module is not None:
-                raise ValueError(f"module={module!r} names a network of your own, and "
-                                 f"{source} is a {named} (a registered network); leave "
-                                 "module out")
+                raise UserError(f"module={module!r} names a network of your own, and "
+                                f"{source} is a {named} (a registered network); leave "
+                                "module out")
         elif isinstance(named, str) and ":" in named:
             if module is None:
-                raise ValueError(f"{source} was trained on the network {named!r}, which is "
-                                 "not one of brsbench's and is never imported because a file "
-                                 f"names it; if you trust it, pass module={named} "
-                                 "(brsbench-predict ... module=..., or load_model(path, "
-                                 "module=...))")
+                raise UserError(f"{source} was trained on the network {named!r}, which is "
+                                "not one of brsbench's and is never imported because a file "
+                                f"names it; if you trust it, pass module={named} "
+                                "(brsbench-predict ... module=..., or load_model(path, "
+                                "module=...))")
             params["module"] = resolve_module(module)
         else:
             raise bad("params.module", named, f"one of {sorted(MODULES)}, or the import path "
@@ -456,8 +456,8 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
             est._check_recipe()
             est._device()
         except (ValueError, RuntimeError) as err:
-            raise ValueError(f"{source}: {err}; re-save the model with brsbench-bench ... "
-                             "save_model=true") from None
+            raise UserError(f"{source}: {err}; re-save the model with brsbench-bench ... "
+                            "save_model=true") from None
         est.classes_ = np.asarray(classes)
         if stats:
             est.speed_stats_ = tuple(stats)
@@ -469,17 +469,17 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         try:
             net = est._build(est.input_shape_[0], len(est.classes_), est.input_shape_[1])
         except TypeError as err:  # the user's network does not take the file's arguments
-            raise ValueError(f"{est.module!r} does not build from {source}'s module_kwargs "
-                             f"{kwargs} ({err}); pass module= the network the model was "
-                             "trained on") from None
+            raise UserError(f"{est.module!r} does not build from {source}'s module_kwargs "
+                            f"{kwargs} ({err}); pass module= the network the model was "
+                            "trained on") from None
         try:
             net.load_state_dict(state_dict)
         except RuntimeError as err:
             detail = " ".join(str(err).split())
-            raise ValueError(f"{weights_source} does not fit the network {named!r} of "
-                             f"{source} ({detail[:300]}); re-save the model with "
-                             "brsbench-bench ... save_model=true, or pass module= the "
-                             "network it was trained on") from None
+            raise UserError(f"{weights_source} does not fit the network {named!r} of "
+                            f"{source} ({detail[:300]}); re-save the model with "
+                            "brsbench-bench ... save_model=true, or pass module= the "
+                            "network it was trained on") from None
         est.net_ = net.to(est._device()).eval()
         return est
 
@@ -510,8 +510,8 @@ def resolve_module(module: Any) -> Callable[..., nn.Module]:
         for part in name.split("."):
             obj = getattr(obj, part)
     except (ImportError, AttributeError) as err:
-        raise ValueError(f"module={module} cannot be imported ({err}); put its module on "
-                         "the Python path (PYTHONPATH) or fix the name") from None
+        raise UserError(f"module={module} cannot be imported ({err}); put its module on "
+                        "the Python path (PYTHONPATH) or fix the name") from None
     if not callable(obj):
         raise invalid("module", module, "a callable (n_channels, n_classes, n_timepoints) "
                       "-> nn.Module", "name the network's class or factory")

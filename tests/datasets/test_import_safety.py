@@ -308,7 +308,7 @@ def test_the_documented_cwru_sensor_works_on_the_command_line(tmp_path, capsys):
     assert set(lab.column("recording").to_pylist()) == {118}
     code, err = _cli(capsys, [f"src_dir={tmp_path}", f"out_dir={tmp_path / 'o2'}",
                               "recordings=[118]", "cwru_sensor=XX"])
-    assert code == 2 and "cwru_sensor must be DE, FE or BA, got 'XX'" in err
+    assert code == 2 and "cwru_sensor must be one of 'DE', 'FE', 'BA', got 'XX'" in err
     assert len(err.strip().splitlines()) == 1
 
 
