@@ -11,7 +11,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.parametrize("folder", ["generator", "datasets", "models"])
+@pytest.mark.parametrize("folder", ["generator", "datasets", "models", "cli"])
 def test_folder_refuses_its_bare_name(folder):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     r = subprocess.run([sys.executable, "-c", f"import {folder}"], cwd=ROOT, env=env,
@@ -105,7 +105,7 @@ def test_main_job_commands_run_end_to_end(tiny_dir, tmp_path, capsys):
 LAYERS = {"config": 0, "errors": 0, "files": 0, "generator": 1, "analysis": 2, "datasets": 3,
           "models": 4, "cli": 5}
 FOLDERS = {"generator": "generator", "analysis": "analysis", "datasets": "datasets",
-           "models": "models", "brsbench/cli": "cli"}
+           "models": "models", "cli": "cli"}
 
 
 def _layer_of_module(dotted: str) -> int | None:
@@ -145,3 +145,4 @@ def test_each_layer_imports_only_the_layers_below_it():
                                                         for p in name.split(".")[1:]):
                     wrong.append(f"{where} imports the private module {name}")
     assert wrong == []
+

@@ -7,9 +7,18 @@ neither torch nor scikit-learn), and one error path for all of them:
   dataset) prints ``error: <message>`` on one line and exits 2; so does a config Hydra cannot
   compose (a misspelt key, a value of the wrong type), which Hydra reports itself;
 - anything else is a bug and keeps its traceback (exit 1).
+
+The folder ``cli/`` is mapped to ``brsbench.cli`` (pyproject.toml): the commands are the top
+floor and live apart from the foundation in ``brsbench/`` (config, errors, files) that every
+floor imports (README, "Layout").
 """
 
 from __future__ import annotations
+
+if __name__ != "brsbench.cli":
+    raise ImportError(
+        f"this folder is the package 'brsbench.cli', imported here as {__name__!r}; install the "
+        "project (pip install -e .) and write 'import brsbench.cli'")
 
 import sys
 from typing import Any, Callable
