@@ -238,6 +238,7 @@ def _load_skops(file: str, meta_path: str, desc: dict):
     except Exception as err:  # noqa: BLE001 - as above: only allowed types are built
         raise UserError(f"{file} is not a readable skops file ({type(err).__name__}: "
                         f"{str(err)[:200]}); {RESAVE}") from None
+    check_trees(est, file)
     classes = getattr(est, "classes_", None)
     if classes is None or not callable(getattr(est, "predict_proba", None)):
         raise UserError(f"{file} holds a {type(est).__name__}, not a fitted classifier; "
@@ -246,6 +247,80 @@ def _load_skops(file: str, meta_path: str, desc: dict):
           desc.get("classes") == np.asarray(classes).tolist(),
           f"the estimator's classes {np.asarray(classes).tolist()}")
     return est
+
+
+def _objects(obj: Any, seen: set | None = None):
+    """Every object reachable from a loaded estimator through its attributes and containers."""
+    seen = set() if seen is None else seen
+    if id(obj) in seen or isinstance(obj, (str, bytes, int, float, bool, type(None))):
+        return
+    seen.add(id(obj))
+    yield obj
+    if isinstance(obj, dict):
+        children = list(obj.values())
+    elif isinstance(obj, (list, tuple, set)):
+        children = list(obj)
+    elif isinstance(obj, np.ndarray):
+        children = list(obj.ravel()) if obj.dtype == object else []
+    else:
+        children = list(getattr(obj, "__dict__", {}).values())
+    for child in children:
+        yield from _objects(child, seen)
+
+
+def check_trees(est: Any, file: str) -> None:
+    """The trees of a loaded estimator are trees: scikit-learn's prediction code follows
+    each node's child indices and reads its feature without bounds checks, so a crafted
+    file could make it read outside its arrays or loop forever. Every split node's children
+    must lie after it (as scikit-learn builds them, which also rules out a cycle) and inside
+    the tree, and its feature inside the inputs; a categorical split (no brsbench model
+    makes one) is refused."""
+    from sklearn.ensemble._hist_gradient_boosting.predictor import TreePredictor
+    from sklearn.tree._tree import Tree
+
+    def bad(what: str) -> UserError:
+        return UserError(f"{file} holds a malformed tree ({what}): it was not written by "
+                         f"brsbench's save_model, or is damaged; {RESAVE}")
+
+    checked: set[int] = set()
+    for obj in _objects(est):
+        if isinstance(obj, Tree):
+            n = int(obj.node_count)
+            left, right = np.asarray(obj.children_left), np.asarray(obj.children_right)
+            feat = np.asarray(obj.feature)
+            split = np.flatnonzero(left != -1)
+            idx = np.arange(n)
+            if len(left) != n or ((left == -1) != (right == -1)).any():
+                raise bad("a node with one child")
+            if ((left[split] <= idx[split]) | (left[split] >= n) | (right[split] <= idx[split])
+                    | (right[split] >= n)).any():
+                raise bad("a child index outside the tree or before its parent")
+            if ((feat[split] < 0) | (feat[split] >= obj.n_features)).any():
+                raise bad("a split on a feature the model has not")
+        elif isinstance(obj, TreePredictor):  # (a model's own are met after the model)
+            if id(obj) not in checked:
+                raise bad("a histogram tree outside a gradient-boosting model")
+        elif hasattr(obj, "_predictors"):  # HistGradientBoosting*: trees over its inputs
+            n_features = int(getattr(obj, "n_features_in_", -1))
+            for pred in (p for stage in obj._predictors for p in stage):
+                if not isinstance(pred, TreePredictor):
+                    raise bad(f"a {type(pred).__name__} among the trees")
+                _check_hist_tree(pred.nodes, n_features, bad)
+                checked.add(id(pred))
+
+
+def _check_hist_tree(nodes: np.ndarray, n_features: int, bad) -> None:
+    """One histogram tree of a gradient-boosting model (``check_trees``)."""
+    n, idx = len(nodes), np.arange(len(nodes))
+    split = ~nodes["is_leaf"].astype(bool)
+    left, right = nodes["left"].astype(np.int64), nodes["right"].astype(np.int64)
+    if ((left <= idx) | (left >= n) | (right <= idx) | (right >= n))[split].any():
+        raise bad("a child index outside the tree or before its parent")
+    feat = nodes["feature_idx"].astype(np.int64)[split]
+    if ((feat < 0) | (feat >= n_features)).any():
+        raise bad("a split on a feature the model has not")
+    if nodes["is_categorical"].astype(bool)[split].any():
+        raise bad("a categorical split, which no brsbench model makes")
 
 
 def check_description(desc: dict, est: Any, meta_path: str) -> None:

@@ -1,4 +1,5 @@
-"""Is the package laid out as STYLE.md says, and do the installed commands run?"""
+"""Is the package laid out as the README's "Layout" section says (floors that import only downwards,
+no circles), and do the installed commands run?"""
 
 import os
 import shutil

@@ -22,7 +22,7 @@ from sklearn.preprocessing import FunctionTransformer
 from brsbench.cli.bench import build_estimator
 from brsbench.cli.predict import main as predict_main
 from brsbench.config import register_configs
-from brsbench.models import benchmark
+from brsbench.models import benchmark, persist
 from brsbench.models.classical import make_logreg
 from brsbench.models.features import TimeStats
 from brsbench.models.persist import ALLOWED_TYPES, load_model, predict_dataset, save_model
@@ -430,3 +430,55 @@ def test_a_results_json_is_paired_only_with_its_own_runs_folder(tiny_dir, tmp_pa
     refused(capsys, path, tiny_dir, names=("another run", "save_model=true"))
     # the folder itself is the user's explicit choice, and applies
     predict_dataset(first["model_dir"], tiny_dir)
+
+
+# ------------------------------------------------------------------ trees that are trees
+
+def _tree_damage(kind):
+    """A function that damages the first tree of a fitted estimator in place."""
+    def forest(est, field, value):
+        tree = next(o for o in persist._objects(est) if type(o).__name__ == "Tree")
+        state = tree.__getstate__()
+        state["nodes"][field][0] = value(state)
+        tree.__setstate__(state)
+
+    def hist(est, field, value):
+        pred = next(o for o in persist._objects(est) if type(o).__name__ == "TreePredictor"
+                    and not o.nodes["is_leaf"].all())
+        pred.nodes[field][np.flatnonzero(~pred.nodes["is_leaf"].astype(bool))[0]] = \
+            value(pred.nodes)
+
+    return {
+        "forest_child_far": lambda e: forest(e, "left_child", lambda s: 10**6),
+        "forest_child_loop": lambda e: forest(e, "right_child", lambda s: 0),
+        "forest_feature": lambda e: forest(e, "feature", lambda s: 10**5),
+        "hist_child_far": lambda e: hist(e, "left", lambda n: 10**6),
+        "hist_child_loop": lambda e: hist(e, "right", lambda n: 0),
+        "hist_feature": lambda e: hist(e, "feature_idx", lambda n: 10**4),
+    }[kind]
+
+
+@pytest.mark.parametrize("kind", ["forest_child_far", "forest_child_loop", "forest_feature",
+                                  "hist_child_far", "hist_child_loop", "hist_feature"])
+def test_a_tree_whose_nodes_point_outside_it_is_refused(kind, tiny_dir, tmp_path, capsys):
+    import skops.io as sio
+    from sklearn.ensemble import HistGradientBoostingClassifier
+
+    from brsbench.models.classical import make_random_forest
+
+    est = (make_random_forest(n_estimators=3, seed=0) if kind.startswith("forest")
+           else None)
+    name = "rf" if est is not None else "hgb"
+    if est is None:
+        from brsbench.models.classical import make_logreg
+
+        est = make_logreg()
+        est.steps[-1] = ("clf", HistGradientBoostingClassifier(max_iter=3, min_samples_leaf=2,
+                                                                    random_state=0))
+    rec = benchmark.run(name, est, data_dir=tiny_dir, results_dir=str(tmp_path), task="detect",
+                        split="iid", seed=0, save_model=True)
+    skops_file = os.path.join(rec["model_dir"], "estimator.skops")
+    loaded, _ = persist.load_model(rec["model_dir"])  # genuine: loads
+    _tree_damage(kind)(loaded)
+    sio.dump(loaded, skops_file)
+    refused(capsys, rec["model_dir"], tiny_dir, names=("malformed tree", "estimator.skops"))
