@@ -1,28 +1,33 @@
-"""The benchmark harness: one (model, task, split, seed) -> one results JSON.
+"""The benchmark harness: one (model, task, split, seed) -> one results record.
 
 The model is a config node with ``_target_`` (``conf/model/*.yaml``): any scikit-learn-style
-classifier, a pipeline over the 3D feature transformers, or a :class:`TorchClassifier`. The
-harness loads the dataset once per process, splits it by simulation with the split's own
-seed (every model and seed meets the same test simulations), trains on ``train`` (torch
-models choose their epoch on ``val``), evaluates on ``test`` (or, for ``sim2real``, on a real
-dataset, beside its controls) and writes ``<results_dir>/<task>/<split>/<model>/seed<k>.json``
-atomically, with the per-window predictions, bootstrap intervals and the hashes that say which
-data it was scored on.
+classifier, a pipeline over the 3D feature transformers, or a :class:`TorchClassifier`. A run
+is a :class:`RunSpec` (built from the validated ``BenchConfig``) taken through small stages,
+each its own function: ``prepare`` loads the dataset once per process and splits it by
+simulation with the split's own seed (every model and seed meets the same test simulations);
+``build_test_set`` takes the split's test part, or a real dataset with its checks; a
+:class:`FitStrategy` (``CachedFeatures`` for a pipeline whose feature stage is computed once
+for all rows, ``GeneralEstimator`` for any other) trains on ``train`` (torch models choose
+their epoch on ``val``); ``evaluate`` scores ``test``; :class:`Sim2RealStep`, only for the
+split that asks for it, adds the controls, the placebo and the per-recording figures. The
+:class:`~brsbench.models.record.ResultRecord` is written to
+``<results_dir>/<task>/<split>/<model>/seed<k>.json`` atomically, with the per-window
+predictions, bootstrap intervals and the hashes that say which data it was scored on.
+
+What a model takes beyond ``(X, y)`` it declares (``INPUTS``, ``declared_inputs``); the run
+never reads a ``fit`` signature, and has no branch per kind of model.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import hashlib
-import inspect
 import json
 import os
 import subprocess
 import time
 import uuid
-from dataclasses import dataclass
-from functools import lru_cache
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 import sklearn
@@ -30,55 +35,414 @@ from sklearn.pipeline import Pipeline
 
 import brsbench
 from brsbench.config import BenchConfig
-from brsbench.datasets import dataset_meta, load_windows
-from brsbench.datasets.read import open_verified, read_manifest
+from brsbench.datasets.read import read_manifest
 from brsbench.datasets.splits import make_split
 from brsbench.errors import UserError, invalid
 from brsbench.files import atomic_path, write_json_atomic
 
 from .classical import iter_estimators, needs_frequencies
+from .data import (NORMALIZE, _NORMALIZE, check_compatible, content_hash, dataset_info,  # noqa: F401
+                   inputs, load, recording_groups, rows_hash, window_keys)
 from .features import Signal3D
-from .persist import check_compatible, model_dir_of
+from .persist import model_dir_of
 from .persist import save_model as save_model_to
-from .sim2real import (MARGIN, PLACEBO_FACTOR, control_features, fit_controls,
-                       normalize_by_recording, per_recording, placebo_frequencies)
+from .record import ResultRecord
+from .sim2real import (MARGIN, PLACEBO_FACTOR, control_features, fit_controls, per_recording,
+                       placebo_frequencies)
 from .tasks import (BOOTSTRAP, balanced_accuracy, ball_rows, class_of, full_proba, targets,
                     test_metrics)
 
 
-@lru_cache(maxsize=4)
-def load(data_dir: str):
-    """``(windows, labels, metadata, manifest)`` of a dataset, read once per process, its
-    shards verified against the manifest's sizes and sha256s (``brsbench.datasets.read``)."""
-    ds, manifest = open_verified(data_dir)
-    meta = dataset_meta(ds)
-    x, labels = load_windows(ds)
-    labels = {k: np.asarray(v) for k, v in labels.to_pydict().items()}
-    return x, labels, meta, manifest
+@dataclass(frozen=True)
+class RunSpec:
+    """One run, typed: what ``run`` was given as 17 keyword arguments. ``from_config`` builds
+    it from a validated ``BenchConfig``."""
+
+    model_name: str
+    data_dir: str
+    results_dir: str
+    task: str
+    split: str
+    seed: int
+    split_kwargs: dict = field(default_factory=dict)
+    config: dict | None = None
+    progress: bool = False
+    normalize: str = "none"
+    save_model: bool = False
+    split_seed: int = 0
+    n_threads: int | None = None
+    feature_cache: str | None = None
+    max_train_windows: int | None = None
+    max_val_windows: int | None = None
+
+    @classmethod
+    def from_config(cls, cfg: BenchConfig, conf: dict | None = None,
+                    feature_cache: str | None = None, progress: bool = True) -> "RunSpec":
+        """The spec of a ``brsbench-bench`` run (``cfg`` checked by ``config.load``; ``conf``,
+        the whole resolved config, recorded as it was given)."""
+        split = dict(cfg.split)
+        name = split.pop("name")
+        return cls(model_name=cfg.model["name"], data_dir=cfg.data_dir,
+                   results_dir=cfg.results_dir, task=cfg.task["name"], split=name,
+                   seed=cfg.seed, split_kwargs=split, config=conf, progress=progress,
+                   normalize=cfg.normalize, save_model=cfg.save_model,
+                   split_seed=cfg.split_seed, n_threads=cfg.n_threads,
+                   feature_cache=feature_cache, max_train_windows=cfg.max_train_windows,
+                   max_val_windows=cfg.max_val_windows)
+
+    @property
+    def path(self) -> str:
+        return result_path(self.results_dir, self.task, self.split, self.model_name,
+                           self.seed)
 
 
-#: how the harness scales windows before any model sees them: ``none``, or ``recording``
-#: (each window by the RMS of its recording: a simulation at one SNR, or a real file); the
-#: schema's Choice, also for callers of ``run`` that do not pass through ``config.load``
-_NORMALIZE = next(f for f in dataclasses.fields(BenchConfig)
-                  if f.name == "normalize").metadata["choice"]
-NORMALIZE = tuple(v for v, _ in _NORMALIZE.values)
+#: What a model may take beyond ``(X, y)``, each given only to a model that declares it:
+#: ``validation`` (``X_val``, ``y_val``: early stopping, the epoch's choice), ``groups`` (the
+#: simulation of each training row, for grouped CV inside ``fit``), ``speed`` (``speed=`` the
+#: shaft frequency in Hz, to ``fit``, ``predict_proba`` and with ``validation`` as
+#: ``speed_val``), ``target_windows`` (``X_target``: the target domain's unlabelled windows, for
+#: adaptation: AdaBN, DANN, Deep CORAL, self-training; never their labels), ``checkpoint`` (a
+#: ``checkpoint_path`` parameter set beside the record) and ``progress`` (a ``progress``
+#: parameter set when the run shows progress).
+INPUTS = frozenset({"validation", "groups", "speed", "target_windows", "checkpoint",
+                    "progress"})
 
 
-def recording_groups(labels: dict) -> np.ndarray:
-    """One id per row for its recording: the simulation and its SNR (each SNR's copy is a
-    recording of its own), or the real file."""
-    snr = np.nan_to_num(np.asarray(labels["snr_db"], dtype=np.float64), nan=-1e9, posinf=1e9)
-    return np.stack([np.asarray(labels["sim_id"], dtype=np.float64), snr], axis=1)
+def declared_inputs(estimator) -> frozenset:
+    """What ``estimator`` declares it takes, in its ``brsbench_inputs`` attribute (a set of
+    ``INPUTS``; a property where it depends on the parameters, as ``TorchClassifier``'s).
+
+    A declared attribute rather than scikit-learn's tags or ``set_fit_request``: tags hold a
+    fixed set of fields, and a custom one means subclassing ``Tags``; metadata routing sends
+    per-sample metadata through meta-estimators, which neither a checkpoint path, nor progress,
+    nor target windows (rows of another dataset) are, and a consumer's default requests come
+    from its ``fit`` signature again. One attribute, read here and nowhere else, says it in the
+    model's own words, and an outside model without it gets ``(X, y)`` (and its frequencies)."""
+    got = getattr(estimator, "brsbench_inputs", frozenset())
+    got = frozenset(got)
+    unknown = sorted(got - INPUTS)
+    if unknown:
+        raise UserError(f"{type(estimator).__name__}.brsbench_inputs declares {unknown}, "
+                        f"which the harness does not give; declare among {sorted(INPUTS)}")
+    return got
 
 
-@lru_cache(maxsize=4)
-def inputs(data_dir: str, normalize: str = "none") -> np.ndarray:
-    """The windows of a dataset as the models see them under ``normalize``."""
-    x, labels, _, _ = load(data_dir)
-    if normalize == "none":
-        return x
-    return normalize_by_recording(x, recording_groups(labels))
+@dataclass
+class Prepared:
+    """The dataset of a run, loaded and split: every row's windows (as the run scales them),
+    labels and targets, and the training and validation rows (subsampled, if asked)."""
+
+    x: np.ndarray
+    labels: dict
+    meta: dict
+    manifest: dict
+    split: Any  # brsbench.datasets.splits' split: train, val, test, held_out
+    y: np.ndarray
+    class_names: list
+    sizes: Any
+    train: np.ndarray
+    val: np.ndarray
+    train_subsample: dict | None
+    val_subsample: dict | None
+
+    def rows(self, ids: np.ndarray) -> dict:
+        return {k: v[ids] for k, v in self.labels.items()}
+
+
+def prepare(spec: RunSpec) -> Prepared:
+    """Stage 1: check the spec, load the dataset and split it."""
+    _NORMALIZE.check("normalize", spec.normalize)
+    if spec.task == "size" and spec.split == "size_shift":
+        raise UserError("split=size_shift is a detection split: its test defects are sizes "
+                        "unseen in training, so a size classifier cannot name them; use "
+                        "task=detect, or another split for task=size")
+    Sim2RealStep.check(spec)
+    _, labels, meta, manifest = load(spec.data_dir)
+    kwargs = {k: v for k, v in spec.split_kwargs.items() if k != "test_dir"}
+    sp = make_split(labels, spec.split, spec.split_seed, **kwargs)
+    y, class_names, sizes = targets(spec.task, labels, meta)
+    # a model too slow for the whole training (or validation) set on the machine at hand: a
+    # random subset of its windows (the run's seed), said in the record; the test set unchanged
+    tr, subsampled = _subsample(sp.train, spec.max_train_windows, [spec.seed, 0x5AB])
+    va, val_subsampled = _subsample(sp.val, spec.max_val_windows, [spec.seed, 0x5AC])
+    if len(tr) == 0:
+        raise UserError(f"split={spec.split} leaves the train part empty on {spec.data_dir}; "
+                        "use a dataset with more simulations")
+    return Prepared(x=inputs(spec.data_dir, spec.normalize), labels=labels, meta=meta,
+                    manifest=manifest, split=sp, y=y, class_names=class_names, sizes=sizes,
+                    train=tr, val=va, train_subsample=subsampled, val_subsample=val_subsampled)
+
+
+def build_test_set(spec: RunSpec, data: Prepared) -> "TestSet":
+    """Stage 2: the rows the model is scored on: the split's test part, or (the sim-to-real
+    step's) every ball-task window of a real dataset."""
+    if Sim2RealStep.applies(spec):
+        test = Sim2RealStep.test_set(spec, data)
+    else:
+        te = test_part(data.split, data.labels)
+        test = TestSet(x=data.x[te], labels=data.rows(te), y=data.y[te],
+                       data_dir=spec.data_dir, rows=te,
+                       excluded=int(len(data.split.test) - len(te)))
+    if len(test.y) == 0:
+        raise UserError(f"split={spec.split} leaves the test part empty on {spec.data_dir}; "
+                        "use a dataset with more simulations")
+    return test
+
+
+class FitStrategy(Protocol):
+    """How a model is trained and applied: ``fit`` returns the training seconds,
+    ``predict_proba`` the probabilities of a test set with the seconds it took, ``placebo``
+    those with its frequencies swapped (None for a model that reads none)."""
+
+    estimator: Any
+    classes_: np.ndarray
+
+    def fit(self, spec: RunSpec, data: Prepared, test: "TestSet") -> float: ...
+
+    def predict_proba(self, test: "TestSet") -> tuple[np.ndarray, float]: ...
+
+    def placebo(self, test: "TestSet") -> np.ndarray | None: ...
+
+    def reported(self) -> dict: ...
+
+
+def _freqs_kw(cols, labels):
+    return {"freqs": np.stack([labels[c] for c in cols], 1)} if cols else {}
+
+
+class CachedFeatures:
+    """A pipeline whose first stage is stateless (``_stateless``): its features are computed
+    once per dataset content and stage (``_features``, on disk under ``feature_cache``), and
+    only the head is trained; the times add the features' measured cost per window."""
+
+    def __init__(self, estimator: Pipeline, feature_cache: str | None = None):
+        self.estimator, self.feature_cache = estimator, feature_cache
+        self.step, self.head = estimator.steps[0][1], estimator[1:]
+        self.cols = needs_frequencies(estimator)
+
+    @staticmethod
+    def applies(estimator) -> bool:
+        return isinstance(estimator, Pipeline) and _stateless(estimator.steps[0][1])
+
+    def fit(self, spec: RunSpec, data: Prepared, test: "TestSet") -> float:
+        self.normalize = spec.normalize
+        feats, self.per_row = _features(spec.data_dir, self.step, spec.normalize,
+                                        self.feature_cache)
+        with sklearn.config_context(enable_metadata_routing=True):
+            # the cache may hold another, equal stage's features: this one learns its shapes
+            # too, so that the whole pipeline is fitted (to save, or to apply elsewhere)
+            self.step.fit(data.x[:2], None, **_freqs_kw(self.cols, data.rows(np.arange(2))))
+            t0 = time.perf_counter()
+            self.head.fit(feats[data.train], data.y[data.train])
+        self.classes_ = self.head.classes_
+        return time.perf_counter() - t0 + self.per_row * len(data.train)
+
+    def predict_proba(self, test: "TestSet") -> tuple[np.ndarray, float]:
+        feats = _features(test.data_dir, self.step, self.normalize, self.feature_cache)[0]
+        t0 = time.perf_counter()
+        with sklearn.config_context(enable_metadata_routing=True):
+            proba = self.head.predict_proba(feats[test.rows])
+        return proba, time.perf_counter() - t0 + self.per_row * len(test.y)
+
+    def placebo(self, test: "TestSet") -> np.ndarray | None:
+        if not self.cols:
+            return None
+        with sklearn.config_context(enable_metadata_routing=True):
+            return self.head.predict_proba(self.step.transform(
+                test.x, **placebo_frequencies(_freqs_kw(self.cols, test.labels))))
+
+    def reported(self) -> dict:
+        return {"feature_seconds_per_window": self.per_row,
+                "note": "features are computed once per process for all rows; train and "
+                        "inference times add their measured cost per window"}
+
+
+#: Fitted attributes reported in the results when an estimator has them (the torch models').
+_REPORTED = {"n_params": "n_params_", "epochs": "epochs_run_", "best_epoch": "best_epoch_",
+             "validation_macro_f1": "val_macro_f1_",
+             "train_windows_per_second": "train_windows_per_second_"}
+
+
+class GeneralEstimator:
+    """Any estimator with ``fit``/``predict_proba``, given what it declares
+    (``declared_inputs``) and the frequency columns its envelope lines read."""
+
+    def __init__(self, estimator):
+        self.estimator = estimator
+        self.takes = declared_inputs(estimator)
+        self.cols = needs_frequencies(estimator)
+
+    def _speed(self, labels: dict) -> dict:
+        return {"speed": labels["fs_hz"]} if "speed" in self.takes else {}
+
+    def fit_kwargs(self, data: Prepared, test: "TestSet") -> dict:
+        """What ``fit`` gets beyond ``(X, y)``: each declared input, never a test label."""
+        tr, va = data.rows(data.train), data.rows(data.val)
+        kw = {**_freqs_kw(self.cols, tr), **self._speed(tr)}
+        if "validation" in self.takes:
+            kw.update(X_val=data.x[data.val], y_val=data.y[data.val])
+            kw.update({f"{k}_val": v for k, v in self._speed(va).items()})
+        if "groups" in self.takes:
+            kw["groups"] = np.asarray(data.labels["sim_id"])[data.train]
+        if "target_windows" in self.takes and test.target is not None:
+            kw["X_target"] = test.target  # the windows only: their labels stay in the test set
+            kw.update({f"{k}_target": v for k, v in self._speed(test.labels).items()})
+        return kw
+
+    def fit(self, spec: RunSpec, data: Prepared, test: "TestSet") -> float:
+        if "checkpoint" in self.takes:
+            self.estimator.set_params(checkpoint_path=spec.path[:-len(".json")] + ".pt")
+        if "progress" in self.takes and spec.progress:
+            self.estimator.set_params(progress=True)
+        kw = self.fit_kwargs(data, test)
+        t0 = time.perf_counter()
+        with sklearn.config_context(enable_metadata_routing=True):
+            self.estimator.fit(data.x[data.train], data.y[data.train], **kw)
+        self.classes_ = self.estimator.classes_
+        return time.perf_counter() - t0
+
+    def predict_proba(self, test: "TestSet") -> tuple[np.ndarray, float]:
+        t0 = time.perf_counter()
+        with sklearn.config_context(enable_metadata_routing=True):
+            proba = self.estimator.predict_proba(test.x, **_freqs_kw(self.cols, test.labels),
+                                                 **self._speed(test.labels))
+        return proba, time.perf_counter() - t0
+
+    def placebo(self, test: "TestSet") -> np.ndarray | None:
+        if not self.cols:
+            return None
+        with sklearn.config_context(enable_metadata_routing=True):
+            return self.estimator.predict_proba(
+                test.x, **placebo_frequencies(_freqs_kw(self.cols, test.labels)))
+
+    def reported(self) -> dict:
+        return {key: getattr(self.estimator, attr) for key, attr in _REPORTED.items()
+                if hasattr(self.estimator, attr)}
+
+
+def strategy_for(estimator, spec: RunSpec) -> FitStrategy:
+    """Stage 3's choice: the cached features where they apply, else the general path."""
+    if CachedFeatures.applies(estimator):
+        return CachedFeatures(estimator, spec.feature_cache)
+    return GeneralEstimator(estimator)
+
+
+@dataclass
+class Evaluation:
+    """What the test set scored: the metrics, the full probabilities, the model's own."""
+
+    metrics: dict
+    full: np.ndarray
+    proba: np.ndarray
+    inference_seconds: float
+
+
+def evaluate(spec: RunSpec, data: Prepared, test: "TestSet",
+             strategy: FitStrategy) -> Evaluation:
+    """Stage 4: predict the test set, score it with its bootstrap intervals and save the
+    per-window predictions beside the record."""
+    proba, infer_s = strategy.predict_proba(test)
+    metrics, full = test_metrics(spec.task, test.y, proba, strategy.classes_,
+                                 len(data.class_names), data.sizes, test.labels)
+    return Evaluation(metrics=metrics, full=full, proba=proba, inference_seconds=infer_s)
+
+
+class Sim2RealStep:
+    """The sim-to-real step, only for ``split=sim2real``: train on ``data_dir`` and test on
+    every ball-task window of ``split_kwargs['test_dir']`` (a real dataset, its windows also
+    the target a model that declares ``target_windows`` adapts to), beside the controls, the
+    placebo and the per-recording figures of ``brsbench.models.sim2real``. The only place that
+    asks which split it is."""
+
+    @staticmethod
+    def applies(spec: RunSpec) -> bool:
+        return spec.split == "sim2real"
+
+    @staticmethod
+    def check(spec: RunSpec) -> None:
+        """A sim-to-real run names a finished dataset to test on (by its key)."""
+        test_dir = spec.split_kwargs.get("test_dir")
+        if not Sim2RealStep.applies(spec):
+            return
+        if test_dir in (None, "", "???"):
+            raise invalid("split.test_dir", test_dir, "the path of a real dataset",
+                          "import one with brsbench-import and pass split.test_dir=<its "
+                          "out_dir>")
+        read_manifest(test_dir, "split.test_dir")  # an unset or unfinished one, by its key
+
+    @staticmethod
+    def test_set(spec: RunSpec, data: Prepared) -> "TestSet":
+        test = real_test_set(spec.split_kwargs["test_dir"], spec.task, data.meta,
+                             spec.normalize, train=(spec.data_dir, data.manifest))
+        test.target = test.x  # unlabelled: a model adapting to it gets the windows alone
+        return test
+
+    @staticmethod
+    def add_to(record: ResultRecord, spec: RunSpec, data: Prepared, test: "TestSet",
+               strategy: FitStrategy, ev: Evaluation) -> None:
+        if not Sim2RealStep.applies(spec):
+            return
+        record.test_dataset = dataset_info(spec.split_kwargs["test_dir"])
+        record.sim2real = _sim2real_record(
+            spec.task, data.x[data.train], data.y[data.train], test, ev.proba,
+            strategy.placebo(test), strategy.classes_, data.class_names)
+
+
+def make_record(spec: RunSpec, data: Prepared, test: "TestSet", strategy: FitStrategy,
+                ev: Evaluation, train_s: float, predictions: str) -> ResultRecord:
+    """Stage 5: the results record of a run (the sim-to-real step adds its part)."""
+    infer_s = ev.inference_seconds
+    return ResultRecord(
+        model=spec.model_name, task=spec.task, split=spec.split, seed=spec.seed,
+        metrics=ev.metrics, class_names=data.class_names, normalize=spec.normalize,
+        train_seconds=train_s, inference_seconds=infer_s,
+        inference_windows_per_second=len(test.y) / max(infer_s, 1e-9),
+        n_train=int(len(data.train)), n_val=int(len(data.val)), n_test=int(len(test.y)),
+        n_test_excluded=test.excluded, held_out=data.split.held_out,
+        train_subsample=data.train_subsample, val_subsample=data.val_subsample,
+        split_seed=spec.split_seed, test_rows_hash=rows_hash(test.labels),
+        n_test_simulations=int(len(np.unique(test.labels["sim_id"]))),
+        bootstrap=dict(BOOTSTRAP), predictions=os.path.basename(predictions),
+        dataset=dataset_info(spec.data_dir), machine=machine(),
+        git_commit=git_commit(), brsbench_version=brsbench.__version__, config=spec.config,
+        **strategy.reported())
+
+
+def execute(spec: RunSpec, estimator: Any) -> ResultRecord:
+    """Train and evaluate one model through the stages; write and return its record.
+
+    The split is drawn with ``split_seed`` (fixed by default), not the model's ``seed``: every
+    model and seed is tested on the same simulations, whose keys' hash the record holds with
+    the dataset's content hash, the CPU and (torch models) the thread count, fixed to
+    ``n_threads`` when given (torch's results depend on it). ``save_model`` stores the fitted
+    model beside the record (``brsbench.models.persist``), with the run's id in both."""
+    data = prepare(spec)
+    test = build_test_set(spec, data)
+    torch_settings = _torch_settings(estimator, spec.n_threads)
+    strategy = strategy_for(estimator, spec)
+    train_s = strategy.fit(spec, data, test)
+    saved = _save(estimator, spec, data, strategy.cols) if spec.save_model else {}
+    ev = evaluate(spec, data, test, strategy)
+    predictions = save_predictions(spec.path, test.labels, test.y, ev.full, data.class_names)
+    record = make_record(spec, data, test, strategy, ev, train_s, predictions)
+    record.torch = torch_settings
+    record.model_dir, record.model_id = saved.get("model_dir"), saved.get("model_id")
+    Sim2RealStep.add_to(record, spec, data, test, strategy, ev)
+    write_json_atomic(spec.path, record.to_dict())
+    return record
+
+
+def run(model_name: str, estimator: Any, **spec: Any) -> dict:
+    """``execute`` with the spec's fields as keywords (``RunSpec``: ``data_dir``,
+    ``results_dir``, ``task``, ``split``, ``seed``, ...): the record's JSON form, as it is on
+    disk. ``normalize='recording'`` scales every window by its recording's RMS first (every
+    model); ``max_train_windows``/``max_val_windows`` train (validate) on a random subset of
+    the windows, recorded as ``train_subsample``/``val_subsample``; the test set is never
+    subsampled. A pipeline's stateless feature stage is computed once per dataset content and
+    stage (on disk under ``feature_cache``, when given)."""
+    if spec.get("split_kwargs") is None:
+        spec["split_kwargs"] = {}
+    return execute(RunSpec(model_name=model_name, **spec), estimator).to_dict()
 
 
 _FEATURES: dict = {}
@@ -174,16 +538,6 @@ def git_commit() -> str | None:
     return out.stdout.strip() or None
 
 
-#: Fitted attributes reported in the results when an estimator has them (the torch models').
-_REPORTED = {"n_params": "n_params_", "epochs": "epochs_run_", "best_epoch": "best_epoch_",
-             "validation_macro_f1": "val_macro_f1_",
-             "train_windows_per_second": "train_windows_per_second_"}
-
-
-def _params(estimator) -> dict:
-    return estimator.get_params(deep=False) if hasattr(estimator, "get_params") else {}
-
-
 def result_path(results_dir: str, task: str, split: str, model: str, seed: int) -> str:
     return os.path.join(results_dir, task, split, model, f"seed{seed}.json")
 
@@ -198,6 +552,10 @@ class TestSet:
     data_dir: str
     rows: np.ndarray  # of the test rows, in the dataset data_dir
     excluded: int = 0  # windows left out (race faults, sizes the training set lacks)
+    #: the target domain's unlabelled windows, for a model that adapts to them: a real test
+    #: set's (the sim-to-real step sets it); None for a split of one dataset, whose test part
+    #: is of the training domain
+    target: np.ndarray | None = None
 
 
 def test_part(sp, labels: dict) -> np.ndarray:
@@ -253,36 +611,6 @@ def check_real_test_set(test_dir: str, meta_r: dict, manifest_r: dict,
                       f"({files[:5]}); test on recordings kept out of training")
 
 
-def _freqs_kw(cols, labels):
-    return {"freqs": np.stack([labels[c] for c in cols], 1)} if cols else {}
-
-
-def content_hash(manifest: dict) -> str:
-    """The hash of a dataset's content: of its shards' sha256s, in order (the config hash
-    says how it was made; this, what it holds)."""
-    blob = "\n".join(sh["sha256"] for sh in manifest["shards"]).encode()
-    return hashlib.sha256(blob).hexdigest()[:16]
-
-
-def window_keys(labels) -> list[tuple[int, int, float]]:
-    """Each row's key, ``(sim_id, window_index, snr_db)``: a window of a dataset. A real
-    recording's SNR is unknown (NaN); every NaN is the one object ``math.nan`` here, so that
-    two keys of one window compare and hash equal (NaN never equals NaN, but tuples and sets
-    compare identical objects as equal) and the key's text stays ``nan``."""
-    import math
-
-    snr = [math.nan if v != v else v
-           for v in np.asarray(labels["snr_db"], dtype=float).tolist()]
-    return list(zip(np.asarray(labels["sim_id"]).astype(np.int64).tolist(),
-                    np.asarray(labels["window_index"]).astype(np.int64).tolist(), snr))
-
-
-def rows_hash(labels: dict) -> str:
-    """The hash of a set of rows by their keys (``window_keys``): two results with one hash
-    were scored on the same windows."""
-    return hashlib.sha256(repr(sorted(window_keys(labels))).encode()).hexdigest()[:16]
-
-
 def machine() -> dict:
     """The CPU and the thread settings a result was computed with."""
     import platform
@@ -335,161 +663,6 @@ def save_predictions(path: str, labels: dict, y: np.ndarray, proba: np.ndarray,
     return out
 
 
-def run(model_name: str, estimator: Any, *, data_dir: str, results_dir: str, task: str,
-        split: str, seed: int, split_kwargs: dict | None = None, config: dict | None = None,
-        progress: bool = False, normalize: str = "none", save_model: bool = False,
-        split_seed: int = 0, n_threads: int | None = None,
-        feature_cache: str | None = None, max_train_windows: int | None = None,
-        max_val_windows: int | None = None) -> dict:
-    """Train and evaluate one model; write and return its results record. An estimator whose
-    ``fit`` names ``X_val`` and ``y_val`` gets the validation windows, one that names
-    ``groups`` the simulation of each training row; one with a ``checkpoint_path`` parameter
-    keeps its weights beside the record; one with a ``progress`` parameter shows its
-    training progress when ``progress``.
-
-    ``normalize='recording'`` scales every window by its recording's RMS first (every model).
-    ``split='sim2real'`` trains and validates on ``data_dir`` and tests on every ball-task
-    window of ``split_kwargs['test_dir']`` (a real dataset), with the controls and the
-    per-recording figures of ``brsbench.models.sim2real``; a torch model with ``adabn=True``
-    re-estimates its batch-norm statistics on those (unlabelled) windows first.
-    ``save_model`` stores the fitted model beside the record (``brsbench.models.persist``).
-
-    The split is drawn with ``split_seed`` (fixed by default), not the model's ``seed``: every
-    model and seed is tested on the same simulations, whose keys' hash the record holds with
-    the dataset's content hash, the CPU and (torch models) the thread count, fixed to
-    ``n_threads`` when given. Per-window predictions are saved beside the record, and the
-    metrics carry 95 % intervals from a bootstrap over the test simulations. A pipeline's
-    stateless feature stage is computed once per dataset content and stage (on disk under
-    ``feature_cache``, when given). ``max_train_windows`` trains on a random subset of the
-    training windows (for a model too slow for them all), recorded as ``train_subsample``;
-    ``max_val_windows`` does the same to the validation windows a model checks each epoch
-    against (``val_subsample``); the test set is never subsampled.
-    """
-    _NORMALIZE.check("normalize", normalize)
-    if task == "size" and split == "size_shift":
-        raise UserError("split=size_shift is a detection split: its test defects are sizes "
-                        "unseen in training, so a size classifier cannot name them; use "
-                        "task=detect, or another split for task=size")
-    x_raw, labels, meta, manifest = load(data_dir)
-    kwargs = dict(split_kwargs or {})
-    test_dir = kwargs.pop("test_dir", None)
-    if split == "sim2real":
-        if test_dir in (None, "", "???"):
-            raise invalid("split.test_dir", test_dir, "the path of a real dataset",
-                          "import one with brsbench-import and pass split.test_dir=<its "
-                          "out_dir>")
-        read_manifest(test_dir, "split.test_dir")  # an unset or unfinished one, by its key
-    sp = make_split(labels, split, split_seed, **kwargs)
-    y, class_names, sizes = targets(task, labels, meta)
-    x = inputs(data_dir, normalize)
-    # a model too slow for the whole training (or validation) set on the machine at hand: a
-    # random subset of its windows (the run's seed), said in the record; the test set unchanged
-    tr, subsampled = _subsample(sp.train, max_train_windows, [seed, 0x5AB])
-    va, val_subsampled = _subsample(sp.val, max_val_windows, [seed, 0x5AC])
-    if split == "sim2real":
-        test = real_test_set(test_dir, task, meta, normalize, train=(data_dir, manifest))
-    else:
-        te = test_part(sp, labels)
-        test = TestSet(x=x[te], labels={k: v[te] for k, v in labels.items()}, y=y[te],
-                       data_dir=data_dir, rows=te, excluded=int(len(sp.test) - len(te)))
-    for part, n in (("train", len(tr)), ("test", len(test.y))):
-        if n == 0:
-            raise UserError(f"split={split} leaves the {part} part empty on {data_dir}; use a "
-                            "dataset with more simulations")
-    path = result_path(results_dir, task, split, model_name, seed)
-    torch_settings = _torch_settings(estimator, n_threads)
-    params = _params(estimator)
-    if "checkpoint_path" in params:
-        estimator.set_params(checkpoint_path=path[:-len(".json")] + ".pt")
-    if progress and "progress" in params:
-        estimator.set_params(progress=True)
-    cols = needs_frequencies(estimator)
-    extra, placebo = {}, None
-    fast = isinstance(estimator, Pipeline) and _stateless(estimator.steps[0][1])
-    if fast:
-        step = estimator.steps[0][1]
-        feats, per_row = _features(data_dir, step, normalize, feature_cache)
-        with sklearn.config_context(enable_metadata_routing=True):
-            # the cache may hold another, equal stage's features: this one learns its shapes
-            # too, so that the whole pipeline is fitted (to save, or to apply elsewhere)
-            step.fit(x[:2], None, **_freqs_kw(cols, {k: v[:2] for k, v in labels.items()}))
-        head = estimator[1:]
-        f_test = (_features(test_dir, step, normalize, feature_cache)[0] if split == "sim2real"
-                  else feats)[test.rows]
-        t0 = time.perf_counter()
-        with sklearn.config_context(enable_metadata_routing=True):
-            head.fit(feats[tr], y[tr])
-            train_s = time.perf_counter() - t0 + per_row * len(tr)
-            t1 = time.perf_counter()
-            proba = head.predict_proba(f_test)
-            infer_s = time.perf_counter() - t1 + per_row * len(test.y)
-            if split == "sim2real" and cols:
-                placebo = head.predict_proba(step.transform(
-                    test.x, **placebo_frequencies(_freqs_kw(cols, test.labels))))
-        classes = head.classes_
-        extra = {"feature_seconds_per_window": per_row,
-                 "note": "features are computed once per process for all rows; train and "
-                         "inference times add their measured cost per window"}
-    else:
-        fit_kw = _freqs_kw(cols, {k: v[tr] for k, v in labels.items()})
-        fit_params = set(inspect.signature(estimator.fit).parameters)
-        if {"X_val", "y_val"} <= fit_params:
-            fit_kw.update(X_val=x[va], y_val=y[va])  # early stopping, checkpoint choice
-        if "groups" in fit_params:  # the simulation of each row, for grouped CV inside fit
-            fit_kw["groups"] = np.asarray(labels["sim_id"])[tr]
-        speed = getattr(estimator, "speed_input", False)
-        if speed:  # the shaft speed as an input of a torch model
-            fit_kw.update(speed=labels["fs_hz"][tr], speed_val=labels["fs_hz"][va])
-        test_kw = {"speed": test.labels["fs_hz"]} if speed else {}
-        t0 = time.perf_counter()
-        with sklearn.config_context(enable_metadata_routing=True):
-            estimator.fit(x[tr], y[tr], **fit_kw)
-            train_s = time.perf_counter() - t0
-            saved = _save(estimator, path, model_name, task, class_names, meta, manifest,
-                          normalize, cols) if save_model else None
-            if split == "sim2real" and getattr(estimator, "adabn", False):
-                estimator.adapt(test.x, **test_kw)  # batch-norm statistics of the real windows
-            t1 = time.perf_counter()
-            proba = estimator.predict_proba(test.x, **_freqs_kw(cols, test.labels), **test_kw)
-            infer_s = time.perf_counter() - t1
-            if split == "sim2real" and cols:
-                placebo = estimator.predict_proba(
-                    test.x, **placebo_frequencies(_freqs_kw(cols, test.labels)))
-        classes = estimator.classes_
-        extra = {key: getattr(estimator, attr) for key, attr in _REPORTED.items()
-                 if hasattr(estimator, attr)}
-    if fast and save_model:
-        saved = _save(estimator, path, model_name, task, class_names, meta, manifest,
-                      normalize, cols)
-    metrics, full = test_metrics(task, test.y, proba, classes, len(class_names), sizes,
-                                 test.labels)
-    predictions = save_predictions(path, test.labels, test.y, full, class_names)
-    record = {
-        "model": model_name, "task": task, "split": split, "seed": seed,
-        "metrics": metrics, "class_names": class_names, "normalize": normalize,
-        "train_seconds": train_s, "inference_seconds": infer_s,
-        "inference_windows_per_second": len(test.y) / max(infer_s, 1e-9),
-        "n_train": int(len(tr)), "n_val": int(len(va)), "n_test": int(len(test.y)),
-        "n_test_excluded": test.excluded, "held_out": sp.held_out, **extra,
-        "train_subsample": subsampled, "val_subsample": val_subsampled,
-        "split_seed": split_seed, "test_rows_hash": rows_hash(test.labels),
-        "n_test_simulations": int(len(np.unique(test.labels["sim_id"]))),
-        "bootstrap": dict(BOOTSTRAP), "predictions": os.path.basename(predictions),
-        "dataset": dataset_info(data_dir),
-        "machine": machine(), "torch": torch_settings,
-        "git_commit": git_commit(), "brsbench_version": brsbench.__version__,
-        "config": config,
-    }
-    if save_model:
-        record.update(saved)  # the folder, and the run id its model.json holds
-    if split == "sim2real":
-        record["test_dataset"] = dataset_info(test_dir)
-        record["sim2real"] = _sim2real_record(task, x[tr], y[tr], test, proba, placebo,
-                                              classes, class_names, metrics)
-    write_json_atomic(path, record)
-    return record
-
-
 def _subsample(ids: np.ndarray, limit: int | None, seed) -> tuple[np.ndarray, dict | None]:
     """``ids``, or a random ``limit`` of them (sorted) with ``{"of", "kept"}`` to record."""
     if limit is None or len(ids) <= limit:
@@ -498,15 +671,8 @@ def _subsample(ids: np.ndarray, limit: int | None, seed) -> tuple[np.ndarray, di
     return np.sort(ids[keep]), {"of": int(len(ids)), "kept": int(limit)}
 
 
-def dataset_info(data_dir: str) -> dict:
-    """What a record says of the dataset it was trained or scored on."""
-    _, _, _, man = load(data_dir)
-    return {"path": data_dir, "name": man["name"], "dataset_hash": man["dataset_hash"],
-            "content_hash": content_hash(man), "rows": man["rows"]}
-
-
 def _sim2real_record(task, x_train, y_train, test: TestSet, proba, placebo, classes,
-                     class_names, metrics) -> dict:
+                     class_names) -> dict:
     """The controls, the placebo and the per-recording figures of a sim-to-real result."""
     from sklearn.metrics import roc_auc_score
 
@@ -537,16 +703,18 @@ def _sim2real_record(task, x_train, y_train, test: TestSet, proba, placebo, clas
                                            test.y, pred, class_names)}
 
 
-def _save(estimator, path, model_name, task, class_names, meta, manifest, normalize,
-          cols) -> dict:
+def _save(estimator, spec: RunSpec, data: Prepared, cols) -> dict:
     """Save the fitted model beside the record: ``{"model_dir", "model_id"}`` for the record,
     the id also in the folder's model.json, so that the record and the folder are known to
     be of one run (a later run without save_model leaves an older folder in place)."""
     run_id = uuid.uuid4().hex
-    info = {"model": model_name, "run_id": run_id, "task": task, "class_names": class_names,
+    meta, manifest, task = data.meta, data.manifest, spec.task
+    info = {"model": spec.model_name, "run_id": run_id, "task": task,
+            "class_names": data.class_names,
             "sample_rate_hz": float(meta["config"]["sample_rate_hz"]),
             "window": int(meta["window"]), "channels": list(meta["channels"]),
-            "normalize": normalize, "frequency_columns": list(cols),
+            "normalize": spec.normalize, "frequency_columns": list(cols),
             "class_sizes_mm": meta.get("class_sizes_mm") if task == "size" else None,
             "trained_on": {"name": manifest["name"], "dataset_hash": manifest["dataset_hash"]}}
-    return {"model_dir": save_model_to(estimator, model_dir_of(path), info), "model_id": run_id}
+    return {"model_dir": save_model_to(estimator, model_dir_of(spec.path), info),
+            "model_id": run_id}

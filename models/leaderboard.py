@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import csv
 import glob
-import json
 import math
 import os
 from collections import defaultdict
@@ -18,6 +17,7 @@ import numpy as np
 
 from brsbench.errors import UserError
 
+from .record import ResultRecord
 from .tasks import PRIMARY, bootstrap_metrics
 
 METRICS = {"detect": ("accuracy", "macro_f1", "auroc"), "size": ("accuracy", "macro_f1", "mae_mm")}
@@ -48,34 +48,11 @@ def load_results(results_dir: str) -> list[dict]:
     return records
 
 
-#: what a results file must hold for the board, with the type of each
-_RECORD_FIELDS = {"model": str, "task": str, "split": str, "seed": int, "metrics": dict,
-                  "class_names": list, "dataset": dict}
-
-
 def read_record(path: str) -> dict:
-    """One results JSON, checked for the fields the board reads: an error names the file and
-    the field, never a traceback."""
-    fix = "delete it or rerun the brsbench-bench run that writes it"
-    try:
-        with open(path) as f:
-            rec = json.load(f)
-    except (ValueError, UnicodeDecodeError) as err:
-        raise UserError(f"{path} is not valid JSON ({err}); {fix}") from None
-    if not isinstance(rec, dict):
-        raise UserError(f"{path} holds a {type(rec).__name__}, not a results record; {fix}")
-    for key, kind in _RECORD_FIELDS.items():
-        if not isinstance(rec.get(key), kind) or isinstance(rec.get(key), bool):
-            raise UserError(f"{path}: {key} must be a {kind.__name__}, got "
-                            f"{rec.get(key)!r}; {fix}")
-    if not isinstance(rec["dataset"].get("dataset_hash"), str):
-        raise UserError(f"{path}: dataset.dataset_hash is missing; {fix}")
-    if rec["task"] not in METRICS:
-        raise UserError(f"{path}: task {rec['task']!r} is not one of {sorted(METRICS)}; {fix}")
-    if rec["split"] == "sim2real" and not isinstance(
-            (rec.get("test_dataset") or {}).get("dataset_hash"), str):
-        raise UserError(f"{path}: a sim2real result without test_dataset.dataset_hash; {fix}")
-    return rec
+    """One results JSON, checked for the fields the board reads by building its
+    :class:`~brsbench.models.record.ResultRecord` (an error names the file and the field, never
+    a traceback); the board works on its JSON form, the keys it always had."""
+    return ResultRecord.read(path).to_dict()
 
 
 def test_set_of(r: dict) -> tuple:

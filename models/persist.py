@@ -32,6 +32,9 @@ import numpy as np
 from brsbench.errors import UserError, invalid
 from brsbench.files import atomic_path, write_json_atomic
 
+from .data import NORMALIZE, check_compatible, inputs, load
+from .record import ResultRecord
+
 FORMAT = "brsbench-model"
 #: The exact names, beyond skops' own trusted set, of the types a saved brsbench model may
 #: hold: the union of ``skops.io.get_untrusted_types`` over the dumps of every shipped
@@ -172,16 +175,16 @@ def load_model(path: str, module: Any = None) -> tuple[Any, dict]:
 def _check_run(path: str, model_dir: str, desc: dict) -> None:
     """A results JSON and the model folder beside it must be of one run: a run made without
     ``save_model`` leaves an older run's folder in place, which is not this record's model."""
-    record = _read_json(path, "results record")
-    if record.get("model_id") is None:
+    record = ResultRecord.read(path)
+    if record.model_id is None:
         raise UserError(f"{path} records no saved model of its run (it was made without "
                         f"save_model=true, or before models carried their run's id), so "
                         f"{model_dir} is not its model; rerun it with brsbench-bench ... "
                         "save_model=true, or pass model=<the .model folder> to apply that "
                         "folder's model as it is")
-    if record["model_id"] != desc.get("run_id"):
+    if record.model_id != desc.get("run_id"):
         raise UserError(f"{model_dir} was written by another run than {path} (run id "
-                        f"{desc.get('run_id')!r}, the record's {record['model_id']!r}); "
+                        f"{desc.get('run_id')!r}, the record's {record.model_id!r}); "
                         "rerun it with brsbench-bench ... save_model=true, or pass "
                         f"model={model_dir} to apply that folder's model as it is")
 
@@ -254,7 +257,6 @@ def check_description(desc: dict, est: Any, meta_path: str) -> None:
     normalisation and frequency columns."""
     from brsbench.datasets.schema import class_names
 
-    from .benchmark import NORMALIZE
     from .classical import needs_frequencies
 
     field(meta_path, "model", desc.get("model"), isinstance(desc.get("model"), str),
@@ -298,26 +300,6 @@ def check_description(desc: dict, est: Any, meta_path: str) -> None:
           f"{want} (the label columns the estimator's envelope lines read)")
 
 
-def check_compatible(desc: dict, meta: dict, data_dir: str) -> None:
-    """Refuse a dataset whose sample rate, window or channels the model was not trained on
-    (``desc`` checked by ``check_description``)."""
-    rate = float(meta["config"]["sample_rate_hz"])
-    if abs(rate - desc["sample_rate_hz"]) > 1e-9 * rate:
-        raise UserError(f"{data_dir} is sampled at {rate:g} Hz and the model was trained at "
-                        f"{desc['sample_rate_hz']:g} Hz; import or generate the data at "
-                        f"sample_rate_hz={desc['sample_rate_hz']:g}")
-    if int(meta["window"]) != desc["window"]:
-        raise UserError(f"{data_dir} has windows of {int(meta['window'])} samples and the "
-                        f"model takes {desc['window']}; re-cut the data with "
-                        f"window={desc['window']}")
-    missing = [c for c in desc["channels"] if c not in meta["channels"]]
-    if missing:
-        raise UserError(f"{data_dir} has channels {meta['channels']}, and the model reads "
-                        f"{desc['channels']}; record or import {missing} (a real sensor's "
-                        "signal goes under the housing channel it stands for, e.g. "
-                        "channel=acc_yh4)")
-
-
 def predict_dataset(path: str, data_dir: str, adabn: bool = False,
                     module: Any = None) -> tuple[dict, dict]:
     """Apply a saved model to every window of ``data_dir``: ``(columns, summary)``.
@@ -328,7 +310,6 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     each class and the majority vote, and where the labels hold the model's classes, the
     windows' balanced accuracy. ``adabn``: re-estimate a torch model's batch-norm statistics
     on these windows first. ``module``: the user's own network (``load_model``)."""
-    from .benchmark import inputs, load
     from .sim2real import per_recording
     from .tasks import balanced_accuracy, class_of
 

@@ -19,10 +19,12 @@ from importlib import resources
 import numpy as np
 import yaml
 
+import brsbench
 from brsbench.errors import UserError
 
-from .benchmark import (content_hash, dataset_info, load, machine, result_path, rows_hash,
-                        save_predictions, test_part, window_keys)
+from .benchmark import machine, result_path, save_predictions, test_part
+from .data import content_hash, dataset_info, load, rows_hash, window_keys
+from .record import ResultRecord
 from .tasks import BOOTSTRAP, targets, test_metrics
 
 
@@ -178,14 +180,13 @@ def score_predictions(predictions: str, data_dir: str, *, task: str, split: str,
                                  len(class_names), sizes, test_labels)
     path = result_path(results_dir, task, split, model, seed)
     saved = save_predictions(path, test_labels, y[order], full, class_names)
-    record = {"model": model, "task": task, "split": split, "seed": seed, "metrics": metrics,
-              "class_names": class_names, "normalize": "none", "train_seconds": float("nan"),
-              "inference_seconds": float("nan"), "inference_windows_per_second": float("nan"),
-              "n_train": None, "n_val": None, "n_test": int(len(order)), "n_test_excluded": 0,
-              "split_seed": split_seed, "test_rows_hash": rows_hash(test_labels),
-              "n_test_simulations": int(len(np.unique(test_labels["sim_id"]))),
-              "bootstrap": dict(BOOTSTRAP), "predictions": os.path.basename(saved),
-              "scored_from": os.path.abspath(predictions), "dataset": dataset_info(data_dir),
-              "machine": machine(), "torch": None, "config": None}
+    record = ResultRecord(
+        model=model, task=task, split=split, seed=seed, metrics=metrics,
+        class_names=class_names, n_test=int(len(order)), split_seed=split_seed,
+        test_rows_hash=rows_hash(test_labels),
+        n_test_simulations=int(len(np.unique(test_labels["sim_id"]))),
+        bootstrap=dict(BOOTSTRAP), predictions=os.path.basename(saved),
+        scored_from=os.path.abspath(predictions), dataset=dataset_info(data_dir),
+        machine=machine(), brsbench_version=brsbench.__version__).to_dict()
     write_json_atomic(path, record)
     return record

@@ -82,11 +82,14 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
     n_timepoints) -> nn.Module``). Training is deterministic on CPU for a given ``seed``; CUDA
     is used when ``device='auto'`` finds it. The best epoch's weights are kept (and saved to
     ``checkpoint_path`` when given, loaded back with ``weights_only=True``). ``max_steps``
-    stops after that many optimiser steps (for smoke tests). ``normalize``: ``dataset`` divides
-    every window by one scale per channel from the training windows, keeping the amplitude
-    that grows with defect size; ``window`` scales each window to unit variance. ``adabn``:
-    the harness calls :meth:`adapt` with the unlabelled test windows of a sim-to-real split
-    before predicting (AdaBN, Li et al. 2018, the WDCNN paper's adaptation baseline).
+    stops after that many optimiser steps (for smoke tests). ``input_scale``: ``dataset``
+    divides every window by one scale per channel from the training windows, keeping the
+    amplitude that grows with defect size; ``window`` scales each window to unit variance (the
+    network's own input scaling, after the harness' ``normalize`` of ``BenchConfig``, a
+    different thing: hence another name). ``adabn``: the model declares that it takes the
+    target domain's unlabelled windows (``brsbench_inputs``), and ``fit`` ends with
+    :meth:`adapt` on them (AdaBN, Li et al. 2018, the WDCNN paper's adaptation baseline): the
+    harness hands them over for a sim-to-real split, whose real windows they are.
 
     The recipe beyond the published one: ``representation`` (``represent``: raw, envelope,
     log_envelope, envelope_spectrum, spectrum); ``class_weight='balanced'`` (cross-entropy
@@ -104,7 +107,7 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
                  weight_decay: float = 1e-4, patience: int = 5, seed: int = 0,
                  device: str = "auto", max_steps: int | None = None,
                  checkpoint_path: str | None = None, progress: bool = False,
-                 normalize: str = "dataset", sample_rate_hz: float | None = None,
+                 input_scale: str = "dataset", sample_rate_hz: float | None = None,
                  adabn: bool = False, representation: str = "raw",
                  class_weight: str | None = None, schedule: str | None = None,
                  select: str = "val_loss", shift: bool = False, speed_input: bool = False):
@@ -120,7 +123,7 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         self.max_steps = max_steps
         self.checkpoint_path = checkpoint_path
         self.progress = progress
-        self.normalize = normalize
+        self.input_scale = input_scale
         self.sample_rate_hz = sample_rate_hz
         self.adabn = adabn
         self.representation = representation
@@ -171,8 +174,9 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         return np.concatenate([R, col], axis=1)
 
     def _check_recipe(self) -> None:
-        if self.normalize not in ("dataset", "window"):
-            raise UserError(f"normalize must be 'dataset' or 'window', got {self.normalize!r}")
+        if self.input_scale not in ("dataset", "window"):
+            raise UserError(f"input_scale must be 'dataset' or 'window', got "
+                            f"{self.input_scale!r}")
         if self.class_weight not in (None, "balanced"):
             raise UserError(f"class_weight must be null or 'balanced', got "
                             f"{self.class_weight!r}")
@@ -182,20 +186,39 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
             raise UserError(f"select must be 'val_loss' or 'val_macro_f1', got "
                             f"{self.select!r}")
 
-    def fit(self, X, y, X_val=None, y_val=None, speed=None, speed_val=None):
+    @property
+    def brsbench_inputs(self) -> frozenset:
+        """What the harness may give ``fit`` beyond ``(X, y)`` (``benchmark.INPUTS``): the
+        validation windows (epoch choice), a checkpoint path and progress always; the shaft
+        speed with ``speed_input``; the target's unlabelled windows with ``adabn``."""
+        return frozenset({"validation", "checkpoint", "progress"}
+                         | ({"speed"} if self.speed_input else set())
+                         | ({"target_windows"} if self.adabn else set()))
+
+    def fit(self, X, y, X_val=None, y_val=None, speed=None, speed_val=None, X_target=None,
+            speed_target=None):
+        """Train on ``(X, y)``, choosing the epoch on ``(X_val, y_val)``; with ``adabn`` and
+        ``X_target`` (the target domain's unlabelled windows, ``speed_target`` their shaft
+        speeds), end with :meth:`adapt` on them."""
+        self._fit(X, y, X_val, y_val, speed, speed_val)
+        if self.adabn and X_target is not None:
+            self.adapt(X_target, speed=speed_target)
+        return self
+
+    def _fit(self, X, y, X_val=None, y_val=None, speed=None, speed_val=None):
         from sklearn.metrics import f1_score
         from tqdm.auto import tqdm
 
         self._check_recipe()
         R = represent(X, self.representation, self.sample_rate_hz)
         self.offset_ = None
-        if self.representation != "raw" and self.normalize == "dataset":
+        if self.representation != "raw" and self.input_scale == "dataset":
             # an envelope or a spectrum carries the level in its mean, which removing each
             # window's mean would lose: one offset and scale per channel, from the training set
             self.offset_ = R.mean(axis=(0, 2), keepdims=True)
             self.scale_ = R.std(axis=(0, 2), keepdims=True) + 1e-12
         else:
-            self.scale_ = _log_rms_scale(R) if self.normalize == "dataset" else None
+            self.scale_ = _log_rms_scale(R) if self.input_scale == "dataset" else None
         X = self._scaled(R)
         del R
         if self.speed_input and speed is not None:  # (without it _with_speed says what is due)
@@ -393,6 +416,10 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         params = desc.get("params")
         if not isinstance(params, dict):
             raise bad("params", params, "an object of the model's parameters")
+        if isinstance(params, dict) and "normalize" in params and "input_scale" not in params:
+            # a model.json saved before the parameter was renamed (``normalize``, which named
+            # the harness' recording scaling too): the same values, under the new name
+            params = {("input_scale" if k == "normalize" else k): v for k, v in params.items()}
         known = set(cls._get_param_names()) - {"checkpoint_path", "progress"}
         unknown = sorted(set(params) - known)
         if unknown:

@@ -10,7 +10,7 @@ from hydra.utils import get_object, instantiate
 from omegaconf import OmegaConf
 
 from brsbench.config import BenchConfig, load as load_config
-from brsbench.models.benchmark import load, run as run_benchmark
+from brsbench.models.benchmark import RunSpec, execute, load
 
 from . import hydra_command
 
@@ -73,16 +73,8 @@ def run(cfg) -> None:
     _, _, meta, _ = load(cfg.data_dir)  # opened once: the harness reads the same cache
     estimator = build_estimator(OmegaConf.create(cfg.model["estimator"]), seed=cfg.seed,
                                 sample_rate_hz=meta["config"]["sample_rate_hz"])
-    split = dict(conf["split"])
-    name = split.pop("name")
-    rec = run_benchmark(cfg.model["name"], estimator, data_dir=cfg.data_dir,
-                        results_dir=cfg.results_dir, task=cfg.task["name"], split=name,
-                        seed=cfg.seed, split_kwargs=split, config=conf, progress=True,
-                        normalize=cfg.normalize, save_model=cfg.save_model,
-                        split_seed=cfg.split_seed, n_threads=cfg.n_threads,
-                        feature_cache=feature_cache(cfg),
-                        max_train_windows=cfg.max_train_windows,
-                        max_val_windows=cfg.max_val_windows)
+    spec = RunSpec.from_config(cfg, conf, feature_cache=feature_cache(cfg))
+    rec = execute(spec, estimator).to_dict()
     m = rec["metrics"]
     print(f"{rec['model']:>14} {rec['task']:>6} {rec['split']:>15} seed {rec['seed']}: "
           f"accuracy {m['accuracy']:.3f}, macro-F1 {m['macro_f1']:.3f}"

@@ -9,4 +9,4 @@ estimator:
   lr: 1.0e-3
   weight_decay: 1.0e-4
   patience: 5
-  normalize: dataset  # one scale for the whole dataset, as WDCNN (see the README's results)
+  input_scale: dataset  # one scale for the whole dataset, as WDCNN (see the README's results)

@@ -61,6 +61,8 @@ def test_a_training_subsample_is_recorded_and_leaves_the_test_set_alone(tiny_dir
 class _SeesValidation(DummyClassifier):
     """A majority classifier that keeps what its fit was given as validation data."""
 
+    brsbench_inputs = frozenset({"validation"})
+
     def fit(self, X, y, X_val=None, y_val=None):
         self.val_rows_ = None if X_val is None else len(X_val)
         self.val_classes_ = None if y_val is None else set(np.unique(y_val).tolist())

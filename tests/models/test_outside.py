@@ -16,7 +16,10 @@ CALLS = []
 
 
 class LoudIsFaulty(ClassifierMixin, BaseEstimator):
-    """No seed, no sample rate: it must be built without them."""
+    """No seed, no sample rate: it must be built without them. It declares that its fit
+    takes the training rows' groups and the validation windows, as a built-in model may."""
+
+    brsbench_inputs = frozenset({"groups", "validation"})
 
     def __init__(self, quantile=0.5):
         self.quantile = quantile

@@ -369,8 +369,11 @@ FIELD_EDITS = {  # case: (model, edit, field named)
                     "torch.params.device"),
     "torch_unknown_param": ("wdcnn", lambda d: d["torch"]["params"].update(hook="x"),
                             "torch.params"),
-    "torch_normalize": ("wdcnn", lambda d: d["torch"]["params"].update(normalize="none"),
-                        "normalize"),
+    "torch_input_scale": ("wdcnn", lambda d: d["torch"]["params"].update(input_scale="none"),
+                          "input_scale"),
+    # a model.json of before the rename: its old key is read as input_scale, and checked so
+    "torch_old_normalize": ("wdcnn", lambda d: d["torch"]["params"].update(
+        normalize=d["torch"]["params"].pop("input_scale") and "none"), "input_scale"),
     "torch_missing": ("wdcnn", _set("torch", KeyError), "torch"),
 }
 

@@ -43,7 +43,7 @@ def _data(n=96, seed=0):
 @pytest.mark.parametrize("bad, match", [(dict(class_weight="inverse"), "class_weight"),
                                         (dict(schedule="step"), "schedule"),
                                         (dict(select="val_auroc"), "select"),
-                                        (dict(normalize="robust"), "normalize")])
+                                        (dict(input_scale="robust"), "input_scale")])
 def test_bad_recipe_options_are_refused(bad, match):
     X, y = _data(16)
     with pytest.raises(ValueError, match=match):

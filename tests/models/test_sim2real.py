@@ -54,6 +54,8 @@ def _real(tmp_path, levels, name="real", value=None):
 class Spy(ClassifierMixin, BaseEstimator):
     """Records every window it is fitted on and asked about; predicts the majority."""
 
+    brsbench_inputs = frozenset({"validation"})
+
     seen_fit: list = []
     seen_predict: list = []
 
@@ -193,7 +195,7 @@ def test_adabn_re_estimates_batch_norm_on_the_target_windows():
     X = rng.standard_normal((64, 1, 2048)).astype(np.float32)
     y = np.r_[np.zeros(32), np.ones(32)].astype(int)
     est = TorchClassifier(module="wdcnn", epochs=1, max_steps=2, seed=0, device="cpu",
-                          normalize="window").fit(X, y)
+                          input_scale="window").fit(X, y)
     target = (3.0 * rng.standard_normal((40, 1, 2048)) + 1.0).astype(np.float32)
     first = next(m for m in est.net_.modules() if isinstance(m, torch.nn.BatchNorm1d))
     before = first.running_mean.clone()

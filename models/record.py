@@ -1,0 +1,139 @@
+"""The results record: what one (model, task, split, seed) scored, on what, and how; one
+class for the harness (``benchmark``) and ``brsbench-score`` (``score``) to write, and for the
+leaderboard and the saved models (``leaderboard``, ``persist``) to read.
+
+On disk it is the JSON it always was, with the same keys: a file without ``schema_version``
+is of version 1, this layout, so every results file written before the class existed still
+reads. Keys this version does not know are kept (``other``) and written back as they were.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from brsbench.errors import UserError
+
+#: the layout written now; bump it when a key changes meaning or goes, and read the old one
+SCHEMA_VERSION = 1
+#: the tasks a record may be of (their metrics are ``tasks.test_metrics``')
+TASKS = ("detect", "size")
+FIX = "delete it or rerun the brsbench-bench run that writes it"
+
+
+@dataclass
+class ResultRecord:
+    """One results JSON. The first block is what the board needs (checked on reading); the
+    optional block at the end is written only when set, as before (a torch model's epochs, a
+    saved model's folder, a sim-to-real result's controls, a scored file's source)."""
+
+    model: str
+    task: str
+    split: str
+    seed: int
+    metrics: dict
+    class_names: list
+    dataset: dict  # dataset_info of the training (or scored) dataset
+    normalize: str = "none"  # the harness' scaling of the windows (BenchConfig.normalize)
+    train_seconds: float = math.nan
+    inference_seconds: float = math.nan
+    inference_windows_per_second: float = math.nan
+    n_train: int | None = None
+    n_val: int | None = None
+    n_test: int | None = None
+    n_test_excluded: int = 0
+    held_out: Any = None
+    train_subsample: dict | None = None
+    val_subsample: dict | None = None
+    split_seed: int = 0
+    test_rows_hash: str | None = None
+    n_test_simulations: int | None = None
+    bootstrap: dict | None = None
+    predictions: str | None = None  # the per-window predictions' file, beside this one
+    machine: dict | None = None
+    torch: dict | None = None
+    git_commit: str | None = None
+    brsbench_version: str | None = None
+    config: dict | None = None
+    schema_version: int = SCHEMA_VERSION
+    # written only when set
+    n_params: int | None = None
+    epochs: int | None = None
+    best_epoch: int | None = None
+    validation_macro_f1: float | None = None
+    train_windows_per_second: float | None = None
+    feature_seconds_per_window: float | None = None
+    note: str | None = None
+    model_dir: str | None = None
+    model_id: str | None = None
+    test_dataset: dict | None = None
+    sim2real: dict | None = None
+    scored_from: str | None = None
+    other: dict = field(default_factory=dict)  # keys of a layout this version does not know
+    #: the fields a record read back did not hold (an older or a hand-made one): left out of
+    #: its JSON form again, so that a reader's ``"key" in record`` means what it did on disk
+    absent: frozenset = field(default=frozenset(), repr=False, compare=False)
+
+    def to_dict(self) -> dict:
+        """The JSON form: every key of the first block, and the optional ones that are set."""
+        out = {}
+        for f in dataclasses.fields(self):
+            if f.name in ("other", "absent") or f.name in self.absent:
+                continue
+            value = getattr(self, f.name)
+            if f.name in _OPTIONAL and value is None:
+                continue
+            out[f.name] = value
+        out.update(self.other)
+        return out
+
+    @classmethod
+    def from_dict(cls, rec: Any, where: str = "results record") -> "ResultRecord":
+        """A record read back, checked for the fields the board reads: an error names the
+        file and the field, never a traceback."""
+        if not isinstance(rec, dict):
+            raise UserError(f"{where} holds a {type(rec).__name__}, not a results record; {FIX}")
+        for key, kind in _REQUIRED.items():
+            if not isinstance(rec.get(key), kind) or isinstance(rec.get(key), bool):
+                raise UserError(f"{where}: {key} must be a {kind.__name__}, got "
+                                f"{rec.get(key)!r}; {FIX}")
+        version = rec.get("schema_version", 1)  # before the field: version 1, this layout
+        if version != SCHEMA_VERSION:
+            raise UserError(f"{where}: schema_version {version!r} is not one this brsbench "
+                            f"reads ({SCHEMA_VERSION}); {FIX}, or use the brsbench that "
+                            "wrote it")
+        if not isinstance(rec["dataset"].get("dataset_hash"), str):
+            raise UserError(f"{where}: dataset.dataset_hash is missing; {FIX}")
+        if rec["task"] not in TASKS:
+            raise UserError(f"{where}: task {rec['task']!r} is not one of {sorted(TASKS)}; "
+                            f"{FIX}")
+        if rec["split"] == "sim2real" and not isinstance(
+                (rec.get("test_dataset") or {}).get("dataset_hash"), str):
+            raise UserError(f"{where}: a sim2real result without test_dataset.dataset_hash; "
+                            f"{FIX}")
+        names = {f.name for f in dataclasses.fields(cls)} - {"other", "absent"}
+        known = {k: v for k, v in rec.items() if k in names}
+        known["schema_version"] = SCHEMA_VERSION
+        return cls(**known, other={k: v for k, v in rec.items() if k not in names},
+                   absent=frozenset(names - set(rec) - {"schema_version"}))
+
+    @classmethod
+    def read(cls, path: str) -> "ResultRecord":
+        """A results JSON from disk (``from_dict``, the file named in every refusal)."""
+        try:
+            with open(path) as f:
+                rec = json.load(f)
+        except (ValueError, UnicodeDecodeError) as err:
+            raise UserError(f"{path} is not valid JSON ({err}); {FIX}") from None
+        return cls.from_dict(rec, path)
+
+
+#: what a results file must hold for the board, with the type of each
+_REQUIRED = {"model": str, "task": str, "split": str, "seed": int, "metrics": dict,
+             "class_names": list, "dataset": dict}
+_OPTIONAL = frozenset(("n_params", "epochs", "best_epoch", "validation_macro_f1",
+                       "train_windows_per_second", "feature_seconds_per_window", "note",
+                       "model_dir", "model_id", "test_dataset", "sim2real", "scored_from"))
