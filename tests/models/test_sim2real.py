@@ -8,6 +8,7 @@ import pytest
 from sklearn.base import BaseEstimator, ClassifierMixin
 
 from brsbench.datasets import write_dataset
+from brsbench.errors import UserError
 from brsbench.datasets.importer import import_recordings
 from brsbench.models import benchmark
 from brsbench.models.classical import make_logreg, make_random_forest
@@ -85,6 +86,50 @@ def test_sim2real_never_trains_or_validates_on_a_real_window(synth, tmp_path):
     assert len(asked) == rec["n_test"] == 16 and np.abs(asked - 123.0).max() < 0.01
     assert rec["n_test_excluded"] == 8  # the outer-race recording is kept out
     assert rec["test_dataset"]["name"] == "recordings"
+
+
+class TakesTargetWindows(ClassifierMixin, BaseEstimator):
+    """A model of a kind the harness has no branch for (as DANN, Deep CORAL, self-training
+    will be): it declares that its fit takes the target's unlabelled windows, and records
+    every keyword its fit is given."""
+
+    brsbench_inputs = frozenset({"target_windows"})
+    seen: list = []
+
+    def fit(self, X, y, X_target=None, **kw):
+        TakesTargetWindows.seen.append({"X": np.asarray(X), "X_target": X_target, **kw})
+        self.classes_ = np.unique(y)
+        return self
+
+    def predict_proba(self, X):
+        return np.tile(np.eye(len(self.classes_))[-1], (len(X), 1))
+
+
+def test_a_model_declaring_target_windows_gets_them_and_never_their_labels(synth, tmp_path):
+    real = _real(tmp_path, [("healthy", 1.0), ("ball", 1.0), ("outer_race", 1.0)], value=123.0)
+    TakesTargetWindows.seen.clear()
+    rec = benchmark.run("adapts", TakesTargetWindows(), data_dir=synth,
+                        results_dir=str(tmp_path / "r"), task="detect", split="sim2real",
+                        seed=0, split_kwargs={"test_dir": real})
+    (call,) = TakesTargetWindows.seen
+    assert set(call) == {"X", "X_target"}  # no y_target, no labels of any kind
+    target = np.asarray(call["X_target"])
+    assert len(target) == rec["n_test"] == 16 and np.abs(target - 123.0).max() < 0.01
+    assert np.abs(call["X"] - 123.0).min() > 1.0  # the training windows stay synthetic
+    # a split of one dataset has no other domain: the same model gets no target windows
+    TakesTargetWindows.seen.clear()
+    benchmark.run("adapts", TakesTargetWindows(), data_dir=synth,
+                  results_dir=str(tmp_path / "s"), task="detect", split="iid", seed=0)
+    assert TakesTargetWindows.seen[0]["X_target"] is None
+
+
+def test_an_undeclared_input_name_is_refused(synth, tmp_path):
+    class Odd(TakesTargetWindows):
+        brsbench_inputs = frozenset({"target_labels"})
+
+    with pytest.raises(UserError, match="target_labels"):
+        benchmark.run("odd", Odd(), data_dir=synth, results_dir=str(tmp_path / "r"),
+                      task="detect", split="iid", seed=0)
 
 
 def test_controls_on_cases_with_known_answers(synth, tmp_path):
@@ -211,3 +256,39 @@ def test_adabn_re_estimates_batch_norm_on_the_target_windows():
     torch.testing.assert_close(first.running_mean, want, rtol=1e-4, atol=1e-5)
     assert not torch.allclose(before, first.running_mean)
     assert not first.training  # back in evaluation mode
+
+
+def test_adabn_is_a_declared_target_input_applied_at_the_end_of_fit():
+    """``adabn=True`` declares ``target_windows``; fit with ``X_target`` equals fit, then
+    adapt; without adabn the model declares no target input."""
+    import torch
+
+    rng = np.random.default_rng(1)
+    X = rng.standard_normal((48, 1, 2048)).astype(np.float32)
+    y = np.r_[np.zeros(24), np.ones(24)].astype(int)
+    target = (2.0 * rng.standard_normal((30, 1, 2048)) + 0.5).astype(np.float32)
+    kw = dict(module="wdcnn", epochs=1, max_steps=2, seed=0, device="cpu")
+    assert "target_windows" not in TorchClassifier(**kw).brsbench_inputs
+    assert "target_windows" in TorchClassifier(**kw, adabn=True).brsbench_inputs
+    a = TorchClassifier(**kw, adabn=True).fit(X, y, X_target=target)
+    b = TorchClassifier(**kw, adabn=True).fit(X, y).adapt(target)
+    c = TorchClassifier(**kw, adabn=True).fit(X, y)
+    def mean(e):
+        return next(m for m in e.net_.modules()
+                    if isinstance(m, torch.nn.BatchNorm1d)).running_mean
+
+    assert torch.equal(mean(a), mean(b)) and not torch.equal(mean(a), mean(c))
+
+
+def test_a_saved_torch_model_with_the_old_normalize_key_still_loads():
+    rng = np.random.default_rng(2)
+    X = rng.standard_normal((32, 1, 2048)).astype(np.float32)
+    y = np.r_[np.zeros(16), np.ones(16)].astype(int)
+    est = TorchClassifier(module="wdcnn", epochs=1, max_steps=1, seed=0, device="cpu",
+                          input_scale="window").fit(X, y)
+    desc, state = est.export_state()
+    assert desc["params"]["input_scale"] == "window" and "normalize" not in desc["params"]
+    desc["params"]["normalize"] = desc["params"].pop("input_scale")  # as saved before
+    back = TorchClassifier.from_state(desc, state)
+    assert back.input_scale == "window"
+    assert np.allclose(back.predict_proba(X), est.predict_proba(X))
