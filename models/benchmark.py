@@ -41,8 +41,9 @@ from brsbench.errors import UserError, invalid
 from brsbench.files import atomic_path, write_json_atomic
 
 from .classical import iter_estimators, needs_frequencies
-from .data import (NORMALIZE, _NORMALIZE, check_compatible, content_hash, dataset_info,  # noqa: F401
-                   inputs, load, recording_groups, rows_hash, window_keys)
+# re-exported for the callers that read a dataset through the harness  # noqa: F401
+from .data import (NORMALIZE, NORMALIZE_CHOICE, check_compatible, content_hash,  # noqa: F401
+                   dataset_info, inputs, load, recording_groups, rows_hash, window_keys)
 from .features import Signal3D
 from .persist import model_dir_of
 from .persist import save_model as save_model_to
@@ -151,7 +152,7 @@ class Prepared:
 
 def prepare(spec: RunSpec) -> Prepared:
     """Stage 1: check the spec, load the dataset and split it."""
-    _NORMALIZE.check("normalize", spec.normalize)
+    NORMALIZE_CHOICE.check("normalize", spec.normalize)
     if spec.task == "size" and spec.split == "size_shift":
         raise UserError("split=size_shift is a detection split: its test defects are sizes "
                         "unseen in training, so a size classifier cannot name them; use "

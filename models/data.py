@@ -36,9 +36,9 @@ def load(data_dir: str):
 #: how the harness scales windows before any model sees them: ``none``, or ``recording``
 #: (each window by the RMS of its recording: a simulation at one SNR, or a real file); the
 #: schema's Choice, also for callers of ``run`` that do not pass through ``config.load``
-_NORMALIZE = next(f for f in dataclasses.fields(BenchConfig)
+NORMALIZE_CHOICE = next(f for f in dataclasses.fields(BenchConfig)
                   if f.name == "normalize").metadata["choice"]
-NORMALIZE = tuple(v for v, _ in _NORMALIZE.values)
+NORMALIZE = tuple(v for v, _ in NORMALIZE_CHOICE.values)
 
 
 def recording_groups(labels: dict) -> np.ndarray:
