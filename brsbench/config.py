@@ -325,14 +325,57 @@ _SLIP = dict(lo=0.0, hi=20.0, hi_open=True, unit="%",
 
 
 @dataclass
-class SimulateConfig:
+class RecordingConfig:
+    """How a simulation is recorded: the keys that :class:`SimulateConfig` (one case) and
+    :class:`GenerateConfig` (a dataset) share by inheritance, so that one definition gives
+    both their names, defaults and ranges, and ``brsbench.datasets.write.simulate_kwargs``
+    carries every one of them from a dataset to its simulations."""
+
+    duration_s: float = _num(1.0, 0.0, 3600.0, lo_open=True, unit="s")
+    settle_s: float = _num(0.2, 0.0, 600.0, unit="s")
+    sample_rate_hz: float = _num(25600.0, 100.0, 1e7, unit="Hz",
+                                 fix="pass the output sampling rate in Hz, e.g. 25600")
+    oversample: int = _int(4, 1, 64, fix="the record is made at oversample x sample_rate_hz "
+                                         "and decimated (default 4)")
+    channels: List[str] = field(default_factory=lambda: ["acc_x4", "acc_y4"])
+
+
+#: field metadata of an option group that one batch of simulations shares (the kernel's
+#: tolerances): no case of a batch, so no simulation of a dataset, may set its own
+BATCH_WIDE = "batch_wide"
+#: field metadata of a key added after the first datasets were written: a dataset leaves it
+#: out of its content, so of its hash, while it is at its default (an option at its default
+#: changes no row), so that every existing dataset keeps its hash
+OPTIONAL = "optional"
+
+
+@dataclass
+class SystemConfig:
+    """The modelled system and its integration: the option groups that :class:`SimulateConfig`
+    and :class:`GenerateConfig` share by inheritance (``rotor.*``, ``sensor.*``...). A group
+    not marked :data:`BATCH_WIDE` may differ from case to case of a batch
+    (``brsbench.generator.simulate.CASE_KEYS``) and so be randomised per simulation
+    (``brsbench.datasets.sweep.RANDOMIZABLE``)."""
+
+    rotor: RotorConfig = field(default_factory=RotorConfig)
+    integrator: IntegratorConfig = field(default_factory=IntegratorConfig,
+                                         metadata={BATCH_WIDE: True})
+    sensor: SensorConfig = field(default_factory=SensorConfig, metadata={OPTIONAL: True})
+    defect_model: DefectModelConfig = field(default_factory=DefectModelConfig, metadata={OPTIONAL: True})
+    measurement: MeasurementConfig = field(default_factory=MeasurementConfig, metadata={OPTIONAL: True})
+
+
+@dataclass
+class SimulateConfig(SystemConfig, RecordingConfig):
     """One simulated case and how it is recorded: the arguments of ``brsbench.generator.simulate``.
 
     Defaults are the project's default case: 4000 rpm, a 0.3 mm ball defect on the rear bearing,
     1 um radial clearance, no noise, accelerations x and y at node 4, 1 s at 25,600 Hz after
     0.2 s of settling, recorded internally at ``oversample`` times the output rate and decimated
     through a linear-phase anti-aliasing filter. ``defect_mm`` must also stay below the ball
-    diameter of the defective bearing (checked where the bearing is known).
+    diameter of the defective bearing (checked where the bearing is known). The recording keys
+    come from :class:`RecordingConfig`, the option groups from :class:`SystemConfig`; the keys
+    declared here are those of the case.
     """
 
     speed_rpm: float = _num(4000.0, **_SPEED, fix="pass the shaft speed in rpm, e.g. 4000")
@@ -342,18 +385,6 @@ class SimulateConfig:
     snr_db: float = _num(math.inf, **_SNR)
     seed: int = _int(0, 0, 2**63 - 1, **_SEED)
     slip_pct: float = _num(0.0, **_SLIP)  # cage and balls this much slower than pure rolling
-    duration_s: float = _num(1.0, 0.0, 3600.0, lo_open=True, unit="s")
-    settle_s: float = _num(0.2, 0.0, 600.0, unit="s")
-    sample_rate_hz: float = _num(25600.0, 100.0, 1e7, unit="Hz",
-                                 fix="pass the output sampling rate in Hz, e.g. 25600")
-    oversample: int = _int(4, 1, 64, fix="the record is made at oversample x sample_rate_hz "
-                                         "and decimated (default 4)")
-    channels: List[str] = field(default_factory=lambda: ["acc_x4", "acc_y4"])
-    rotor: RotorConfig = field(default_factory=RotorConfig)
-    integrator: IntegratorConfig = field(default_factory=IntegratorConfig)
-    sensor: SensorConfig = field(default_factory=SensorConfig)
-    defect_model: DefectModelConfig = field(default_factory=DefectModelConfig)
-    measurement: MeasurementConfig = field(default_factory=MeasurementConfig)
 
 
 _AXIS_FIX = ("set it to a list of values ([low, high] when the axis is in sweep.drawn); see "
@@ -421,11 +452,13 @@ class ShardConfig:
 
 
 @dataclass
-class GenerateConfig:
+class GenerateConfig(SystemConfig, RecordingConfig):
     """``brsbench-generate``: a dataset of labelled windows in Parquet shards under ``out_dir``.
 
-    The recording keys (``duration_s`` ... ``channels``) are those of :class:`SimulateConfig`;
-    ``window`` cuts each record into non-overlapping windows of that many samples.
+    The recording keys (``duration_s`` ... ``channels``, :class:`RecordingConfig`) and the
+    option groups (``rotor`` ... ``measurement``, :class:`SystemConfig`) are those of
+    :class:`SimulateConfig`, inherited; ``window`` cuts each record into non-overlapping
+    windows of that many samples.
     """
 
     name: str = "custom"
@@ -433,11 +466,6 @@ class GenerateConfig:
     overwrite: bool = False
     seed: int = _int(0, 0, 2**63 - 1, **_SEED)
     window: int = _int(2048, 16, 10**8)
-    duration_s: float = _like(SimulateConfig, "duration_s")
-    settle_s: float = _like(SimulateConfig, "settle_s")
-    sample_rate_hz: float = _like(SimulateConfig, "sample_rate_hz")
-    oversample: int = _like(SimulateConfig, "oversample")
-    channels: List[str] = _like(SimulateConfig, "channels")
     batch_size: int = _int(8, 1, 4096)
     n_threads: Optional[int] = _int(None, 1, 4096, fix="pass null to use every core")
     progress: bool = True
@@ -445,12 +473,7 @@ class GenerateConfig:
     shard: ShardConfig = field(default_factory=ShardConfig)
     sweep: SweepConfig = field(default_factory=SweepConfig)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
-    rotor: RotorConfig = field(default_factory=RotorConfig)
-    integrator: IntegratorConfig = field(default_factory=IntegratorConfig)
-    sensor: SensorConfig = field(default_factory=SensorConfig)
-    defect_model: DefectModelConfig = field(default_factory=DefectModelConfig)
-    measurement: MeasurementConfig = field(default_factory=MeasurementConfig)
-    randomize: List[RandomizeConfig] = field(default_factory=list)
+    randomize: List[RandomizeConfig] = field(default_factory=list, metadata={OPTIONAL: True})
 
 
 @dataclass

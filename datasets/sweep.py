@@ -16,9 +16,10 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.stats import qmc
 
-from brsbench.config import GenerateConfig, Range
+from brsbench.config import GenerateConfig, Range, SystemConfig
 from brsbench.errors import UserError, invalid
 from brsbench.generator.geometry import get_bearing
+from brsbench.generator.simulate import CASE_KEYS
 
 AXES = ("speed_rpm", "defect_mm", "clearance_um")
 _UNITS = {"speed_rpm": "rpm", "defect_mm": "mm", "clearance_um": "um", "snr_db": "dB"}
@@ -139,8 +140,9 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
 
 
 #: the parts of a case a dataset may randomise per simulation (the sweep's axes are drawn by
-#: ``sweep.drawn``, slip and speed fluctuation by ``noise``)
-RANDOMIZABLE = ("rotor", "sensor", "defect_model", "measurement")
+#: ``sweep.drawn``, slip and speed fluctuation by ``noise``): the option groups a batch's
+#: cases may set each their own (``simulate.CASE_KEYS``), derived from the schema
+RANDOMIZABLE = tuple(f.name for f in dataclasses.fields(SystemConfig) if f.name in CASE_KEYS)
 _KEY_RE = re.compile(r"^([a-z_][a-z0-9_]*(?:\.[a-z_][a-z0-9_]*)*)(?:\[(\d+)\])?$")
 
 

@@ -24,7 +24,7 @@ import pyarrow.fs as pafs
 import pyarrow.parquet as pq
 
 import brsbench
-from brsbench.config import GenerateConfig, load
+from brsbench.config import OPTIONAL, GenerateConfig, RecordingConfig, SystemConfig, load
 from brsbench.errors import DatasetExistsError, SimulationError, UserError
 from brsbench.files import temp_name
 from brsbench.generator import characteristic_frequencies, get_bearing, resolve_config
@@ -61,10 +61,16 @@ def to_generate_config(config: Any = None, **overrides: Any) -> GenerateConfig:
     return load(GenerateConfig, config, overrides)
 
 
-#: keys added after the first datasets were written, left out of the content while at their
-#: defaults so that an existing dataset keeps its hash (an option at its default changes no row)
-_OPTIONAL_KEYS = ("rotor.flexible_housings", "rotor.front_housing", "rotor.rear_housing",
-                  "sensor", "defect_model", "measurement", "randomize")
+def optional_keys(schema: type = GenerateConfig) -> tuple[str, ...]:
+    """The keys added after the first datasets were written, left out of the content while at
+    their defaults so that an existing dataset keeps its hash (an option at its default changes
+    no row): the schema's fields marked OPTIONAL, and three rotor keys (RotorConfig predates
+    the mark)."""
+    return (("rotor.flexible_housings", "rotor.front_housing", "rotor.rear_housing")
+            + tuple(f.name for f in dataclasses.fields(schema) if f.metadata.get(OPTIONAL)))
+
+
+_OPTIONAL_KEYS = optional_keys()
 
 
 def content_config(cfg: GenerateConfig) -> dict:
@@ -91,12 +97,13 @@ def dataset_hash(cfg: GenerateConfig) -> str:
 
 
 def simulate_kwargs(cfg: GenerateConfig) -> dict:
-    """The keywords of ``simulate_batch`` that every simulation of the dataset shares."""
-    return {"duration_s": cfg.duration_s, "settle_s": cfg.settle_s,
-            "sample_rate_hz": cfg.sample_rate_hz, "oversample": cfg.oversample,
-            "channels": list(cfg.channels), "rotor": cfg.rotor, "integrator": cfg.integrator,
-            "sensor": cfg.sensor, "defect_model": cfg.defect_model,
-            "measurement": cfg.measurement, "snr_db": math.inf}
+    """The keywords of ``simulate_batch`` that every simulation of the dataset shares: every
+    recording key and option group the dataset inherits from SimulateConfig's schemas, and no
+    noise (added per SNR at write time)."""
+    keys = dataclasses.fields(RecordingConfig) + dataclasses.fields(SystemConfig)
+    out = {f.name: getattr(cfg, f.name) for f in keys}
+    out["channels"] = list(cfg.channels)
+    return {**out, "snr_db": math.inf}
 
 
 def validate(config: Any = None, **overrides: Any

@@ -19,8 +19,8 @@ from typing import Any, Iterable, Mapping, Sequence
 import numpy as np
 from scipy.signal import resample_poly
 
-from brsbench.config import (MAX_SENSOR_MODES, IntegratorConfig, Range, RotorConfig,
-                             SimulateConfig, load)
+from brsbench.config import (BATCH_WIDE, MAX_SENSOR_MODES, IntegratorConfig, Range,
+                             RecordingConfig, RotorConfig, SimulateConfig, load)
 from brsbench.errors import SimulationError, UserError, invalid
 
 from . import _kernels as K
@@ -39,9 +39,14 @@ STATUS_MESSAGES = {
     K.DIVERGED: f"a displacement exceeded {K.DIVERGE_M * 1e3:g} mm (the rotor left its bearings)",
     K.NO_EQUILIBRIUM: "Newton's method found no static equilibrium under gravity",
 }
-#: Per-case keys that may differ within a batch (the rest must be shared).
-CASE_KEYS = ("speed_rpm", "defect_mm", "clearance_um", "snr_db", "seed", "slip_pct", "rotor",
-             "sensor", "defect_model", "measurement")
+#: Per-case keys that may differ within a batch (the rest must be shared): the keys
+#: SimulateConfig declares itself, and the option groups of SystemConfig not marked
+#: BATCH_WIDE. Derived from the schema, so a new key or group is carried without a list to
+#: keep (tests/test_keys.py ties them).
+CASE_KEYS = tuple(
+    f.name for f in dataclasses.fields(SimulateConfig)
+    if f.name not in {g.name for g in dataclasses.fields(RecordingConfig)}
+    and not f.metadata.get(BATCH_WIDE))
 #: Extra samples each side of the record (output samples), for the decimation filter's edges.
 _EDGE = 10
 
