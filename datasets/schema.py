@@ -44,6 +44,29 @@ LABELS: tuple[tuple[str, pa.DataType, str], ...] = (
 LABEL_NAMES = tuple(name for name, _, _ in LABELS)
 
 
+def label_row(*, sim_id: int, seed: int, defect: bool, defect_mm: float, size_class: int,
+              speed_rpm: float, speed_actual_rpm: float, slip_pct: float, clearance_um: float,
+              snr_db: float, sample_rate_hz: float, front_bearing: str, rear_bearing: str,
+              defect_bearing: str, defective: Any, **extra: Any) -> dict:
+    """The labels of a block of windows, every column of :data:`LABELS` but ``window_index``
+    (numbered by the writer) and then ``extra``: one place for every producer, so a label
+    added to LABELS is given by all of them or by none. ``defective``: the defective bearing
+    (``brsbench.generator.get_bearing``), whose characteristic frequencies at ``speed_rpm``
+    fill the ``*_hz`` columns."""
+    # here, not at the top: a reader of datasets imports this module without the simulator
+    from brsbench.generator import characteristic_frequencies
+
+    f = characteristic_frequencies(defective, speed_rpm)
+    row = {"sim_id": sim_id, "seed": seed, "defect": defect, "defect_mm": defect_mm,
+           "size_class": size_class, "speed_rpm": speed_rpm,
+           "speed_actual_rpm": speed_actual_rpm, "slip_pct": slip_pct,
+           "clearance_um": clearance_um, "snr_db": snr_db, "sample_rate_hz": sample_rate_hz,
+           "front_bearing": front_bearing, "rear_bearing": rear_bearing,
+           "defect_bearing": defect_bearing, "fs_hz": f["fs"], "fc_hz": f["fc"],
+           "fb_hz": f["fb"], "bpfo_hz": f["bpfo"], "bpfi_hz": f["bpfi"], **extra}
+    return row
+
+
 def class_names(defect_sizes_mm: Sequence[float] | None) -> list[str]:
     """Class names of the size task: ``healthy`` for 0, then ``0.15mm``... in ascending order."""
     if defect_sizes_mm is None:

@@ -21,21 +21,22 @@ from typing import Any, Sequence
 import numpy as np
 import pyarrow as pa
 import pyarrow.fs as pafs
-import pyarrow.parquet as pq
 
 import brsbench
 from brsbench.config import OPTIONAL, GenerateConfig, RecordingConfig, SystemConfig, load
-from brsbench.errors import DatasetExistsError, SimulationError, UserError
-from brsbench.files import temp_name
-from brsbench.generator import characteristic_frequencies, get_bearing, resolve_config
+from brsbench.errors import DatasetExistsError, SimulationError, UserError  # noqa: F401
+from brsbench.generator import get_bearing, resolve_config
 from brsbench.generator.simulate import add_noise, simulate_batch, unit_noise
 
 from . import shards as S
+from . import writer
 from .card import write_card
-from .schema import LABELS, SCHEMA_VERSION, build_schema, class_names
+from .schema import LABEL_NAMES, SCHEMA_VERSION, build_schema, class_names, label_row
 from .stats import STATS, summarize_shards
 from .sweep import (SimPoint, build_points, label_column, randomized_case, shard_points,
                     snr_levels)
+from .writer import (Rows, ShardFile, check_target, clear_other_layout, retire_manifest,
+                     verified)
 
 _DEFAULT = GenerateConfig()
 #: keys that do not change a dataset's content (where and how it is written)
@@ -152,51 +153,19 @@ def _metadata(cfg: GenerateConfig, h: str) -> dict:
             "config": content_config(cfg)}
 
 
-def _check_target(loc: S.Location, cfg: GenerateConfig, h: str) -> None:
-    """Refuse a directory holding another config's dataset, unless overwrite=true."""
-    found = {rec["dataset_hash"] for rec in S.records(loc).values()}
-    man = loc.path(S.MANIFEST)
-    if S.exists(loc, man):
-        m = S.read_json(loc, man)
-        found.add(m.get("dataset_hash"))
-        if m.get("n_shards") != cfg.shard.count:
-            found.add(f"{m.get('dataset_hash')} in {m.get('n_shards')} shards")
-    stale = sorted(x for x in found if x != h)
-    if stale and not cfg.overwrite:
-        raise DatasetExistsError(
-            f"out_dir={loc.uri!r} holds a dataset made from another config ({', '.join(stale)}; "
-            f"this one is {h} in {cfg.shard.count} shards); pick another out_dir, or pass "
-            "overwrite=true to replace it")
+class _Rows(Rows):
+    """The rows of one row group from many simulations: each written once per SNR."""
 
-
-def _retire_stale_manifest(loc: S.Location, h: str) -> None:
-    """An overwritten dataset's manifest goes before any new shard is written: the directory
-    must never read as complete while it holds another config's manifest."""
-    man = loc.path(S.MANIFEST)
-    if S.exists(loc, man) and S.read_json(loc, man).get("dataset_hash") != h:
-        loc.fs.delete_file(man)
-
-
-class _Rows:
-    """Builds the rows of one row group from many simulations, with one numpy op per column."""
-
-    def __init__(self, cfg: GenerateConfig, schema: pa.Schema, sizes: list[float] | None):
-        self.cfg, self.schema = cfg, schema
-        self.sizes = sizes
-        self.blocks: list[dict] = []  # the labels of each (simulation, SNR)
-        self.counts: list[int] = []  # and its number of windows
-        self.signals: dict[str, list] = {c: [] for c in cfg.channels}
+    def __init__(self, cfg: GenerateConfig, sizes: list[float] | None):
+        super().__init__(cfg.channels, cfg.window,
+                         [(n, pa.float64()) for n in randomized_labels(cfg)])
+        self.cfg, self.sizes = cfg, sizes
         r = cfg.rotor
         self.defective = get_bearing(r.front_bearing if r.defect_bearing == "front"
                                      else r.rear_bearing)
         self.names = (get_bearing(r.front_bearing).name, get_bearing(r.rear_bearing).name)
-        self.extra = randomized_labels(cfg)
 
-    @property
-    def n(self) -> int:
-        return sum(self.counts)
-
-    def add(self, point: SimPoint, clean: np.ndarray, snrs: Sequence[float]) -> None:
+    def add_simulation(self, point: SimPoint, clean: np.ndarray, snrs: Sequence[float]) -> None:
         if not np.isfinite(clean).all():
             bad = [c for c, x in zip(self.cfg.channels, clean) if not np.isfinite(x).all()]
             raise SimulationError(
@@ -204,74 +173,20 @@ class _Rows:
                 f"{point.speed_actual_rpm:g}, defect_mm={point.defect_mm:g}, clearance_um="
                 f"{point.clearance_um:g}) gave non-finite samples on {bad}; nothing of it was "
                 "written. Check the rotor parameters, or try a smaller integrator.rtol")
-        w = self.cfg.window
-        nw = clean.shape[1] // w
         unit = unit_noise(clean.shape, point.seed)
         power = clean.var(axis=-1, keepdims=True, dtype=np.float64)
-        freqs = characteristic_frequencies(self.defective, point.speed_rpm)
         size_class = self.sizes.index(point.defect_mm) if self.sizes is not None else -1
         for snr in snrs:
             sig = add_noise(clean, snr, point.seed, unit, power)
-            for c, name in enumerate(self.cfg.channels):
-                self.signals[name].append(sig[c, :nw * w])
-            self.blocks.append({
-                "sim_id": point.sim_id, "seed": point.seed, "defect": point.defect_mm > 0,
-                "defect_mm": point.defect_mm, "size_class": size_class,
-                "speed_rpm": point.speed_rpm, "speed_actual_rpm": point.speed_actual_rpm,
-                "slip_pct": point.slip_pct, "clearance_um": point.clearance_um,
-                "snr_db": snr, "sample_rate_hz": self.cfg.sample_rate_hz,
-                "front_bearing": self.names[0], "rear_bearing": self.names[1],
-                "defect_bearing": self.cfg.rotor.defect_bearing, "fs_hz": freqs["fs"],
-                "fc_hz": freqs["fc"], "fb_hz": freqs["fb"], "bpfo_hz": freqs["bpfo"],
-                "bpfi_hz": freqs["bpfi"],
-                **{label_column(k): v for k, v in point.randomized}})
-            self.counts.append(nw)
-
-    def table(self) -> pa.Table:
-        w = self.cfg.window
-        counts = np.asarray(self.counts)
-        cols = []
-        for name in self.cfg.channels:
-            flat = np.concatenate(self.signals[name])
-            cols.append(pa.FixedSizeListArray.from_arrays(pa.array(flat), w))
-        for name, typ in [(n, t) for n, t, _ in LABELS] + [(n, pa.float64()) for n in self.extra]:
-            if name == "window_index":
-                vals = np.concatenate([np.arange(c, dtype=np.int32) for c in counts])
-            else:
-                per_block = [b[name] for b in self.blocks]
-                dtype = object if pa.types.is_string(typ) else typ.to_pandas_dtype()
-                vals = np.repeat(np.array(per_block, dtype=dtype), counts)
-            cols.append(pa.array(vals, type=typ))
-        return pa.Table.from_arrays(cols, schema=self.schema)
-
-
-class _HashingSink:
-    """A file-like sink that hashes and counts the bytes it passes to a pyarrow stream, so a
-    shard's sha256 needs no second read."""
-
-    def __init__(self, inner):
-        self.inner, self.sha, self.size, self.closed = inner, hashlib.sha256(), 0, False
-
-    def write(self, data) -> int:
-        view = memoryview(data)
-        self.sha.update(view)
-        self.size += view.nbytes
-        self.inner.write(view)
-        return view.nbytes
-
-    def tell(self) -> int:
-        return self.size
-
-    def flush(self) -> None:
-        self.inner.flush()
-
-    def close(self) -> None:
-        if not self.closed:
-            self.inner.close()
-            self.closed = True
-
-    def writable(self) -> bool:
-        return True
+            self.add(label_row(
+                sim_id=point.sim_id, seed=point.seed, defect=point.defect_mm > 0,
+                defect_mm=point.defect_mm, size_class=size_class, speed_rpm=point.speed_rpm,
+                speed_actual_rpm=point.speed_actual_rpm, slip_pct=point.slip_pct,
+                clearance_um=point.clearance_um, snr_db=snr,
+                sample_rate_hz=self.cfg.sample_rate_hz, front_bearing=self.names[0],
+                rear_bearing=self.names[1], defect_bearing=self.cfg.rotor.defect_bearing,
+                defective=self.defective,
+                **{label_column(k): v for k, v in point.randomized}), list(sig))
 
 
 #: label columns worth a dictionary (few distinct strings)
@@ -284,7 +199,7 @@ def randomized_labels(cfg: GenerateConfig) -> list[str]:
 
 
 def _label_names(cfg: GenerateConfig) -> list[str]:
-    return [n for n, _, _ in LABELS] + randomized_labels(cfg)
+    return list(LABEL_NAMES) + randomized_labels(cfg)
 
 
 def _compression(cfg: GenerateConfig) -> dict:
@@ -293,63 +208,11 @@ def _compression(cfg: GenerateConfig) -> dict:
     return {**{c: "none" for c in cfg.channels}, **{n: "zstd" for n in _label_names(cfg)}}
 
 
-class _ShardFile:
-    """One shard being written: a hidden temporary file, hashed as it is written."""
-
-    def __init__(self, cfg: GenerateConfig, loc: S.Location, index: int, schema: pa.Schema,
-                 n_sims: int):
-        self.cfg, self.loc, self.index, self.n_sims = cfg, loc, index, n_sims
-        self.final = S.shard_path(loc, index, cfg.shard.count)
-        self.tmp = temp_name(self.final)
-        self.rows = 0
-        # an interrupted writer's temporaries, never a live one's
-        S.remove_temps(loc, S.shard_name(index, cfg.shard.count), S.STALE_TEMP_S)
-        loc.fs.create_dir(loc.path(S.DATA_DIR), recursive=True)
-        self.sink = _HashingSink(loc.fs.open_output_stream(self.tmp))
-        self.writer = pq.ParquetWriter(self.sink, schema, compression=_compression(cfg),
-                                       write_page_checksum=True, use_dictionary=_STRINGS,
-                                       write_statistics=_label_names(cfg))
-
-    def finish(self, h: str) -> bool:
-        """Close, record, then move into place: a shard never stands unrecorded.
-
-        Another job may write the same shard at the same time (a cluster retry, a double
-        submission). Whichever comes second finds the shard in place, verified against its
-        record, drops its own copy and returns False (skipped); the bytes are the same, since
-        a shard is a function of the config alone.
-        """
-        self.writer.close()
-        self.sink.close()
-        if _verified(self.cfg, self.loc, self.index, h):
-            self.discard()
-            return False
-        count = self.cfg.shard.count
-        rec = {"file": f"{S.DATA_DIR}/{S.shard_name(self.index, count)}", "index": self.index,
-               "n_shards": count, "rows": self.rows, "simulations": self.n_sims,
-               "bytes": self.sink.size, "sha256": self.sha(), "dataset_hash": h}
-        S.write_json_atomic(self.loc, S.record_path(self.loc, self.index, count), rec)
-        try:
-            self.loc.fs.move(self.tmp, self.final)
-        except OSError:
-            if _verified(self.cfg, self.loc, self.index, h):  # the other job moved first
-                self.discard()
-                return False
-            raise
-        return True
-
-    def sha(self) -> str:
-        return self.sink.sha.hexdigest()
-
-    def discard(self) -> None:
-        try:
-            self.writer.close()
-        finally:
-            self.sink.close()
-            if S.exists(self.loc, self.tmp):
-                try:
-                    self.loc.fs.delete_file(self.tmp)
-                except FileNotFoundError:  # removed in between by another job's clean-up
-                    pass
+def _parquet(cfg: GenerateConfig) -> dict:
+    """The Parquet options of a generated shard: dictionaries for the few distinct strings,
+    statistics for the labels (filters), none for the signals."""
+    return {"compression": _compression(cfg), "use_dictionary": _STRINGS,
+            "write_statistics": _label_names(cfg)}
 
 
 def _lower_priority() -> None:
@@ -362,12 +225,9 @@ def _lower_priority() -> None:
 
 
 def _verified(cfg: GenerateConfig, loc: S.Location, index: int, h: str) -> bool:
-    """A shard already written by this config whose file matches its record's sha256."""
-    rec_path = S.record_path(loc, index, cfg.shard.count)
-    if cfg.overwrite or not S.exists(loc, rec_path):
-        return False
-    rec = S.read_json(loc, rec_path)
-    return rec.get("dataset_hash") == h and S.verify_record(loc, rec, checksum=True)
+    """A shard already written by this config whose file matches its record's sha256
+    (never, with overwrite=true: every shard is written again)."""
+    return not cfg.overwrite and verified(loc, index, cfg.shard.count, h)
 
 
 def _write_shards(cfg: GenerateConfig, loc: S.Location, indices: Sequence[int],
@@ -393,16 +253,15 @@ def _write_shards(cfg: GenerateConfig, loc: S.Location, indices: Sequence[int],
     bar = tqdm(total=sum(len(w) for w in work.values()), unit="sim", leave=False,
                desc=f"{len(todo)} shard(s) of {cfg.shard.count}", disable=not cfg.progress)
 
-    def write_group(shard: _ShardFile, batch, sims) -> None:
-        group = _Rows(cfg, schema, sizes)
+    def write_group(shard: ShardFile, batch, sims) -> None:
+        group = _Rows(cfg, sizes)
         for p, sim in zip(batch, sims):
-            group.add(p, sim.signals, snrs)
-        shard.writer.write_table(group.table())
-        shard.rows += group.n
+            group.add_simulation(p, sim.signals, snrs)
+        shard.write(group.table(schema), len(batch))
         bar.update(len(batch))
 
-    def finish(shard: _ShardFile) -> None:
-        if shard.finish(h):
+    def finish(shard: ShardFile) -> None:
+        if shard.commit(skip_verified=not cfg.overwrite):
             report.written.append(shard.index)
             report.rows += shard.rows
         else:
@@ -424,7 +283,7 @@ def _write_shards(cfg: GenerateConfig, loc: S.Location, indices: Sequence[int],
     pending, open_files = None, []
     try:
         for i in todo:
-            shard = _ShardFile(cfg, loc, i, schema, len(work[i]))
+            shard = ShardFile(loc, i, cfg.shard.count, schema, h, _parquet(cfg))
             open_files.append(shard)
             mine = work[i]
             for start in range(0, len(mine), cfg.batch_size):
@@ -468,22 +327,9 @@ def finalize(cfg: GenerateConfig, loc: S.Location, h: str, command: str | None) 
         if rec is None or rec.get("dataset_hash") != h or not S.verify_record(loc, rec, False):
             return None
         mine.append(rec)
-    keep = {r["file"].rsplit("/", 1)[1] for r in mine}
-    for p in S.list_files(loc, S.DATA_DIR):  # shards of an overwritten dataset
-        name = p.rsplit("/", 1)[1]
-        if name.endswith(".parquet") and not name.startswith(".") and name not in keep:
-            loc.fs.delete_file(p)
-    for name in set(recs) - keep:
-        loc.fs.delete_file(S.record_path(loc, *_index_count(name)))
+    clear_other_layout(loc, [r["file"].rsplit("/", 1)[1] for r in mine])
     S.remove_temps(loc)
-    manifest = {"format": S.FORMAT, "schema_version": SCHEMA_VERSION,
-                "generator_version": brsbench.__version__, "name": cfg.name,
-                "dataset_hash": h, "n_shards": count,
-                "rows": sum(r["rows"] for r in mine),
-                "simulations": sum(r["simulations"] for r in mine),
-                "shards": [{k: r[k] for k in ("file", "rows", "simulations", "bytes", "sha256")}
-                           for r in mine],
-                "command": command, "config": content_config(cfg)}
+    manifest = writer.manifest(cfg.name, h, mine, command, content_config(cfg))
     # the manifest marks the dataset complete, so it comes last: a run that fails before it
     # (in the statistics pass, say) leaves every shard verified and the rerun finishes it
     summary = None
@@ -493,14 +339,8 @@ def finalize(cfg: GenerateConfig, loc: S.Location, h: str, command: str | None) 
     elif loc.fs.get_file_info(loc.path(STATS)).type != pafs.FileType.NotFound:
         loc.fs.delete_file(loc.path(STATS))  # an overwritten dataset's summary
     table = write_card(loc, manifest, summary)
-    S.write_json_atomic(loc, loc.path(S.MANIFEST), manifest)
+    writer.write_manifest(loc, manifest)
     return table
-
-
-def _index_count(name: str) -> tuple[int, int]:
-    stem = name[len("part-"):-len(".parquet")]
-    i, n = stem.split("-of-")
-    return int(i), int(n)
 
 
 def write_dataset(config: Any = None, *, command: str | None = None, **overrides: Any
@@ -510,8 +350,8 @@ def write_dataset(config: Any = None, *, command: str | None = None, **overrides
     cfg, points, snrs = validate(config, **overrides)
     loc = S.locate(cfg.out_dir)
     h = dataset_hash(cfg)
-    _check_target(loc, cfg, h)
-    _retire_stale_manifest(loc, h)
+    check_target(loc, h, cfg.overwrite, n_shards=cfg.shard.count)
+    retire_manifest(loc, h)
     schema = build_schema(cfg.channels, cfg.window, _metadata(cfg, h))
     report = WriteReport(out_dir=loc.uri, dataset_hash=h)
     indices = range(cfg.shard.count) if cfg.shard.index is None else [cfg.shard.index]

@@ -81,12 +81,12 @@ _FREEZE = """
 import sys, time
 import brsbench.datasets.write as W
 real, calls = W._Rows.table, []
-def table(self):
+def table(self, schema):
     calls.append(1)
     if len(calls) == 6:
         open(sys.argv[2], "w").close()
         time.sleep(600)
-    return real(self)
+    return real(self, schema)
 W._Rows.table = table
 from tinyset import tiny
 tiny(sys.argv[1], batch_size=1, duration_s=0.96, shard={"count": 2})
@@ -191,14 +191,14 @@ def test_a_failed_statistics_pass_leaves_the_dataset_resumable(tiny_dir, tmp_pat
 _RACER = """
 import os, sys, time
 import brsbench.datasets.write as W
-real = W._ShardFile.finish
-def finish(self, h):
+real = W.ShardFile.commit
+def commit(self, skip_verified=False):
     while not os.path.exists(sys.argv[3]):
         time.sleep(0.01)
-    ok = real(self, h)
+    ok = real(self, skip_verified)
     open(sys.argv[2], "w").write("written" if ok else "skipped")
     return ok
-W._ShardFile.finish = finish
+W.ShardFile.commit = commit
 from tinyset import tiny
 r = tiny(sys.argv[1], shard={"count": 2, "index": 0})
 print(r.written, r.skipped)
@@ -347,11 +347,11 @@ def test_a_failed_write_leaves_no_shard(tmp_path, monkeypatch):
     real = W._Rows.table
     calls = {"n": 0}
 
-    def failing(self):
+    def failing(self, schema):
         calls["n"] += 1
         if calls["n"] == 2:
             raise OSError("disk full")
-        return real(self)
+        return real(self, schema)
 
     monkeypatch.setattr(W._Rows, "table", failing)
     with pytest.raises(OSError, match="disk full"):
