@@ -14,11 +14,14 @@ native sampling rate and the variable prefix. It handles the set's quirks:
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
 
 from brsbench.errors import UserError
+
+from .recording import Source, read_signal
 
 #: standard gravity, m/s^2 per g (the files' unit)
 G = 9.80665
@@ -91,12 +94,21 @@ def recordings(condition: str | None = None, sample_rate_hz: float | None = None
 def load_recording(src_dir: str, number: int, channel: str = "DE") -> tuple[np.ndarray, float]:
     """The ``channel`` (``DE``, ``FE`` or ``BA``) accelerometer of recording ``number`` under
     ``src_dir``, in m/s^2 (float64), and its native sampling rate (Hz): the importer's
-    reader (``brsbench.datasets.importer.read_signal``), which refuses a missing, damaged or
+    reader (``brsbench.datasets.recording.read_signal``), which refuses a missing, damaged or
     foreign file, a file without the variable, a variable that is not one signal, or samples
     not finite in float32, naming the file."""
-    from .importer import cwru_source, read_signal
-
     if number not in RECORDINGS:
         raise UserError(f"number={number!r} is not a CWRU recording of the table; known: "
                         f"{sorted(RECORDINGS)}")
     return read_signal(cwru_source(number, src_dir, channel)), RECORDINGS[number].sample_rate_hz
+
+
+def cwru_source(number: int, src_dir: str, sensor: str = "DE") -> Source:
+    """CWRU recording ``number`` under ``src_dir`` as the package's table labels it; the
+    variable of the ``sensor`` accelerometer (DE, FE or BA), read in m/s^2."""
+    r = RECORDINGS[number]
+    return Source(recording=number, path=os.path.join(src_dir, r.path),
+                  variable=f"{r.prefix}_{sensor}_time", sample_rate_hz=r.sample_rate_hz,
+                  rpm=r.rpm, bearing=DRIVE_END, condition=r.condition,
+                  defect_mm=r.defect_mm, load_hp=r.load_hp, scale=G,
+                  front_bearing=FAN_END)

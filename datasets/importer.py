@@ -29,27 +29,27 @@ import difflib
 import hashlib
 import math
 import os
-import re
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import pyarrow as pa
 import pyarrow.fs as pafs
-import pyarrow.parquet as pq
 
 import brsbench
 from brsbench.analysis.spectra import resample
 from brsbench.config import SPEED_RANGE, ImportConfig, Range, load
-from brsbench.errors import DatasetExistsError, UserError, invalid
-from brsbench.files import json_text, temp_name
-from brsbench.generator import characteristic_frequencies, get_bearing
+from brsbench.errors import UserError, invalid
+from brsbench.files import json_text
+from brsbench.generator import get_bearing
 from brsbench.generator.simulate import channel_dof
 
 from . import cwru
+from .cwru import cwru_source  # noqa: F401 (the importer's name for it)
 from . import shards as S
-from .schema import LABELS, SCHEMA_VERSION, build_schema, class_names
-from .stats import STATS
+from . import writer
+from .schema import SCHEMA_VERSION, build_schema, class_names, extra_labels, label_row
+from .recording import Source, check_file, float32_checked, read_signal
+from .writer import Rows, ShardFile, check_target, commit_all
 
 CONDITIONS = ("healthy", "ball", "inner_race", "outer_race")
 #: the conditions of the ball tasks (detect and size a ball defect); race faults are kept out
@@ -57,7 +57,6 @@ BALL_CONDITIONS = ("healthy", "ball")
 #: the label columns an imported dataset adds, with their types
 EXTRA = [("recording", "int32"), ("condition", "string"), ("load_hp", "int32"),
          ("source_file", "string")]
-_FORMATS = (".mat", ".npz", ".csv", ".parquet")
 
 #: the range of each numeric label, as the table and the package's CWRU table must give it
 RECORDING_RANGE = Range(0, 2**31 - 1, integer=True,
@@ -69,23 +68,6 @@ RATE_RANGE = Range(100.0, 1e7, unit="Hz", fix="give the file's sampling rate in 
 DEFECT_RANGE = Range(0.0, 200.0, unit="mm", fix="give the defect width in mm (0 = healthy)")
 SCALE_RANGE = Range(0.0, 1e9, lo_open=True,
                     fix="give the factor from the file's unit to m/s^2 (9.80665 for g)")
-
-
-@dataclass(frozen=True)
-class Source:
-    """One recording to import."""
-
-    recording: int
-    path: str
-    variable: str
-    sample_rate_hz: float
-    rpm: float
-    bearing: str
-    condition: str
-    defect_mm: float
-    load_hp: int = -1
-    scale: float = 1.0  # to m/s^2
-    front_bearing: str = ""  # the other bearing, where known
 
 
 @dataclass
@@ -117,19 +99,8 @@ def cwru_sources(cfg: ImportConfig) -> list[Source]:
         if n not in cwru.RECORDINGS:
             raise invalid(f"recordings[{i}]", n, f"a CWRU file number of the table "
                           f"({sorted(cwru.RECORDINGS)})", "see brsbench.datasets.cwru")
-        out.append(cwru_source(n, cfg.src_dir, cfg.cwru_sensor))
+        out.append(cwru.cwru_source(n, cfg.src_dir, cfg.cwru_sensor))
     return out
-
-
-def cwru_source(number: int, src_dir: str, sensor: str = "DE") -> Source:
-    """CWRU recording ``number`` under ``src_dir`` as the package's table labels it; the
-    variable of the ``sensor`` accelerometer (DE, FE or BA), read in m/s^2."""
-    r = cwru.RECORDINGS[number]
-    return Source(recording=number, path=os.path.join(src_dir, r.path),
-                  variable=f"{r.prefix}_{sensor}_time", sample_rate_hz=r.sample_rate_hz,
-                  rpm=r.rpm, bearing=cwru.DRIVE_END, condition=r.condition,
-                  defect_mm=r.defect_mm, load_hp=r.load_hp, scale=cwru.G,
-                  front_bearing=cwru.FAN_END)
 
 
 _TABLE_COLUMNS = ("path", "variable", "sample_rate_hz", "rpm", "bearing", "condition",
@@ -228,143 +199,6 @@ def table_sources(cfg: ImportConfig) -> list[Source]:
     return out
 
 
-# --------------------------------------------------------------------------- reading a file
-
-
-def _file_error(path: str, what: str, err: BaseException, fix: str) -> UserError:
-    detail = " ".join(str(err).split()) or type(err).__name__
-    return UserError(f"{path}: cannot be read as {what} ({type(err).__name__}: {detail}); "
-                     f"{fix}")
-
-
-def _check_file(src: Source) -> None:
-    path = src.path
-    ext = os.path.splitext(path)[1].lower()
-    if ext not in _FORMATS:
-        raise UserError(f"{path}: unknown format {ext!r}; give a {', '.join(_FORMATS)} file")
-    if not os.path.isfile(path):
-        raise FileNotFoundError(f"{path}: no such file (recording {src.recording}); check "
-                                "src_dir and the table's path")
-
-
-def _no_variable(path: str, variable: str, keys) -> UserError:
-    return UserError(f"{path}: no variable {variable!r} (it has {sorted(keys)}); name one of "
-                     "them")
-
-
-def _arrow_column(path: str, table: pa.Table, variable: str) -> np.ndarray:
-    if variable not in table.column_names:
-        raise _no_variable(path, variable, table.column_names)
-    col = table.column(variable)
-    if not (pa.types.is_integer(col.type) or pa.types.is_floating(col.type)):
-        sample = next((v for v in col.to_pylist() if not _is_number(v)), None)
-        raise UserError(f"{path}: column {variable!r} holds {col.type} values (such as "
-                        f"{sample!r}), not numbers; give a column of samples, one number a "
-                        "row")
-    return col.to_numpy()
-
-
-def _is_number(v: Any) -> bool:
-    try:
-        float(v)
-        return True
-    except (TypeError, ValueError):
-        return False
-
-
-def _load_variable(src: Source) -> np.ndarray:
-    """The variable's array as the file stores it, or an error naming the file."""
-    path, var = src.path, src.variable
-    ext = os.path.splitext(path)[1].lower()
-    if ext == ".mat":
-        from scipy.io import loadmat
-
-        try:
-            data = loadmat(path)
-        except Exception as err:  # scipy raises many types for a damaged or foreign file
-            raise _file_error(path, "a MATLAB .mat file (v4 to v7.2)", err,
-                              "the file is damaged or not a .mat file; save it again "
-                              "(MATLAB v7.3 files: save with -v7)") from None
-        keys = [k for k in data if not k.startswith("__")]
-        if var not in keys:
-            raise _no_variable(path, var, keys)
-        return np.asarray(data[var])
-    if ext == ".npz":
-        try:
-            archive = np.load(path, allow_pickle=False)
-        except Exception as err:  # a pickle, a damaged zip, not an archive at all
-            raise _file_error(path, "a numpy .npz archive", err,
-                              "the file is damaged or not an .npz archive; save it with "
-                              "numpy.savez") from None
-        if not isinstance(archive, np.lib.npyio.NpzFile):
-            raise UserError(f"{path}: a single .npy array, not an .npz archive of named "
-                            "arrays; save it with numpy.savez(path, <variable>=x)")
-        with archive:
-            if var not in archive.files:
-                raise _no_variable(path, var, archive.files)
-            try:
-                return np.asarray(archive[var])
-            except Exception as err:  # an object array (needs pickle), a damaged member
-                raise _file_error(path, f"an .npz archive with a numeric {var!r}", err,
-                                  "store the samples as a numeric array (object arrays are "
-                                  "read only through pickle, which could run code)") from None
-    try:
-        if ext == ".csv":
-            import pyarrow.csv as pacsv
-
-            table = pacsv.read_csv(path)
-        else:
-            table = pq.read_table(path)
-    except (pa.ArrowException, OSError, ValueError) as err:
-        raise _file_error(path, f"a {ext[1:].upper()} table", err,
-                          "the file is damaged or of another format") from None
-    return _arrow_column(path, table, var)
-
-
-def _float32_checked(path: str, variable: str, x: np.ndarray, after: str) -> np.ndarray:
-    """``x`` as the float32 the dataset stores, refused if a sample becomes non-finite."""
-    with np.errstate(over="ignore", invalid="ignore"):
-        x32 = x.astype(np.float32)
-    bad = ~np.isfinite(x32)
-    if bad.any():
-        big = float(np.max(np.abs(x[np.isfinite(x)]), initial=0.0))
-        raise UserError(f"{path}: {variable} has {int(bad.sum())} of {x.size} samples beyond "
-                        f"float32's range (|x| up to {big:.3g} m/s^2 {after}), which the "
-                        "dataset stores as float32; check scale (the factor to m/s^2) and "
-                        "the file")
-    return x32
-
-
-def read_signal(src: Source) -> np.ndarray:
-    """The recording's samples in m/s^2 (float64), or an error naming the file: a 1-D
-    variable, or a 2-D one with a single column or row, of finite numbers that stay finite
-    once scaled and stored as float32."""
-    _check_file(src)
-    path, var = src.path, src.variable
-    a = _load_variable(src)
-    if a.dtype.kind not in "iuf":
-        raise UserError(f"{path}: {var} holds {a.dtype} values (dtype kind {a.dtype.kind!r}), "
-                        "not real numbers; store the samples as a numeric array")
-    if not (a.ndim == 1 or (a.ndim == 2 and 1 in a.shape)):
-        raise UserError(
-            f"{path}: {var} has shape {a.shape}; the importer reads one signal per variable "
-            "(1-D, or 2-D with one column or row), never interleaves channels: store the "
-            f"channel you mean as its own variable (e.g. {var}_0 = {var}[:, 0]) and list it "
-            "on its own row")
-    if a.size == 0:
-        raise UserError(f"{path}: {var} holds no sample; name the variable of the recording")
-    with np.errstate(over="ignore", invalid="ignore"):
-        x = a.astype(np.float64).ravel() * src.scale
-    bad = ~np.isfinite(x)
-    if bad.any():
-        raw_ok = np.isfinite(a.astype(np.float64)).all()
-        why = (f"after scale={src.scale:g}; check scale" if raw_ok else "the file is damaged")
-        raise UserError(f"{path}: {var} has non-finite samples ({int(bad.sum())} of "
-                        f"{x.size}, the first at sample {int(np.argmax(bad))}); {why}")
-    _float32_checked(path, var, x, f"after scale={src.scale:g}")
-    return x
-
-
 # --------------------------------------------------------------------------- checks
 
 
@@ -441,39 +275,18 @@ def _check_duplicates(sources: list[Source], hashes: list[dict]) -> None:
 # --------------------------------------------------------------------------- rows
 
 
-def _rows(cfg: ImportConfig, ids: list[int], sources: list[Source], signals: list[np.ndarray],
-          sizes: list[float]) -> list[pa.Array]:
-    """The columns of the windows of ``sources`` (group ids ``ids``), in schema order."""
-    w = cfg.window
-    cols: dict[str, list] = {n: [] for n, _, _ in LABELS}
-    extra: dict[str, list] = {n: [] for n, _ in EXTRA}
-    chunks = []
-    for sim_id, s, x in zip(ids, sources, signals):
-        nw = x.size // w
-        chunks.append(x[:nw * w].astype(np.float32))
-        b = get_bearing(s.bearing)
-        f = characteristic_frequencies(b, s.rpm)
-        size_class = sizes.index(s.defect_mm) if s.condition in BALL_CONDITIONS else -1
-        front = get_bearing(s.front_bearing).name if s.front_bearing else ""
-        row = {"sim_id": sim_id, "seed": 0, "defect": s.condition != "healthy",
-               "defect_mm": s.defect_mm, "size_class": size_class, "speed_rpm": s.rpm,
-               "speed_actual_rpm": s.rpm, "slip_pct": math.nan, "clearance_um": math.nan,
-               "snr_db": math.nan, "sample_rate_hz": cfg.sample_rate_hz,
-               "front_bearing": front, "rear_bearing": b.name,
-               "defect_bearing": "rear", "fs_hz": f["fs"], "fc_hz": f["fc"], "fb_hz": f["fb"],
-               "bpfo_hz": f["bpfo"], "bpfi_hz": f["bpfi"]}
-        for name, _, _ in LABELS:
-            cols[name] += list(range(nw)) if name == "window_index" else [row[name]] * nw
-        for name, value in (("recording", s.recording), ("condition", s.condition),
-                            ("load_hp", s.load_hp),
-                            ("source_file", os.path.basename(s.path))):
-            extra[name] += [value] * nw
-    flat = np.concatenate(chunks)
-    arrays = [pa.FixedSizeListArray.from_arrays(pa.array(flat), w)]
-    arrays += [pa.array(cols[n], type=t) for n, t, _ in LABELS]
-    arrays += [pa.array(extra[n], type={"int32": pa.int32(), "string": pa.string()}[t])
-               for n, t in EXTRA]
-    return arrays
+def _labels(cfg: ImportConfig, sim_id: int, s: Source, sizes: list[float]) -> dict:
+    """The label row of a recording's windows (group id ``sim_id``): the labels it knows,
+    NaN for those it does not (slip, clearance, SNR), and the import's columns (EXTRA)."""
+    b = get_bearing(s.bearing)
+    return label_row(
+        sim_id=sim_id, seed=0, defect=s.condition != "healthy", defect_mm=s.defect_mm,
+        size_class=sizes.index(s.defect_mm) if s.condition in BALL_CONDITIONS else -1,
+        speed_rpm=s.rpm, speed_actual_rpm=s.rpm, slip_pct=math.nan, clearance_um=math.nan,
+        snr_db=math.nan, sample_rate_hz=cfg.sample_rate_hz,
+        front_bearing=get_bearing(s.front_bearing).name if s.front_bearing else "",
+        rear_bearing=b.name, defect_bearing="rear", defective=b, recording=s.recording,
+        condition=s.condition, load_hp=s.load_hp, source_file=os.path.basename(s.path))
 
 
 #: keys that do not change a dataset's content (where and how it is written)
@@ -507,7 +320,7 @@ def import_recordings(config: Any = None, *, command: str | None = None,
     _check(cfg, sources)
     records = []
     for s in sources:
-        _check_file(s)
+        check_file(s)
         local = S.locate(os.path.dirname(os.path.abspath(s.path)))
         records.append(_source_record(s, base, S.sha256_of(local, os.path.abspath(s.path)),
                                       os.path.getsize(s.path)))
@@ -523,7 +336,7 @@ def import_recordings(config: Any = None, *, command: str | None = None,
             raise UserError(f"recording {s.recording} ({s.path}): {x.size} samples at "
                             f"{cfg.sample_rate_hz:g} Hz hold no window of {cfg.window}; "
                             "shorten the window")
-        signals.append(_float32_checked(s.path, s.variable, x,
+        signals.append(float32_checked(s.path, s.variable, x,
                                         f"after resampling to {cfg.sample_rate_hz:g} Hz"))
     sizes = sorted({0.0} | {s.defect_mm for s in sources if s.condition == "ball"})
     content = {k: v for k, v in dataclasses.asdict(cfg).items() if k not in _RUN_KEYS}
@@ -538,108 +351,35 @@ def import_recordings(config: Any = None, *, command: str | None = None,
                        "channels": [cfg.channel], "window": cfg.window}}
     schema = build_schema([cfg.channel], cfg.window, meta)
     loc = S.locate(cfg.out_dir)
-    _check_target(loc, cfg, h)
+    check_target(loc, h, cfg.overwrite, what="this import")
     _write(loc, cfg, schema, sources, signals, sizes, h, meta, records, command)
     windows = {s.recording: x.size // cfg.window for s, x in zip(sources, signals)}
     return ImportReport(out_dir=loc.uri, dataset_hash=h, rows=sum(windows.values()),
                         recordings=len(sources), windows=windows)
 
 
-# --------------------------------------------------------------------------- the target
-
-
-_SHARD_RE = re.compile(r"^part-\d{5}-of-\d{5}\.(parquet|json)$")
-
-
-def _present(loc: S.Location) -> list[str]:
-    """The files under ``out_dir`` that an import writes or replaces (relative names):
-    the manifest, the card, the statistics, and every visible file of ``data/`` and
-    ``_shards/``."""
-    out = [n for n in (S.MANIFEST, S.CARD, STATS) if S.exists(loc, loc.path(n))]
-    for sub in (S.DATA_DIR, S.RECORDS_DIR):
-        for p in S.list_files(loc, sub):
-            base = p.rsplit("/", 1)[1]
-            if not base.startswith("."):
-                out.append(f"{sub}/{base}")
-    return out
-
-
-def _hash_of(loc: S.Location, rel: str) -> str | None:
-    """The dataset hash a manifest or shard record of ours names; None when the file is not
-    one (unreadable, not JSON, another format)."""
-    try:
-        obj = S.read_json(loc, loc.path(rel))
-    except (OSError, ValueError, pa.ArrowException):
-        return None
-    if not isinstance(obj, dict) or not isinstance(obj.get("dataset_hash"), str):
-        return None
-    if rel == S.MANIFEST and obj.get("format") != S.FORMAT:
-        return None
-    return obj["dataset_hash"]
-
-
-def _check_target(loc: S.Location, cfg: ImportConfig, h: str) -> None:
-    """Refuse an ``out_dir`` holding anything but this very dataset (or an interrupted import
-    of it: its shard records and no manifest yet), unless overwrite=true. Only JSON is read;
-    nothing is changed."""
-    if loc.fs.get_file_info(loc.root).type == pafs.FileType.File:
-        raise NotADirectoryError(f"out_dir={loc.uri!r} is a file; pass a folder to write the "
-                                 "dataset in")
-    present = _present(loc)
-    if cfg.overwrite or not present:
-        return
-    man_hash = _hash_of(loc, S.MANIFEST) if S.MANIFEST in present else None
-    recs = {rel: _hash_of(loc, rel) for rel in present if rel.startswith(S.RECORDS_DIR + "/")}
-    ours = man_hash == h if S.MANIFEST in present else bool(recs)
-    if ours and all(v == h for v in recs.values()):
-        return
-    if man_hash is not None and man_hash != h:
-        what = f"another dataset (hash {man_hash})"
-    elif S.MANIFEST in present and man_hash is None:
-        what = f"a {S.MANIFEST} that is not a brsbench manifest"
-    elif any(v not in (None, h) for v in recs.values()):
-        what = ("the shards of another dataset (hash "
-                f"{', '.join(sorted({v for v in recs.values() if v not in (None, h)}))})")
-    else:
-        what = (f"files that are not this dataset ({', '.join(present[:4])}"
-                f"{f' and {len(present) - 4} more' if len(present) > 4 else ''})")
-    raise DatasetExistsError(f"out_dir={loc.uri!r} holds {what}, not this import (dataset "
-                             f"hash {h}); pick another out_dir, or pass overwrite=true to "
-                             "replace it")
-
-
 def _write(loc, cfg, schema, sources, signals, sizes, h, meta, records, command) -> None:
     """Every shard (one group of whole recordings each) under a hidden temporary name first;
-    only when all are complete is the previous dataset replaced: its manifest goes, the
-    shards move into place after their records, the previous layout's files go, then the
-    card and, last, the manifest. A failure before the replacement removes the temporaries
-    and leaves ``out_dir`` as it was."""
+    only when all are complete is the previous dataset replaced (``writer.commit_all``), then
+    the card and, last, the manifest. A failure before the replacement removes the
+    temporaries and leaves ``out_dir`` as it was."""
     count = min(cfg.shard_count, len(sources))
     created = [p for p in (loc.root, loc.path(S.DATA_DIR))
                if loc.fs.get_file_info(p).type == pafs.FileType.NotFound]
-    staged: list[tuple[str, str, dict]] = []  # (temporary, final, record)
+    files: list[ShardFile] = []
     try:
-        loc.fs.create_dir(loc.path(S.DATA_DIR), recursive=True)
         for i in range(count):
             mine = list(range(i, len(sources), count))
-            part = [sources[k] for k in mine]
-            arrays = _rows(cfg, mine, part, [signals[k] for k in mine], sizes)
-            table = pa.Table.from_arrays(arrays, schema=schema)
-            final = S.shard_path(loc, i, count)
-            tmp = temp_name(final)
-            staged.append((tmp, final, {}))
-            with loc.fs.open_output_stream(tmp) as out:
-                pq.write_table(table, out, compression="zstd", write_page_checksum=True)
-            staged[-1][2].update({
-                "file": f"{S.DATA_DIR}/{S.shard_name(i, count)}", "index": i,
-                "n_shards": count, "rows": table.num_rows, "simulations": len(part),
-                "bytes": S.size_of(loc, tmp), "sha256": S.sha256_of(loc, tmp),
-                "dataset_hash": h})
-            del table, arrays
+            rows = Rows([cfg.channel], cfg.window, extra_labels(meta))
+            for k in mine:
+                rows.add(_labels(cfg, k, sources[k], sizes), [signals[k]])
+            files.append(ShardFile(loc, i, count, schema, h, {"compression": "zstd"}))
+            files[-1].write(rows.table(schema), len(mine))
+            files[-1].close()
+            del rows
     except BaseException:
-        for tmp, _, _ in staged:
-            if S.exists(loc, tmp):
-                loc.fs.delete_file(tmp)
+        for f in files:
+            f.discard()
         for d in reversed(created):  # the folders this run made, now empty again
             try:
                 loc.fs.delete_dir(d)
@@ -647,39 +387,16 @@ def _write(loc, cfg, schema, sources, signals, sizes, h, meta, records, command)
                 pass
         raise
     # everything is checked and written: replace the previous dataset
-    man = loc.path(S.MANIFEST)
-    if S.exists(loc, man):
-        loc.fs.delete_file(man)  # the directory never reads as complete while replaced
-    keep = set()
     try:
-        for tmp, final, rec in staged:
-            S.write_json_atomic(loc, S.record_path(loc, rec["index"], count), rec)
-            loc.fs.move(tmp, final)
-            keep.add(final.rsplit("/", 1)[1])
-            keep.add(S.record_path(loc, rec["index"], count).rsplit("/", 1)[1])
+        commit_all(loc, files)
     except BaseException:
-        for tmp, _, _ in staged:
-            if S.exists(loc, tmp):
-                loc.fs.delete_file(tmp)
+        for f in files:
+            f.discard()
         raise
-    for sub in (S.DATA_DIR, S.RECORDS_DIR):  # the previous layout's shards and records
-        for p in S.list_files(loc, sub):
-            base = p.rsplit("/", 1)[1]
-            if _SHARD_RE.match(base) and base not in keep:
-                loc.fs.delete_file(p)
-    S.remove_temps(loc, older_than_s=S.STALE_TEMP_S)  # an interrupted writer's leftovers
-    if S.exists(loc, loc.path(STATS)):
-        loc.fs.delete_file(loc.path(STATS))  # the previous dataset's summary
-    shards = [rec for _, _, rec in staged]
-    manifest = {"format": S.FORMAT, "schema_version": SCHEMA_VERSION,
-                "generator_version": brsbench.__version__, "name": meta["name"],
-                "dataset_hash": h, "n_shards": count, "rows": sum(r["rows"] for r in shards),
-                "simulations": len(sources),
-                "shards": [{k: r[k] for k in ("file", "rows", "simulations", "bytes", "sha256")}
-                           for r in shards],
-                "sources": records, "real": True, "command": command, "config": meta["config"]}
+    manifest = writer.manifest(meta["name"], h, [f.record for f in files], command,
+                               meta["config"], sources=records, real=True)
     S.write_bytes_atomic(loc, loc.path(S.CARD), _card(manifest, sources, signals, cfg).encode())
-    S.write_json_atomic(loc, man, manifest)
+    writer.write_manifest(loc, manifest)
 
 
 def _card(manifest: dict, sources: list[Source], signals: list[np.ndarray],

@@ -283,19 +283,16 @@ def retire_manifest(loc: S.Location, h: str | None = None) -> None:
 
 
 def clear_other_layout(loc: S.Location, keep: Iterable[str]) -> None:
-    """Remove the shards and records of a replaced dataset (every visible ``.parquet`` of
-    ``data/`` and shard record not named in ``keep``, shard file names), every shard
-    temporary, and the previous statistics' file when the new dataset has none yet."""
+    """Remove the shards and records of a replaced dataset: every shard-named file of
+    ``data/`` and ``_shards/`` (``part-NNNNN-of-NNNNN``) but the shards ``keep`` (file names)
+    and their records. Anyone else's file there stays."""
     keep = set(keep)
-    for p in S.list_files(loc, S.DATA_DIR):
-        name = p.rsplit("/", 1)[1]
-        if name.endswith(".parquet") and not name.startswith(".") and name not in keep:
-            loc.fs.delete_file(p)
-    records = {n[:-len(".parquet")] + ".json" for n in keep}
-    for p in S.list_files(loc, S.RECORDS_DIR):
-        name = p.rsplit("/", 1)[1]
-        if SHARD_RE.match(name) and name not in records:
-            loc.fs.delete_file(p)
+    keep |= {n[:-len(".parquet")] + ".json" for n in keep}
+    for sub in (S.DATA_DIR, S.RECORDS_DIR):
+        for p in S.list_files(loc, sub):
+            name = p.rsplit("/", 1)[1]
+            if SHARD_RE.match(name) and name not in keep:
+                loc.fs.delete_file(p)
 
 
 def commit_all(loc: S.Location, files: Sequence[ShardFile]) -> None:

@@ -15,6 +15,7 @@ import pytest
 from scipy.io import savemat
 
 import brsbench.datasets.importer as importer
+import brsbench.datasets.writer as writer
 from brsbench.cli.importing import main as import_main
 from brsbench.config import ImportConfig
 from brsbench.datasets import load_windows, open_dataset
@@ -93,7 +94,7 @@ def test_an_interrupted_import_leaves_the_dataset_in_place(tmp_path, monkeypatch
     cfg = _setup(tmp_path)
     import_recordings(**cfg, shard_count=2)
     before = _snapshot(tmp_path / "out")
-    real, calls = pq.write_table, []
+    real, calls = writer.ShardFile.write, []
 
     def write_table(*args, **kwargs):
         calls.append(1)
@@ -101,7 +102,7 @@ def test_an_interrupted_import_leaves_the_dataset_in_place(tmp_path, monkeypatch
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(importer.pq, "write_table", write_table)
+    monkeypatch.setattr(writer.ShardFile, "write", write_table)
     with pytest.raises(KeyboardInterrupt):  # a replacement the user asked for, interrupted
         import_recordings(**{**cfg, "window": 128}, shard_count=2, overwrite=True)
     _intact(tmp_path / "out", before)  # no temporary left either
@@ -113,7 +114,7 @@ def test_an_interrupted_first_import_leaves_no_folder(tmp_path, monkeypatch):
     def write_table(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(importer.pq, "write_table", write_table)
+    monkeypatch.setattr(writer.ShardFile, "write", write_table)
     with pytest.raises(KeyboardInterrupt):
         import_recordings(**cfg)
     assert not (tmp_path / "out").exists()
