@@ -34,68 +34,90 @@ def _fmt(x: float) -> str:
     return "inf" if x == float("inf") else f"{x:g}"
 
 
-def render(manifest: dict, counts, summary: dict | None = None) -> str:
-    windows, sims, cond_w, cond_s = counts
-    cfg = manifest["config"]
+READ_IT = ("Read it with `brsbench.datasets.open_dataset(path)` (checks the schema and the "
+           "shards), `pyarrow.dataset.dataset(path + '/data')`, polars, duckdb or "
+           "`datasets.load_dataset('parquet', data_files=path + '/data/*.parquet')`.")
+
+
+def skeleton(manifest: dict, title: str, tags: list[str], intro: list[str], made: list[str],
+             sections: list[str], columns: list[tuple[str, str, str]],
+             default_command: str) -> str:
+    """The card every producer writes: YAML metadata for the Hub's loader, the title, the
+    producer's ``intro``, how it was made (the command, then ``made``), the producer's
+    ``sections``, the columns (the channels and extra labels the producer names in
+    ``columns``, between which the fixed labels of LABELS stand) and how to read it.
+    ``columns``: (column, type, meaning) rows; a row ``("*", "", "")`` marks where LABELS go."""
     meta = {
         "configs": [{"config_name": "default",
                      "data_files": [{"split": "train", "path": f"{S.DATA_DIR}/*.parquet"}]}],
         "license": "mit",
-        "tags": ["vibration", "bearing", "fault-diagnosis", "synthetic", "brsbench"],
+        "tags": tags,
         "brsbench": {k: manifest[k] for k in ("name", "dataset_hash", "schema_version",
                                               "generator_version", "n_shards", "rows",
                                               "simulations")},
     }
     lines = ["---", yaml.safe_dump(meta, sort_keys=False).rstrip(), "---", "",
-             f"# brsbench dataset `{manifest['name']}`", "",
-             "Synthetic vibration of a bearing-rotor system with a ball defect, from the "
-             "brsbench simulator (the five-mass nonlinear model of Wang et al., *Nonlinear "
-             "Vibration Analysis of Bearing-Rotor Systems with Ball Defects Considering "
-             "Time-Varying Displacement Excitation*). Each row is one window of "
-             f"{cfg['window']} samples at {cfg['sample_rate_hz']:g} Hz of the channels "
-             f"{', '.join('`' + c + '`' for c in cfg['channels'])}, with its labels. Rows of one "
-             "clean simulation share a `sim_id` (also across SNRs): split by it, never by row.",
-             "",
-             f"- {manifest['rows']} windows from {manifest['simulations']} simulations in "
-             f"{manifest['n_shards']} shards; dataset hash `{manifest['dataset_hash']}`, schema "
-             f"{manifest['schema_version']}, brsbench {manifest['generator_version']}.",
-             f"- Defective bearing: the {cfg['rotor']['defect_bearing']} one "
-             f"(front {cfg['rotor']['front_bearing']}, rear {cfg['rotor']['rear_bearing']}).",
-             f"- Realism: speed fluctuation {cfg['noise']['speed_fluctuation_pct']:g} %, ball "
-             f"slip up to {cfg['noise']['slip_pct']:g} %"
-             + (" (off)." if not (cfg['noise']['speed_fluctuation_pct'] or cfg['noise']['slip_pct'])
-                else " (on: see `speed_actual_rpm` and `slip_pct`)."),
-             "", "## How it was made", "", "```bash",
-             manifest.get("command") or "brsbench.datasets.write_dataset(...)  # from Python",
-             "```", "", "<details><summary>Resolved config</summary>", "", "```yaml",
-             yaml.safe_dump(cfg, sort_keys=False).rstrip(), "```", "", "</details>", "",
-             "## Counts per class", "", *class_table(windows, sims)]
-    lines += ["", "## Counts per condition", "",
-              "| speed_rpm | clearance_um | snr_db | simulations | windows |", "|---|---|---|---|---|"]
+             f"# {title}", "", *intro, "", "## How it was made", "", "```bash",
+             manifest.get("command") or default_command, "```", *made, *sections]
+    lines += ["", "## Columns", "", "| column | type | meaning |", "|---|---|---|"]
+    for name, typ, desc in columns:
+        if name == "*":
+            lines += [f"| `{n}` | {t} | {d} |" for n, t, d in LABELS]
+        else:
+            lines.append(f"| `{name}` | {typ} | {desc} |")
+    lines += ["", READ_IT, ""]
+    return "\n".join(lines)
+
+
+def render(manifest: dict, counts, summary: dict | None = None) -> str:
+    windows, sims, cond_w, cond_s = counts
+    cfg = manifest["config"]
+    intro = [
+        "Synthetic vibration of a bearing-rotor system with a ball defect, from the "
+        "brsbench simulator (the five-mass nonlinear model of Wang et al., *Nonlinear "
+        "Vibration Analysis of Bearing-Rotor Systems with Ball Defects Considering "
+        "Time-Varying Displacement Excitation*). Each row is one window of "
+        f"{cfg['window']} samples at {cfg['sample_rate_hz']:g} Hz of the channels "
+        f"{', '.join('`' + c + '`' for c in cfg['channels'])}, with its labels. Rows of one "
+        "clean simulation share a `sim_id` (also across SNRs): split by it, never by row.",
+        "",
+        f"- {manifest['rows']} windows from {manifest['simulations']} simulations in "
+        f"{manifest['n_shards']} shards; dataset hash `{manifest['dataset_hash']}`, schema "
+        f"{manifest['schema_version']}, brsbench {manifest['generator_version']}.",
+        f"- Defective bearing: the {cfg['rotor']['defect_bearing']} one "
+        f"(front {cfg['rotor']['front_bearing']}, rear {cfg['rotor']['rear_bearing']}).",
+        f"- Realism: speed fluctuation {cfg['noise']['speed_fluctuation_pct']:g} %, ball "
+        f"slip up to {cfg['noise']['slip_pct']:g} %"
+        + (" (off)." if not (cfg['noise']['speed_fluctuation_pct'] or cfg['noise']['slip_pct'])
+           else " (on: see `speed_actual_rpm` and `slip_pct`).")]
+    made = ["", "<details><summary>Resolved config</summary>", "", "```yaml",
+            yaml.safe_dump(cfg, sort_keys=False).rstrip(), "```", "", "</details>"]
+    sections = ["", "## Counts per class", "", *class_table(windows, sims)]
+    sections += ["", "## Counts per condition", "",
+                 "| speed_rpm | clearance_um | snr_db | simulations | windows |",
+                 "|---|---|---|---|---|"]
     for key in sorted(cond_w):
         sp, cl, snr = key
-        lines.append(f"| {_fmt(sp)} | {_fmt(cl)} | {_fmt(snr)} | {cond_s[key]} | {cond_w[key]} |")
+        sections.append(f"| {_fmt(sp)} | {_fmt(cl)} | {_fmt(snr)} | {cond_s[key]} | "
+                        f"{cond_w[key]} |")
     if summary is not None:
-        lines += ["", "## Signal statistics", "",
-                  "Means over windows per defect size and SNR (pooled over speeds and "
-                  "clearances); RMS in the channel's SI unit, kurtosis 3 for a Gaussian, the "
-                  "envelope-spectrum amplitude at fb (2-10 kHz band). Every condition group, with "
-                  "skewness, crest factor, peak-to-peak, band energies and the fs, fc and fb "
-                  f"lines, is in `{STATS}` (`brsbench-stats summarize`); `brsbench-stats compare "
-                  f"{STATS} <other dataset>` lists what moved.", "", *card_table(summary)]
-    lines += ["", "## Columns", "", "| column | type | meaning |", "|---|---|---|"]
-    for c in cfg["channels"]:
-        lines.append(f"| `{c}` | list<float32>[{cfg['window']}] | signal, SI units "
-                     "(m, m/s or m/s^2 by prefix) |")
-    for name, typ, desc in LABELS:
-        lines.append(f"| `{name}` | {typ} | {desc} |")
-    for r in cfg.get("randomize", []):
-        lines.append(f"| `{label_column(r['key'])}` | double | `{r['key']}` of this simulation, "
-                     f"drawn uniformly in [{r['low']:g}, {r['high']:g}] |")
-    lines += ["", "Read it with `brsbench.datasets.open_dataset(path)` (checks the schema and the "
-              "shards), `pyarrow.dataset.dataset(path + '/data')`, polars, duckdb or "
-              "`datasets.load_dataset('parquet', data_files=path + '/data/*.parquet')`.", ""]
-    return "\n".join(lines)
+        sections += ["", "## Signal statistics", "",
+                     "Means over windows per defect size and SNR (pooled over speeds and "
+                     "clearances); RMS in the channel's SI unit, kurtosis 3 for a Gaussian, the "
+                     "envelope-spectrum amplitude at fb (2-10 kHz band). Every condition group, "
+                     "with skewness, crest factor, peak-to-peak, band energies and the fs, fc "
+                     f"and fb lines, is in `{STATS}` (`brsbench-stats summarize`); "
+                     f"`brsbench-stats compare {STATS} <other dataset>` lists what moved.", "",
+                     *card_table(summary)]
+    columns = [(c, f"list<float32>[{cfg['window']}]", "signal, SI units (m, m/s or m/s^2 by "
+                "prefix)") for c in cfg["channels"]]
+    columns.append(("*", "", ""))
+    columns += [(label_column(r["key"]), "double", f"`{r['key']}` of this simulation, drawn "
+                 f"uniformly in [{r['low']:g}, {r['high']:g}]") for r in cfg.get("randomize", [])]
+    return skeleton(manifest, f"brsbench dataset `{manifest['name']}`",
+                    ["vibration", "bearing", "fault-diagnosis", "synthetic", "brsbench"],
+                    intro, made, sections, columns,
+                    "brsbench.datasets.write_dataset(...)  # from Python")
 
 
 def class_table(windows: Counter, sims: Counter) -> list[str]:

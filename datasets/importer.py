@@ -49,6 +49,7 @@ from . import shards as S
 from . import writer
 from .schema import SCHEMA_VERSION, build_schema, class_names, extra_labels, label_row
 from .recording import Source, check_file, float32_checked, read_signal
+from .card import skeleton
 from .writer import Rows, ShardFile, check_target, commit_all
 
 CONDITIONS = ("healthy", "ball", "inner_race", "outer_race")
@@ -401,19 +402,26 @@ def _write(loc, cfg, schema, sources, signals, sizes, h, meta, records, command)
 
 def _card(manifest: dict, sources: list[Source], signals: list[np.ndarray],
           cfg: ImportConfig) -> str:
-    lines = [f"# brsbench dataset `{manifest['name']}` (real recordings)", "",
-             f"{manifest['rows']} windows of {cfg.window} samples at {cfg.sample_rate_hz:g} Hz "
-             f"from {len(sources)} recordings ({cfg.source}), stored as `{cfg.channel}` in "
+    """The card (``card.skeleton``): the recordings, each with its labels and its file's hash."""
+    intro = [f"{manifest['rows']} windows of {cfg.window} samples at {cfg.sample_rate_hz:g} Hz "
+             f"from {len(sources)} real recordings ({cfg.source}), stored as `{cfg.channel}` in "
              f"m/s^2; dataset hash `{manifest['dataset_hash']}`. Each recording is one "
-             "`sim_id`: split by it, never by row.", "",
+             "`sim_id`: split by it, never by row."]
+    table = ["", "## Recordings", "",
              "| recording | condition | defect_mm | load_hp | rpm | native Hz | windows | sha256 |",
              "|---|---|---|---|---|---|---|---|"]
     for s, x, src in zip(sources, signals, manifest["sources"]):
-        lines.append(f"| {s.recording} | {s.condition} | {s.defect_mm:g} | "
+        table.append(f"| {s.recording} | {s.condition} | {s.defect_mm:g} | "
                      f"{s.load_hp if s.load_hp >= 0 else '-'} | {s.rpm:g} | "
                      f"{s.sample_rate_hz:g} | {x.size // cfg.window} | `{src['sha256'][:16]}` |")
-    lines += ["", "Labels a recording does not know (clearance_um, slip_pct, snr_db) are NaN; "
-              "size_class is -1 for race faults, which the ball tasks leave out.", "",
-              "```bash", manifest.get("command") or "brsbench.datasets.importer."
-              "import_recordings(...)", "```", ""]
-    return "\n".join(lines)
+    table += ["", "Labels a recording does not know (clearance_um, slip_pct, snr_db) are NaN; "
+              "size_class is -1 for race faults, which the ball tasks leave out."]
+    meaning = {"recording": "the recording's id", "condition": f"one of {', '.join(CONDITIONS)}",
+               "load_hp": "motor load, hp (-1: unknown)",
+               "source_file": "the recording's file name"}
+    columns = [(cfg.channel, f"list<float32>[{cfg.window}]", "the recording's signal, m/s^2"),
+               ("*", "", ""), *((n, t, meaning[n]) for n, t in EXTRA)]
+    return skeleton(manifest, f"brsbench dataset `{manifest['name']}` (real recordings)",
+                    ["vibration", "bearing", "fault-diagnosis", "real", "brsbench"],
+                    intro, [], table, columns,
+                    "brsbench.datasets.importer.import_recordings(...)")
