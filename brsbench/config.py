@@ -134,6 +134,14 @@ def _like(cls: type, name: str) -> Any:
 _VERIFIED_SPEED = "the model is verified up to 50,000 rpm, docs/model.md section 6"
 _SEED = dict(why="seeds are non-negative integers", fix="pass e.g. seed=0")
 
+#: field metadata of an option group that one batch of simulations shares (the kernel's
+#: tolerances): no case of a batch, so no simulation of a dataset, may set its own
+BATCH_WIDE = "batch_wide"
+#: field metadata of a key added after the first datasets were written: a dataset leaves it
+#: out of its content, so of its hash, while it is at its default (an option at its default
+#: changes no row), so that every existing dataset keeps its hash
+OPTIONAL = "optional"
+
 # --------------------------------------------------------------------------- schemas
 
 
@@ -211,9 +219,11 @@ class RotorConfig:
     series: str = _choice("harris", ("harris", "the consistent series combination (default)"),
                           ("paper_eq3", "the paper's eq. 3 as printed"))
     # rigid housings (false: the paper's model) or a housing mass per bearing in the state
-    flexible_housings: bool = False
-    front_housing: HousingConfig = field(default_factory=HousingConfig)
-    rear_housing: HousingConfig = field(default_factory=HousingConfig)
+    flexible_housings: bool = field(default=False, metadata={OPTIONAL: True})
+    front_housing: HousingConfig = field(default_factory=HousingConfig,
+                                         metadata={OPTIONAL: True})
+    rear_housing: HousingConfig = field(default_factory=HousingConfig,
+                                        metadata={OPTIONAL: True})
 
 
 _SENSOR_FIX = ("the mount is a sum of modes, one (freq_hz, zeta, gain) each; "
@@ -340,13 +350,6 @@ class RecordingConfig:
     channels: List[str] = field(default_factory=lambda: ["acc_x4", "acc_y4"])
 
 
-#: field metadata of an option group that one batch of simulations shares (the kernel's
-#: tolerances): no case of a batch, so no simulation of a dataset, may set its own
-BATCH_WIDE = "batch_wide"
-#: field metadata of a key added after the first datasets were written: a dataset leaves it
-#: out of its content, so of its hash, while it is at its default (an option at its default
-#: changes no row), so that every existing dataset keeps its hash
-OPTIONAL = "optional"
 
 
 @dataclass

@@ -62,13 +62,20 @@ def to_generate_config(config: Any = None, **overrides: Any) -> GenerateConfig:
     return load(GenerateConfig, config, overrides)
 
 
-def optional_keys(schema: type = GenerateConfig) -> tuple[str, ...]:
+def optional_keys(schema: type = GenerateConfig, prefix: str = "") -> tuple[str, ...]:
     """The keys added after the first datasets were written, left out of the content while at
     their defaults so that an existing dataset keeps its hash (an option at its default changes
-    no row): the schema's fields marked OPTIONAL, and three rotor keys (RotorConfig predates
-    the mark)."""
-    return (("rotor.flexible_housings", "rotor.front_housing", "rotor.rear_housing")
-            + tuple(f.name for f in dataclasses.fields(schema) if f.metadata.get(OPTIONAL)))
+    no row): every field marked OPTIONAL, at any depth of the schema (``rotor.front_housing``)."""
+    import typing
+
+    hints = typing.get_type_hints(schema)
+    out: list[str] = []
+    for f in dataclasses.fields(schema):
+        if f.metadata.get(OPTIONAL):
+            out.append(prefix + f.name)
+        elif dataclasses.is_dataclass(hints[f.name]):
+            out += optional_keys(hints[f.name], f"{prefix}{f.name}.")
+    return tuple(out)
 
 
 _OPTIONAL_KEYS = optional_keys()

@@ -147,3 +147,62 @@ def test_each_layer_imports_only_the_layers_below_it():
                     wrong.append(f"{where} imports the private module {name}")
     assert wrong == []
 
+
+
+def _project_modules() -> dict[str, Path]:
+    """Every module of the package by its dotted name (``brsbench.datasets.importer``)."""
+    mods = {f"brsbench.{m}": ROOT / "brsbench" / f"{m}.py" for m in ("config", "errors", "files")}
+    for folder, pkg in FOLDERS.items():
+        for p in (ROOT / folder).glob("*.py"):
+            name = f"brsbench.{pkg}" + ("" if p.stem == "__init__" else f".{p.stem}")
+            mods[name] = p
+    return mods
+
+
+def _imports_of(name: str, path: Path, modules: dict) -> set[str]:
+    """The project modules ``name`` imports anywhere in its file, at its top or inside a
+    function (where an import hides a circle from the interpreter, not from a reader):
+    absolute and relative, ``from . import x`` resolved to the module ``x``."""
+    import ast
+
+    package = name if path.stem == "__init__" else name.rsplit(".", 1)[0]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[:len(package.split(".")) - (node.level - 1)]
+                base = ".".join(up + ([node.module] if node.module else []))
+            targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in modules else base
+                       for a in node.names]
+        else:
+            continue
+        for t in targets:
+            while t and t not in modules:  # brsbench.generator.geometry.x -> the module
+                t = t.rpartition(".")[0]
+            if t and t != name and not modules.get(t, Path()).stem == "__init__":
+                out.add(t)
+    return out
+
+
+def test_no_import_circle_even_through_function_level_imports():
+    modules = _project_modules()
+    graph = {m: _imports_of(m, p, modules) for m, p in modules.items()}
+    assert graph["brsbench.datasets.importer"], "the import graph found nothing"
+    circles, state = [], {}
+
+    def visit(m, stack):
+        state[m] = 1
+        for n in sorted(graph.get(m, ())):
+            if state.get(n) == 1:
+                circles.append(" -> ".join(stack[stack.index(n):] + [n]))
+            elif n not in state:
+                visit(n, stack + [n])
+        state[m] = 2
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [m])
+    assert circles == []
