@@ -2,23 +2,28 @@
 
 ``open_dataset(path)`` returns a ``pyarrow.dataset.Dataset`` over the shards; projecting label
 columns reads no signal (each channel is its own column). What is read is what was written:
-every shard's size and sha256 are checked against the manifest when the dataset is opened (the
-sha256 once per shard file and process: a file whose size and modification time are those of
-a verified one is not hashed again), so a shard replaced by another valid shard is refused by
-name; page checksums, written with every shard, are verified on read, so flipped bytes fail
+every shard's size and sha256 are checked against the manifest when the dataset is opened, so
+a shard replaced by another valid shard is refused by name. Each version of a file is hashed
+once (in parallel over the cores): remembered in the process, and for local files across
+processes by the file's identity, inode and status-change time included (``sha256s``); page
+checksums, written with every shard, are verified on read, so flipped bytes fail
 loudly; ``read_table`` and the torch reader name the shard that failed.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
 from typing import Any, Sequence
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.dataset as pads
+import pyarrow.fs as pafs
 import pyarrow.parquet as pq
 
 from brsbench.errors import CorruptShardError, UserError
+from brsbench.files import write_text_atomic
 
 from . import shards as S
 from .schema import check_schema
@@ -66,19 +71,91 @@ def _check_manifest(manifest: Any, where: str) -> None:
                                     f"{fix}")
 
 
-#: sha256s verified in this process: (path, size, mtime_ns) -> sha256
-_VERIFIED: dict[tuple[str, int, int], str] = {}
+#: sha256s computed in this process, by the identity of the file version they are of
+_VERIFIED: dict[str, str] = {}
 
 
-def _sha256_cached(loc: S.Location, path: str) -> str:
-    """The shard's sha256, computed once per file content in this process: a file with the
-    size and modification time of one already hashed is taken to be unchanged."""
+def _identity(loc: S.Location, path: str) -> str | None:
+    """What tells one version of a file from another. A local file: its device, inode, size,
+    modification and status-change times (no tool can set the last back: writing, replacing or
+    touching a file moves it). Elsewhere: its size and modification time; None when the
+    filesystem gives no time (then nothing is remembered)."""
+    if isinstance(loc.fs, pafs.LocalFileSystem):
+        st = os.stat(path)
+        return (f"local|{os.path.realpath(path)}|{st.st_dev}|{st.st_ino}|{st.st_size}|"
+                f"{st.st_mtime_ns}|{st.st_ctime_ns}")
     info = loc.fs.get_file_info(path)
-    mtime = info.mtime_ns if info.mtime_ns is not None else -1
-    key = (f"{loc.uri}|{path}", int(info.size), int(mtime))
-    if key not in _VERIFIED or mtime < 0:
-        _VERIFIED[key] = S.sha256_of(loc, path)
-    return _VERIFIED[key]
+    if info.mtime_ns is None:
+        return None
+    return f"{loc.uri}|{path}|{info.size}|{info.mtime_ns}"
+
+
+def verify_cache_dir() -> str | None:
+    """Where the sha256s of local shards are remembered across processes, by their files'
+    identities: ``$BRSBENCH_CACHE_DIR`` (``off``: nowhere), else ``$XDG_CACHE_HOME/brsbench``
+    or ``~/.cache/brsbench``. A dataset someone else made cannot write there, and a file it
+    holds that changes in any way has another identity, so it is hashed again."""
+    env = os.environ.get("BRSBENCH_CACHE_DIR")
+    if env == "off":
+        return None
+    base = env or os.path.join(os.environ.get("XDG_CACHE_HOME")
+                               or os.path.join(os.path.expanduser("~"), ".cache"), "brsbench")
+    return os.path.join(base, "verified-shards")
+
+
+def _entry(ident: str) -> str | None:
+    d = verify_cache_dir()
+    if d is None or not ident.startswith("local|"):
+        return None
+    return os.path.join(d, hashlib.sha256(ident.encode()).hexdigest()[:40])
+
+
+def _remembered(ident: str) -> str | None:
+    path = _entry(ident)
+    try:
+        with open(path) as fh:  # type: ignore[arg-type]
+            who, digest = fh.read().split("\n")[:2]
+    except (OSError, TypeError, ValueError):
+        return None
+    return digest if who == ident and len(digest) == 64 else None
+
+
+def _remember(ident: str, digest: str) -> None:
+    path = _entry(ident)
+    if path is None:
+        return
+    try:
+        write_text_atomic(path, f"{ident}\n{digest}\n")
+    except OSError:  # a read-only or full cache only costs a later process the hashing
+        pass
+
+
+def sha256s(loc: S.Location, paths: Sequence[str]) -> list[str]:
+    """The sha256 of each file, each file version hashed once: remembered in this process,
+    and for local files across processes (``verify_cache_dir``); the rest hashed in parallel
+    over the cores (hashlib releases the GIL)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    idents = [_identity(loc, p) for p in paths]
+    out: list[str | None] = [None] * len(paths)
+    todo = []
+    for i, ident in enumerate(idents):
+        if ident is not None and ident not in _VERIFIED and (known := _remembered(ident)):
+            _VERIFIED[ident] = known
+        if ident is not None and ident in _VERIFIED:
+            out[i] = _VERIFIED[ident]
+        else:
+            todo.append(i)
+    if todo:
+        with ThreadPoolExecutor(max_workers=min(len(todo), os.cpu_count() or 1)) as pool:
+            digests = list(pool.map(lambda i: S.sha256_of(loc, paths[i]), todo))
+        for i, digest in zip(todo, digests):
+            out[i] = digest
+            # remembered only if the file did not change while it was read
+            if idents[i] is not None and _identity(loc, paths[i]) == idents[i]:
+                _VERIFIED[idents[i]] = digest
+                _remember(idents[i], digest)
+    return out  # type: ignore[return-value]
 
 
 def _format() -> pads.ParquetFileFormat:
@@ -87,8 +164,8 @@ def _format() -> pads.ParquetFileFormat:
 
 
 def verify_shards(loc: S.Location, manifest: dict, checksum: bool = True) -> None:
-    """Every shard of the manifest is there, of its size and sha256 (``checksum``, once per
-    file and process), with a readable footer."""
+    """Every shard of the manifest is there, of its size and sha256 (``checksum``; each file
+    version hashed once, ``sha256s``), with a readable footer."""
     for shard in manifest["shards"]:
         path = loc.path(shard["file"])
         if not S.exists(loc, path):
@@ -105,7 +182,11 @@ def verify_shards(loc: S.Location, manifest: dict, checksum: bool = True) -> Non
         except (pa.ArrowException, OSError) as err:
             raise CorruptShardError(f"shard {shard['file']} cannot be read ({err}); delete it "
                                     "and rerun brsbench-generate") from None
-        if checksum and _sha256_cached(loc, path) != shard["sha256"]:
+    if not checksum:
+        return
+    paths = [loc.path(sh["file"]) for sh in manifest["shards"]]
+    for shard, digest in zip(manifest["shards"], sha256s(loc, paths)):
+        if digest != shard["sha256"]:
             raise CorruptShardError(f"shard {shard['file']} of {loc.uri} does not match its "
                                     "sha256 in the manifest: it was replaced or damaged; "
                                     "delete it and rerun the command that wrote the dataset")

@@ -1,12 +1,12 @@
 """What verification on read costs: opening a dataset with every shard's sha256 checked against
-the manifest, against opening it with sizes and footers only, and the whole load beside both.
+the manifest (a process that hashes them all, and one that finds them remembered from an
+earlier process), against opening it with sizes and footers only, and the whole load beside.
 
     python scripts/bench_read.py data/benchmark [--repeats 3]
 
-Each repeat runs in a fresh process (the sha256 is computed once per file and process, so a
-second open in one process costs nothing); the figures are medians. The page cache is warm after
-the first repeat, as it is for a dataset read again and again; the first repeat is printed
-apart.
+Each repeat runs in a fresh process; the figures are medians. "hashed" gives each process an
+empty cache folder (``BRSBENCH_CACHE_DIR``), "remembered" one that an earlier process filled.
+The page cache is warm after the first run, as it is for a dataset read again and again.
 """
 
 from __future__ import annotations
@@ -14,8 +14,10 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import os
 import subprocess
 import sys
+import tempfile
 
 PROBE = r"""
 import json, sys, time
@@ -29,9 +31,10 @@ print(json.dumps({"open_s": t_open, "load_s": t_load}))
 """
 
 
-def run(path: str, checksum: bool) -> dict:
+def run(path: str, checksum: bool, cache: str | None = None) -> dict:
+    env = {**os.environ, "BRSBENCH_CACHE_DIR": cache or tempfile.mkdtemp()}
     out = subprocess.run([sys.executable, "-c", PROBE, path, "1" if checksum else "0"],
-                         capture_output=True, text=True, check=True)
+                         capture_output=True, text=True, check=True, env=env)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -43,19 +46,22 @@ def main() -> None:
     with open(f"{a.data_dir}/manifest.json") as fh:
         man = json.load(fh)
     gib = sum(s["bytes"] for s in man["shards"]) / 2**30
-    first = {c: run(a.data_dir, c) for c in (False, True)}
-    reps = {c: [run(a.data_dir, c) for _ in range(a.repeats)] for c in (False, True)}
-    med = {c: statistics.median(r["open_s"] for r in reps[c]) for c in reps}
-    load_s = statistics.median(r["load_s"] for r in reps[True])
-    print(f"{man['name']}: {len(man['shards'])} shards, {gib:.2f} GiB, {man['rows']} windows")
-    print(f"first open (cold cache): sizes and footers {first[False]['open_s']:.2f} s, "
-          f"with sha256 {first[True]['open_s']:.2f} s")
-    print(f"open, median of {a.repeats}: sizes and footers {med[False]:.2f} s, with sha256 "
-          f"{med[True]:.2f} s ({med[True] - med[False]:.2f} s for the hashes, "
-          f"{gib / max(med[True] - med[False], 1e-9):.2f} GiB/s)")
-    print(f"the bench's whole load after a verified open (windows into memory): {load_s:.2f} s; "
-          f"the verification is {100 * (med[True] - med[False]) / (load_s + med[True]):.0f} % of "
-          "open + load")
+    shared = tempfile.mkdtemp()
+    run(a.data_dir, True, shared)  # fills the shared cache (and warms the page cache)
+    reps = {"footers": [run(a.data_dir, False) for _ in range(a.repeats)],
+            "hashed": [run(a.data_dir, True) for _ in range(a.repeats)],
+            "remembered": [run(a.data_dir, True, shared) for _ in range(a.repeats)]}
+    med = {k: statistics.median(r["open_s"] for r in v) for k, v in reps.items()}
+    load_s = statistics.median(r["load_s"] for r in reps["hashed"])
+    hashing = med["hashed"] - med["footers"]
+    print(f"{man['name']}: {len(man['shards'])} shards, {gib:.2f} GiB, {man['rows']} windows "
+          f"({os.cpu_count()} cores)")
+    print(f"open, median of {a.repeats} processes: sizes and footers {med['footers']:.2f} s; "
+          f"every sha256 hashed {med['hashed']:.2f} s (+{hashing:.2f} s, "
+          f"{gib / max(hashing, 1e-9):.2f} GiB/s); sha256s remembered from an earlier process "
+          f"{med['remembered']:.2f} s")
+    print(f"the bench's load of the windows after the open: {load_s:.2f} s; hashing is "
+          f"{100 * hashing / (load_s + med['hashed']):.0f} % of a first open + load")
 
 
 if __name__ == "__main__":

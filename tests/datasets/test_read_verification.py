@@ -92,3 +92,37 @@ def test_an_unfinished_dataset_names_its_key_and_both_writers(tiny_dir, tmp_path
     assert "split.test_dir=" in msg and "brsbench-import" in msg and "brsbench-generate" in msg
     with pytest.raises(ValueError, match="split.test_dir is not set"):
         R.read_manifest("???", "split.test_dir")
+
+
+def test_a_later_process_reads_the_remembered_sha256_until_the_file_changes(
+        tiny_dir, tmp_path, monkeypatch):
+    import os
+
+    ds = _copy(tiny_dir, tmp_path)
+    calls = []
+    real = S.sha256_of
+    monkeypatch.setattr(S, "sha256_of", lambda loc, p, *a: calls.append(p) or real(loc, p, *a))
+    n = len(json.loads((ds / "manifest.json").read_text())["shards"])
+    open_dataset(str(ds))
+    assert len(calls) == n
+    monkeypatch.setattr(R, "_VERIFIED", {})  # a new process: only the disk remembers
+    open_dataset(str(ds))
+    assert len(calls) == n
+    # a shard rewritten with other bytes of the same size, its modification time set back:
+    # its status-change time moves, so it is hashed again and refused
+    name = json.loads((ds / "manifest.json").read_text())["shards"][0]["file"]
+    shard = ds / name
+    st = shard.stat()
+    data = bytearray(shard.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    shard.write_bytes(bytes(data))
+    os.utime(shard, ns=(st.st_atime_ns, st.st_mtime_ns))
+    monkeypatch.setattr(R, "_VERIFIED", {})
+    with pytest.raises(CorruptShardError, match="sha256"):
+        open_dataset(str(ds))
+    assert len(calls) == n + 1
+    monkeypatch.setenv("BRSBENCH_CACHE_DIR", "off")  # nothing remembered: every file hashed
+    monkeypatch.setattr(R, "_VERIFIED", {})
+    with pytest.raises(CorruptShardError):
+        open_dataset(str(ds))
+    assert len(calls) == 2 * n + 1
