@@ -1,4 +1,5 @@
-"""The tiny preset's sweep, written from Python: 8 simulations, 2 windows each, 2 SNRs."""
+"""The tiny preset's sweep, written from Python: 8 simulations, 2 windows each, 2 SNRs; a small
+CWRU-like rig's dataset for the sim-to-real tests; the source of a user's own torch network."""
 
 from brsbench.datasets import write_dataset
 
@@ -11,3 +12,29 @@ TINY = dict(name="tiny", duration_s=0.16, settle_s=0.05, progress=False,
 def tiny(out_dir, **overrides):
     """Write the tiny sweep to out_dir (a path or URI), with config overrides."""
     return write_dataset(out_dir=str(out_dir), **{**TINY, **overrides})
+
+
+def rig(out_dir, duration_s=0.7, replicates=5):
+    """A synthetic dataset of the CWRU rig's kind at 12 kHz (6205 bearings, 1,800 rpm, healthy
+    and 0.3 mm, one channel acc_y4, 2048-sample windows), for the sim-to-real tests."""
+    write_dataset(out_dir=str(out_dir), duration_s=duration_s, settle_s=0.05,
+                  sample_rate_hz=12000.0, window=2048, channels=["acc_y4"], progress=False,
+                  sweep=dict(speed_rpm=[1800.0], defect_mm=[0.0, 0.3], clearance_um=[1.0],
+                             replicates=replicates),
+                  rotor=dict(front_bearing="6205", rear_bearing="6205"), shard=dict(count=2))
+    return str(out_dir)
+
+
+#: the source of a small torch network, as a user's own module would hold it (with
+#: ``import torch`` above it)
+TINY_NET = '''
+class TinyNet(torch.nn.Module):
+    def __init__(self, n_channels, n_classes, n_timepoints, width=4):
+        super().__init__()
+        self.net = torch.nn.Sequential(torch.nn.Conv1d(n_channels, width, 9, stride=4),
+                                       torch.nn.ReLU(), torch.nn.AdaptiveAvgPool1d(1),
+                                       torch.nn.Flatten(), torch.nn.Linear(width, n_classes))
+
+    def forward(self, x):
+        return self.net(x)
+'''

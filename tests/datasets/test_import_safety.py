@@ -14,7 +14,6 @@ import pyarrow.parquet as pq
 import pytest
 from scipy.io import savemat
 
-import brsbench.datasets.importer as importer
 import brsbench.datasets.writer as writer
 from brsbench.cli.importing import main as import_main
 from brsbench.config import ImportConfig

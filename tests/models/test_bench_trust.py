@@ -4,7 +4,6 @@ sets; an imported dataset can be scored; every bad value or file is one line nam
 
 import json
 import os
-import shutil
 
 import numpy as np
 import pandas as pd
@@ -27,13 +26,9 @@ W = 2048
 
 @pytest.fixture(scope="module")
 def synth(tmp_path_factory):
-    out = tmp_path_factory.mktemp("trust") / "synth"
-    write_dataset(out_dir=str(out), duration_s=0.5, settle_s=0.05, sample_rate_hz=FS,
-                  window=W, channels=["acc_y4"], progress=False,
-                  sweep=dict(speed_rpm=[1800.0], defect_mm=[0.0, 0.3], clearance_um=[1.0],
-                             replicates=4),
-                  rotor=dict(front_bearing="6205", rear_bearing="6205"), shard=dict(count=2))
-    return str(out)
+    from tinyset import rig
+
+    return rig(tmp_path_factory.mktemp("trust") / "synth", duration_s=0.5, replicates=4)
 
 
 def _real(folder, name, files, seed=0):

@@ -6,6 +6,7 @@ import json
 import pytest
 
 from brsbench.cli.bench import main as bench_main
+from tinyset import TINY_NET
 
 MODULE = '''
 import numpy as np
@@ -34,18 +35,8 @@ class LoudIsFaulty(ClassifierMixin, BaseEstimator):
     def predict_proba(self, X):
         p = (np.abs(X).mean(axis=(1, 2)) > self.level_).astype(float)
         return np.stack([1 - p, p], 1)
-
-
-class TinyNet(torch.nn.Module):
-    def __init__(self, n_channels, n_classes, n_timepoints, width=4):
-        super().__init__()
-        self.net = torch.nn.Sequential(torch.nn.Conv1d(n_channels, width, 9, stride=4),
-                                       torch.nn.ReLU(), torch.nn.AdaptiveAvgPool1d(1),
-                                       torch.nn.Flatten(), torch.nn.Linear(width, n_classes))
-
-    def forward(self, x):
-        return self.net(x)
 '''
+MODULE += TINY_NET
 
 CONFIGS = {
     "loud": """

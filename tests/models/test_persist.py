@@ -27,6 +27,7 @@ from brsbench.models.classical import make_logreg
 from brsbench.models.features import TimeStats
 from brsbench.models.persist import ALLOWED_TYPES, load_model, predict_dataset, save_model
 from brsbench.models.training import TorchClassifier
+from tinyset import TINY_NET
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -228,20 +229,7 @@ def test_a_model_json_network_must_be_registered_and_plain(module, kwargs, copy_
     refused(capsys, folder, tiny_dir, names=("model.json", "torch.params.module"))
 
 
-NET = '''
-import torch
-
-
-class TinyNet(torch.nn.Module):
-    def __init__(self, n_channels, n_classes, n_timepoints, width=4):
-        super().__init__()
-        self.net = torch.nn.Sequential(torch.nn.Conv1d(n_channels, width, 9, stride=4),
-                                       torch.nn.ReLU(), torch.nn.AdaptiveAvgPool1d(1),
-                                       torch.nn.Flatten(), torch.nn.Linear(width, n_classes))
-
-    def forward(self, x):
-        return self.net(x)
-'''
+NET = "\nimport torch\n\n" + TINY_NET
 
 
 def test_the_users_own_network_is_named_by_the_user(tmp_path, tiny_dir, capsys, monkeypatch):

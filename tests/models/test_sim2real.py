@@ -7,7 +7,6 @@ import pandas as pd
 import pytest
 from sklearn.base import BaseEstimator, ClassifierMixin
 
-from brsbench.datasets import write_dataset
 from brsbench.errors import UserError
 from brsbench.datasets.importer import import_recordings
 from brsbench.models import benchmark
@@ -22,13 +21,9 @@ W = 2048
 
 @pytest.fixture(scope="module")
 def synth(tmp_path_factory):
-    out = tmp_path_factory.mktemp("s2r") / "synth"
-    write_dataset(out_dir=str(out), duration_s=0.7, settle_s=0.05, sample_rate_hz=FS,
-                  window=W, channels=["acc_y4"], progress=False,
-                  sweep=dict(speed_rpm=[1800.0], defect_mm=[0.0, 0.3], clearance_um=[1.0],
-                             replicates=5),
-                  rotor=dict(front_bearing="6205", rear_bearing="6205"), shard=dict(count=2))
-    return str(out)
+    from tinyset import rig
+
+    return rig(tmp_path_factory.mktemp("s2r") / "synth")
 
 
 def _real(tmp_path, levels, name="real", value=None):
