@@ -44,3 +44,12 @@ USER_ERRORS = (UserError, FileNotFoundError, NotADirectoryError, IsADirectoryErr
 def invalid(key: str, value: Any, expected: str, fix: str) -> UserError:
     """``<key> must be <expected>, got <value>; <fix>``: the message of every bad value."""
     return UserError(f"{key} must be {expected}, got {value!r}; {fix}")
+
+
+def is_number(value: Any) -> bool:
+    """A finite number, as a JSON file may give one (not a boolean): what every check of a
+    value read from someone else's file asks first."""
+    import math
+
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and math.isfinite(value))

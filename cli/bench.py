@@ -11,6 +11,7 @@ from omegaconf import OmegaConf
 
 from brsbench.config import BenchConfig, load as load_config
 from brsbench.models.benchmark import RunSpec, execute, load
+from brsbench.models.score import MODEL_NAME
 
 from . import hydra_command
 
@@ -54,7 +55,7 @@ def _check_groups(cfg: BenchConfig) -> None:
             raise invalid(group, node, f"a mapping with {list(fields)}",
                           f"choose one of conf/{group}/ ({group}=<name>)")
     name = cfg.model["name"]
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.+-]*", name):
+    if not isinstance(name, str) or not re.fullmatch(MODEL_NAME, name) or ".." in name:
         raise invalid("model.name", name, "a name of letters, digits and _.+- (it names the "
                       "results folder)", "rename the model config")
     est = cfg.model["estimator"]

@@ -59,16 +59,27 @@ def _check_manifest(manifest: Any, where: str) -> None:
                                 f"); {fix}")
     shards = manifest.get("shards")
     if not isinstance(manifest.get("dataset_hash"), str) or not isinstance(shards, list) \
-            or not shards:
-        raise CorruptShardError(f"{where}: {S.MANIFEST} lacks its dataset_hash or shards; {fix}")
+            or not shards or not isinstance(manifest.get("name"), str) \
+            or not isinstance(manifest.get("rows"), int):
+        raise CorruptShardError(f"{where}: {S.MANIFEST} lacks its name, dataset_hash, rows or "
+                                f"shards; {fix}")
     for i, sh in enumerate(shards):
         ok = (isinstance(sh, dict) and isinstance(sh.get("file"), str)
               and sh["file"].startswith(S.DATA_DIR + "/") and ".." not in sh["file"].split("/")
-              and isinstance(sh.get("bytes"), int) and isinstance(sh.get("sha256"), str))
+              and isinstance(sh.get("bytes"), int) and isinstance(sh.get("sha256"), str)
+              and isinstance(sh.get("rows"), int))
         if not ok:
             raise CorruptShardError(f"{where}: {S.MANIFEST} shards[{i}] = {sh!r} is not a "
                                     f"shard entry (file under {S.DATA_DIR}/, bytes, sha256); "
                                     f"{fix}")
+    files = [sh["file"] for sh in shards]
+    if len(set(files)) != len(files):
+        twice = sorted({f for f in files if files.count(f) > 1})
+        raise CorruptShardError(f"{where}: {S.MANIFEST} lists {twice} more than once (every row "
+                                f"would be read twice); {fix}")
+    if sum(sh["rows"] for sh in shards) != manifest["rows"]:
+        raise CorruptShardError(f"{where}: {S.MANIFEST} says {manifest['rows']} rows and its "
+                                f"shards {sum(sh['rows'] for sh in shards)}; {fix}")
 
 
 #: sha256s computed in this process, by the identity of the file version they are of
@@ -104,9 +115,20 @@ def verify_cache_dir() -> str | None:
 
 
 def _entry(ident: str) -> str | None:
+    """The cache file of a file version; None where nothing is remembered: off, not a local
+    file, or a cache folder that others may write to (an entry planted there would vouch for
+    a tampered shard)."""
+    import stat
+
     d = verify_cache_dir()
     if d is None or not ident.startswith("local|"):
         return None
+    for folder in (d, os.path.dirname(d)):  # the entries' folder and the one named
+        try:
+            if os.stat(folder).st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+                return None
+        except FileNotFoundError:
+            pass
     return os.path.join(d, hashlib.sha256(ident.encode()).hexdigest()[:40])
 
 
@@ -178,10 +200,14 @@ def verify_shards(loc: S.Location, manifest: dict, checksum: bool = True) -> Non
                 "is truncated or was replaced; delete it and rerun brsbench-generate")
         try:
             with loc.fs.open_input_file(path) as f:
-                pq.read_metadata(f)
+                rows = pq.read_metadata(f).num_rows
         except (pa.ArrowException, OSError) as err:
             raise CorruptShardError(f"shard {shard['file']} cannot be read ({err}); delete it "
                                     "and rerun brsbench-generate") from None
+        if rows != shard["rows"]:
+            raise CorruptShardError(f"shard {shard['file']} of {loc.uri} holds {rows} rows, its "
+                                    f"manifest says {shard['rows']}: it was replaced or the "
+                                    "manifest edited; rerun the command that wrote the dataset")
     if not checksum:
         return
     paths = [loc.path(sh["file"]) for sh in manifest["shards"]]

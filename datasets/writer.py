@@ -295,14 +295,38 @@ def clear_other_layout(loc: S.Location, keep: Iterable[str]) -> None:
                 loc.fs.delete_file(p)
 
 
+def _read_bytes(loc: S.Location, path: str) -> bytes | None:
+    if not S.exists(loc, path):
+        return None
+    with loc.fs.open_input_stream(path) as fh:
+        return fh.read()
+
+
 def commit_all(loc: S.Location, files: Sequence[ShardFile]) -> None:
     """Replace whatever ``out_dir`` held by the closed shards ``files`` (staged under their
     temporary names): the manifest goes first, then each shard's record and move, then the
-    previous layout's files and statistics. An error before the first move leaves the
-    previous dataset in place; the caller discards the temporaries on any error."""
+    previous layout's files and statistics. An error before the first shard is moved into
+    place (a full disk, an interrupt) puts the previous manifest and the record the first
+    commit overwrote back, so the previous dataset reads as it did; after it, the folder holds
+    no manifest and reads as unfinished until the command is run again. The caller discards
+    the temporaries on any error."""
+    man = loc.path(S.MANIFEST)
+    first = S.record_path(loc, files[0].index, files[0].count) if files else None
+    saved = {p: _read_bytes(loc, p) for p in (man, first) if p is not None}
     retire_manifest(loc)
-    for f in files:
-        f.commit()
+    moved = 0
+    try:
+        for f in files:
+            f.commit()
+            moved += 1
+    except BaseException:
+        if moved == 0:
+            for path, data in saved.items():
+                if data is not None:
+                    S.write_bytes_atomic(loc, path, data)
+                elif S.exists(loc, path):
+                    loc.fs.delete_file(path)
+        raise
     clear_other_layout(loc, [S.shard_name(f.index, f.count) for f in files])
     S.remove_temps(loc, older_than_s=S.STALE_TEMP_S)  # an interrupted writer's leftovers
     if S.exists(loc, loc.path(STATS)):

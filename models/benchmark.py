@@ -277,7 +277,9 @@ class GeneralEstimator:
         return {"speed": labels["fs_hz"]} if "speed" in self.takes else {}
 
     def fit_kwargs(self, data: Prepared, test: "TestSet") -> dict:
-        """What ``fit`` gets beyond ``(X, y)``: each declared input, never a test label."""
+        """What ``fit`` gets beyond ``(X, y)``: each declared input, never a test label (the
+        target's shaft speeds go with its windows: an operating condition the model is also
+        given when it predicts, not the fault it is asked about)."""
         tr, va = data.rows(data.train), data.rows(data.val)
         kw = {**_freqs_kw(self.cols, tr), **self._speed(tr)}
         if "validation" in self.takes:
@@ -353,7 +355,8 @@ class Sim2RealStep:
     every ball-task window of ``split_kwargs['test_dir']`` (a real dataset, its windows also
     the target a model that declares ``target_windows`` adapts to), beside the controls, the
     placebo and the per-recording figures of ``brsbench.models.sim2real``. The only place that
-    asks which split it is."""
+    asks whether the split is ``sim2real`` (``prepare`` refuses one other pairing, a size task
+    on ``size_shift``)."""
 
     @staticmethod
     def applies(spec: RunSpec) -> bool:

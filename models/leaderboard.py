@@ -95,9 +95,9 @@ def aggregate(records: list[dict]) -> list[dict]:
                "seed_list": sorted(r["seed"] for r in rs)}
         for m in METRICS[task]:
             row[m], row[m + "_std"] = _mean_std(r["metrics"].get(m) for r in rs)
-        row["train_seconds"], _ = _mean_std(r["train_seconds"] for r in rs)
+        row["train_seconds"], _ = _mean_std(r.get("train_seconds") for r in rs)
         row["inference_windows_per_second"], _ = _mean_std(
-            r["inference_windows_per_second"] for r in rs)
+            r.get("inference_windows_per_second") for r in rs)
         row["train_windows_per_second"], _ = _mean_std(
             r.get("train_windows_per_second") for r in rs)
         row["n_params"] = rs[0].get("n_params")

@@ -22,14 +22,13 @@ one line naming the file, the field and the fix.
 from __future__ import annotations
 
 import json
-import math
 import os
 import uuid
 from typing import Any
 
 import numpy as np
 
-from brsbench.errors import UserError, invalid
+from brsbench.errors import UserError, invalid, is_number
 from brsbench.files import atomic_path, write_json_atomic
 
 from .data import NORMALIZE, check_compatible, inputs, load
@@ -122,12 +121,6 @@ def _read_json(path: str, what: str) -> dict:
         raise UserError(f"{path} is not a {what} (a JSON {type(out).__name__}, not an "
                         f"object); {RESAVE}")
     return out
-
-
-def is_number(value: Any) -> bool:
-    """A finite JSON number (not a boolean)."""
-    return (isinstance(value, (int, float)) and not isinstance(value, bool)
-            and math.isfinite(value))
 
 
 def _strings(value: Any, empty: bool = False) -> bool:
@@ -287,29 +280,62 @@ def check_trees(est: Any, file: str) -> None:
 
     checked: set[int] = set()
     for obj in _objects(est):
-        if isinstance(obj, Tree):
-            n = int(obj.node_count)
-            left, right = np.asarray(obj.children_left), np.asarray(obj.children_right)
-            feat = np.asarray(obj.feature)
-            split = np.flatnonzero(left != -1)
-            idx = np.arange(n)
-            if len(left) != n or ((left == -1) != (right == -1)).any():
-                raise bad("a node with one child")
-            if ((left[split] <= idx[split]) | (left[split] >= n) | (right[split] <= idx[split])
-                    | (right[split] >= n)).any():
-                raise bad("a child index outside the tree or before its parent")
-            if ((feat[split] < 0) | (feat[split] >= obj.n_features)).any():
-                raise bad("a split on a feature the model has not")
+        if isinstance(getattr(obj, "tree_", None), Tree):  # a decision tree, on its own or
+            _check_tree(obj.tree_, getattr(obj, "n_features_in_", None), bad)  # in a forest
+            checked.add(id(obj.tree_))
+        elif isinstance(obj, Tree):  # (a model's own are met after the model)
+            if id(obj) not in checked:
+                raise bad("a tree outside a decision-tree model")
         elif isinstance(obj, TreePredictor):  # (a model's own are met after the model)
             if id(obj) not in checked:
                 raise bad("a histogram tree outside a gradient-boosting model")
-        elif hasattr(obj, "_predictors"):  # HistGradientBoosting*: trees over its inputs
-            n_features = int(getattr(obj, "n_features_in_", -1))
+        if hasattr(obj, "estimators_") and hasattr(obj, "n_features_in_"):
+            # an ensemble checks its input's width and hands it to its trees unchecked
+            for sub in _flat(obj.estimators_):
+                if hasattr(sub, "tree_") and getattr(sub, "n_features_in_", None) \
+                        != obj.n_features_in_:
+                    raise bad(f"a tree of {getattr(sub, 'n_features_in_', None)!r} features in "
+                              f"an ensemble of {obj.n_features_in_!r}")
+        if hasattr(obj, "_predictors"):  # HistGradientBoosting*: trees over its inputs
+            n_features = getattr(obj, "n_features_in_", None)
+            if not (is_number(n_features) and n_features >= 1):
+                raise bad(f"a gradient-boosting model of {n_features!r} features")
             for pred in (p for stage in obj._predictors for p in stage):
                 if not isinstance(pred, TreePredictor):
                     raise bad(f"a {type(pred).__name__} among the trees")
                 _check_hist_tree(pred.nodes, n_features, bad)
                 checked.add(id(pred))
+
+
+def _flat(items: Any):
+    """The estimators of a list, a list of lists or an object array (an ensemble's
+    ``estimators_``), one by one, never iterating into an estimator itself."""
+    if isinstance(items, (list, tuple)):
+        for item in items:
+            yield from _flat(item)
+    elif isinstance(items, np.ndarray) and items.dtype == object:
+        yield from items.ravel().tolist()
+    else:
+        yield items
+
+
+def _check_tree(tree: Any, n_features: Any, bad) -> None:
+    """One decision tree (``check_trees``): scikit-learn checks a model's input against the
+    model's ``n_features_in_`` only, so the tree must split on features below that."""
+    if not (is_number(n_features) and n_features >= 1 and tree.n_features == n_features):
+        raise bad(f"a tree over {tree.n_features} features in a model of {n_features}")
+    n = int(tree.node_count)
+    left, right = np.asarray(tree.children_left), np.asarray(tree.children_right)
+    feat = np.asarray(tree.feature)
+    split = np.flatnonzero(left != -1)
+    idx = np.arange(n)
+    if len(left) != n or ((left == -1) != (right == -1)).any():
+        raise bad("a node with one child")
+    if ((left[split] <= idx[split]) | (left[split] >= n) | (right[split] <= idx[split])
+            | (right[split] >= n)).any():
+        raise bad("a child index outside the tree or before its parent")
+    if ((feat[split] < 0) | (feat[split] >= n_features)).any():
+        raise bad("a split on a feature the model has not")
 
 
 def _check_hist_tree(nodes: np.ndarray, n_features: int, bad) -> None:

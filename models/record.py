@@ -12,10 +12,11 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 from dataclasses import dataclass, field
 from typing import Any
 
-from brsbench.errors import UserError
+from brsbench.errors import UserError, is_number
 
 #: the layout written now; bump it when a key changes meaning or goes, and read the old one
 SCHEMA_VERSION = 1
@@ -110,6 +111,23 @@ class ResultRecord:
         if rec["task"] not in TASKS:
             raise UserError(f"{where}: task {rec['task']!r} is not one of {sorted(TASKS)}; "
                             f"{FIX}")
+        for name, value in rec["metrics"].items():
+            # NaN is a metric's honest value where it is undefined (AUROC on one class)
+            if name in _METRICS and value is not None and not (
+                    is_number(value) or (isinstance(value, float) and math.isnan(value))):
+                raise UserError(f"{where}: metrics.{name} must be a number, got {value!r}; "
+                                f"{FIX}")
+        for name in _NUMBERS:
+            value = rec.get(name)
+            if value is not None and not isinstance(value, (int, float)) \
+                    or isinstance(value, bool):
+                raise UserError(f"{where}: {name} must be a number, got {value!r}; {FIX}")
+        pred = rec.get("predictions")
+        if pred is not None and not (isinstance(pred, str) and pred.endswith(".parquet")
+                                     and os.path.basename(pred) == pred
+                                     and not pred.startswith(".")):
+            raise UserError(f"{where}: predictions must name a .parquet file beside it, got "
+                            f"{pred!r}; {FIX}")
         if rec["split"] == "sim2real" and not isinstance(
                 (rec.get("test_dataset") or {}).get("dataset_hash"), str):
             raise UserError(f"{where}: a sim2real result without test_dataset.dataset_hash; "
@@ -134,6 +152,11 @@ class ResultRecord:
 #: what a results file must hold for the board, with the type of each
 _REQUIRED = {"model": str, "task": str, "split": str, "seed": int, "metrics": dict,
              "class_names": list, "dataset": dict}
+#: the metrics the board averages, each a number (or null)
+_METRICS = ("accuracy", "balanced_accuracy", "macro_f1", "auroc", "mae_mm")
+#: the timings and counts the board averages or shows
+_NUMBERS = ("train_seconds", "inference_seconds", "inference_windows_per_second", "n_train",
+            "n_val", "n_test", "train_windows_per_second", "n_params")
 _OPTIONAL = frozenset(("n_params", "epochs", "best_epoch", "validation_macro_f1",
                        "train_windows_per_second", "feature_seconds_per_window", "note",
                        "model_dir", "model_id", "test_dataset", "sim2real", "scored_from"))

@@ -31,6 +31,11 @@ from .tasks import BOOTSTRAP, targets, test_metrics
 def split_kwargs(split: str) -> dict:
     """The keyword arguments of a split as its config in ``conf/split/`` gives them (what
     ``brsbench-bench split=<name>`` uses)."""
+    import re
+
+    if not isinstance(split, str) or not re.fullmatch(r"[a-z0-9_]+", split):
+        raise UserError(f"--split must be the name of a split of conf/split/, got {split!r}; "
+                        "e.g. --split iid")
     path = resources.files("brsbench.conf") / "split" / f"{split}.yaml"
     if not path.is_file():
         names = sorted(p.name[:-5] for p in (resources.files("brsbench.conf") / "split")

@@ -18,7 +18,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.utils.validation import check_is_fitted
 from torch import nn
 
-from brsbench.errors import UserError, invalid
+from brsbench.errors import UserError, invalid, is_number
 from brsbench.files import atomic_path
 
 from .cnn import ResNet1D, WDCNN, n_parameters
@@ -467,11 +467,11 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         for key in ("scale", "offset"):
             value = desc.get(key)
             if value is not None and not (isinstance(value, list) and len(value) == n_channels
-                                          and all(_number(v) for v in value)):
+                                          and all(is_number(v) for v in value)):
                 raise bad(key, value, f"null or {n_channels} numbers (one per channel)")
         stats = desc.get("speed_stats")
         if params.get("speed_input") and not (isinstance(stats, list) and len(stats) == 2
-                                              and all(_number(v) for v in stats)
+                                              and all(is_number(v) for v in stats)
                                               and stats[1] > 0):
             raise bad("speed_stats", stats, "[mean, standard deviation > 0] of the log shaft "
                       "frequency (speed_input=true)")
@@ -493,12 +493,27 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         est.scale_ = (None if desc.get("scale") is None else
                       np.asarray(desc["scale"], np.float32)[None, :, None])
         est.input_shape_ = tuple(shape)
+        dims = (est.input_shape_[0], len(est.classes_), est.input_shape_[1])
         try:
-            net = est._build(est.input_shape_[0], len(est.classes_), est.input_shape_[1])
-        except TypeError as err:  # the user's network does not take the file's arguments
+            # first on torch's meta device, which allocates nothing: the file's sizes must be
+            # the weights' shapes before a byte is allocated (a file asking for a network of
+            # a terabyte is refused, not attempted)
+            with torch.device("meta"):
+                shapes = {k: tuple(v.shape) for k, v in est._build(*dims).state_dict().items()}
+        except (TypeError, ValueError, RuntimeError) as err:
+            # the user's network does not take the file's arguments
             raise UserError(f"{est.module!r} does not build from {source}'s module_kwargs "
-                            f"{kwargs} ({err}); pass module= the network the model was "
-                            "trained on") from None
+                            f"{kwargs} ({' '.join(str(err).split())[:200]}); pass module= the "
+                            "network the model was trained on") from None
+        given = {k: tuple(v.shape) for k, v in state_dict.items()
+                 if isinstance(v, torch.Tensor)}
+        if shapes != given or len(given) != len(state_dict):
+            wrong = sorted(set(shapes.items()) ^ set(given.items()))[:3]
+            raise UserError(f"{weights_source} does not fit the network {named!r} of {source} "
+                            f"(differing weights, e.g. {wrong}); re-save the model with "
+                            "brsbench-bench ... save_model=true, or pass module= the network "
+                            "it was trained on")
+        net = est._build(*dims)
         try:
             net.load_state_dict(state_dict)
         except RuntimeError as err:
@@ -513,12 +528,7 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
 
 def _plain(value: Any) -> bool:
     """A JSON scalar: a finite number, a string, a boolean or null."""
-    return value is None or isinstance(value, (str, bool)) or _number(value)
-
-
-def _number(value: Any) -> bool:
-    return (isinstance(value, (int, float)) and not isinstance(value, bool)
-            and bool(np.isfinite(value)))
+    return value is None or isinstance(value, (str, bool)) or is_number(value)
 
 
 def resolve_module(module: Any) -> Callable[..., nn.Module]:

@@ -107,6 +107,36 @@ def test_an_interrupted_import_leaves_the_dataset_in_place(tmp_path, monkeypatch
     _intact(tmp_path / "out", before)  # no temporary left either
 
 
+@pytest.mark.parametrize("stage", ["record", "move"])
+def test_a_failed_commit_puts_the_previous_dataset_back(tmp_path, monkeypatch, stage):
+    """A full disk or an interrupt while the first new shard goes into place (after the
+    manifest was retired): the previous manifest and the record it overwrote come back."""
+    cfg = _setup(tmp_path)
+    import_recordings(**cfg, shard_count=2)
+    before = _snapshot(tmp_path / "out")
+    import brsbench.datasets.shards as S
+
+    if stage == "record":
+        real = S.write_json_atomic
+
+        def fail(loc, path, obj):
+            if "/_shards/" in path:
+                raise OSError(28, "No space left on device")
+            return real(loc, path, obj)
+
+        monkeypatch.setattr(S, "write_json_atomic", fail)
+    else:
+        def commit(self, *a, **k):  # the record is written, the move fails
+            S.write_json_atomic(self.loc, S.record_path(self.loc, self.index, self.count),
+                                self.close() if self.record is None else self.record)
+            raise OSError(28, "No space left on device")
+
+        monkeypatch.setattr(writer.ShardFile, "commit", commit)
+    with pytest.raises(OSError, match="No space"):
+        import_recordings(**{**cfg, "window": 128}, shard_count=2, overwrite=True)
+    _intact(tmp_path / "out", before)
+
+
 def test_an_interrupted_first_import_leaves_no_folder(tmp_path, monkeypatch):
     cfg = _setup(tmp_path)
 

@@ -72,6 +72,11 @@ def test_the_sha256_is_computed_once_per_file_and_again_when_the_file_changes(
                                             "sha256": "0"}]}), ["shards[0]", "not a shard"]),
     (lambda m: json.dumps({k: v for k, v in m.items() if k != "dataset_hash"}),
      ["dataset_hash"]),
+    (lambda m: json.dumps({**m, "shards": m["shards"] + m["shards"][:1],
+                           "rows": m["rows"] + m["shards"][0]["rows"]}),
+     ["more than once"]),
+    (lambda m: json.dumps({**m, "rows": m["rows"] + 1}), ["rows"]),
+    (lambda m: json.dumps({k: v for k, v in m.items() if k != "name"}), ["name"]),
 ])
 def test_a_damaged_manifest_is_named(tiny_dir, tmp_path, edit, words):
     ds = _copy(tiny_dir, tmp_path)
@@ -126,3 +131,32 @@ def test_a_later_process_reads_the_remembered_sha256_until_the_file_changes(
     with pytest.raises(CorruptShardError):
         open_dataset(str(ds))
     assert len(calls) == 2 * n + 1
+
+
+def test_a_shard_whose_row_count_is_not_the_manifests_is_refused(tiny_dir, tmp_path):
+    ds = _copy(tiny_dir, tmp_path)
+    man = json.loads((ds / "manifest.json").read_text())
+    man["shards"][0]["rows"] += 1
+    man["shards"][1]["rows"] -= 1
+    (ds / "manifest.json").write_text(json.dumps(man))
+    with pytest.raises(CorruptShardError, match="rows"):
+        open_dataset(str(ds), checksum=False)
+
+
+def test_a_cache_folder_others_may_write_to_is_not_trusted(tiny_dir, tmp_path, monkeypatch):
+    import os
+
+    cache = tmp_path / "shared-cache"
+    cache.mkdir()
+    os.chmod(cache, 0o777)
+    monkeypatch.setenv("BRSBENCH_CACHE_DIR", str(cache))
+    ds = _copy(tiny_dir, tmp_path)
+    calls = []
+    real = S.sha256_of
+    monkeypatch.setattr(S, "sha256_of", lambda loc, p, *a: calls.append(p) or real(loc, p, *a))
+    open_dataset(str(ds))
+    monkeypatch.setattr(R, "_VERIFIED", {})
+    open_dataset(str(ds))
+    n = len(json.loads((ds / "manifest.json").read_text())["shards"])
+    assert len(calls) == 2 * n  # nothing read from (or written to) a folder anyone may write
+    assert not any(p.is_file() for p in cache.rglob("*"))

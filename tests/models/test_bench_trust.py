@@ -108,6 +108,17 @@ def test_the_board_never_averages_seeds_scored_on_different_real_sets(synth, tmp
     ("[1, 2]", ["holds a list"]),
     (json.dumps({"model": "m", "task": "detect", "split": "iid", "seed": 0, "metrics": {},
                  "class_names": ["healthy", "defective"]}), ["dataset must be a dict"]),
+    (json.dumps({"model": "m", "task": "detect", "split": "iid", "seed": 0,
+                 "metrics": {"macro_f1": "high"}, "class_names": ["healthy", "defective"],
+                 "dataset": {"dataset_hash": "x"}}), ["metrics.macro_f1"]),
+    (json.dumps({"model": "m", "task": "detect", "split": "iid", "seed": 0,
+                 "metrics": {"macro_f1": 0.5}, "class_names": ["healthy", "defective"],
+                 "dataset": {"dataset_hash": "x"}, "predictions": "/etc/passwd"}),
+     ["predictions"]),
+    (json.dumps({"model": "m", "task": "detect", "split": "iid", "seed": 0,
+                 "metrics": {"macro_f1": 0.5}, "class_names": ["healthy", "defective"],
+                 "dataset": {"dataset_hash": "x"}, "train_seconds": "slow"}),
+     ["train_seconds"]),
 ])
 def test_a_damaged_results_file_is_one_line(capsys, tmp_path, content, words):
     p = tmp_path / "r" / "detect" / "iid" / "m" / "seed0.json"
@@ -229,3 +240,24 @@ def test_a_randomize_entry_without_high_is_refused(tmp_path):
         write_dataset(out_dir=str(tmp_path / "d"), progress=False,
                       randomize=[{"key": "measurement.gain_db", "low": -3.0}])
     assert not (tmp_path / "d").exists()
+
+
+def test_a_results_file_without_timings_still_makes_a_board(tmp_path, tiny_dir):
+    from brsbench.models.leaderboard import build
+
+    rec = benchmark.run("logreg", make_logreg(), data_dir=tiny_dir,
+                        results_dir=str(tmp_path / "r"), task="detect", split="iid", seed=0)
+    path = tmp_path / "r" / "detect" / "iid" / "logreg" / "seed0.json"
+    data = json.loads(path.read_text())
+    for key in ("train_seconds", "inference_windows_per_second", "inference_seconds"):
+        data.pop(key)
+    path.write_text(json.dumps(data))
+    _, rows, _ = build(str(tmp_path / "r"), plots=False)
+    assert rows[0]["macro_f1"] == rec["metrics"]["macro_f1"]
+
+
+@pytest.mark.parametrize("split", ["../../../main/conf/split/iid", "Iid", "a/b"])
+def test_score_split_must_be_a_split_name(capsys, tiny_dir, tmp_path, split):
+    code, line = _exit(capsys, score_main, ["keys", tiny_dir, "--split", split, "--out",
+                                            str(tmp_path / "k.csv")])
+    assert code == 2 and "--split" in line

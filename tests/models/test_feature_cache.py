@@ -11,6 +11,7 @@ from brsbench.models.leaderboard import build
 
 def test_a_second_run_reads_the_features_and_gives_the_same_results(tiny_dir, tmp_path,
                                                                      monkeypatch):
+    monkeypatch.setattr(benchmark, "_FEATURES", {})  # no earlier test's features in memory
     cache = tmp_path / "cache"
     a = benchmark.run("logreg", make_logreg(), data_dir=tiny_dir, results_dir=str(tmp_path / "a"),
                       task="detect", split="iid", seed=0, feature_cache=str(cache))

@@ -446,10 +446,30 @@ def _tree_damage(kind):
         "hist_child_far": lambda e: hist(e, "left", lambda n: 10**6),
         "hist_child_loop": lambda e: hist(e, "right", lambda n: 0),
         "hist_feature": lambda e: hist(e, "feature_idx", lambda n: 10**4),
+        # a tree that claims as many features as it splits on, in a model given fewer
+        "forest_tree_wider": lambda e: _widen(e, 10**6),
+        "forest_member_wider": lambda e: setattr(
+            next(o for o in persist._objects(e) if hasattr(o, "tree_")), "n_features_in_",
+            10**6),
     }[kind]
 
 
+def _widen(est, n):
+    """Rebuild the first tree of ``est`` over ``n`` features, every split on the last."""
+    from sklearn.tree._tree import Tree
+
+    owner = next(o for o in persist._objects(est) if hasattr(o, "tree_"))
+    old = owner.tree_
+    state = old.__getstate__()
+    split = state["nodes"]["left_child"] != -1
+    state["nodes"]["feature"][split] = n - 1
+    tree = Tree(n, np.asarray(old.n_classes, dtype=np.intp), old.n_outputs)
+    tree.__setstate__(state)
+    owner.tree_ = tree
+
+
 @pytest.mark.parametrize("kind", ["forest_child_far", "forest_child_loop", "forest_feature",
+                                  "forest_tree_wider", "forest_member_wider",
                                   "hist_child_far", "hist_child_loop", "hist_feature"])
 def test_a_tree_whose_nodes_point_outside_it_is_refused(kind, tiny_dir, tmp_path, capsys):
     import skops.io as sio
@@ -473,3 +493,13 @@ def test_a_tree_whose_nodes_point_outside_it_is_refused(kind, tiny_dir, tmp_path
     _tree_damage(kind)(loaded)
     sio.dump(loaded, skops_file)
     refused(capsys, rec["model_dir"], tiny_dir, names=("malformed tree", "estimator.skops"))
+
+
+def test_a_torch_model_json_asking_for_a_huge_network_allocates_nothing(copy_of, tiny_dir,
+                                                                        capsys):
+    """The sizes a file asks for are checked against the weights on torch's meta device, so
+    a network of a terabyte is refused at once instead of allocated."""
+    folder = copy_of("wdcnn")
+    edit_json(folder, lambda d: d["torch"]["params"].update(
+        module="resnet1d", module_kwargs={"widths": [16, 200000, 200000, 64]}))
+    refused(capsys, folder, tiny_dir, names=("weights.pt", "does not fit"))
