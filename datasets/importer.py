@@ -381,9 +381,10 @@ def _write(loc, cfg, schema, sources, signals, sizes, h, meta, records, command)
     except BaseException:
         for f in files:
             f.discard()
-        for d in reversed(created):  # the folders this run made, now empty again
+        for d in reversed(created):  # the folders this run made, if nothing else is in them
             try:
-                loc.fs.delete_dir(d)
+                if not loc.fs.get_file_info(pafs.FileSelector(d, allow_not_found=True)):
+                    loc.fs.delete_dir(d)
             except OSError:
                 pass
         raise
