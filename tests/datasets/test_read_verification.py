@@ -15,6 +15,15 @@ from brsbench.datasets import shards as S
 from brsbench.errors import CorruptShardError
 
 
+@pytest.fixture
+def hashed(monkeypatch):
+    """The files the readers hash (each ``shards.sha256_of`` call), in order."""
+    calls = []
+    real = S.sha256_of
+    monkeypatch.setattr(S, "sha256_of", lambda loc, p, *a: calls.append(p) or real(loc, p, *a))
+    return calls
+
+
 def _copy(tiny_dir, tmp_path):
     out = tmp_path / "ds"
     shutil.copytree(tiny_dir, out)
@@ -49,11 +58,9 @@ def test_a_shard_replaced_by_another_valid_shard_is_refused_by_every_reader(tiny
 
 
 def test_the_sha256_is_computed_once_per_file_and_again_when_the_file_changes(
-        tiny_dir, tmp_path, monkeypatch):
+        tiny_dir, tmp_path, hashed):
     ds = _copy(tiny_dir, tmp_path)
-    calls = []
-    real = S.sha256_of
-    monkeypatch.setattr(S, "sha256_of", lambda loc, p, *a: calls.append(p) or real(loc, p, *a))
+    calls = hashed
     n = len(json.loads((ds / "manifest.json").read_text())["shards"])
     open_dataset(str(ds))
     open_dataset(str(ds))
@@ -100,13 +107,11 @@ def test_an_unfinished_dataset_names_its_key_and_both_writers(tiny_dir, tmp_path
 
 
 def test_a_later_process_reads_the_remembered_sha256_until_the_file_changes(
-        tiny_dir, tmp_path, monkeypatch):
+        tiny_dir, tmp_path, monkeypatch, hashed):
     import os
 
     ds = _copy(tiny_dir, tmp_path)
-    calls = []
-    real = S.sha256_of
-    monkeypatch.setattr(S, "sha256_of", lambda loc, p, *a: calls.append(p) or real(loc, p, *a))
+    calls = hashed
     n = len(json.loads((ds / "manifest.json").read_text())["shards"])
     open_dataset(str(ds))
     assert len(calls) == n
@@ -143,7 +148,8 @@ def test_a_shard_whose_row_count_is_not_the_manifests_is_refused(tiny_dir, tmp_p
         open_dataset(str(ds), checksum=False)
 
 
-def test_a_cache_folder_others_may_write_to_is_not_trusted(tiny_dir, tmp_path, monkeypatch):
+def test_a_cache_folder_others_may_write_to_is_not_trusted(tiny_dir, tmp_path, monkeypatch,
+                                                          hashed):
     import os
 
     cache = tmp_path / "shared-cache"
@@ -151,9 +157,7 @@ def test_a_cache_folder_others_may_write_to_is_not_trusted(tiny_dir, tmp_path, m
     os.chmod(cache, 0o777)
     monkeypatch.setenv("BRSBENCH_CACHE_DIR", str(cache))
     ds = _copy(tiny_dir, tmp_path)
-    calls = []
-    real = S.sha256_of
-    monkeypatch.setattr(S, "sha256_of", lambda loc, p, *a: calls.append(p) or real(loc, p, *a))
+    calls = hashed
     open_dataset(str(ds))
     monkeypatch.setattr(R, "_VERIFIED", {})
     open_dataset(str(ds))
