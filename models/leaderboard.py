@@ -165,8 +165,9 @@ def _compare_to_best(rows: list[dict], groups: dict) -> None:
 
 
 def _rank_metric(row: dict) -> str:
-    """sim2real ranks by balanced accuracy on the real windows (one healthy recording against
-    many faulty ones: macro-F1 and accuracy flatter the majority); the rest by macro-F1."""
+    """sim2real ranks by balanced accuracy on the real windows (a few healthy recordings
+    against many faulty ones: macro-F1 and accuracy flatter the majority); the rest by
+    macro-F1."""
     return "real_balanced_accuracy" if row["split"] == "sim2real" else PRIMARY
 
 
@@ -179,6 +180,11 @@ def _sim2real_row(row: dict, rs: list[dict]) -> None:
     the model beats its controls at every seed."""
     s2r = [r["sim2real"] for r in rs]
     row["test_dataset"] = rs[0]["test_dataset"]["name"]
+    # the test set's recordings by class, as the interval's width depends on the fewest
+    counts: dict = defaultdict(int)
+    for rec in s2r[0].get("per_recording", {}).get("recordings", []):
+        counts[rec.get("true") or "unknown"] += 1
+    row["test_recordings"] = ", ".join(f"{n} {c}" for c, n in sorted(counts.items()))
     row["normalize"] = rs[0].get("normalize", "none")
     for key in ("balanced_accuracy", "auroc"):
         row[f"real_{key}"], row[f"real_{key}_std"] = _mean_std(x["model"].get(key) for x in s2r)
@@ -295,6 +301,15 @@ def _versus(r: dict) -> str:
     return f"{verdict} [{r['diff_lo']:+.2f}, {r['diff_hi']:+.2f}]"
 
 
+def _recordings_phrase(rs: list[dict]) -> str:
+    """``4 healthy and 40 faulty recordings here``, from the rows' test recordings by class."""
+    sets = sorted({r.get("test_recordings") or "" for r in rs} - {""})
+    if not sets:
+        return "its recordings"
+    return "; ".join(sets) + (" recordings here" if len(sets) == 1 else
+                              " recordings, by model")
+
+
 def sim2real_table(rows: list[dict], task: str) -> list[str]:
     """The sim-to-real results of ``task`` with their controls, fitted on the synthetic
     training windows and scored on the same real windows."""
@@ -306,8 +321,8 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
              "windows, and the model with its envelope lines read at wrong frequencies "
              "(placebo). A model that does not beat every control by 0.05 at every seed says "
              "so. Recording votes: the balanced accuracy of each recording's majority vote. The "
-             "interval: a bootstrap over the test recordings (one healthy recording here: "
-             "wide by nature).",
+             "interval: a bootstrap over the test recordings "
+             f"({_recordings_phrase(rs)}: as wide as its fewest class makes it).",
              "",
              "| rank | model | balanced accuracy | 95 % interval | AUROC | RMS control | "
              "kurtosis control | placebo | beats its controls | recording votes, balanced | "

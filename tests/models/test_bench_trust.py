@@ -100,7 +100,12 @@ def test_the_board_never_averages_seeds_scored_on_different_real_sets(synth, tmp
     with pytest.raises(MixedDatasetsError, match="2 different test sets"):
         aggregate(load_results(results))
     _s2r(synth, results, one, seed=1)  # both seeds on one real set: one entry
-    assert aggregate(load_results(results))[0]["seeds"] == 2
+    rows = aggregate(load_results(results))
+    assert rows[0]["seeds"] == 2
+    from brsbench.models.leaderboard import sim2real_table
+
+    # the board's words count the set it describes
+    assert "(1 defective, 1 healthy recordings here" in " ".join(sim2real_table(rows, "detect"))
 
 
 @pytest.mark.parametrize("content, words", [
