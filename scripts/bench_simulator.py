@@ -1,5 +1,12 @@
 """Simulator speed, printed in one run (figures for the README).
 
+0. The kernel against the previous one (``--base``, default 1ea5dcb, the kernel before issue
+   21's speed-ups): that commit's generator package is materialised under build/bench_prev/
+   (kept, so numba's cache survives between runs) and imported under another name beside this
+   one; both run the default and the housing case interleaved, one thread, median of
+   ``--repeats`` runs, with the ratio. Also the accepted and rejected steps and the RHS
+   evaluations per integrated second (stages: 1 + 6 per attempted step; recording: one per
+   oversampled sample, each evaluating only what the recorded channels need since issue 21).
 1. Simulated seconds per CPU-second on one thread at the default case (4000 rpm, 0.3 mm defect,
    1 um clearance, 25,600 Hz, channels acc_x4 and acc_y4, default dopri5 tolerances), counting
    the recorded second only and counting everything integrated (settling included).
@@ -16,7 +23,9 @@ this machine's absolute timings drift. Usage: python scripts/bench_simulator.py 
 """
 
 import argparse
+import importlib
 import statistics
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -48,11 +57,84 @@ def _median_time(fn, repeats, clock=time.perf_counter):
     return statistics.median(out)
 
 
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def previous_generator(rev: str):
+    """The generator package of commit ``rev``, imported as ``prevgen_<rev>`` (files rewritten
+    only when they differ, so numba's on-disk cache stays valid)."""
+    files = subprocess.run(["git", "ls-tree", "--name-only", f"{rev}:generator"], cwd=ROOT,
+                           check=True, capture_output=True, text=True).stdout.split()
+    name = f"prevgen_{rev}"
+    pkg = ROOT / "build" / "bench_prev" / name
+    pkg.mkdir(parents=True, exist_ok=True)
+    for f in files:
+        if not f.endswith(".py"):
+            continue
+        text = subprocess.run(["git", "show", f"{rev}:generator/{f}"], cwd=ROOT, check=True,
+                              capture_output=True, text=True).stdout
+        if f == "__init__.py":  # its guard refuses any name but brsbench.generator
+            text = text.replace('if __name__ != "brsbench.generator":', "if False:")
+        dst = pkg / f
+        if not dst.exists() or dst.read_text() != text:
+            dst.write_text(text)
+    sys.path.insert(0, str(pkg.parent))
+    return importlib.import_module(name)
+
+
+def _rates(sim, cfg):
+    """(accepted, rejected, stage RHS, recording RHS) per integrated second of a record."""
+    total = cfg["duration_s"] + cfg["settle_s"]
+    steps, rej = sim.stats["steps"], sim.stats["rejected"]
+    n_int = (sim.signals.shape[1] + 2 * 10) * cfg["oversample"]
+    return steps / total, rej / total, (1 + 6 * (steps + rej)) / total, n_int / total
+
+
+def against_previous(rev: str, repeats: int):
+    prev = previous_generator(rev)
+    numba.set_num_threads(1)
+    kernels = {"new": simulate, f"{rev}": prev.simulate}
+    cases = {"default": DEFAULT, "housing": HOUSED}
+    for fn in kernels.values():  # compile or load the caches
+        for case in cases.values():
+            fn(**case, duration_s=0.01)
+    times = {(k, c): [] for k in kernels for c in cases}
+    for _ in range(repeats):  # interleaved, so that the machine's drift hits both alike
+        for c, case in cases.items():
+            for k, fn in kernels.items():
+                t0 = time.process_time()
+                fn(**case)
+                times[k, c].append(time.process_time() - t0)
+    cfg = SimulateConfig(**DEFAULT)
+    rec = cfg.duration_s
+    print(f"[0] this kernel against {rev}, one thread, median of {repeats} interleaved runs")
+    for c, case in cases.items():
+        line = []
+        for k in kernels:
+            line.append(f"{k}: {rec / statistics.median(times[k, c]):.1f}")
+        ratios = [b / a for a, b in zip(times["new", c], times[rev, c])]
+        print(f"    {c} case: recorded s per CPU-s  {'  '.join(line)}  -> "
+              f"{statistics.median(ratios):.2f}x (median of per-run ratios)")
+        sim = simulate(**case)
+        sim_prev = prev.simulate(**case)
+        same = np.array_equal(sim.signals, sim_prev.signals)
+        d = np.abs(sim.signals.astype(np.float64) - sim_prev.signals).max(axis=1)
+        peak = np.abs(sim_prev.signals).max(axis=1)
+        full = dict(duration_s=cfg.duration_s, settle_s=cfg.settle_s, oversample=cfg.oversample)
+        a, r, st, rc = _rates(sim, full)
+        print(f"      per integrated s: {a:,.0f} accepted + {r:,.0f} rejected steps, "
+              f"{st:,.0f} RHS evaluations in the stages + {rc:,.0f} in the recording; outputs "
+              + ("bit-identical" if same else f"differ by at most {(d / peak).max():.2e} of a "
+                 "channel's peak"))
+
+
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--batch", type=int, default=8)
+    ap.add_argument("--base", default="1ea5dcb", help="the commit to compare the kernel with")
     args = ap.parse_args()
+    against_previous(args.base, args.repeats)
     cfg = SimulateConfig(**DEFAULT)
     it = IntegratorConfig()
     print(f"cores seen by numba: {numba.config.NUMBA_NUM_THREADS}")
