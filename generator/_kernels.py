@@ -237,12 +237,26 @@ def bearing_stiffness(x, y, t, p, b, uf):
 def rhs(t, st, p, dst):
     """Right-hand side of the equations of motion (paper eq. 5; with the housings of
     docs/model.md section 10 and the sensor path of section 11 when on) into ``dst``."""
+    _rhs_part(t, st, p, dst, 3, True, True)
+
+
+@njit(cache=True, nogil=True)
+def _rhs_part(t, st, p, dst, brgs, unbalance, modes):
+    """``rhs`` evaluating only part of it: the contact of bearing b when bit b of ``brgs`` is
+    set (its journal's and housing's accelerations are wrong otherwise), the unbalance when
+    ``unbalance`` (the accelerations of nodes 1, 3 and 5 are wrong otherwise) and the sensor
+    path's derivatives when ``modes``. What it does compute, it computes by the same
+    operations in the same order as the whole, so those entries equal rhs's bit for bit; the
+    recording uses it to evaluate only the accelerations it records (``_record_needs``)."""
     nd = int(p[P_NDOF])
     w = p[P_W]
     e = p[P_E]
     g = p[P_G]
-    cw = math.cos(w * t)
-    sw = math.sin(w * t)
+    cw = 0.0
+    sw = 0.0
+    if unbalance:
+        cw = math.cos(w * t)
+        sw = math.sin(w * t)
     ew2 = e * w * w
     for i in range(5):
         dst[i] = st[nd + i]
@@ -263,10 +277,12 @@ def rhs(t, st, p, dst):
         dst[nd + 1 + i] += fx
         dst[nd + 5 + i] -= fy
         dst[nd + 6 + i] += fy
-    uf = defect_displacement(t, p)
     dbrg = int(p[P_DEF_BRG])
+    uf = defect_displacement(t, p) if (brgs >> dbrg) & 1 else 0.0
     cn = p[P_CN]
     for b in range(2):
+        if not (brgs >> b) & 1:
+            continue
         node = 1 + 2 * b
         ufb = uf if b == dbrg else 0.0
         if nd == 10:  # rigid housing: the outer ring is fixed
@@ -292,7 +308,7 @@ def rhs(t, st, p, dst):
         dst[nd + i] *= inv
         dst[nd + 5 + i] *= inv
     ns = int(p[P_SEN_N])
-    if ns > 0:  # mount modes: q'' + 2 zeta w q' + w^2 q = gain a_in (section 11)
+    if modes and ns > 0:  # mount modes: q'' + 2 zeta w q' + w^2 q = gain a_in (section 11)
         a_in = dst[nd + int(p[P_SEN_DOF])]
         for k in range(ns):
             o = P_SEN_MODES + 3 * k
@@ -497,11 +513,34 @@ def _any_acc(channels):
 
 
 @njit(cache=True, nogil=True)
-def _record(t, st, p, channels, need_acc, out, i, work):
-    """Write output sample i of every channel from the state st at time t."""
+def _record_needs(channels, nd):
+    """What of the RHS the recorded accelerations need, as ``_rhs_part``'s ``(brgs,
+    unbalance)``: displacement DOF d is node d % 5 (d < 10) or bearing (d - 10) % 2's housing;
+    nodes 1 and 3 (indices) carry bearings 0 and 1, nodes 0, 2, 4 the unbalance."""
+    brgs = 0
+    unbalance = False
+    for c in range(channels.shape[0]):
+        if channels[c, 0] < CH_ACC:
+            continue
+        d = channels[c, 1]
+        if d >= 10:
+            brgs |= 1 << ((d - 10) % 2)
+        else:
+            node = d % 5
+            if node % 2 == 0:
+                unbalance = True
+            else:
+                brgs |= 1 << (node // 2)
+    return brgs, unbalance
+
+
+@njit(cache=True, nogil=True)
+def _record(t, st, p, channels, need_acc, out, i, work, brgs, unbalance):
+    """Write output sample i of every channel from the state st at time t; the accelerations
+    come from the part of the RHS they need (``_record_needs``)."""
     nd = int(p[P_NDOF])
     if need_acc:
-        rhs(t, st, p, work)
+        _rhs_part(t, st, p, work, brgs, unbalance, False)
     for c in range(channels.shape[0]):
         kind = channels[c, 0]
         dof = channels[c, 1]
@@ -548,6 +587,7 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
     need_acc = _any_acc(channels)
     n = y0.shape[0]
     nd = int(p[P_NDOF])
+    brgs, unbalance = _record_needs(channels, nd)
 
     y = y0.copy()
     yn = np.empty(n)
@@ -569,7 +609,7 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
     rejected = False
     i_out = 0
     if t_first <= t0:  # the first sample is the initial state
-        _record(t, y, p, channels, need_acc, out, 0, work)
+        _record(t, y, p, channels, need_acc, out, 0, work, brgs, unbalance)
         i_out = 1
     tb = next_breakpoint(t, p)
     n_steps = 0
@@ -659,7 +699,7 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
                     th1 = 1.0 - th
                     for i in range(n):
                         yt[i] = y[i] + th * (k2[i] + th1 * (k3[i] + th * (k4[i] + th1 * k5[i])))
-                    _record(ts, yt, p, channels, need_acc, out, i_out, work)
+                    _record(ts, yt, p, channels, need_acc, out, i_out, work, brgs, unbalance)
                     i_out += 1
             t = t_new
             for i in range(n):
@@ -713,6 +753,7 @@ def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
     need_acc = _any_acc(channels)
     n = y0.shape[0]
     nd = int(p[P_NDOF])
+    brgs, unbalance = _record_needs(channels, nd)
     y = y0.copy()
     k1 = np.empty(n)
     k2 = np.empty(n)
@@ -740,7 +781,7 @@ def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
             if status != OK:
                 counters[0] = n_steps
                 return status
-        _record(t, y, p, channels, need_acc, out, i_out, work)
+        _record(t, y, p, channels, need_acc, out, i_out, work, brgs, unbalance)
     counters[0] = n_steps
     counters[1] = 0
     return OK
