@@ -100,7 +100,7 @@ DIVERGE_M = 1e-3
 # ----------------------------------------------------------------------- the defect (eq. 1)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def defect_displacement(t, p):
     """Displacement excitation ``u_f`` (m) of the defective ball at time t (docs/model.md
     section 5).
@@ -131,7 +131,7 @@ def defect_displacement(t, p):
     return p[P_DEF_R] * 2.0 * s * s  # Dw/2 (1 - cos a), without cancellation
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def pass_meets(k, p):
     """Whether pass k of the defect (its window ``phi mod pi``, k = floor(phi / pi)) finds the
     race: the wander process, read at the window's start, is below its contact level
@@ -143,7 +143,7 @@ def pass_meets(k, p):
     return acc * math.sqrt(2.0 / WANDER_TERMS) < p[P_DEF_ZC]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def next_breakpoint(t, p):
     """First defect-window edge (start, middle, end) strictly after t; inf without a defect.
 
@@ -178,7 +178,7 @@ def next_breakpoint(t, p):
 # ----------------------------------------------------------------------- contact forces
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _ball_frame(p, b, t):
     """Bearing b's ``(Z, k_n, u, cos(2pi/Z), sin(2pi/Z), cos(theta_0), sin(theta_0))`` at t."""
     o = P_BRG + b * BLOCK
@@ -187,7 +187,7 @@ def _ball_frame(p, b, t):
             math.cos(th), math.sin(th))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def bearing_force(x, y, t, p, b, uf):
     """Hertz force ``(fx, fy)`` (N) of bearing b (0 front, 1 rear) on its journal at (x, y).
 
@@ -210,7 +210,7 @@ def bearing_force(x, y, t, p, b, uf):
     return fx, fy
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def bearing_stiffness(x, y, t, p, b, uf):
     """Tangent stiffness ``(kxx, kxy, kyy)`` (N/m) of bearing b's Hertz forces at (x, y)."""
     z, kn, u, cd, sd, c, s = _ball_frame(p, b, t)
@@ -233,14 +233,14 @@ def bearing_stiffness(x, y, t, p, b, uf):
 # ----------------------------------------------------------------------- equations of motion
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def rhs(t, st, p, dst):
     """Right-hand side of the equations of motion (paper eq. 5; with the housings of
     docs/model.md section 10 and the sensor path of section 11 when on) into ``dst``."""
     _rhs_part(t, st, p, dst, 3, True, True)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _rhs_part(t, st, p, dst, brgs, unbalance, modes):
     """``rhs`` evaluating only part of it: the contact of bearing b when bit b of ``brgs`` is
     set (its journal's and housing's accelerations are wrong otherwise), the unbalance when
@@ -318,7 +318,7 @@ def _rhs_part(t, st, p, dst, brgs, unbalance, modes):
             dst[j + 1] = p[o + 2] * a_in - 2.0 * p[o + 1] * wk * st[j + 1] - wk * wk * st[j]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def sensor_output(st, a_in, p):
     """What the sensor reads: ``direct a_in + sum_k w_k^2 q_k`` (docs/model.md section 11)."""
     nd = int(p[P_NDOF])
@@ -332,7 +332,7 @@ def sensor_output(st, a_in, p):
 # ----------------------------------------------------------------------- static equilibrium
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _chain(p, base, out):
     """Zero the nd x nd matrix ``out`` and add the chain of shaft elements ``p[base..base+3]``
     between neighbouring nodes, in x and y."""
@@ -350,7 +350,7 @@ def _chain(p, base, out):
             out[o + i + 1, o + i] -= k
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _couple(out, b, kxx, kxy, kyy):
     """Add bearing b's 2 x 2 block between its journal and its housing (the ground, with
     rigid housings)."""
@@ -364,7 +364,7 @@ def _couple(out, b, kxx, kxy, kyy):
             out[dofs[i], dofs[j]] += sign * blk[i % 2][j % 2]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def stiffness_matrix(q, p, out):
     """The tangent stiffness (N/m) of the nd displacements at q, cage at its start angle and
     no defect: the shaft springs, each bearing's Hertz tangent and the housings' springs
@@ -384,7 +384,7 @@ def stiffness_matrix(q, p, out):
             out[12 + b, 12 + b] += p[o + H_KY]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def damping_matrix(p, out):
     """The viscous damping (N s/m) of the nd velocities: shaft dampers, c_n between journal and
     housing (the ground, with rigid housings) and the housings' dampers."""
@@ -397,7 +397,7 @@ def damping_matrix(p, out):
             out[12 + b, 12 + b] += p[o + H_CY]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _solve_dense(a, r, n):
     """Solve ``a x = r`` in place (r becomes x) by Gaussian elimination with partial pivoting."""
     for col in range(n):
@@ -424,7 +424,7 @@ def _solve_dense(a, r, n):
     return True
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _static_residual(q, p, res):
     """Static force balance at t = 0 under gravity alone (no unbalance, no defect): res = 0."""
     nd = q.shape[0]
@@ -460,7 +460,7 @@ def _static_residual(q, p, res):
     return math.sqrt(s)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def static_equilibrium(p, q):
     """Newton's method for the static equilibrium under gravity; q (nd) in and out (m).
 
@@ -504,7 +504,7 @@ def static_equilibrium(p, q):
 # ----------------------------------------------------------------------- recording
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _any_acc(channels):
     for c in range(channels.shape[0]):
         if channels[c, 0] >= CH_ACC:
@@ -512,7 +512,7 @@ def _any_acc(channels):
     return False
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _record_needs(channels, nd):
     """What of the RHS the recorded accelerations need, as ``_rhs_part``'s ``(brgs,
     unbalance)``: displacement DOF d is node d % 5 (d < 10) or bearing (d - 10) % 2's housing;
@@ -534,7 +534,7 @@ def _record_needs(channels, nd):
     return brgs, unbalance
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _record(t, st, p, channels, need_acc, out, i, work, brgs, unbalance):
     """Write output sample i of every channel from the state st at time t; the accelerations
     come from the part of the RHS they need (``_record_needs``)."""
@@ -554,7 +554,7 @@ def _record(t, st, p, channels, need_acc, out, i, work, brgs, unbalance):
             out[c, i] = sensor_output(st, work[nd + dof], p)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _state_ok(st, nd):
     for i in range(st.shape[0]):
         if not math.isfinite(st[i]):
@@ -568,7 +568,7 @@ def _state_ok(st, nd):
 # ----------------------------------------------------------------------- Dormand-Prince 5(4)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
     """Adaptive Dormand-Prince 5(4) from the state y0 at t0, recording at ``t_first + i dt_out``
     (``t_first >= t0``).
@@ -727,7 +727,7 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
 # ----------------------------------------------------------------------- classical RK4
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _rk4_step(t, h, y, p, k1, k2, k3, k4, yt):
     n = y.shape[0]
     rhs(t, y, p, k1)
@@ -744,7 +744,7 @@ def _rk4_step(t, h, y, p, k1, k2, k3, k4, yt):
         y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
     """Fixed-step RK4, ``substeps`` steps per sample interval, split at defect-window edges."""
     n_out = out.shape[1]
@@ -790,14 +790,14 @@ def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
 # ----------------------------------------------------------------------- drivers' entry points
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def simulate_one(p, y0, t_first, dt_out, channels, settings, out, counters):
     """Integrate one case from state y0 at t = 0 and record ``out[c, i]`` at
     ``t_first + i dt_out``. Returns a status code (0 = ok); counters gets (steps, rejections)."""
     return simulate_from(p, y0, 0.0, t_first, dt_out, channels, settings, out, counters)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def simulate_from(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
     """``simulate_one`` from the state y0 at time t0 (the excitations' phases follow the
     absolute time, so a run continued from its own state at t0 follows the unbroken run,
@@ -807,7 +807,7 @@ def simulate_from(p, y0, t0, t_first, dt_out, channels, settings, out, counters)
     return _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def simulate_batch(params, y0, t_first, dt_out, channels, settings, out, status, counters):
     """Many independent cases over the cores; case k's output depends on case k alone."""
     for k in prange(params.shape[0]):
@@ -815,7 +815,7 @@ def simulate_batch(params, y0, t_first, dt_out, channels, settings, out, status,
                                  out[k], counters[k])
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def sample_batch(params, y0, t0, t_first, dt_out, channels, settings, out, status, counters):
     """Like ``simulate_batch``, with a start (``y0[k]`` at ``t0[k]``), a recording grid
     (``t_first[k]``, ``dt_out[k]``) and integrator settings (``settings[k]``) per case: the
