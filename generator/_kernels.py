@@ -824,3 +824,54 @@ def sample_batch(params, y0, t0, t_first, dt_out, channels, settings, out, statu
     for k in prange(params.shape[0]):
         status[k] = simulate_from(params[k], y0[k], t0[k], t_first[k], dt_out[k], channels,
                                   settings[k], out[k], counters[k])
+
+
+# ----------------------------------------------------------------------- decimation
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def decimate(raw, taps, down, first, out):
+    """``out[c, m]``: output sample ``first + m`` of scipy's ``upfirdn(taps, raw[c], 1, down)``
+    (zero-padded), summed in upfirdn's order (oldest input first, from 0.0), so that it equals
+    ``resample_poly``'s to the last bit when ``taps`` are its zero-padded filter. Computes only
+    the samples kept, eight at a time where the filter lies inside the record (eight
+    independent sums, each in upfirdn's order), which lets them overlap."""
+    n_in = raw.shape[1]
+    nt = taps.shape[0]
+    n_out = out.shape[1]
+    for c in range(raw.shape[0]):
+        x = raw[c]
+        m = 0
+        while m < n_out:
+            xi = (first + m) * down
+            if m + 8 <= n_out and xi - nt + 1 >= 0 and xi + 7 * down <= n_in - 1:
+                b0 = xi - nt + 1
+                a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0
+                for i in range(nt):
+                    h = taps[nt - 1 - i]
+                    j = b0 + i
+                    a0 += x[j] * h
+                    a1 += x[j + down] * h
+                    a2 += x[j + 2 * down] * h
+                    a3 += x[j + 3 * down] * h
+                    a4 += x[j + 4 * down] * h
+                    a5 += x[j + 5 * down] * h
+                    a6 += x[j + 6 * down] * h
+                    a7 += x[j + 7 * down] * h
+                out[c, m] = a0
+                out[c, m + 1] = a1
+                out[c, m + 2] = a2
+                out[c, m + 3] = a3
+                out[c, m + 4] = a4
+                out[c, m + 5] = a5
+                out[c, m + 6] = a6
+                out[c, m + 7] = a7
+                m += 8
+                continue
+            j0 = max(xi - nt + 1, 0)
+            j1 = min(xi, n_in - 1)
+            acc = 0.0
+            for j in range(j0, j1 + 1):
+                acc += x[j] * taps[xi - j]
+            out[c, m] = acc
+            m += 1

@@ -17,7 +17,7 @@ from functools import lru_cache
 from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
-from scipy.signal import resample_poly
+from scipy.signal import firwin
 
 from brsbench.config import (BATCH_WIDE, MAX_SENSOR_MODES, IntegratorConfig, Range,
                              RecordingConfig, RotorConfig, SimulateConfig, load)
@@ -319,12 +319,30 @@ def _timing(c: SimulateConfig) -> tuple[float, float, int, int, int]:
     return max(t_first, 0.0), dt_int, n_int, n_out, edge_before
 
 
+@lru_cache(maxsize=None)
+def _decimation_taps(ov: int) -> tuple[np.ndarray, int]:
+    """``resample_poly(x, 1, ov)``'s filter as its upfirdn call gets it (scipy's firwin with the
+    Kaiser window, beta 5, half length 10 ov, zero-padded in front to a multiple of ov), and the
+    output samples it drops in front."""
+    half_len = 10 * ov
+    h = firwin(2 * half_len + 1, 1.0 / ov, window=("kaiser", 5.0))
+    n_pre_pad = ov - half_len % ov
+    taps = np.concatenate((np.zeros(n_pre_pad), h))
+    taps.setflags(write=False)
+    return taps, (half_len + n_pre_pad) // ov
+
+
 def _decimate(raw: np.ndarray, ov: int, n_out: int, edge_before: int) -> np.ndarray:
-    """Anti-aliasing low-pass and downsampling by ``ov`` (linear phase, scipy's resample_poly)."""
+    """Anti-aliasing low-pass and downsampling by ``ov``: scipy's ``resample_poly(raw, 1, ov,
+    axis=-1)[..., edge_before:edge_before + n_out]`` bit for bit (linear phase), by the kernel
+    ``decimate``, which computes only the kept samples."""
     if ov == 1:
         return raw[..., :n_out]
-    dec = resample_poly(raw, 1, ov, axis=-1)
-    return dec[..., edge_before:edge_before + n_out]
+    taps, pre = _decimation_taps(ov)
+    x = np.ascontiguousarray(raw, dtype=np.float64).reshape(-1, raw.shape[-1])
+    out = np.empty((x.shape[0], n_out))
+    K.decimate(x, taps, ov, pre + edge_before, out)
+    return out.reshape(raw.shape[:-1] + (n_out,))
 
 
 def state_channels(n_dof: int = 10) -> np.ndarray:

@@ -33,3 +33,17 @@ def test_kernel_output_is_bit_identical_to_the_reference(ref, name):
     np.testing.assert_array_equal(counters, ref[f"{name}_counters"])
     np.testing.assert_array_equal(raw, ref[f"{name}_raw"])
     np.testing.assert_array_equal(simulate(**CASES[name]).signals, ref[f"{name}_signals"])
+
+
+@pytest.mark.parametrize("ov", [2, 3, 4, 8])
+def test_the_decimator_equals_resample_poly_bit_for_bit(ov):
+    from scipy.signal import resample_poly
+
+    from brsbench.generator.simulate import _decimate
+
+    rng = np.random.default_rng(ov)
+    for n_out, edge in [(700, 10), (37, 0), (9, 3), (3, 1)]:
+        x = rng.standard_normal((3, (n_out + edge + 10) * ov))
+        want = resample_poly(x, 1, ov, axis=-1)[..., edge:edge + n_out]
+        np.testing.assert_array_equal(_decimate(x, ov, n_out, edge), want)
+        np.testing.assert_array_equal(_decimate(x[1], ov, n_out, edge), want[1])
