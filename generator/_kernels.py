@@ -116,7 +116,7 @@ def defect_displacement(t, p):
     a = phi - math.pi * k
     if a > tr:
         return 0.0
-    if p[P_DEF_WANDER] != 0.0 and not pass_meets(k, p):
+    if p[P_DEF_WANDER] != 0.0 and not _gate(k, p):
         return 0.0
     if p[P_DEF_PROFILE] == 0.0:
         if a > 0.5 * tr:
@@ -129,6 +129,42 @@ def defect_displacement(t, p):
             return deepest if a <= tr - x else deepest * (tr - a) / x
     s = math.sin(0.5 * a)
     return p[P_DEF_R] * 2.0 * s * s  # Dw/2 (1 - cos a), without cancellation
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _gate(k, p):
+    """``pass_meets(k, p)``, read from the table ``with_gate_table`` appended to p when it
+    covers pass k (the same values, computed once per pass instead of at every RHS call in
+    the window: 16 cosines each)."""
+    if p.shape[0] > N_PARAMS:
+        i = k - int(p[N_PARAMS])
+        if 0 <= i < int(p[N_PARAMS + 1]):
+            return p[N_PARAMS + 2 + i] != 0.0
+    return pass_meets(k, p)
+
+
+#: the most passes ``with_gate_table`` tabulates (8 MiB); later passes are computed as before
+GATE_TABLE_MAX = 1 << 20
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def with_gate_table(p, t0, t_end):
+    """p, or, when the wander gates the defect, a copy of p with ``pass_meets`` of every pass
+    between t0 and t_end appended: ``(k_first, count, met 1.0/0.0 ...)`` after N_PARAMS."""
+    if p[P_DEF_ON] == 0.0 or p[P_DEF_WANDER] == 0.0:
+        return p
+    phi0 = p[P_DEF_PHI0]
+    wb = p[P_DEF_WB]
+    k0 = math.floor((phi0 + wb * t0) / math.pi) - 1
+    k1 = math.floor((phi0 + wb * t_end) / math.pi) + 1
+    nk = min(k1 - k0 + 1, GATE_TABLE_MAX)
+    q = np.empty(N_PARAMS + 2 + nk)
+    q[:N_PARAMS] = p[:N_PARAMS]
+    q[N_PARAMS] = k0
+    q[N_PARAMS + 1] = nk
+    for i in range(nk):
+        q[N_PARAMS + 2 + i] = 1.0 if pass_meets(k0 + i, p) else 0.0
+    return q
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -802,9 +838,10 @@ def simulate_from(p, y0, t0, t_first, dt_out, channels, settings, out, counters)
     """``simulate_one`` from the state y0 at time t0 (the excitations' phases follow the
     absolute time, so a run continued from its own state at t0 follows the unbroken run,
     within the integrator's tolerance)."""
+    pg = with_gate_table(p, t0, t_first + (out.shape[1] - 1) * dt_out)
     if settings[S_METHOD] == 0.0:
-        return _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters)
-    return _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters)
+        return _dopri5(pg, y0, t0, t_first, dt_out, channels, settings, out, counters)
+    return _rk4(pg, y0, t0, t_first, dt_out, channels, settings, out, counters)
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
