@@ -123,7 +123,8 @@ def against_previous(rev: str, repeats: int):
         full = dict(duration_s=cfg.duration_s, settle_s=cfg.settle_s, oversample=cfg.oversample)
         a, r, st, rc = _rates(sim, full)
         print(f"      per integrated s: {a:,.0f} accepted + {r:,.0f} rejected steps, "
-              f"{st:,.0f} RHS evaluations in the stages + {rc:,.0f} in the recording; outputs "
+              f"{st:,.0f} RHS evaluations in the stages + {rc:,.0f} (partial) in the recording; "
+              "outputs "
               + ("bit-identical" if same else f"differ by at most {(d / peak).max():.2e} of a "
                  "channel's peak"))
 
