@@ -100,7 +100,7 @@ DIVERGE_M = 1e-3
 # ----------------------------------------------------------------------- the defect (eq. 1)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def defect_displacement(t, p):
     """Displacement excitation ``u_f`` (m) of the defective ball at time t (docs/model.md
     section 5).
@@ -116,7 +116,7 @@ def defect_displacement(t, p):
     a = phi - math.pi * k
     if a > tr:
         return 0.0
-    if p[P_DEF_WANDER] != 0.0 and not pass_meets(k, p):
+    if p[P_DEF_WANDER] != 0.0 and not _gate(k, p):
         return 0.0
     if p[P_DEF_PROFILE] == 0.0:
         if a > 0.5 * tr:
@@ -131,7 +131,43 @@ def defect_displacement(t, p):
     return p[P_DEF_R] * 2.0 * s * s  # Dw/2 (1 - cos a), without cancellation
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _gate(k, p):
+    """``pass_meets(k, p)``, read from the table ``with_gate_table`` appended to p when it
+    covers pass k (the same values, computed once per pass instead of at every RHS call in
+    the window: 16 cosines each)."""
+    if p.shape[0] > N_PARAMS:
+        i = k - int(p[N_PARAMS])
+        if 0 <= i < int(p[N_PARAMS + 1]):
+            return p[N_PARAMS + 2 + i] != 0.0
+    return pass_meets(k, p)
+
+
+#: the most passes ``with_gate_table`` tabulates (8 MiB); later passes are computed as before
+GATE_TABLE_MAX = 1 << 20
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def with_gate_table(p, t0, t_end):
+    """p, or, when the wander gates the defect, a copy of p with ``pass_meets`` of every pass
+    between t0 and t_end appended: ``(k_first, count, met 1.0/0.0 ...)`` after N_PARAMS."""
+    if p[P_DEF_ON] == 0.0 or p[P_DEF_WANDER] == 0.0:
+        return p
+    phi0 = p[P_DEF_PHI0]
+    wb = p[P_DEF_WB]
+    k0 = math.floor((phi0 + wb * t0) / math.pi) - 1
+    k1 = math.floor((phi0 + wb * t_end) / math.pi) + 1
+    nk = min(k1 - k0 + 1, GATE_TABLE_MAX)
+    q = np.empty(N_PARAMS + 2 + nk)
+    q[:N_PARAMS] = p[:N_PARAMS]
+    q[N_PARAMS] = k0
+    q[N_PARAMS + 1] = nk
+    for i in range(nk):
+        q[N_PARAMS + 2 + i] = 1.0 if pass_meets(k0 + i, p) else 0.0
+    return q
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def pass_meets(k, p):
     """Whether pass k of the defect (its window ``phi mod pi``, k = floor(phi / pi)) finds the
     race: the wander process, read at the window's start, is below its contact level
@@ -143,7 +179,7 @@ def pass_meets(k, p):
     return acc * math.sqrt(2.0 / WANDER_TERMS) < p[P_DEF_ZC]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def next_breakpoint(t, p):
     """First defect-window edge (start, middle, end) strictly after t; inf without a defect.
 
@@ -178,7 +214,7 @@ def next_breakpoint(t, p):
 # ----------------------------------------------------------------------- contact forces
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def _ball_frame(p, b, t):
     """Bearing b's ``(Z, k_n, u, cos(2pi/Z), sin(2pi/Z), cos(theta_0), sin(theta_0))`` at t."""
     o = P_BRG + b * BLOCK
@@ -187,7 +223,7 @@ def _ball_frame(p, b, t):
             math.cos(th), math.sin(th))
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def bearing_force(x, y, t, p, b, uf):
     """Hertz force ``(fx, fy)`` (N) of bearing b (0 front, 1 rear) on its journal at (x, y).
 
@@ -210,7 +246,7 @@ def bearing_force(x, y, t, p, b, uf):
     return fx, fy
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def bearing_stiffness(x, y, t, p, b, uf):
     """Tangent stiffness ``(kxx, kxy, kyy)`` (N/m) of bearing b's Hertz forces at (x, y)."""
     z, kn, u, cd, sd, c, s = _ball_frame(p, b, t)
@@ -233,16 +269,30 @@ def bearing_stiffness(x, y, t, p, b, uf):
 # ----------------------------------------------------------------------- equations of motion
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def rhs(t, st, p, dst):
     """Right-hand side of the equations of motion (paper eq. 5; with the housings of
     docs/model.md section 10 and the sensor path of section 11 when on) into ``dst``."""
+    _rhs_part(t, st, p, dst, 3, True, True)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _rhs_part(t, st, p, dst, brgs, unbalance, modes):
+    """``rhs`` evaluating only part of it: the contact of bearing b when bit b of ``brgs`` is
+    set (its journal's and housing's accelerations are wrong otherwise), the unbalance when
+    ``unbalance`` (the accelerations of nodes 1, 3 and 5 are wrong otherwise) and the sensor
+    path's derivatives when ``modes``. What it does compute, it computes by the same
+    operations in the same order as the whole, so those entries equal rhs's bit for bit; the
+    recording uses it to evaluate only the accelerations it records (``_record_needs``)."""
     nd = int(p[P_NDOF])
     w = p[P_W]
     e = p[P_E]
     g = p[P_G]
-    cw = math.cos(w * t)
-    sw = math.sin(w * t)
+    cw = 0.0
+    sw = 0.0
+    if unbalance:
+        cw = math.cos(w * t)
+        sw = math.sin(w * t)
     ew2 = e * w * w
     for i in range(5):
         dst[i] = st[nd + i]
@@ -263,10 +313,12 @@ def rhs(t, st, p, dst):
         dst[nd + 1 + i] += fx
         dst[nd + 5 + i] -= fy
         dst[nd + 6 + i] += fy
-    uf = defect_displacement(t, p)
     dbrg = int(p[P_DEF_BRG])
+    uf = defect_displacement(t, p) if (brgs >> dbrg) & 1 else 0.0
     cn = p[P_CN]
     for b in range(2):
+        if not (brgs >> b) & 1:
+            continue
         node = 1 + 2 * b
         ufb = uf if b == dbrg else 0.0
         if nd == 10:  # rigid housing: the outer ring is fixed
@@ -292,7 +344,7 @@ def rhs(t, st, p, dst):
         dst[nd + i] *= inv
         dst[nd + 5 + i] *= inv
     ns = int(p[P_SEN_N])
-    if ns > 0:  # mount modes: q'' + 2 zeta w q' + w^2 q = gain a_in (section 11)
+    if modes and ns > 0:  # mount modes: q'' + 2 zeta w q' + w^2 q = gain a_in (section 11)
         a_in = dst[nd + int(p[P_SEN_DOF])]
         for k in range(ns):
             o = P_SEN_MODES + 3 * k
@@ -302,7 +354,7 @@ def rhs(t, st, p, dst):
             dst[j + 1] = p[o + 2] * a_in - 2.0 * p[o + 1] * wk * st[j + 1] - wk * wk * st[j]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def sensor_output(st, a_in, p):
     """What the sensor reads: ``direct a_in + sum_k w_k^2 q_k`` (docs/model.md section 11)."""
     nd = int(p[P_NDOF])
@@ -316,7 +368,7 @@ def sensor_output(st, a_in, p):
 # ----------------------------------------------------------------------- static equilibrium
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _chain(p, base, out):
     """Zero the nd x nd matrix ``out`` and add the chain of shaft elements ``p[base..base+3]``
     between neighbouring nodes, in x and y."""
@@ -334,7 +386,7 @@ def _chain(p, base, out):
             out[o + i + 1, o + i] -= k
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _couple(out, b, kxx, kxy, kyy):
     """Add bearing b's 2 x 2 block between its journal and its housing (the ground, with
     rigid housings)."""
@@ -348,7 +400,7 @@ def _couple(out, b, kxx, kxy, kyy):
             out[dofs[i], dofs[j]] += sign * blk[i % 2][j % 2]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def stiffness_matrix(q, p, out):
     """The tangent stiffness (N/m) of the nd displacements at q, cage at its start angle and
     no defect: the shaft springs, each bearing's Hertz tangent and the housings' springs
@@ -368,7 +420,7 @@ def stiffness_matrix(q, p, out):
             out[12 + b, 12 + b] += p[o + H_KY]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def damping_matrix(p, out):
     """The viscous damping (N s/m) of the nd velocities: shaft dampers, c_n between journal and
     housing (the ground, with rigid housings) and the housings' dampers."""
@@ -381,7 +433,7 @@ def damping_matrix(p, out):
             out[12 + b, 12 + b] += p[o + H_CY]
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _solve_dense(a, r, n):
     """Solve ``a x = r`` in place (r becomes x) by Gaussian elimination with partial pivoting."""
     for col in range(n):
@@ -408,7 +460,7 @@ def _solve_dense(a, r, n):
     return True
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _static_residual(q, p, res):
     """Static force balance at t = 0 under gravity alone (no unbalance, no defect): res = 0."""
     nd = q.shape[0]
@@ -444,7 +496,7 @@ def _static_residual(q, p, res):
     return math.sqrt(s)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def static_equilibrium(p, q):
     """Newton's method for the static equilibrium under gravity; q (nd) in and out (m).
 
@@ -488,7 +540,7 @@ def static_equilibrium(p, q):
 # ----------------------------------------------------------------------- recording
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _any_acc(channels):
     for c in range(channels.shape[0]):
         if channels[c, 0] >= CH_ACC:
@@ -496,12 +548,35 @@ def _any_acc(channels):
     return False
 
 
-@njit(cache=True, nogil=True)
-def _record(t, st, p, channels, need_acc, out, i, work):
-    """Write output sample i of every channel from the state st at time t."""
+@njit(cache=True, nogil=True, error_model="numpy")
+def _record_needs(channels, nd):
+    """What of the RHS the recorded accelerations need, as ``_rhs_part``'s ``(brgs,
+    unbalance)``: displacement DOF d is node d % 5 (d < 10) or bearing (d - 10) % 2's housing;
+    nodes 1 and 3 (indices) carry bearings 0 and 1, nodes 0, 2, 4 the unbalance."""
+    brgs = 0
+    unbalance = False
+    for c in range(channels.shape[0]):
+        if channels[c, 0] < CH_ACC:
+            continue
+        d = channels[c, 1]
+        if d >= 10:
+            brgs |= 1 << ((d - 10) % 2)
+        else:
+            node = d % 5
+            if node % 2 == 0:
+                unbalance = True
+            else:
+                brgs |= 1 << (node // 2)
+    return brgs, unbalance
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _record(t, st, p, channels, need_acc, out, i, work, brgs, unbalance):
+    """Write output sample i of every channel from the state st at time t; the accelerations
+    come from the part of the RHS they need (``_record_needs``)."""
     nd = int(p[P_NDOF])
     if need_acc:
-        rhs(t, st, p, work)
+        _rhs_part(t, st, p, work, brgs, unbalance, False)
     for c in range(channels.shape[0]):
         kind = channels[c, 0]
         dof = channels[c, 1]
@@ -515,7 +590,7 @@ def _record(t, st, p, channels, need_acc, out, i, work):
             out[c, i] = sensor_output(st, work[nd + dof], p)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _state_ok(st, nd):
     for i in range(st.shape[0]):
         if not math.isfinite(st[i]):
@@ -529,7 +604,7 @@ def _state_ok(st, nd):
 # ----------------------------------------------------------------------- Dormand-Prince 5(4)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
     """Adaptive Dormand-Prince 5(4) from the state y0 at t0, recording at ``t_first + i dt_out``
     (``t_first >= t0``).
@@ -548,6 +623,7 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
     need_acc = _any_acc(channels)
     n = y0.shape[0]
     nd = int(p[P_NDOF])
+    brgs, unbalance = _record_needs(channels, nd)
 
     y = y0.copy()
     yn = np.empty(n)
@@ -569,7 +645,7 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
     rejected = False
     i_out = 0
     if t_first <= t0:  # the first sample is the initial state
-        _record(t, y, p, channels, need_acc, out, 0, work)
+        _record(t, y, p, channels, need_acc, out, 0, work, brgs, unbalance)
         i_out = 1
     tb = next_breakpoint(t, p)
     n_steps = 0
@@ -659,7 +735,7 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
                     th1 = 1.0 - th
                     for i in range(n):
                         yt[i] = y[i] + th * (k2[i] + th1 * (k3[i] + th * (k4[i] + th1 * k5[i])))
-                    _record(ts, yt, p, channels, need_acc, out, i_out, work)
+                    _record(ts, yt, p, channels, need_acc, out, i_out, work, brgs, unbalance)
                     i_out += 1
             t = t_new
             for i in range(n):
@@ -687,7 +763,7 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
 # ----------------------------------------------------------------------- classical RK4
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _rk4_step(t, h, y, p, k1, k2, k3, k4, yt):
     n = y.shape[0]
     rhs(t, y, p, k1)
@@ -704,7 +780,7 @@ def _rk4_step(t, h, y, p, k1, k2, k3, k4, yt):
         y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
     """Fixed-step RK4, ``substeps`` steps per sample interval, split at defect-window edges."""
     n_out = out.shape[1]
@@ -713,6 +789,7 @@ def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
     need_acc = _any_acc(channels)
     n = y0.shape[0]
     nd = int(p[P_NDOF])
+    brgs, unbalance = _record_needs(channels, nd)
     y = y0.copy()
     k1 = np.empty(n)
     k2 = np.empty(n)
@@ -740,7 +817,7 @@ def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
             if status != OK:
                 counters[0] = n_steps
                 return status
-        _record(t, y, p, channels, need_acc, out, i_out, work)
+        _record(t, y, p, channels, need_acc, out, i_out, work, brgs, unbalance)
     counters[0] = n_steps
     counters[1] = 0
     return OK
@@ -749,24 +826,25 @@ def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
 # ----------------------------------------------------------------------- drivers' entry points
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def simulate_one(p, y0, t_first, dt_out, channels, settings, out, counters):
     """Integrate one case from state y0 at t = 0 and record ``out[c, i]`` at
     ``t_first + i dt_out``. Returns a status code (0 = ok); counters gets (steps, rejections)."""
     return simulate_from(p, y0, 0.0, t_first, dt_out, channels, settings, out, counters)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def simulate_from(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
     """``simulate_one`` from the state y0 at time t0 (the excitations' phases follow the
     absolute time, so a run continued from its own state at t0 follows the unbroken run,
     within the integrator's tolerance)."""
+    pg = with_gate_table(p, t0, t_first + (out.shape[1] - 1) * dt_out)
     if settings[S_METHOD] == 0.0:
-        return _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters)
-    return _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters)
+        return _dopri5(pg, y0, t0, t_first, dt_out, channels, settings, out, counters)
+    return _rk4(pg, y0, t0, t_first, dt_out, channels, settings, out, counters)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def simulate_batch(params, y0, t_first, dt_out, channels, settings, out, status, counters):
     """Many independent cases over the cores; case k's output depends on case k alone."""
     for k in prange(params.shape[0]):
@@ -774,7 +852,7 @@ def simulate_batch(params, y0, t_first, dt_out, channels, settings, out, status,
                                  out[k], counters[k])
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def sample_batch(params, y0, t0, t_first, dt_out, channels, settings, out, status, counters):
     """Like ``simulate_batch``, with a start (``y0[k]`` at ``t0[k]``), a recording grid
     (``t_first[k]``, ``dt_out[k]``) and integrator settings (``settings[k]``) per case: the
@@ -783,3 +861,54 @@ def sample_batch(params, y0, t0, t_first, dt_out, channels, settings, out, statu
     for k in prange(params.shape[0]):
         status[k] = simulate_from(params[k], y0[k], t0[k], t_first[k], dt_out[k], channels,
                                   settings[k], out[k], counters[k])
+
+
+# ----------------------------------------------------------------------- decimation
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def decimate(raw, taps, down, first, out):
+    """``out[c, m]``: output sample ``first + m`` of scipy's ``upfirdn(taps, raw[c], 1, down)``
+    (zero-padded), summed in upfirdn's order (oldest input first, from 0.0), so that it equals
+    ``resample_poly``'s to the last bit when ``taps`` are its zero-padded filter. Computes only
+    the samples kept, eight at a time where the filter lies inside the record (eight
+    independent sums, each in upfirdn's order), which lets them overlap."""
+    n_in = raw.shape[1]
+    nt = taps.shape[0]
+    n_out = out.shape[1]
+    for c in range(raw.shape[0]):
+        x = raw[c]
+        m = 0
+        while m < n_out:
+            xi = (first + m) * down
+            if m + 8 <= n_out and xi - nt + 1 >= 0 and xi + 7 * down <= n_in - 1:
+                b0 = xi - nt + 1
+                a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0
+                for i in range(nt):
+                    h = taps[nt - 1 - i]
+                    j = b0 + i
+                    a0 += x[j] * h
+                    a1 += x[j + down] * h
+                    a2 += x[j + 2 * down] * h
+                    a3 += x[j + 3 * down] * h
+                    a4 += x[j + 4 * down] * h
+                    a5 += x[j + 5 * down] * h
+                    a6 += x[j + 6 * down] * h
+                    a7 += x[j + 7 * down] * h
+                out[c, m] = a0
+                out[c, m + 1] = a1
+                out[c, m + 2] = a2
+                out[c, m + 3] = a3
+                out[c, m + 4] = a4
+                out[c, m + 5] = a5
+                out[c, m + 6] = a6
+                out[c, m + 7] = a7
+                m += 8
+                continue
+            j0 = max(xi - nt + 1, 0)
+            j1 = min(xi, n_in - 1)
+            acc = 0.0
+            for j in range(j0, j1 + 1):
+                acc += x[j] * taps[xi - j]
+            out[c, m] = acc
+            m += 1
