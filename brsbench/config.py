@@ -282,8 +282,9 @@ class MeasurementConfig:
     ``background_low_hz`` and ``background_high_hz`` (null: Nyquist) at ``background_rms``;
     ``shaft_harmonics`` tones at ``h fs`` of RMS ``shaft_tone_rms / h``; ``line_harmonics`` tones
     at ``h line_hz`` of RMS ``line_tone_rms / h``; tones at ``tones_hz`` of RMS ``tones_rms``;
-    then the sensor's gain error ``gain_db``. Random phases and the background come from the
-    simulation's seed.
+    then the sensor's gain error ``gain_db``; then the acquisition's roll-off, an
+    ``rolloff_order``-th order Butterworth magnitude above ``rolloff_hz`` (null: none). Random
+    phases and the background come from the simulation's seed.
     """
 
     background_rms: float = _num(0.0, 0.0, 1e6, unit="m/s^2", fix=_CHAIN_FIX)
@@ -299,6 +300,14 @@ class MeasurementConfig:
     tones_hz: List[float] = _num([], 0.0, 1e7, lo_open=True, unit="Hz", fix=_CHAIN_FIX)
     tones_rms: List[float] = _num([], 0.0, 1e6, unit="m/s^2", fix=_CHAIN_FIX)
     gain_db: float = _num(0.0, -40.0, 40.0, unit="dB", fix=_CHAIN_FIX)
+    # the acquisition's roll-off (the accelerometer's and the DAQ's anti-alias response above
+    # the usable band): the magnitude of an n-th order Butterworth low-pass at rolloff_hz;
+    # null: none. Added after datasets were written with this group set: left out of a
+    # dataset's content while at its default
+    rolloff_hz: Optional[float] = field(default=None, metadata={
+        "range": Range(0.0, 1e7, lo_open=True, unit="Hz", fix=_CHAIN_FIX), OPTIONAL: True})
+    rolloff_order: int = field(default=4, metadata={
+        "range": Range(1, 16, integer=True, fix=_CHAIN_FIX), OPTIONAL: True})
 
 
 @dataclass

@@ -73,8 +73,8 @@ def optional_keys(schema: type = GenerateConfig, prefix: str = "") -> tuple[str,
     for f in dataclasses.fields(schema):
         if f.metadata.get(OPTIONAL):
             out.append(prefix + f.name)
-        elif dataclasses.is_dataclass(hints[f.name]):
-            out += optional_keys(hints[f.name], f"{prefix}{f.name}.")
+        if dataclasses.is_dataclass(hints[f.name]):  # (a key added later inside an optional
+            out += optional_keys(hints[f.name], f"{prefix}{f.name}.")  # group, too)
     return tuple(out)
 
 
@@ -91,8 +91,10 @@ def content_config(cfg: GenerateConfig) -> dict:
         *parents, name = key.split(".")
         mine, base = d, default
         for part in parents:
-            mine, base = mine[part], base[part]
-        if mine[name] == base[name]:
+            mine, base = mine.get(part), base[part]
+            if mine is None:  # the whole group is left out already
+                break
+        if mine is not None and mine[name] == base[name]:
             del mine[name]
     return d
 

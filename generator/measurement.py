@@ -2,8 +2,8 @@
 13): what a real sensor adds to the housing's acceleration besides white noise.
 
 Coloured background noise, machine tones (shaft and electrical-line harmonics, a list of
-fixed tones) and the sensor's gain error, applied to the acceleration channels of a record at
-its output rate. The random parts (the background and the tones' phases) come from child 3 of
+fixed tones), the sensor's gain error and the acquisition's roll-off, applied to the
+acceleration channels of a record at its output rate. The random parts (the background and the tones' phases) come from child 3 of
 the simulation's ``SeedSequence(seed)``, so a record's chain depends on its seed alone; the
 levels are the config's (a dataset draws them per simulation with ``randomize``).
 """
@@ -26,10 +26,31 @@ def seed_stream(seed: int, child: int) -> np.random.Generator:
 
 
 def is_off(m: MeasurementConfig) -> bool:
-    """True when the chain leaves a record unchanged (every level 0, gain 0 dB)."""
+    """True when the chain leaves a record unchanged (every level 0, gain 0 dB, no roll-off)."""
     return (m.background_rms == 0.0 and m.gain_db == 0.0
             and not (m.shaft_harmonics and m.shaft_tone_rms)
-            and not (m.line_harmonics and m.line_tone_rms) and not any(m.tones_rms))
+            and not (m.line_harmonics and m.line_tone_rms) and not any(m.tones_rms)
+            and m.rolloff_hz is None)
+
+
+def rolloff_gain(f_hz: np.ndarray, m: MeasurementConfig) -> np.ndarray:
+    """The acquisition's roll-off at ``f_hz`` (docs/model.md section 13): the magnitude of an
+    ``rolloff_order``-th order Butterworth low-pass, ``1 / sqrt(1 + (f / rolloff_hz)^(2n))``;
+    1 everywhere without one."""
+    f = np.asarray(f_hz, dtype=np.float64)
+    if m.rolloff_hz is None:
+        return np.ones_like(f)
+    return 1.0 / np.sqrt(1.0 + (f / m.rolloff_hz) ** (2 * m.rolloff_order))
+
+
+def apply_rolloff(x: np.ndarray, fs: float, m: MeasurementConfig) -> np.ndarray:
+    """One channel through the roll-off, applied by its magnitude in the frequency domain
+    (zero phase, no start-up transient; its impulse response lasts a few periods of the
+    corner, so the record's circular ends touch only a few samples)."""
+    if m.rolloff_hz is None:
+        return x
+    n = x.shape[-1]
+    return np.fft.irfft(np.fft.rfft(x) * rolloff_gain(np.fft.rfftfreq(n, 1.0 / fs), m), n=n)
 
 
 def background(n: int, fs: float, m: MeasurementConfig, rng: np.random.Generator) -> np.ndarray:
@@ -80,7 +101,7 @@ def apply_chain(signals: np.ndarray, accel: list[bool], fs: float, shaft_hz: flo
         for (f, a), ph in zip(tones, phases):
             if f < fs / 2.0:  # a tone above Nyquist is not in the record
                 x[c] += np.sqrt(2.0) * a * np.cos(2.0 * np.pi * f * t + ph)
-        x[c] *= gain
+        x[c] = apply_rolloff(x[c] * gain, fs, m)
     return x.astype(signals.dtype, copy=False)
 
 

@@ -5,7 +5,7 @@ import pytest
 
 from brsbench.config import MeasurementConfig
 from brsbench.generator import simulate
-from brsbench.generator.measurement import apply_chain, background, tone_list
+from brsbench.generator.measurement import apply_chain, background, rolloff_gain, tone_list
 
 FS = 12_000.0
 N = 24_000
@@ -78,6 +78,37 @@ def test_simulate_applies_the_chain_to_acceleration_channels():
     assert np.sqrt(np.mean(extra.astype(float) ** 2)) == pytest.approx(1.0, rel=1e-3)
 
 
+@pytest.mark.parametrize("order", [1, 4, 8])
+def test_the_rolloff_is_the_butterworth_magnitude_on_acceleration_channels_only(order):
+    """Every frequency bin of the channel is scaled by 1 / sqrt(1 + (f / fc)^(2n)): -3 dB at
+    the corner, -6n dB per octave above it, nothing below it to within its own shape."""
+    rng = np.random.default_rng(3)
+    sig = rng.standard_normal((2, 8192))
+    m = MeasurementConfig(rolloff_hz=2000.0, rolloff_order=order)
+    out = apply_chain(sig, [True, False], FS, 30.0, m, seed=0)
+    f = np.fft.rfftfreq(sig.shape[1], 1 / FS)
+    ratio = np.abs(np.fft.rfft(out[0])) / np.abs(np.fft.rfft(sig[0]))
+    np.testing.assert_allclose(ratio, 1 / np.sqrt(1 + (f / 2000.0) ** (2 * order)), rtol=1e-9)
+    assert rolloff_gain(np.array([2000.0]), m)[0] == pytest.approx(2 ** -0.5)
+    # far above the corner (16 and 32 times it) the slope is -6.02 dB per octave and order
+    assert 20 * np.log10(rolloff_gain(np.array([64000.0]), m)[0]
+                         / rolloff_gain(np.array([32000.0]), m)[0]) == pytest.approx(
+        -6.02 * order, abs=0.02 * order)
+    assert np.array_equal(out[1], sig[1])
+
+
+def test_simulate_rolls_off_what_lies_above_the_corner():
+    kw = dict(duration_s=0.2, settle_s=0.05, channels=["acc_y4", "disp_y4"])
+    clean = simulate(**kw)
+    rolled = simulate(**kw, measurement=dict(rolloff_hz=3000.0, rolloff_order=6))
+    assert np.array_equal(clean["disp_y4"], rolled["disp_y4"])
+    f = np.fft.rfftfreq(clean["acc_y4"].size, 1 / 25600.0)
+    a, b = (np.abs(np.fft.rfft(x["acc_y4"].astype(float))) ** 2 for x in (clean, rolled))
+    above, below = f > 6000.0, f < 1500.0
+    assert b[above].sum() < 1e-3 * a[above].sum()  # 2 octaves up: -72 dB at order 6
+    assert b[below].sum() == pytest.approx(a[below].sum(), rel=1e-3)
+
+
 SHORT = dict(duration_s=0.01, settle_s=0.01)
 FLEX = dict(flexible_housings=True)
 
@@ -109,6 +140,9 @@ FLEX = dict(flexible_housings=True)
      "same length"),
     (dict(measurement=dict(background_low_hz=500.0, background_high_hz=100.0)),
      "measurement.background_high_hz", "low < high"),
+    (dict(measurement=dict(rolloff_hz=0.0)), "measurement.rolloff_hz", "Hz"),
+    (dict(measurement=dict(rolloff_hz=5000.0, rolloff_order=0)), "measurement.rolloff_order",
+     "[1, 16]"),
 ])
 def test_new_keys_are_validated_with_the_key_the_range_and_the_fix(kwargs, key, words):
     with pytest.raises(ValueError) as info:
