@@ -4,14 +4,12 @@ from __future__ import annotations
 
 import inspect
 import os
-import re
 
 from hydra.utils import get_object, instantiate
 from omegaconf import OmegaConf
 
 from brsbench.config import BenchConfig, load as load_config
-from brsbench.models.benchmark import RunSpec, execute, load
-from brsbench.models.score import MODEL_NAME
+from brsbench.models.benchmark import RunSpec, check_model_name, execute, load
 
 from . import hydra_command
 
@@ -54,10 +52,7 @@ def _check_groups(cfg: BenchConfig) -> None:
         if not isinstance(node, dict) or any(f not in node for f in fields):
             raise invalid(group, node, f"a mapping with {list(fields)}",
                           f"choose one of conf/{group}/ ({group}=<name>)")
-    name = cfg.model["name"]
-    if not isinstance(name, str) or not re.fullmatch(MODEL_NAME, name) or ".." in name:
-        raise invalid("model.name", name, "a name of letters, digits and _.+- (it names the "
-                      "results folder)", "rename the model config")
+    check_model_name(cfg.model["name"])  # before anything is read
     est = cfg.model["estimator"]
     if not isinstance(est, dict) or "_target_" not in est:
         raise invalid("model.estimator", est, "a mapping with a _target_",

@@ -542,8 +542,25 @@ def git_commit() -> str | None:
     return out.stdout.strip() or None
 
 
+#: a model's name: it names one folder under the results directory
+MODEL_NAME = r"[A-Za-z0-9][A-Za-z0-9_.+-]*"
+
+
+def check_model_name(model: Any, key: str = "model.name") -> str:
+    """A model name that names one folder under the results directory (no path, no ``..``);
+    ``key`` names the setting it came from in the message."""
+    import re
+
+    if not isinstance(model, str) or not re.fullmatch(MODEL_NAME, model) or ".." in model:
+        raise UserError(f"{key} must be a name of letters, digits and _.+- (it names the "
+                        f"results folder), got {model!r}; e.g. my_cnn")
+    return model
+
+
 def result_path(results_dir: str, task: str, split: str, model: str, seed: int) -> str:
-    return os.path.join(results_dir, task, split, model, f"seed{seed}.json")
+    """Where a run's record goes; every writer of a record (the bench, brsbench-score) builds
+    it here, so no model name writes outside ``results_dir``."""
+    return os.path.join(results_dir, task, split, check_model_name(model), f"seed{seed}.json")
 
 
 @dataclass

@@ -22,7 +22,7 @@ import yaml
 import brsbench
 from brsbench.errors import UserError
 
-from .benchmark import machine, result_path, save_predictions, test_part
+from .benchmark import check_model_name, machine, result_path, save_predictions, test_part
 from .data import content_hash, dataset_info, load, rows_hash, window_keys
 from .record import ResultRecord
 from .tasks import BOOTSTRAP, targets, test_metrics
@@ -130,27 +130,13 @@ def check_probabilities(p: dict, class_names: list[str], where: str) -> np.ndarr
     return proba
 
 
-#: a model's name: it names a folder under the results directory
-MODEL_NAME = r"[A-Za-z0-9][A-Za-z0-9_.+-]*"
-
-
-def check_model_name(model: str) -> str:
-    """A model name that names one folder under the results directory (no path, no ``..``)."""
-    import re
-
-    if not isinstance(model, str) or not re.fullmatch(MODEL_NAME, model) or ".." in model:
-        raise UserError(f"--model must be a name of letters, digits and _.+- (it names the "
-                        f"results folder), got {model!r}; e.g. --model my_cnn")
-    return model
-
-
 def score_predictions(predictions: str, data_dir: str, *, task: str, split: str, model: str,
                       results_dir: str, seed: int = 0, split_seed: int = 0) -> dict:
     """Check ``predictions`` against the fixed test windows and write the results record
     (``<results_dir>/<task>/<split>/<model>/seed<k>.json``)."""
     from brsbench.files import write_json_atomic
 
-    check_model_name(model)
+    check_model_name(model, "--model")
     _, labels, meta, manifest = load(data_dir)
     y, class_names, sizes = targets(task, labels, meta)
     rows = _test_rows(data_dir, task, split, split_seed)

@@ -266,3 +266,13 @@ def test_score_split_must_be_a_split_name(capsys, tiny_dir, tmp_path, split):
     code, line = _exit(capsys, score_main, ["keys", tiny_dir, "--split", split, "--out",
                                             str(tmp_path / "k.csv")])
     assert code == 2 and "--split" in line
+
+
+@pytest.mark.parametrize("name", ["../../x", "a/b", ".."])
+def test_the_bench_writes_only_under_its_results_dir(tiny_dir, tmp_path, name):
+    """The one place a record's path is built refuses a name that leaves the results folder,
+    for the Python API as for both commands."""
+    with pytest.raises(ValueError, match="model.name"):
+        benchmark.run(name, make_logreg(), data_dir=tiny_dir,
+                      results_dir=str(tmp_path / "sub" / "r"), task="detect", split="iid", seed=0)
+    assert not any(p.suffix == ".json" for p in tmp_path.rglob("*"))
