@@ -251,23 +251,49 @@ _DEFECT_FIX = "see docs/model.md section 12 for the defect models"
 
 @dataclass
 class DefectModelConfig:
-    """How the ball defect excites the contact (docs/model.md sections 5 and 12).
+    """How the defect excites the contact (docs/model.md sections 5, 12 and 14).
 
-    ``profile``: ``paper`` (eq. 1, default) or ``edge``: the ball drops into the pit as in eq. 1,
+    ``profile``: ``paper`` (eq. 1, default); ``edge``: the ball drops into the pit as in eq. 1,
     rests at its deepest point and is pushed back out along a straight return over the last
     ``exit_fraction`` of the window's second half: an edge impact whose rate grows with the
-    defect's width and the speed (0.5 returns at the pivot's rate ``L w_b / 2``).
-    ``contact_share``: the share of passes on which the wandering spin axis brings the defect
-    into the contact track (1: every pass, the paper); ``wander_hz``: the bandwidth of that
-    slow random wander.
+    defect's width and the speed (0.5 returns at the pivot's rate ``L w_b / 2``); ``rough``:
+    eq. 1's pit seen through the Hertz contact's width at the ball's load (the depth averaged
+    over the contact), with a rough floor (``roughness_um`` RMS, correlation length
+    ``roughness_corr_um``) and, for a ball defect, each pass's start jittered by random slip
+    (``jitter_pct`` of the pass period, RMS).
+    ``contact_share``: the share of passes on which the wandering spin axis brings a ball
+    defect into the contact track (1: every pass, the paper); ``wander_hz``: the bandwidth of
+    that slow random wander. ``outer_angle_deg``: where an outer-race defect sits (-90: the
+    bottom, the centre of the load zone under gravity); an inner-race defect turns with the
+    shaft from an angle drawn from the simulation's seed.
     """
 
     profile: str = _choice("paper", ("paper", "eq. 1 (default)"),
                            ("edge", "eq. 1 going in, an exit-edge impact coming out"),
-                           fix="docs/model.md section 12 describes each")
+                           ("rough", "eq. 1 seen through the contact's width, a rough floor "
+                                     "and jittered passes"),
+                           fix="docs/model.md sections 12 and 14 describe each")
     exit_fraction: float = _num(0.5, 0.0, 1.0, lo_open=True, fix=_DEFECT_FIX)
     contact_share: float = _num(1.0, 0.0, 1.0, fix=_DEFECT_FIX)
     wander_hz: float = _num(2.0, 0.0, 1000.0, lo_open=True, unit="Hz", fix=_DEFECT_FIX)
+    # added after datasets were written with this group set: left out of a dataset's content
+    # while at their defaults
+    roughness_um: float = field(default=1.0, metadata={
+        "range": Range(0.0, 100.0, unit="um", fix=_DEFECT_FIX), OPTIONAL: True})
+    roughness_corr_um: float = field(default=50.0, metadata={
+        "range": Range(1.0, 10000.0, unit="um", fix=_DEFECT_FIX), OPTIONAL: True})
+    jitter_pct: float = field(default=1.0, metadata={
+        "range": Range(0.0, 10.0, unit="%", fix=_DEFECT_FIX), OPTIONAL: True})
+    outer_angle_deg: float = field(default=-90.0, metadata={
+        "range": Range(-360.0, 360.0, unit="deg", fix=_DEFECT_FIX), OPTIONAL: True})
+
+
+#: where a defect may sit; ``none`` is the label of a healthy row, not a config value
+DEFECT_LOCATIONS = ("ball", "inner", "outer")
+_LOCATION = Choice((("ball", "ball 0 of the defective bearing (the paper)"),
+                    ("inner", "the inner race, turning with the shaft"),
+                    ("outer", "the outer race, at defect_model.outer_angle_deg")),
+                   fix="docs/model.md section 14")
 
 
 _CHAIN_FIX = "see docs/model.md section 13 for the measurement chain"
@@ -397,6 +423,10 @@ class SimulateConfig(SystemConfig, RecordingConfig):
     snr_db: float = _num(math.inf, **_SNR)
     seed: int = _int(0, 0, 2**63 - 1, **_SEED)
     slip_pct: float = _num(0.0, **_SLIP)  # cage and balls this much slower than pure rolling
+    # where the defect is: on ball 0 of the defective bearing (the paper), or on its inner or
+    # outer race (docs/model.md section 14)
+    defect_location: str = field(default="ball", metadata={"choice": _LOCATION,
+                                                           OPTIONAL: True})
 
 
 _AXIS_FIX = ("set it to a list of values ([low, high] when the axis is in sweep.drawn); see "
@@ -420,6 +450,11 @@ class SweepConfig:
     defect_mm: List[float] = _num([0.0, 0.15, 0.3, 0.6], 0.0, 200.0, unit="mm", fix=_AXIS_FIX)
     clearance_um: List[float] = _num([1.0], **_CLEARANCE, fix=_AXIS_FIX)
     snr_db: List[float] = _num([math.inf], **_SNR)
+    # where the defects are, crossed with the grid (a healthy point, defect_mm 0, is simulated
+    # once whatever the locations); added after datasets were written: left out of a
+    # dataset's content while at its default
+    defect_location: List[str] = field(default_factory=lambda: ["ball"],
+                                       metadata={"choice": _LOCATION, OPTIONAL: True})
     drawn: List[str] = field(default_factory=list)
     draw: str = _choice("lhs", ("lhs", "a Latin hypercube over the drawn axes"),
                         ("random", "each point drawn independently"))
