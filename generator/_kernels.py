@@ -68,7 +68,27 @@ P_DEF_ZC = P_DEF_PROFILE + 3  # contact while the wander process is below this l
 P_DEF_DEEP = P_DEF_PROFILE + 4  # edge: the deepest point Dw/2 (1 - cos(theta_R / 2)), m
 P_DEF_WAND = P_DEF_PROFILE + 5  # (w rad/s, phase rad) of each wander component
 WANDER_TERMS = 16
-N_PARAMS = P_DEF_WAND + 2 * WANDER_TERMS
+# where the defect is and the rough profile (docs/model.md section 14)
+P_DEF_LOC = P_DEF_WAND + 2 * WANDER_TERMS  # 0 ball (the paper), 1 outer race, 2 inner race
+P_DEF_RPH0 = P_DEF_LOC + 1  # race: the pass phase chi at t = 0, rad
+P_DEF_RRATE = P_DEF_LOC + 2  # race: d chi / dt, rad/s (the cage's, or the shaft's less it)
+P_DEF_RPER = P_DEF_LOC + 3  # race: chi between two balls' passes, 2 pi / Z
+P_DEF_RSCALE = P_DEF_LOC + 4  # race: window coordinate a per rad of chi, theta_R / Theta
+P_DEF_BETA_O = P_DEF_LOC + 5  # rough: contact half-width (in a) per sqrt(m) of approach, outer
+P_DEF_BETA_I = P_DEF_LOC + 6  # ... at the inner race
+P_DEF_SIGMA = P_DEF_LOC + 7  # rough: floor amplitude sigma sqrt(2 / N_ROUGH), m
+P_DEF_JIT = P_DEF_LOC + 8  # rough ball: half-range of a pass's start offset, rad of phi
+P_DEF_KEY = P_DEF_LOC + 9  # rough ball: the offsets' hash key, an integer below 2^52
+P_DEF_ROUGH = P_DEF_LOC + 10  # rough: (wavenumber per unit a, phase) of each floor term
+N_ROUGH = 4
+N_PARAMS = P_DEF_ROUGH + 2 * N_ROUGH
+
+PROFILE_PAPER = 0.0
+PROFILE_EDGE = 1.0
+PROFILE_ROUGH = 2.0
+LOC_BALL = 0.0
+LOC_OUTER = 1.0
+LOC_INNER = 2.0
 
 # integrator settings vector
 S_METHOD = 0  # 0 dopri5, 1 rk4
@@ -118,6 +138,12 @@ def defect_displacement(t, p):
         return 0.0
     if p[P_DEF_WANDER] != 0.0 and not _gate(k, p):
         return 0.0
+    return _point_profile(a, tr, p)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _point_profile(a, tr, p):
+    """Eq. 1 (``paper``) or the edge return at ``a`` in [0, theta_R] of the window."""
     if p[P_DEF_PROFILE] == 0.0:
         if a > 0.5 * tr:
             a = tr - a
@@ -129,6 +155,144 @@ def defect_displacement(t, p):
             return deepest if a <= tr - x else deepest * (tr - a) / x
     s = math.sin(0.5 * a)
     return p[P_DEF_R] * 2.0 * s * s  # Dw/2 (1 - cos a), without cancellation
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _eq1_integral(a, tr, r):
+    """``int_0^a h`` (m rad) of eq. 1's profile h over its window [0, tr], for any a."""
+    if a <= 0.0:
+        return 0.0
+    half = 0.5 * tr
+    if a <= half:
+        return r * (a - math.sin(a))
+    first = r * (half - math.sin(half))
+    if a >= tr:
+        return 2.0 * first
+    # h = r (1 - cos(tr - s)) past the middle
+    return first + r * ((a - half) - (math.sin(half) - math.sin(tr - a)))
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _cos_integral(q, psi, mid, half):
+    """``int cos(q a + psi) da`` over [mid - half, mid + half], stable as q -> 0."""
+    x = q * half
+    sinc = 1.0 if abs(x) < 1e-8 else math.sin(x) / x
+    return 2.0 * half * math.cos(q * mid + psi) * sinc
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _floor_integral(a1, a2, tr, p):
+    """``int r da`` over [a1, a2] inside [0, tr] of the rough floor
+    ``r(a) = sigma sqrt(2/N) sum_i cos(k_i a + psi_i) sin^2(pi a / tr)`` (section 14)."""
+    om = 2.0 * math.pi / tr
+    mid = 0.5 * (a1 + a2)
+    half = 0.5 * (a2 - a1)
+    acc = 0.0
+    for i in range(N_ROUGH):
+        q = p[P_DEF_ROUGH + 2 * i]
+        psi = p[P_DEF_ROUGH + 2 * i + 1]
+        # cos(q a + psi) sin^2(om a / 2) = cos/2 - (cos((q + om) a + psi) + cos((q - om) a + psi))/4
+        acc += (0.5 * _cos_integral(q, psi, mid, half)
+                - 0.25 * (_cos_integral(q + om, psi, mid, half)
+                          + _cos_integral(q - om, psi, mid, half)))
+    return p[P_DEF_SIGMA] * acc
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _floor_point(a, tr, p):
+    """The rough floor ``r(a)`` itself (a in [0, tr])."""
+    acc = 0.0
+    for i in range(N_ROUGH):
+        acc += math.cos(p[P_DEF_ROUGH + 2 * i] * a + p[P_DEF_ROUGH + 2 * i + 1])
+    s = math.sin(math.pi * a / tr)
+    return p[P_DEF_SIGMA] * acc * s * s
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def rough_depth(a, beta, p):
+    """The rough profile's excitation (m) at window coordinate a: eq. 1's pit with its rough
+    floor, averaged over the contact's half-width ``beta`` (in units of a), and never below
+    the unworn surface (section 14)."""
+    tr = p[P_DEF_TR]
+    r = p[P_DEF_R]
+    if beta < 1e-9 * tr:  # (nearly) unloaded: a point contact
+        if a <= 0.0 or a >= tr:
+            return 0.0
+        b = tr - a if a > 0.5 * tr else a
+        sh = math.sin(0.5 * b)
+        u = r * 2.0 * sh * sh + _floor_point(a, tr, p)
+    else:
+        lo = a - beta
+        hi = a + beta
+        if hi <= 0.0 or lo >= tr:
+            return 0.0
+        u = _eq1_integral(hi, tr, r) - _eq1_integral(lo, tr, r)
+        if p[P_DEF_SIGMA] != 0.0:
+            u += _floor_integral(max(lo, 0.0), min(hi, tr), tr, p)
+        u /= 2.0 * beta
+    return u if u > 0.0 else 0.0
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def pass_offset(k, p):
+    """Pass k's start offset (rad of phi), uniform in [-JIT, JIT]: splitmix64 of the pass
+    index and the simulation's key, so that any pass's offset is known without a table."""
+    z = np.uint64(p[P_DEF_KEY]) + np.uint64(k) * np.uint64(0x9E3779B97F4A7C15)
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    z = z ^ (z >> np.uint64(31))
+    u = float(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+    return p[P_DEF_JIT] * (2.0 * u - 1.0)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def defect_contact(t, p):
+    """Where the defect acts at t: ``(j, u, a, beta_per_root)``. Ball j of the defective
+    bearing (-1: none) sees the excitation u (m) of the paper and edge profiles; with the
+    rough profile u is 0 and the excitation is ``rough_depth(a, beta_per_root sqrt(delta))``
+    with delta the ball's approach, evaluated in the contact loop (section 14)."""
+    if p[P_DEF_ON] == 0.0:
+        return -1, 0.0, 0.0, 0.0
+    loc = p[P_DEF_LOC]
+    rough = p[P_DEF_PROFILE] == PROFILE_ROUGH
+    if loc == LOC_BALL:
+        if not rough:
+            return 0, defect_displacement(t, p), 0.0, 0.0
+        tr = p[P_DEF_TR]
+        phi = p[P_DEF_PHI0] + p[P_DEF_WB] * t
+        k = math.floor(phi / math.pi)
+        a = phi - math.pi * k
+        ok = pass_offset(k, p)
+        ok1 = pass_offset(k + 1, p)
+        if a > 0.5 * (ok + tr + math.pi + ok1):  # past the gap's middle: the next pass
+            k += 1
+            a -= math.pi + ok1
+        else:
+            a -= ok
+        if p[P_DEF_WANDER] != 0.0 and not _gate(k, p):
+            return -1, 0.0, 0.0, 0.0
+        # even passes face the outer race (phi mod 2 pi in [0, theta_R]), odd the inner
+        beta = p[P_DEF_BETA_O] if k % 2 == 0 else p[P_DEF_BETA_I]
+        return 0, 0.0, a, beta
+    z = int(p[P_BRG + int(p[P_DEF_BRG]) * BLOCK + B_Z])
+    chi = p[P_DEF_RPH0] + p[P_DEF_RRATE] * t
+    per = p[P_DEF_RPER]
+    sc = p[P_DEF_RSCALE]
+    tr = p[P_DEF_TR]
+    k = math.floor(chi / per)
+    a = (chi - per * k) * sc
+    if a > 0.5 * (tr + per * sc):  # past the gap's middle: the next ball's pass
+        k += 1
+        a -= per * sc
+    # the ball in the window: -k mod Z on the outer race (the balls run forward over it),
+    # k mod Z on the inner (it runs ahead of the balls)
+    j = int(k) % z if loc == LOC_INNER else (-int(k)) % z
+    if rough:
+        beta = p[P_DEF_BETA_O] if loc == LOC_OUTER else p[P_DEF_BETA_I]
+        return j, 0.0, a, beta
+    if a <= 0.0 or a > tr:
+        return -1, 0.0, 0.0, 0.0
+    return j, _point_profile(a, tr, p), 0.0, 0.0
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -185,8 +349,10 @@ def next_breakpoint(t, p):
 
     ``u_f`` has kinks there, so the integrators land their steps on these instants.
     """
-    if p[P_DEF_ON] == 0.0:
-        return np.inf
+    if p[P_DEF_ON] == 0.0 or p[P_DEF_PROFILE] == PROFILE_ROUGH:
+        return np.inf  # rough: the kinks move with the contact's width, so with the state
+    if p[P_DEF_LOC] != LOC_BALL:
+        return _race_breakpoint(t, p)
     wb = p[P_DEF_WB]
     tr = p[P_DEF_TR]
     phi0 = p[P_DEF_PHI0]
@@ -211,6 +377,28 @@ def next_breakpoint(t, p):
     return np.inf
 
 
+@njit(cache=True, nogil=True, error_model="numpy")
+def _race_breakpoint(t, p):
+    """``next_breakpoint`` of a race defect: the instants a ball crosses its window's start,
+    middle, end (and, for the edge profile, the exit's start)."""
+    per = p[P_DEF_RPER]
+    sc = p[P_DEF_RSCALE]
+    rate = p[P_DEF_RRATE]
+    chi0 = p[P_DEF_RPH0]
+    tr = p[P_DEF_TR]
+    x = p[P_DEF_EXIT] if p[P_DEF_PROFILE] == PROFILE_EDGE else 0.5 * tr
+    n = math.floor((chi0 + rate * t) / per) - 1.0
+    margin = 1e-13 + 1e-15 * abs(t)
+    for k in range(4):
+        base = (n + k) * per - chi0
+        for j in range(4):
+            off = 0.0 if j == 0 else (0.5 * tr if j == 1 else (tr - x if j == 2 else tr))
+            tb = (base + off / sc) / rate
+            if tb > t + margin:
+                return tb
+    return np.inf
+
+
 # ----------------------------------------------------------------------- contact forces
 
 
@@ -224,11 +412,13 @@ def _ball_frame(p, b, t):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def bearing_force(x, y, t, p, b, uf):
+def bearing_force(x, y, t, p, b, uf, jd=0, a=0.0, beta=0.0):
     """Hertz force ``(fx, fy)`` (N) of bearing b (0 front, 1 rear) on its journal at (x, y).
 
     ``delta_j = x cos(theta_j) + y sin(theta_j) - u - u_f,j`` and ``Q_j = k_n delta_j^1.5`` for
-    ``delta_j > 0``; ``uf`` is the defect's excitation, applied to ball 0 of the bearing.
+    ``delta_j > 0``; ``uf`` is the defect's excitation, applied to ball ``jd`` of the bearing
+    (``defect_contact``); with ``beta`` > 0 (the rough profile) that ball's excitation is
+    ``rough_depth(a, beta sqrt(delta))`` at its approach delta instead (section 14).
     Ball angles advance by the rotation (cos, sin)(2 pi / Z): two trig calls per bearing.
     """
     z, kn, u, cd, sd, c, s = _ball_frame(p, b, t)
@@ -236,8 +426,12 @@ def bearing_force(x, y, t, p, b, uf):
     fy = 0.0
     for j in range(z):
         d = x * c + y * s - u
-        if j == 0:
-            d -= uf
+        if j == jd:
+            if beta > 0.0:
+                if d > 0.0:  # an unloaded ball stays out of contact whatever the pit
+                    d -= rough_depth(a, beta * math.sqrt(d), p)
+            else:
+                d -= uf
         if d > 0.0:
             q = kn * d * math.sqrt(d)
             fx += q * c
@@ -314,21 +508,24 @@ def _rhs_part(t, st, p, dst, brgs, unbalance, modes):
         dst[nd + 5 + i] -= fy
         dst[nd + 6 + i] += fy
     dbrg = int(p[P_DEF_BRG])
-    uf = defect_displacement(t, p) if (brgs >> dbrg) & 1 else 0.0
+    jd, uf, a, beta = -1, 0.0, 0.0, 0.0
+    if (brgs >> dbrg) & 1:
+        jd, uf, a, beta = defect_contact(t, p)
     cn = p[P_CN]
     for b in range(2):
         if not (brgs >> b) & 1:
             continue
         node = 1 + 2 * b
-        ufb = uf if b == dbrg else 0.0
+        jb = jd if b == dbrg else -1
         if nd == 10:  # rigid housing: the outer ring is fixed
-            fx, fy = bearing_force(st[node], st[5 + node], t, p, b, ufb)
+            fx, fy = bearing_force(st[node], st[5 + node], t, p, b, uf, jb, a, beta)
             dst[nd + node] -= fx + cn * st[nd + node]
             dst[nd + 5 + node] -= fy + cn * st[nd + 5 + node]
         else:  # the contact acts between journal and housing (section 10)
             hx = 10 + b
             hy = 12 + b
-            fx, fy = bearing_force(st[node] - st[hx], st[5 + node] - st[hy], t, p, b, ufb)
+            fx, fy = bearing_force(st[node] - st[hx], st[5 + node] - st[hy], t, p, b, uf,
+                                   jb, a, beta)
             fx += cn * (st[nd + node] - st[nd + hx])
             fy += cn * (st[nd + 5 + node] - st[nd + hy])
             dst[nd + node] -= fx

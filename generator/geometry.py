@@ -172,14 +172,28 @@ def _curvature_difference(kappa: float) -> float:
     return ((kappa * kappa + 1.0) * e - 2.0 * k) / ((kappa * kappa - 1.0) * e)
 
 
+def _ellipticity(curv_diff: float) -> float:
+    """The contact ellipse's ratio of axes kappa = a / b from the curvature difference F."""
+    if curv_diff <= 0:
+        return 1.0  # equal principal curvatures: a circle
+    return brentq(lambda k: _curvature_difference(k) - curv_diff, 1.0 + 1e-12, 1e4,
+                  xtol=1e-14, rtol=1e-14, maxiter=500)
+
+
 def _delta_star(curv_diff: float) -> float:
     """Dimensionless deformation delta* from the curvature difference F (exact route)."""
     if curv_diff <= 0:
         return 1.0  # point contact of equal principal curvatures: a circle, delta* = 1
-    kappa = brentq(lambda k: _curvature_difference(k) - curv_diff, 1.0 + 1e-12, 1e4,
-                   xtol=1e-14, rtol=1e-14, maxiter=500)
+    kappa = _ellipticity(curv_diff)
     m = 1.0 - 1.0 / (kappa * kappa)
     return (2.0 * ellipk(m) / math.pi) * (math.pi / (2.0 * kappa * kappa * ellipe(m))) ** (1.0 / 3.0)
+
+
+def _b_star(curv_diff: float) -> float:
+    """Dimensionless semi-minor axis b* = (2 E(m) / (pi kappa))^(1/3) (1 for a circle)."""
+    kappa = _ellipticity(curv_diff)
+    m = 1.0 - 1.0 / (kappa * kappa)
+    return (2.0 * ellipe(m) / (math.pi * kappa)) ** (1.0 / 3.0)
 
 
 def contact_curvatures(bearing: Any, race: str) -> tuple[float, float, float, float]:
@@ -202,6 +216,33 @@ def hertz_coefficient(bearing: Any, race: str) -> float:
     ds = _delta_star(curv_diff)
     compliance = 2.0 * (1.0 - b.poisson ** 2) / b.youngs_modulus_pa  # ball and race: same steel
     return (2 ** 2.5 / 3.0) * sum_rho ** -0.5 / compliance * ds ** -1.5
+
+
+def contact_half_width(bearing: Any, race: str, load_n: float) -> float:
+    """Semi-minor axis ``b`` (m) of the Hertz contact ellipse of a ball pressed on ``race``
+    (inner/outer) with ``load_n``: its half-width along the rolling direction (the major axis
+    lies across the groove). ``b = b* (3 Q (1 - nu^2) 2 / (2 sum rho E))^(1/3)``,
+    ``b* = (2 E(m) / (pi kappa))^(1/3)`` (docs/model.md section 14)."""
+    b = get_bearing(bearing)
+    r11, r12, r21, r22 = contact_curvatures(b, race)
+    sum_rho = r11 + r12 + r21 + r22
+    curv_diff = ((r11 - r12) + (r21 - r22)) / sum_rho
+    compliance = 2.0 * (1.0 - b.poisson ** 2) / b.youngs_modulus_pa
+    return _b_star(curv_diff) * (3.0 * float(load_n) * compliance / (2.0 * sum_rho)) ** (1 / 3)
+
+
+def half_width_per_root_approach(bearing: Any, race: str, series: str = "harris") -> float:
+    """``c`` in ``b = c sqrt(delta)``: the half-width of section 14 at the load
+    ``Q = k_n delta^1.5`` of a ball whose approach between the races is ``delta`` (m)."""
+    kn = ball_stiffness(bearing, series)
+    return contact_half_width(bearing, race, kn)  # Q^(1/3) = kn^(1/3) delta^(1/2)
+
+
+def raceway_radius_m(bearing: Any, race: str) -> float:
+    """Radius (m) of a raceway at the contact: ``Dm (1 -+ gamma) / 2`` (inner, outer)."""
+    b = get_bearing(bearing)
+    sign = -1.0 if race == "inner" else 1.0
+    return 0.5e-3 * b.pitch_mm * (1.0 + sign * b.gamma)
 
 
 def ball_stiffness(bearing: Any, series: str = "harris") -> float:

@@ -20,7 +20,8 @@ OFF = MeasurementConfig()
 
 def seed_stream(seed: int, child: int) -> np.random.Generator:
     """Child ``child`` of ``SeedSequence(seed)``: 0 start angles, 1 white noise, 2 the spin
-    axis's wander, 3 the measurement chain (children are fixed by their index, so adding one
+    axis's wander, 3 the measurement chain, 4 the rough defect and the inner-race defect's
+    start angle (children are fixed by their index, so adding one
     never moves the others)."""
     return np.random.default_rng(np.random.SeedSequence(seed).spawn(child + 1)[child])
 

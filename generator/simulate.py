@@ -25,7 +25,7 @@ from brsbench.errors import SimulationError, UserError, invalid
 
 from . import _kernels as K
 from .geometry import (Bearing, ball_stiffness, characteristic_frequencies, defect_span,
-                       get_bearing)
+                       get_bearing, half_width_per_root_approach, raceway_radius_m)
 from .measurement import apply_chain, seed_stream
 
 CHANNEL_RE = re.compile(r"^(disp|vel|acc)_([xy])(h?)([1-5])$")
@@ -213,6 +213,62 @@ def wander_terms(seed: int, wander_hz: float) -> np.ndarray:
     return np.stack([2.0 * np.pi * f, phase], axis=1)
 
 
+def defect_draws(seed: int, corr_m: float, arc_per_a: float) -> dict[str, Any]:
+    """The draws of section 14, from child 4 of ``SeedSequence(seed)`` (in a fixed order,
+    whatever the options): the inner-race defect's start angle (rad), the pass offsets' hash
+    key, and the rough floor's terms ``(wavenumber per unit of the window coordinate a,
+    phase)``, shape ``(N_ROUGH, 2)``: wavenumbers of a Gaussian correlation
+    ``exp(-(x / corr_m)^2)`` (normal with variance ``2 / corr_m^2`` per m), phases uniform."""
+    rng = seed_stream(seed, 4)
+    angle = float(rng.uniform(0.0, 2.0 * np.pi))
+    key = int(rng.integers(0, 2 ** 52))
+    k = np.abs(rng.normal(0.0, math.sqrt(2.0) / corr_m, K.N_ROUGH)) * arc_per_a
+    psi = rng.uniform(0.0, 2.0 * np.pi, K.N_ROUGH)
+    return {"inner_angle0": angle, "key": key, "terms": np.stack([k, psi], axis=1)}
+
+
+def _pack_defect_location(p: np.ndarray, c: SimulateConfig, defective: Bearing,
+                          brg_offset: int) -> None:
+    """The race window and the rough profile's constants (docs/model.md section 14)."""
+    dm = c.defect_model
+    tr = p[K.P_DEF_TR]
+    r = p[K.P_DEF_R]
+    loc = c.defect_location
+    races = {"outer": "outer", "inner": "inner"}
+    if loc == "ball":
+        arc_per_a = r  # the window coordinate is the ball's angle: arc r a on its surface
+    else:
+        p[K.P_DEF_LOC] = K.LOC_OUTER if loc == "outer" else K.LOC_INNER
+        length = c.defect_mm * 1e-3
+        span = length / raceway_radius_m(defective, races[loc])  # the pit's arc on the race
+        z = defective.n_balls
+        p[K.P_DEF_RPER] = 2.0 * math.pi / z
+        p[K.P_DEF_RSCALE] = tr / span
+        arc_per_a = length / tr
+    draws = defect_draws(c.seed, dm.roughness_corr_um * 1e-6, arc_per_a)
+    wc = p[brg_offset + K.B_WC]
+    th0 = p[brg_offset + K.B_TH0]
+    if loc == "outer":
+        p[K.P_DEF_RPH0] = th0 - math.radians(dm.outer_angle_deg) + 0.5 * span
+        p[K.P_DEF_RRATE] = wc
+    elif loc == "inner":
+        p[K.P_DEF_RPH0] = draws["inner_angle0"] - th0 + 0.5 * span
+        p[K.P_DEF_RRATE] = p[K.P_W] - wc
+    if dm.profile != "rough":
+        return
+    p[K.P_DEF_PROFILE] = K.PROFILE_ROUGH
+    for key, race in ((K.P_DEF_BETA_O, "outer"), (K.P_DEF_BETA_I, "inner")):
+        # the half-width b = c sqrt(delta) as an extent of the window coordinate a
+        p[key] = half_width_per_root_approach(defective, race, c.rotor.series) / arc_per_a
+    p[K.P_DEF_SIGMA] = dm.roughness_um * 1e-6 * math.sqrt(2.0 / K.N_ROUGH)
+    p[K.P_DEF_ROUGH:K.P_DEF_ROUGH + 2 * K.N_ROUGH] = draws["terms"].ravel()
+    if loc == "ball":
+        # each pass's start offset, uniform in [-J, J]: its RMS J / sqrt(3) is jitter_pct of
+        # the pass (pi of phi)
+        p[K.P_DEF_JIT] = math.sqrt(3.0) * dm.jitter_pct / 100.0 * math.pi
+        p[K.P_DEF_KEY] = float(draws["key"])
+
+
 def pack_params(c: SimulateConfig, front: Bearing, rear: Bearing, draws: Mapping[str, float]
                 ) -> np.ndarray:
     """The kernel's float64 parameter vector of one case (layout in ``_kernels.py``)."""
@@ -258,7 +314,9 @@ def pack_params(c: SimulateConfig, front: Bearing, rear: Bearing, draws: Mapping
 
             p[K.P_DEF_WANDER] = 1.0
             p[K.P_DEF_ZC] = norm.ppf(dm.contact_share)  # -inf at 0: never in the track
-            p[K.P_DEF_WAND:K.N_PARAMS] = wander_terms(c.seed, dm.wander_hz).ravel()
+            p[K.P_DEF_WAND:K.P_DEF_WAND + 2 * K.WANDER_TERMS] = wander_terms(
+                c.seed, dm.wander_hz).ravel()
+        _pack_defect_location(p, c, defective, K.P_BRG + dbrg * K.BLOCK)
     p[K.P_NDOF] = 14 if r.flexible_housings else 10
     if r.flexible_housings:
         for b, h in enumerate((r.front_housing, r.rear_housing)):

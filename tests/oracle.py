@@ -6,9 +6,13 @@ eq. 1 by their outer-race and inner-race definitions, the static equilibrium by
 ``scipy.optimize.fsolve`` and the integration by ``scipy.integrate.solve_ivp`` (DOP853),
 restarted at each defect-window edge so that no step straddles a kink. With ``rotor.
 flexible_housings`` the outer rings sit in housing masses on springs (docs/model.md section
-10), and a sensor path's mount modes (section 11) are integrated beside them.
-Only the bearing constants (k_n, frequencies) come from ``brsbench.generator.geometry``, which
-has its own tests against closed forms.
+10), and a sensor path's mount modes (section 11) are integrated beside them. Race defects and
+the rough profile (section 14) are computed ball by ball from each ball's own angle, the
+contact's average by Gauss-Legendre quadrature between the profile's kinks, and the passes'
+offsets by a plain-Python splitmix64.
+Only the bearing constants (k_n, frequencies, the contact's half-width, the raceway radii)
+come from ``brsbench.generator.geometry``, which has its own tests against closed forms, and
+the random draws from ``brsbench.generator.simulate.defect_draws``.
 """
 
 from __future__ import annotations
@@ -19,15 +23,19 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
-from brsbench.generator.geometry import ball_stiffness, characteristic_frequencies, get_bearing
+from brsbench.generator.geometry import (ball_stiffness, characteristic_frequencies,
+                                         get_bearing, half_width_per_root_approach,
+                                         raceway_radius_m)
+from brsbench.generator.simulate import defect_draws
 
 
 class Oracle:
     def __init__(self, *, speed_rpm, defect_mm, clearance_um, theta0_front, theta0_rear, phi0,
-                 rotor=None, sensor=None):
-        from brsbench.config import RotorConfig
+                 rotor=None, sensor=None, location="ball", defect_model=None, seed=0):
+        from brsbench.config import DefectModelConfig, RotorConfig
 
         r = rotor or RotorConfig()
+        dm = defect_model or DefectModelConfig()
         self.flex = r.flexible_housings
         self.nd = 14 if self.flex else 10
         # housing b: mass, stiffness and damping (x, y) from its modal description
@@ -62,6 +70,29 @@ class Oracle:
         self.theta_r = 2 * math.asin(defect_mm / db.ball_mm) if self.has_defect else 0.0
         self.wb = 2 * math.pi * characteristic_frequencies(db, speed_rpm)["bsf"]
         self.phi0 = phi0
+        # section 14: where the defect is, and the rough profile
+        self.location = location
+        self.rough = dm.profile == "rough"
+        assert dm.profile in ("paper", "rough"), "the oracle carries eq. 1 and the rough profile"
+        self.R = db.ball_m / 2
+        self.series = r.series
+        if location == "ball":
+            arc_per_a = self.R
+        else:
+            self.length = defect_mm * 1e-3
+            self.span = self.length / raceway_radius_m(db, location)
+            arc_per_a = self.length / self.theta_r
+        self.arc_per_a = arc_per_a
+        if self.has_defect:
+            d = defect_draws(seed, dm.roughness_corr_um * 1e-6, arc_per_a)
+            self.inner_angle0 = d["inner_angle0"]
+            self.key = d["key"]
+            self.floor_terms = d["terms"]
+            self.sigma = dm.roughness_um * 1e-6
+            self.jitter = math.sqrt(3) * dm.jitter_pct / 100 * math.pi
+            self.hw = {race: half_width_per_root_approach(db, race, r.series)
+                       for race in ("inner", "outer")}
+            self.outer_angle = math.radians(dm.outer_angle_deg)
 
     @staticmethod
     def _chain(vals):
@@ -86,12 +117,107 @@ class Oracle:
                 return self.dw / 2 * (1 - math.cos(tr - theta))
         return 0.0
 
+    # ---- section 14
+
+    def offset(self, k):
+        """Pass k's start offset (rad of phi): splitmix64 of the key and k, mapped to
+        [-J, J]."""
+        mask = (1 << 64) - 1
+        z = (self.key + k * 0x9E3779B97F4A7C15) & mask
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & mask
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & mask
+        z ^= z >> 31
+        return self.jitter * (2 * ((z >> 11) / 2.0 ** 53) - 1)
+
+    def floor(self, a):
+        """The rough floor r(a) = sigma sqrt(2/N) sum cos(k a + psi) sin^2(pi a / theta_R)
+        inside the window, 0 outside."""
+        a = np.asarray(a, float)
+        n = len(self.floor_terms)
+        acc = sum(np.cos(k * a + psi) for k, psi in self.floor_terms)
+        inside = (a > 0) & (a < self.theta_r)
+        return np.where(inside, self.sigma * math.sqrt(2 / n) * acc
+                        * np.sin(math.pi * a / self.theta_r) ** 2, 0.0)
+
+    def pit(self, a):
+        """Eq. 1's profile at window coordinate a (0 outside [0, theta_R])."""
+        a = np.asarray(a, float)
+        tr = self.theta_r
+        b = np.where(a > tr / 2, tr - a, a)
+        inside = (a > 0) & (a < tr)
+        return np.where(inside, self.R * (1 - np.cos(b)), 0.0)
+
+    def seen(self, a, beta):
+        """The rough profile: pit plus floor averaged over [a - beta, a + beta], at least 0."""
+        h = (lambda s: self.pit(s) + self.floor(s)) if self.rough else self.pit
+        if not self.rough:
+            return float(h(a))
+        if beta <= 1e-9 * self.theta_r:
+            return max(float(h(a)), 0.0)
+        lo, hi = a - beta, a + beta
+        cuts = [lo] + [c for c in (0.0, self.theta_r / 2, self.theta_r) if lo < c < hi] + [hi]
+        x, w = np.polynomial.legendre.leggauss(24)
+        total = 0.0
+        for c0, c1 in zip(cuts[:-1], cuts[1:]):
+            total += 0.5 * (c1 - c0) * np.sum(w * h(0.5 * (c1 - c0) * x + 0.5 * (c1 + c0)))
+        return max(total / (2 * beta), 0.0)
+
+    def ball_window(self, t):
+        """``(a, race)`` of the defect on ball 0 at t, or None between passes."""
+        phi = self.phi0 + self.wb * t
+        k0 = math.floor(phi / math.pi)
+        for k in (k0 - 1, k0, k0 + 1):
+            start = k * math.pi + (self.offset(k) if self.rough else 0.0)
+            a = phi - start
+            margin = math.pi / 4
+            if -margin < a < self.theta_r + margin:
+                return a, "outer" if k % 2 == 0 else "inner"
+        return None
+
+    def race_coordinate(self, th, t):
+        """Window coordinate a of each ball at angles th over a race defect."""
+        if self.location == "outer":
+            raw = th - self.outer_angle + self.span / 2
+        else:  # the defect turns with the shaft; the balls fall behind it
+            raw = self.inner_angle0 + self.w * t + self.span / 2 - th
+        raw = (raw + math.pi) % (2 * math.pi) - math.pi  # in [-pi, pi)
+        return raw * self.theta_r / self.span
+
+    def excite(self, d, th, t):
+        """Subtract the defect's excitation from the approaches d of the defective bearing's
+        balls (at angles th)."""
+        if not self.has_defect:
+            return d
+        d = d.copy()
+        if self.location == "ball":
+            w = self.ball_window(t)
+            if w is not None:
+                a, race = w
+                beta = self.hw[race] * math.sqrt(max(d[0], 0)) / self.arc_per_a \
+                    if self.rough else 0.0
+                if not self.rough or d[0] > 0:
+                    d[0] -= self.seen(a, beta) if self.rough else self.u_f(t)
+            return d
+        race = self.location
+        for j, a in enumerate(self.race_coordinate(th, t)):
+            if abs(a) > self.theta_r + math.pi / 8:
+                continue
+            if self.rough:
+                if d[j] > 0:
+                    d[j] -= self.seen(a, self.hw[race] * math.sqrt(d[j]) / self.arc_per_a)
+            else:
+                d[j] -= self.seen(a, 0.0)
+        return d
+
     def hertz(self, b, x, y, t, uf):
         p = self.bearings[b]
         j = np.arange(p["z"])
         th = p["th0"] + 2 * math.pi * j / p["z"] + p["wc"] * t
         d = x * np.cos(th) + y * np.sin(th) - self.u
-        d[0] -= uf
+        if b == self.defect_b and (self.location != "ball" or self.rough):
+            d = self.excite(d, th, t)
+        else:
+            d[0] -= uf
         q = np.where(d > 0, p["kn"] * np.clip(d, 0, None) ** 1.5, 0.0)
         return np.sum(q * np.cos(th)), np.sum(q * np.sin(th))
 
@@ -172,9 +298,13 @@ class Oracle:
         return q_um * 1e-6
 
     def breakpoints(self, t0, t1):
-        """Times in (t0, t1) where phi mod pi is 0, theta_R / 2 or theta_R."""
-        if not self.has_defect:
+        """Times in (t0, t1) where phi mod pi is 0, theta_R / 2 or theta_R (a ball defect), or
+        a ball crosses a race defect's start, middle or end; none for the rough profile (its
+        kinks move with the contact's width)."""
+        if not self.has_defect or self.rough:
             return []
+        if self.location != "ball":
+            return self.race_breakpoints(t0, t1)
         out = []
         k0 = math.floor((self.phi0 + self.wb * t0) / math.pi) - 1
         k = k0
@@ -186,6 +316,24 @@ class Oracle:
             if (k * math.pi - self.phi0) / self.wb > t1:
                 break
             k += 1
+        return sorted(out)
+
+    def race_breakpoints(self, t0, t1):
+        p = self.bearings[self.defect_b]
+        out = []
+        for j in range(p["z"]):
+            th0 = p["th0"] + 2 * math.pi * j / p["z"]
+            for off in (0.0, self.span / 2, self.span):
+                # the ball's raw coordinate crosses off (mod 2 pi) at these times
+                if self.location == "outer":
+                    c0, rate = th0 - self.outer_angle + self.span / 2, p["wc"]
+                else:
+                    c0, rate = self.inner_angle0 + self.span / 2 - th0, self.w - p["wc"]
+                n0 = math.floor((c0 + rate * t0 - off) / (2 * math.pi))
+                for n in range(n0, n0 + int(rate * (t1 - t0) / (2 * math.pi)) + 2):
+                    t = (off + 2 * math.pi * n - c0) / rate
+                    if t0 < t < t1:
+                        out.append(t)
         return sorted(out)
 
     def solve(self, t_eval, rtol=1e-11, atol=1e-16, method="DOP853"):
