@@ -89,3 +89,37 @@ def test_housings_and_the_sensor_path_agree_with_scipy():
         tol = 2e-6 * max(np.abs(want).max(), 1e-300)
         assert np.max(np.abs(got - want)) <= tol, name
         assert np.std(want) > 0, name
+
+
+@pytest.mark.parametrize("location, model, seed", [
+    ("ball", dict(profile="rough", roughness_um=0.5, jitter_pct=3.0), 3),
+    ("outer", dict(profile="paper"), 3),
+    ("inner", dict(profile="paper"), 3),
+    ("outer", dict(profile="rough", roughness_um=1.0), 4),
+    ("inner", dict(profile="rough", roughness_um=1.0, roughness_corr_um=20.0), 3),
+])
+def test_race_defects_and_the_rough_profile_agree_with_scipy(location, model, seed):
+    """Section 14 written plainly in the oracle (each ball's own angle over the race defect,
+    the contact's average by quadrature, the pass offsets by a Python splitmix64) against the
+    kernels; the defect must be seen in the record (it moves it far beyond the tolerance)."""
+    from brsbench.config import DefectModelConfig, load
+
+    case = dict(speed_rpm=4000.0, defect_mm=0.6, clearance_um=1.0)
+    settle = 0.004
+    kw = dict(seed=seed, settle_s=settle, duration_s=0.008, sample_rate_hz=FS, oversample=1,
+              integrator=TIGHT)
+    sim = simulate(**case, **kw, channels=["disp_y4", "acc_y4", "acc_x4"],
+                   defect_location=location, defect_model=model)
+    healthy = simulate(**{**case, "defect_mm": 0.0}, **kw, channels=["acc_y4"])
+    p = sim.params
+    o = Oracle(**case, theta0_front=p["theta0_front"], theta0_rear=p["theta0_rear"],
+               phi0=p["phi0"], location=location, defect_model=load(DefectModelConfig, model),
+               seed=seed)
+    t = settle + np.arange(sim.signals.shape[1]) / FS
+    s = o.solve(t)
+    a = np.array([o.accel(ti, s[:, i]) for i, ti in enumerate(t)]).T
+    for name, want in (("disp_y4", s[8]), ("acc_y4", a[8]), ("acc_x4", a[3])):
+        got = sim[name].astype(np.float64)
+        assert np.max(np.abs(got - want)) <= 2e-6 * np.abs(want).max(), name
+    moved = np.abs(sim["acc_y4"] - healthy["acc_y4"]).max()
+    assert moved > 1e-3 * np.abs(sim["acc_y4"]).max()
