@@ -208,7 +208,7 @@ def _floor_point(a, tr, p):
     return p[P_DEF_SIGMA] * acc * s * s
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy")
 def rough_depth(a, beta, p):
     """The rough profile's excitation (m) at window coordinate a: eq. 1's pit with its rough
     floor, averaged over the contact's half-width ``beta`` (in units of a), and never below
@@ -245,7 +245,7 @@ def pass_offset(k, p):
     return p[P_DEF_JIT] * (2.0 * u - 1.0)
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy")
 def defect_contact(t, p):
     """Where the defect acts at t: ``(j, u, a, beta_per_root)``. Ball j of the defective
     bearing (-1: none) sees the excitation u (m) of the paper and edge profiles; with the
@@ -412,15 +412,35 @@ def _ball_frame(p, b, t):
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def bearing_force(x, y, t, p, b, uf, jd=0, a=0.0, beta=0.0):
+def bearing_force(x, y, t, p, b, uf):
     """Hertz force ``(fx, fy)`` (N) of bearing b (0 front, 1 rear) on its journal at (x, y).
 
     ``delta_j = x cos(theta_j) + y sin(theta_j) - u - u_f,j`` and ``Q_j = k_n delta_j^1.5`` for
-    ``delta_j > 0``; ``uf`` is the defect's excitation, applied to ball ``jd`` of the bearing
-    (``defect_contact``); with ``beta`` > 0 (the rough profile) that ball's excitation is
-    ``rough_depth(a, beta sqrt(delta))`` at its approach delta instead (section 14).
+    ``delta_j > 0``; ``uf`` is the defect's excitation, applied to ball 0 of the bearing.
     Ball angles advance by the rotation (cos, sin)(2 pi / Z): two trig calls per bearing.
     """
+    z, kn, u, cd, sd, c, s = _ball_frame(p, b, t)
+    fx = 0.0
+    fy = 0.0
+    for j in range(z):
+        d = x * c + y * s - u
+        if j == 0:
+            d -= uf
+        if d > 0.0:
+            q = kn * d * math.sqrt(d)
+            fx += q * c
+            fy += q * s
+        c, s = c * cd - s * sd, s * cd + c * sd
+    return fx, fy
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def bearing_force_at(x, y, t, p, b, uf, jd, a, beta):
+    """``bearing_force`` with the defect on ball ``jd`` (-1: none), as ``defect_contact``
+    gives it: with ``beta`` > 0 (the rough profile) that ball's excitation is
+    ``rough_depth(a, beta sqrt(delta))`` at its approach delta, else ``uf`` (section 14). A
+    copy of the loop rather than a branch in it, and a call rather than inlined, so that the
+    paper model's right-hand side stays as lean as it was."""
     z, kn, u, cd, sd, c, s = _ball_frame(p, b, t)
     fx = 0.0
     fy = 0.0
@@ -467,11 +487,36 @@ def bearing_stiffness(x, y, t, p, b, uf):
 def rhs(t, st, p, dst):
     """Right-hand side of the equations of motion (paper eq. 5; with the housings of
     docs/model.md section 10 and the sensor path of section 11 when on) into ``dst``."""
-    _rhs_part(t, st, p, dst, 3, True, True)
+    _rhs_part(t, st, p, dst, 3, True, True, False)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _rhs_part(t, st, p, dst, brgs, unbalance, modes):
+def _rhs_any(t, st, p, dst, general):
+    """``rhs``, or ``_rhs_general`` when ``general`` (``general_defect(p)``, found once per
+    run): the integrators' call, so that ``rhs`` itself stays the paper model's leaf function
+    (a call inside it, even one never taken, cost the default case 9 %)."""
+    if general:
+        _rhs_general(t, st, p, dst, 3, True, True)
+    else:
+        rhs(t, st, p, dst)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _rhs_general(t, st, p, dst, brgs, unbalance, modes):
+    """``_rhs_part`` with a race defect or the rough profile, as a function of its own (a call
+    away from the paper model's right-hand side, which keeps its code as it was)."""
+    _rhs_part(t, st, p, dst, brgs, unbalance, modes, True)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def general_defect(p):
+    """A race defect or the rough profile (section 14): the contact loop of
+    ``bearing_force_at``, in ``_rhs_general``."""
+    return p[P_DEF_LOC] != LOC_BALL or p[P_DEF_PROFILE] == PROFILE_ROUGH
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _rhs_part(t, st, p, dst, brgs, unbalance, modes, general):
     """``rhs`` evaluating only part of it: the contact of bearing b when bit b of ``brgs`` is
     set (its journal's and housing's accelerations are wrong otherwise), the unbalance when
     ``unbalance`` (the accelerations of nodes 1, 3 and 5 are wrong otherwise) and the sensor
@@ -508,24 +553,33 @@ def _rhs_part(t, st, p, dst, brgs, unbalance, modes):
         dst[nd + 5 + i] -= fy
         dst[nd + 6 + i] += fy
     dbrg = int(p[P_DEF_BRG])
-    jd, uf, a, beta = -1, 0.0, 0.0, 0.0
+    uf, jd, a, beta = 0.0, -1, 0.0, 0.0
     if (brgs >> dbrg) & 1:
-        jd, uf, a, beta = defect_contact(t, p)
+        if general:
+            jd, uf, a, beta = defect_contact(t, p)
+        else:
+            uf = defect_displacement(t, p)
     cn = p[P_CN]
     for b in range(2):
         if not (brgs >> b) & 1:
             continue
         node = 1 + 2 * b
-        jb = jd if b == dbrg else -1
+        ufb = uf if b == dbrg else 0.0
         if nd == 10:  # rigid housing: the outer ring is fixed
-            fx, fy = bearing_force(st[node], st[5 + node], t, p, b, uf, jb, a, beta)
+            if general and b == dbrg:
+                fx, fy = bearing_force_at(st[node], st[5 + node], t, p, b, uf, jd, a, beta)
+            else:
+                fx, fy = bearing_force(st[node], st[5 + node], t, p, b, ufb)
             dst[nd + node] -= fx + cn * st[nd + node]
             dst[nd + 5 + node] -= fy + cn * st[nd + 5 + node]
         else:  # the contact acts between journal and housing (section 10)
             hx = 10 + b
             hy = 12 + b
-            fx, fy = bearing_force(st[node] - st[hx], st[5 + node] - st[hy], t, p, b, uf,
-                                   jb, a, beta)
+            if general and b == dbrg:
+                fx, fy = bearing_force_at(st[node] - st[hx], st[5 + node] - st[hy], t, p, b,
+                                          uf, jd, a, beta)
+            else:
+                fx, fy = bearing_force(st[node] - st[hx], st[5 + node] - st[hy], t, p, b, ufb)
             fx += cn * (st[nd + node] - st[nd + hx])
             fy += cn * (st[nd + 5 + node] - st[nd + hy])
             dst[nd + node] -= fx
@@ -767,13 +821,16 @@ def _record_needs(channels, nd):
     return brgs, unbalance
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _record(t, st, p, channels, need_acc, out, i, work, brgs, unbalance):
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _record_body(t, st, p, channels, need_acc, out, i, work, brgs, unbalance, general):
     """Write output sample i of every channel from the state st at time t; the accelerations
     come from the part of the RHS they need (``_record_needs``)."""
     nd = int(p[P_NDOF])
     if need_acc:
-        _rhs_part(t, st, p, work, brgs, unbalance, False)
+        if general:
+            _rhs_general(t, st, p, work, brgs, unbalance, False)
+        else:
+            _rhs_part(t, st, p, work, brgs, unbalance, False, False)
     for c in range(channels.shape[0]):
         kind = channels[c, 0]
         dof = channels[c, 1]
@@ -785,6 +842,26 @@ def _record(t, st, p, channels, need_acc, out, i, work, brgs, unbalance):
             out[c, i] = work[nd + dof]
         else:
             out[c, i] = sensor_output(st, work[nd + dof], p)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _record(t, st, p, channels, need_acc, out, i, work, brgs, unbalance):
+    """``_record_body`` for the paper's contact."""
+    _record_body(t, st, p, channels, need_acc, out, i, work, brgs, unbalance, False)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _record_general(t, st, p, channels, need_acc, out, i, work, brgs, unbalance):
+    """``_record_body`` with a race defect or the rough profile (section 14)."""
+    _record_body(t, st, p, channels, need_acc, out, i, work, brgs, unbalance, True)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _record_any(t, st, p, channels, need_acc, out, i, work, brgs, unbalance, general):
+    if general:
+        _record_general(t, st, p, channels, need_acc, out, i, work, brgs, unbalance)
+    else:
+        _record(t, st, p, channels, need_acc, out, i, work, brgs, unbalance)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -801,8 +878,8 @@ def _state_ok(st, nd):
 # ----------------------------------------------------------------------- Dormand-Prince 5(4)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _dopri5_body(p, y0, t0, t_first, dt_out, channels, settings, out, counters, general):
     """Adaptive Dormand-Prince 5(4) from the state y0 at t0, recording at ``t_first + i dt_out``
     (``t_first >= t0``).
 
@@ -836,13 +913,13 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
     sc = np.empty(n)
 
     t = t0
-    rhs(t, y, p, k1)
+    _rhs_any(t, y, p, k1, general)
     h = min(1e-6, dt_out)
     facold = 1e-4
     rejected = False
     i_out = 0
     if t_first <= t0:  # the first sample is the initial state
-        _record(t, y, p, channels, need_acc, out, 0, work, brgs, unbalance)
+        _record_any(t, y, p, channels, need_acc, out, 0, work, brgs, unbalance, general)
         i_out = 1
     tb = next_breakpoint(t, p)
     n_steps = 0
@@ -866,28 +943,28 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
             return STEP_UNDERFLOW
         for i in range(n):
             yt[i] = y[i] + h * (0.2 * k1[i])
-        rhs(t + 0.2 * h, yt, p, k2)
+        _rhs_any(t + 0.2 * h, yt, p, k2, general)
         for i in range(n):
             yt[i] = y[i] + h * (3.0 / 40.0 * k1[i] + 9.0 / 40.0 * k2[i])
-        rhs(t + 0.3 * h, yt, p, k3)
+        _rhs_any(t + 0.3 * h, yt, p, k3, general)
         for i in range(n):
             yt[i] = y[i] + h * (44.0 / 45.0 * k1[i] - 56.0 / 15.0 * k2[i] + 32.0 / 9.0 * k3[i])
-        rhs(t + 0.8 * h, yt, p, k4)
+        _rhs_any(t + 0.8 * h, yt, p, k4, general)
         for i in range(n):
             yt[i] = y[i] + h * (19372.0 / 6561.0 * k1[i] - 25360.0 / 2187.0 * k2[i]
                                 + 64448.0 / 6561.0 * k3[i] - 212.0 / 729.0 * k4[i])
-        rhs(t + 8.0 / 9.0 * h, yt, p, k5)
+        _rhs_any(t + 8.0 / 9.0 * h, yt, p, k5, general)
         for i in range(n):
             yt[i] = y[i] + h * (9017.0 / 3168.0 * k1[i] - 355.0 / 33.0 * k2[i]
                                 + 46732.0 / 5247.0 * k3[i] + 49.0 / 176.0 * k4[i]
                                 - 5103.0 / 18656.0 * k5[i])
         t_new = land if clipped else t + h
-        rhs(t_new, yt, p, k6)
+        _rhs_any(t_new, yt, p, k6, general)
         for i in range(n):
             yn[i] = y[i] + h * (35.0 / 384.0 * k1[i] + 500.0 / 1113.0 * k3[i]
                                 + 125.0 / 192.0 * k4[i] - 2187.0 / 6784.0 * k5[i]
                                 + 11.0 / 84.0 * k6[i])
-        rhs(t_new, yn, p, k7)
+        _rhs_any(t_new, yn, p, k7, general)
         err = 0.0
         for i in range(n):
             # displacement-like (q and the mount's modal displacements) or velocity-like
@@ -932,7 +1009,8 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
                     th1 = 1.0 - th
                     for i in range(n):
                         yt[i] = y[i] + th * (k2[i] + th1 * (k3[i] + th * (k4[i] + th1 * k5[i])))
-                    _record(ts, yt, p, channels, need_acc, out, i_out, work, brgs, unbalance)
+                    _record_any(ts, yt, p, channels, need_acc, out, i_out, work, brgs,
+                                unbalance, general)
                     i_out += 1
             t = t_new
             for i in range(n):
@@ -961,24 +1039,37 @@ def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _rk4_step(t, h, y, p, k1, k2, k3, k4, yt):
+def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
+    """``_dopri5_body`` for the paper's contact (its own machine code: no branch to the
+    general one's anywhere in its loop)."""
+    return _dopri5_body(p, y0, t0, t_first, dt_out, channels, settings, out, counters, False)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _dopri5_general(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
+    """``_dopri5_body`` with a race defect or the rough profile (section 14)."""
+    return _dopri5_body(p, y0, t0, t_first, dt_out, channels, settings, out, counters, True)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _rk4_step(t, h, y, p, k1, k2, k3, k4, yt, general):
     n = y.shape[0]
-    rhs(t, y, p, k1)
+    _rhs_any(t, y, p, k1, general)
     for i in range(n):
         yt[i] = y[i] + 0.5 * h * k1[i]
-    rhs(t + 0.5 * h, yt, p, k2)
+    _rhs_any(t + 0.5 * h, yt, p, k2, general)
     for i in range(n):
         yt[i] = y[i] + 0.5 * h * k2[i]
-    rhs(t + 0.5 * h, yt, p, k3)
+    _rhs_any(t + 0.5 * h, yt, p, k3, general)
     for i in range(n):
         yt[i] = y[i] + h * k3[i]
-    rhs(t + h, yt, p, k4)
+    _rhs_any(t + h, yt, p, k4, general)
     for i in range(n):
         y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
+def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters, general):
     """Fixed-step RK4, ``substeps`` steps per sample interval, split at defect-window edges."""
     n_out = out.shape[1]
     sub = int(settings[S_SUBSTEPS])
@@ -1005,7 +1096,7 @@ def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
                 t_next = target
             if tb < t_next:
                 t_next = tb
-            _rk4_step(t, t_next - t, y, p, k1, k2, k3, k4, yt)
+            _rk4_step(t, t_next - t, y, p, k1, k2, k3, k4, yt, general)
             if t_next == tb:
                 tb = next_breakpoint(t_next, p)
             t = t_next
@@ -1014,7 +1105,7 @@ def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
             if status != OK:
                 counters[0] = n_steps
                 return status
-        _record(t, y, p, channels, need_acc, out, i_out, work, brgs, unbalance)
+        _record_any(t, y, p, channels, need_acc, out, i_out, work, brgs, unbalance, general)
     counters[0] = n_steps
     counters[1] = 0
     return OK
@@ -1037,8 +1128,12 @@ def simulate_from(p, y0, t0, t_first, dt_out, channels, settings, out, counters)
     within the integrator's tolerance)."""
     pg = with_gate_table(p, t0, t_first + (out.shape[1] - 1) * dt_out)
     if settings[S_METHOD] == 0.0:
+        if general_defect(p):
+            return _dopri5_general(pg, y0, t0, t_first, dt_out, channels, settings, out,
+                                   counters)
         return _dopri5(pg, y0, t0, t_first, dt_out, channels, settings, out, counters)
-    return _rk4(pg, y0, t0, t_first, dt_out, channels, settings, out, counters)
+    return _rk4(pg, y0, t0, t_first, dt_out, channels, settings, out, counters,
+                general_defect(p))
 
 
 @njit(cache=True, parallel=True, error_model="numpy")

@@ -46,6 +46,10 @@ HOUSED = dict(DEFAULT, channels=["acc_x4", "acc_y4", "acc_yh4"],
               sensor=dict(channel="acc_yh4", freq_hz=[2800.0, 3300.0], zeta=[0.03, 0.03],
                           gain=[0.5, 0.5]),
               defect_model=dict(profile="edge", contact_share=0.6))
+# the rough ball defect (docs/model.md section 14) with the housings and the sensor path, and
+# a rough outer-race defect likewise: cases the previous kernel cannot run, timed beside it
+ROUGH = dict(HOUSED, defect_model=dict(profile="rough", contact_share=0.6))
+OUTER = dict(HOUSED, defect_location="outer", defect_model=dict(profile="rough"))
 
 
 def _median_time(fn, repeats, clock=time.perf_counter):
@@ -95,16 +99,24 @@ def against_previous(rev: str, repeats: int):
     numba.set_num_threads(1)
     kernels = {"new": simulate, f"{rev}": prev.simulate}
     cases = {"default": DEFAULT, "housing": HOUSED}
+    only_new = {"rough ball, housing": ROUGH, "rough outer race, housing": OUTER}
     for fn in kernels.values():  # compile or load the caches
         for case in cases.values():
             fn(**case, duration_s=0.01)
+    for case in only_new.values():
+        simulate(**case, duration_s=0.01)
     times = {(k, c): [] for k in kernels for c in cases}
+    times.update({("new", c): [] for c in only_new})
     for _ in range(repeats):  # interleaved, so that the machine's drift hits both alike
         for c, case in cases.items():
             for k, fn in kernels.items():
                 t0 = time.process_time()
                 fn(**case)
                 times[k, c].append(time.process_time() - t0)
+        for c, case in only_new.items():
+            t0 = time.process_time()
+            simulate(**case)
+            times["new", c].append(time.process_time() - t0)
     cfg = SimulateConfig(**DEFAULT)
     rec = cfg.duration_s
     print(f"[0] this kernel against {rev}, one thread, median of {repeats} interleaved runs")
@@ -127,6 +139,16 @@ def against_previous(rev: str, repeats: int):
               "outputs "
               + ("bit-identical" if same else f"differ by at most {(d / peak).max():.2e} of a "
                  "channel's peak"))
+    for c, case in only_new.items():
+        ratios = [b / a for a, b in zip(times["new", c], times[rev, "housing"])]
+        print(f"    {c} (section 14): {rec / statistics.median(times['new', c]):.1f} recorded s "
+              f"per CPU-s, {statistics.median(ratios):.2f}x the speed of {rev}'s housing case "
+              "in the same run")
+        sim = simulate(**case)
+        full = dict(duration_s=cfg.duration_s, settle_s=cfg.settle_s, oversample=cfg.oversample)
+        a, r, st, rc = _rates(sim, full)
+        print(f"      per integrated s: {a:,.0f} accepted + {r:,.0f} rejected steps, "
+              f"{st:,.0f} RHS evaluations in the stages")
 
 
 def main():
