@@ -4,12 +4,13 @@ One summary per record (a real file or a simulation), computed the same way for 
 mean RMS and the median kurtosis of its windows, the share of its energy in frequency bands,
 the prominence of the envelope-spectrum lines at the cage (FTF), ball-spin (BSF) and
 ball-defect (2BSF) frequencies over the floor around them, and its strongest line above
-1 kHz. ``compare`` puts the summaries of two sources side by side per condition and says
-where the second falls inside the first's range.
+1 kHz. ``compare`` puts the summaries of the real records and of simulated sources side by
+side per condition and says whether each source's randomisation covers the real median.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -57,40 +58,62 @@ def record_summary(x: np.ndarray, sample_rate_hz: float, freqs: Mapping[str, flo
             "top_line_hz": float(f[high][np.argmax(amp[high])])}
 
 
-def _values(summaries: Sequence[dict], quantity: str) -> np.ndarray:
+def _values(summaries: Sequence[dict], quantity: str, healthy_rms: float = math.nan
+            ) -> np.ndarray:
     if quantity in ("rms", "kurtosis", "top_line_hz"):
         return np.array([s[quantity] for s in summaries])
+    if quantity == LEVEL:
+        return np.array([s["rms"] for s in summaries]) / healthy_rms
     if quantity.startswith("share "):
         i = band_names().index(quantity[len("share "):])
         return np.array([s["shares"][i] for s in summaries])
     return np.array([s["lines_db"][quantity.split()[0]] for s in summaries])
 
 
+#: a record's RMS over the median RMS of the same source's healthy records
+LEVEL = "level re healthy"
 #: the rows of the comparison, in order
-QUANTITIES = (["rms", "kurtosis"] + [f"share {b}" for b in band_names()]
+QUANTITIES = (["rms", LEVEL, "kurtosis"] + [f"share {b}" for b in band_names()]
               + [f"{name} line dB" for name, _ in LINES])
+#: the central share of a source's records that must hold the real median to cover it
+CENTRAL = 0.90
+
+
+def _healthy_rms(by_cond: Mapping[str, Sequence[dict]]) -> float:
+    if "healthy" not in by_cond:
+        return math.nan
+    return float(np.median([s["rms"] for s in by_cond["healthy"]]))
 
 
 def compare(real: Mapping[str, Sequence[dict]], sims: Mapping[str, Mapping[str, Sequence[dict]]]
             ) -> list[dict]:
     """Rows ``{quantity, condition, real: (median, lo, hi), <source>: (median, lo, hi),
-    <source> inside: in | overlaps | out}`` per quantity and condition: ``real`` and each
-    source of ``sims`` map a condition to its records' summaries. ``in``: the source's median
-    lies within the real records' range; ``overlaps``: the two ranges overlap; ``out``: they
-    are disjoint."""
+    <source> central: (lo, hi), <source> inside: in | overlaps | out}`` per quantity and
+    condition: ``real`` and each source of ``sims`` map a condition to its records' summaries.
+    The source covers the real condition (``in``) when the real median lies within the
+    source's central 90 % (its 5th to 95th percentile: randomisation must reach reality, not
+    centre on it); ``overlaps``: it does not, but the real and simulated ranges overlap;
+    ``out``: they are disjoint. ``level re healthy`` divides each record's RMS by its own
+    source's median healthy RMS."""
     rows = []
+    real_h = _healthy_rms(real)
+    tail = 50.0 * (1.0 - CENTRAL)
     for q in QUANTITIES:
         for cond, recs in real.items():
-            r = _values(recs, q)
+            r = _values(recs, q, real_h)
             row = {"quantity": q, "condition": cond,
                    "real": (float(np.median(r)), float(r.min()), float(r.max()))}
             for name, by_cond in sims.items():
                 if cond not in by_cond:
                     continue
-                v = _values(by_cond[cond], q)
-                med = float(np.median(v))
-                row[name] = (med, float(v.min()), float(v.max()))
-                row[f"{name} inside"] = ("in" if r.min() <= med <= r.max() else
+                v = _values(by_cond[cond], q, _healthy_rms(by_cond))
+                if not np.isfinite(v).all() or not np.isfinite(r).all():
+                    continue
+                med = float(np.median(r))
+                lo, hi = (float(x) for x in np.percentile(v, [tail, 100.0 - tail]))
+                row[name] = (float(np.median(v)), float(v.min()), float(v.max()))
+                row[f"{name} central"] = (lo, hi)
+                row[f"{name} inside"] = ("in" if lo <= med <= hi else
                                          "overlaps" if v.max() >= r.min() and v.min() <= r.max()
                                          else "out")
             rows.append(row)
@@ -100,14 +123,14 @@ def compare(real: Mapping[str, Sequence[dict]], sims: Mapping[str, Mapping[str, 
 def _fmt(v: float, q: str) -> str:
     if q.startswith("share"):
         return f"{100 * v:.0f} %"
-    if q == "kurtosis":
+    if q in ("kurtosis", LEVEL):
         return f"{v:.1f}"
     return f"{v:.2f}" if q == "rms" else f"{v:.0f}"
 
 
 def markdown(rows: Sequence[dict], sources: Sequence[str]) -> str:
-    """The comparison as a markdown table: median [min-max] per source, and whether each
-    source's median lies in the real range."""
+    """The comparison as a markdown table: the real median [min, max], and per source its
+    median [central 90 %] and whether that covers the real median."""
     head = ["quantity", "condition", "real"] + [f"{s}" for s in sources]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in rows:
@@ -117,7 +140,8 @@ def markdown(rows: Sequence[dict], sources: Sequence[str]) -> str:
             if s not in row:
                 cells.append("")
                 continue
-            med, lo, hi = row[s]
+            med = row[s][0]
+            lo, hi = row[f"{s} central"]
             mark = {"in": "in", "overlaps": "overlaps", "out": "**out**"}[row[f"{s} inside"]]
             cells.append(f"{_fmt(med, q)} [{_fmt(lo, q)}, {_fmt(hi, q)}] {mark}")
         lines.append("| " + " | ".join(cells) + " |")

@@ -25,7 +25,7 @@ import time
 import numpy as np
 import pyarrow.dataset as pads
 
-from brsbench.analysis.realism import compare, markdown, record_summary
+from brsbench.analysis.realism import LEVEL, compare, markdown, record_summary
 from brsbench.analysis.spectra import resample
 from brsbench.datasets.cwru import load_recording, recordings
 from brsbench.datasets.write import write_dataset
@@ -49,21 +49,35 @@ def _compose(preset: str, out_dir: str) -> dict:
     return OmegaConf.to_container(cfg, resolve=True)
 
 
+#: a race fault's condition: its race and its width
+RACES = {"inner_race": "inner", "outer_race": "outer"}
+
+
+def condition_name(location: str, defect_mm: float) -> str:
+    """``healthy``, ``0.014 in`` (a ball defect) or ``inner 0.014 in`` (a race defect)."""
+    size = CONDITIONS.get(round(defect_mm, 4), f"{defect_mm:g} mm")
+    if location in ("none", "healthy") or defect_mm == 0:
+        return "healthy"
+    return size if location == "ball" else f"{location} {size}"
+
+
 def real_summaries(src: str, segment: int) -> tuple[dict, dict]:
-    """Summaries of the 12 kHz drive-end ball files and of the healthy 97 (48 kHz, resampled
-    to 12 kHz), cut into records of ``segment`` samples (a simulation's length), by
-    condition; and one file per condition for the figure."""
+    """Summaries of the 12 kHz drive-end ball, inner- and outer-race files and of the healthy
+    97 (48 kHz, resampled to 12 kHz), cut into records of ``segment`` samples (a simulation's
+    length), by condition; and one file per ball condition for the figure."""
     brg = get_bearing("6205")
     out, examples = {}, {}
-    for rec in recordings("healthy") + recordings("ball", 12000.0):
+    for rec in (recordings("healthy") + recordings("ball", 12000.0)
+                + recordings("inner_race", 12000.0) + recordings("outer_race", 12000.0)):
         x, fs = load_recording(src, rec.number)
         x = resample(x, fs, FS)
-        cond = CONDITIONS[rec.defect_mm] if rec.condition == "ball" else "healthy"
+        cond = condition_name(RACES.get(rec.condition, rec.condition), rec.defect_mm)
         freqs = characteristic_frequencies(brg, rec.rpm)
         for k in range(x.size // segment):  # records as long as a simulation's
             out.setdefault(cond, []).append(
                 record_summary(x[k * segment:(k + 1) * segment], FS, freqs))
-        examples.setdefault(cond, x)
+        if rec.condition in ("healthy", "ball"):
+            examples.setdefault(cond, x)
     return out, examples
 
 
@@ -80,7 +94,9 @@ def preset_summaries(cfg: dict) -> tuple[dict, dict, float]:
     for sim_id, rows in table.sort_values(["sim_id", "window_index"]).groupby("sim_id"):
         x = np.concatenate(rows[channel].to_numpy()).astype(np.float64)
         first = rows.iloc[0]
-        cond = CONDITIONS.get(round(first.defect_mm, 4), f"{first.defect_mm:g} mm")
+        location = first.defect_location if "defect_location" in rows else (
+            "ball" if first.defect else "none")
+        cond = condition_name(location, first.defect_mm)
         out.setdefault(cond, []).append(
             record_summary(x, FS, characteristic_frequencies(brg, first.speed_actual_rpm)))
         examples.setdefault(cond, x)
@@ -117,7 +133,7 @@ def figure(real: dict, sim: dict, path: str) -> None:
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
     for ax, (title, examples) in zip(axes, (("real CWRU, drive-end accelerometer", real),
-                                            ("rig preset (cwru), acc_yh4", sim))):
+                                            ("rig preset, acc_yh4", sim))):
         for cond in CONDITIONS.values():
             if cond in examples:
                 f, p = welch(examples[cond], FS, nperseg=2048)
@@ -132,9 +148,23 @@ def figure(real: dict, sim: dict, path: str) -> None:
     fig.savefig(path, dpi=110)
 
 
+def _counts(rows: list, source: str, select) -> dict:
+    picked = [r for r in rows if select(r) and f"{source} inside" in r]
+    return {m: sum(r[f"{source} inside"] == m for r in picked) for m in ("in", "overlaps", "out")}
+
+
+def _ball_kurtosis(by_cond: dict) -> float:
+    """The median window kurtosis over a source's ball-defect records."""
+    vals = [s["kurtosis"] for c, v in by_cond.items() if c in CONDITIONS.values()
+            and c != "healthy" for s in v]
+    return float(np.median(vals)) if vals else math.nan
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--preset", default="cwru")
+    ap.add_argument("--before", default="cwru_edge",
+                    help="the preset to show beside it (the previous one); 'none' for none")
     ap.add_argument("--cwru", default=os.path.join(os.path.dirname(__file__), "..", "..",
                                                    "shared", "data", "cwru"))
     ap.add_argument("--out", default="docs/results/compare_real")
@@ -142,16 +172,30 @@ def main(argv=None) -> int:
     if not os.path.isdir(args.cwru):
         print(f"no CWRU recordings at {args.cwru}; pass --cwru DIR", file=sys.stderr)
         return 2
+    presets = {f"{args.preset}": args.preset}
+    if args.before != "none":
+        presets = {f"before: {args.before}": args.before, **presets}
+    sources, examples, seconds, n_sims = {}, {}, {}, {}
     with tempfile.TemporaryDirectory() as tmp:
-        cfg = _compose(args.preset, os.path.join(tmp, "ds"))
-        sim, sim_examples, seconds = preset_summaries(cfg)
+        for label, name in presets.items():
+            cfg = _compose(name, os.path.join(tmp, name))
+            sources[label], examples[label], seconds[label] = preset_summaries(cfg)
+            n_sims[label] = sum(len(v) for v in sources[label].values())
     segment = int(round(cfg["duration_s"] * FS)) // cfg["window"] * cfg["window"]
     real, real_examples = real_summaries(args.cwru, segment)
-    paper = paper_model_summaries(cfg)
-    rows = compare(real, {"rig preset": sim, "paper model": paper})
-    table = markdown(rows, ["rig preset", "paper model"])
-    counts = {s: {m: sum(r.get(f"{s} inside") == m for r in rows)
-                  for m in ("in", "overlaps", "out")} for s in ("rig preset", "paper model")}
+    sources["paper model"] = paper_model_summaries(cfg)
+    rows = compare(real, sources)
+    names = list(sources)
+    table = markdown(rows, names)
+    ball = set(CONDITIONS.values())
+    groups = {
+        "ball conditions, the 10 quantities beside the level (50 cells)":
+            lambda r: r["condition"] in ball and r["quantity"] != LEVEL,
+        "level re healthy, ball conditions (5 cells)":
+            lambda r: r["condition"] in ball and r["quantity"] == LEVEL,
+        "race conditions, every quantity": lambda r: r["condition"] not in ball,
+    }
+
     def tops(by_cond):  # the strongest lines above 1 kHz, to 10 Hz, with their counts
         out = {}
         for c, v in by_cond.items():
@@ -160,30 +204,44 @@ def main(argv=None) -> int:
                                sorted(zip(vals, n), key=lambda t: -t[1])[:3])
         return "; ".join(f"{c}: {t}" for c, t in out.items())
 
+    count_lines = []
+    for group, select in groups.items():
+        parts = []
+        for name in names:
+            c = _counts(rows, name, select)
+            if sum(c.values()):
+                parts.append(f"{name} {c['in']} / {c['overlaps']} / {c['out']}")
+        count_lines.append(f"- {group}: " + "; ".join(parts))
+    kurt = "; ".join(f"{name} {_ball_kurtosis(sources[name]):.1f}" for name in names)
+    gen = "; ".join(f"{label}: {n_sims[label]} simulations, {seconds[label]:.0f} s to generate"
+                    for label in presets)
     text = "\n".join([
         f"# The `{args.preset}` preset against the real CWRU drive-end recordings", "",
-        f"Real: the 12 kHz drive-end ball files and the healthy 97 (48 kHz, resampled), cut "
-        f"into records of {segment} samples, a simulation's length "
+        f"Real: the 12 kHz drive-end ball, inner-race and outer-race files and the healthy 97 "
+        f"(48 kHz, resampled), cut into records of {segment} samples, a simulation's length "
         f"({sum(len(v) for v in real.values())} records); per condition the median over "
-        "records [min, max]. Rig preset: "
-        f"{sum(len(v) for v in sim.values())} simulations ({seconds:.0f} s to generate); paper "
-        "model: the same rotor with rigid housings, the journal's acceleration, eq. 1 and no "
-        "measurement chain. 'in': the median lies within the real records' range; 'overlaps': "
-        "it does not, but the two ranges overlap; 'out': they are disjoint.", "",
+        f"records [min, max]. Simulated ({gen}); paper model: the same rotor with rigid "
+        "housings, the journal's acceleration, eq. 1 and no measurement chain (ball defects "
+        "only). Each simulated cell gives the median over simulations [the central 90 %: the "
+        "5th to 95th percentile]. 'in': the real median lies within the central 90 % (the "
+        "randomisation covers the real machine); 'overlaps': it does not, but the simulated "
+        "and real ranges overlap; 'out': they are disjoint. Nothing is fitted to the real "
+        "records: the ranges are argued in conf/dataset/cwru.yaml and docs/model.md.", "",
         table, "",
-        "Cells in / overlapping / out of the real range: " + "; ".join(
-            f"{s} {c['in']} / {c['overlaps']} / {c['out']}" for s, c in counts.items())
-        + f" (of {len(rows)}).", "",
+        "Cells in / overlapping / out:", "", *count_lines, "",
+        f"Median window kurtosis over the ball-defect records: real "
+        f"{_ball_kurtosis(real):.1f}; {kurt}.", "",
         "Strongest line above 1 kHz (the three most common per condition, records counted):",
-        "", f"- real: {tops(real)}", f"- rig preset: {tops(sim)}",
-        f"- paper model: {tops(paper)}", ""])
+        "", f"- real: {tops(real)}",
+        *[f"- {name}: {tops(sources[name])}" for name in names], ""])
     print(text)
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "README.md"), "w") as fh:
         fh.write(text)
-    figure(real_examples, sim_examples, os.path.join(args.out, "spectra.png"))
+    last = list(presets)[-1]
+    figure(real_examples, examples[last], os.path.join(args.out, "spectra.png"))
     print(f"wrote {args.out}/README.md and {args.out}/spectra.png")
-    return 0 if math.isfinite(seconds) else 1
+    return 0 if all(math.isfinite(v) for v in seconds.values()) else 1
 
 
 if __name__ == "__main__":

@@ -2,12 +2,25 @@
 # brsbench-generate dataset=cwru out_dir=data/cwru
 # The CWRU drive-end conditions (../shared/data/cwru/PROVENANCE.md, README "The CWRU rig"):
 # the cwru rotor, the sensor on the drive-end housing at 12 o'clock (acc_yh4) through a mount
-# of two modes, the edge-impact defect with a wandering spin axis, coloured background noise,
-# shaft and line tones and a gain error, at 12 kHz in 2048-sample windows. What the rig's
-# description leaves open is drawn per simulation (randomize, one label column each).
-# Speed and clearance are drawn; the defect widths are healthy and CWRU's four
-# (0.007-0.028 in), so that the size task's classes are the real ones.
-# 500 simulations of 1.7 s: 5,000 windows, about 40 s on two cores.
+# of two modes, coloured background noise, shaft and line tones, a gain error and the
+# acquisition's roll-off, at 12 kHz in 2048-sample windows; healthy bearings, and ball,
+# inner-race and outer-race defects of CWRU's four widths (0.007-0.028 in), the size task's
+# classes the real ones. The defect is the rough profile (docs/model.md section 14): eq. 1's
+# pit seen through the Hertz contact's width, a rough floor, jittered passes, and the ball's
+# wandering spin axis. What the rig's description leaves open is drawn per simulation
+# (randomize, one label column each), over ranges argued from physics, never from the real
+# records (README "The CWRU rig" says which real statistics the ranges were checked against):
+# - housing and mount frequencies over the whole band a 12 kHz record holds (0.5-6 kHz):
+#   where a machine's structural resonances sit is unknown to its user;
+# - damping ratios of lightly damped steel structures and magnetic mounts (1-10 %);
+# - the floor's roughness 0.5-5 um RMS over 10-100 um (EDM surfaces: Ra 1-6 um, craters of
+#   tens of um; docs/model.md section 14);
+# - the pass jitter 0.5-2 % (random slip of 1-2 %, Randall and Antoni 2011);
+# - the share of passes in the contact track 0.2-1 (the spin axis's wander);
+# - the roll-off's corner between a quarter and a half of the sampling rate, order 2-8 (an
+#   accelerometer's usable band and a DAQ's anti-alias filter; CWRU documents neither);
+# - background, tones and gain as before (levels of a running induction motor rig).
+# 1,300 simulations of 1.7 s (100 draws x healthy, 4 ball, 4 inner, 4 outer): 13,000 windows.
 defaults:
   - override /rotor: cwru
 name: cwru
@@ -20,6 +33,7 @@ channels: [acc_yh4]
 sweep:
   speed_rpm: [1720.0, 1800.0]
   defect_mm: [0.0, 0.1778, 0.3556, 0.5334, 0.7112]
+  defect_location: [ball, inner, outer]
   clearance_um: [2.0, 12.0]
   snr_db: [.inf]
   drawn: [speed_rpm, clearance_um]
@@ -35,10 +49,12 @@ sensor:
   zeta: [0.03, 0.03]
   gain: [0.5, 0.5]
 defect_model:
-  profile: edge
-  exit_fraction: 0.5
+  profile: rough
   contact_share: 0.6
   wander_hz: 2.0
+  roughness_um: 1.0
+  roughness_corr_um: 50.0
+  jitter_pct: 1.0
 measurement:
   background_rms: 0.5
   background_alpha: 1.0
@@ -50,20 +66,25 @@ measurement:
   line_tone_rms: 0.03
   tones_hz: [4000.0]
   tones_rms: [0.05]
+  rolloff_hz: 4500.0
+  rolloff_order: 4
 randomize:
-  - {key: rotor.front_housing.freq_x_hz, low: 2000.0, high: 5000.0}
-  - {key: rotor.front_housing.freq_y_hz, low: 2000.0, high: 5000.0}
-  - {key: rotor.rear_housing.freq_x_hz, low: 2000.0, high: 5000.0}
-  - {key: rotor.rear_housing.freq_y_hz, low: 2000.0, high: 5000.0}
-  - {key: rotor.rear_housing.zeta_x, low: 0.02, high: 0.1}
-  - {key: rotor.rear_housing.zeta_y, low: 0.02, high: 0.1}
-  - {key: "sensor.freq_hz[0]", low: 2000.0, high: 5000.0}
-  - {key: "sensor.freq_hz[1]", low: 2000.0, high: 5000.0}
-  - {key: "sensor.zeta[0]", low: 0.01, high: 0.08}
-  - {key: "sensor.zeta[1]", low: 0.01, high: 0.08}
+  - {key: rotor.front_housing.freq_x_hz, low: 500.0, high: 6000.0}
+  - {key: rotor.front_housing.freq_y_hz, low: 500.0, high: 6000.0}
+  - {key: rotor.rear_housing.freq_x_hz, low: 500.0, high: 6000.0}
+  - {key: rotor.rear_housing.freq_y_hz, low: 500.0, high: 6000.0}
+  - {key: rotor.rear_housing.zeta_x, low: 0.01, high: 0.1}
+  - {key: rotor.rear_housing.zeta_y, low: 0.01, high: 0.1}
+  - {key: "sensor.freq_hz[0]", low: 500.0, high: 6000.0}
+  - {key: "sensor.freq_hz[1]", low: 500.0, high: 6000.0}
+  - {key: "sensor.zeta[0]", low: 0.01, high: 0.1}
+  - {key: "sensor.zeta[1]", low: 0.01, high: 0.1}
   - {key: "sensor.gain[0]", low: 0.2, high: 1.5}
   - {key: "sensor.gain[1]", low: 0.2, high: 1.5}
   - {key: defect_model.contact_share, low: 0.2, high: 1.0}
+  - {key: defect_model.roughness_um, low: 0.5, high: 5.0}
+  - {key: defect_model.roughness_corr_um, low: 10.0, high: 100.0}
+  - {key: defect_model.jitter_pct, low: 0.5, high: 2.0}
   - {key: measurement.background_rms, low: 0.2, high: 1.0}
   - {key: measurement.background_alpha, low: 0.0, high: 2.0}
   - {key: measurement.shaft_tone_rms, low: 0.0, high: 0.2}
@@ -71,5 +92,6 @@ randomize:
   - {key: "measurement.tones_hz[0]", low: 2000.0, high: 6000.0}
   - {key: "measurement.tones_rms[0]", low: 0.0, high: 0.3}
   - {key: measurement.gain_db, low: -3.0, high: 3.0}
+  - {key: measurement.rolloff_hz, low: 3000.0, high: 6000.0}
 shard:
   count: 8

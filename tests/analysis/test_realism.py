@@ -48,13 +48,35 @@ def test_record_summary_finds_a_modulated_line_and_a_gaussian_kurtosis():
 
 
 def test_compare_marks_in_overlaps_and_out():
+    """A source covers a real condition when the real median lies in its central 90 %."""
     def rec(v):
         return {"rms": v, "kurtosis": 3.0, "shares": [0.2] * 5, "top_line_hz": 3000.0,
                 "lines_db": {"FTF": 0.0, "BSF": 0.0, "2BSF": 0.0}}
 
-    real = {"healthy": [rec(1.0), rec(2.0)]}
-    rows = compare(real, {"a": {"healthy": [rec(1.5)]}, "b": {"healthy": [rec(0.5), rec(2.5), rec(3)]},
+    real = {"healthy": [rec(1.0), rec(2.0)]}  # median 1.5
+    wide = [rec(v) for v in np.linspace(0.0, 10.0, 101)]  # central 90 %: [0.5, 9.5]
+    rows = compare(real, {"a": {"healthy": wide},
+                          "b": {"healthy": [rec(2.0)] + [rec(v) for v in np.linspace(2.5, 3, 30)]},
                           "c": {"healthy": [rec(5.0)]}})
     rms = next(r for r in rows if r["quantity"] == "rms")
     assert (rms["a inside"], rms["b inside"], rms["c inside"]) == ("in", "overlaps", "out")
+    assert rms["a central"] == pytest.approx((0.5, 9.5))
     assert "**out**" in markdown(rows, ["a", "b", "c"])
+    # a median at the edge of the whole range but outside the central 90 % is not covered
+    edge = {"healthy": [rec(1.5)] + [rec(v) for v in np.linspace(3, 4, 40)]}
+    row = next(r for r in compare(real, {"e": edge}) if r["quantity"] == "rms")
+    assert row["e inside"] == "overlaps"
+
+
+def test_level_is_relative_to_each_sources_own_healthy_records():
+    def rec(v):
+        return {"rms": v, "kurtosis": 3.0, "shares": [0.2] * 5, "top_line_hz": 3000.0,
+                "lines_db": {"FTF": 0.0, "BSF": 0.0, "2BSF": 0.0}}
+
+    real = {"healthy": [rec(1.0)], "ball": [rec(3.0)]}
+    sim = {"healthy": [rec(10.0)], "ball": [rec(20.0), rec(40.0)]}  # levels 2 and 4
+    rows = compare(real, {"s": sim})
+    level = next(r for r in rows if r["quantity"] == "level re healthy"
+                 and r["condition"] == "ball")
+    assert level["real"][0] == pytest.approx(3.0)
+    assert level["s"][0] == pytest.approx(3.0) and level["s inside"] == "in"
