@@ -8,21 +8,32 @@ import pyarrow.parquet as pq
 import yaml
 
 from . import shards as S
-from .schema import LABELS
+from .schema import LABELS, LOCATION_COLUMN
 from .sweep import label_column
 from .stats import STATS, card_table
 
 _COUNT_COLUMNS = ["sim_id", "defect_mm", "speed_rpm", "clearance_um", "snr_db"]
 
 
+def located(manifest: dict) -> bool:
+    """Whether a dataset's rows carry a ``defect_location`` column: its sweep places defects
+    beyond the ball (the config then holds ``sweep.defect_location``)."""
+    return "defect_location" in manifest["config"].get("sweep", {})
+
+
 def _counts(loc: S.Location, manifest: dict) -> tuple[Counter, Counter, Counter, Counter]:
-    """Windows and simulations per defect size, and per (speed, clearance, SNR)."""
+    """Windows and simulations per defect size (and location, where the sweep places
+    defects beyond the ball), and per (speed, clearance, SNR)."""
     windows, cond_w = Counter(), Counter()
     sims, cond_s = set(), set()
+    cols = _COUNT_COLUMNS + ([LOCATION_COLUMN] if located(manifest) else [])
     for shard in manifest["shards"]:
         with loc.fs.open_input_file(loc.path(shard["file"])) as f:
-            t = pq.read_table(f, columns=_COUNT_COLUMNS).to_pydict()
-        for sid, d, sp, cl, snr in zip(*(t[c] for c in _COUNT_COLUMNS)):
+            t = pq.read_table(f, columns=cols).to_pydict()
+        where = t.get(LOCATION_COLUMN)
+        for i, (sid, d, sp, cl, snr) in enumerate(zip(*(t[c] for c in _COUNT_COLUMNS))):
+            if where is not None:
+                d = (d, where[i])
             windows[d] += 1
             cond_w[(sp, cl, snr)] += 1
             sims.add((d, sid))
@@ -73,7 +84,9 @@ def render(manifest: dict, counts, summary: dict | None = None) -> str:
     windows, sims, cond_w, cond_s = counts
     cfg = manifest["config"]
     intro = [
-        "Synthetic vibration of a bearing-rotor system with a ball defect, from the "
+        "Synthetic vibration of a bearing-rotor system with a "
+        + (f"defect on {', '.join(cfg['sweep']['defect_location'])} (column "
+           "`defect_location`)" if located(manifest) else "ball defect") + ", from the "
         "brsbench simulator (the five-mass nonlinear model of Wang et al., *Nonlinear "
         "Vibration Analysis of Bearing-Rotor Systems with Ball Defects Considering "
         "Time-Varying Displacement Excitation*). Each row is one window of "
@@ -112,6 +125,9 @@ def render(manifest: dict, counts, summary: dict | None = None) -> str:
     columns = [(c, f"list<float32>[{cfg['window']}]", "signal, SI units (m, m/s or m/s^2 by "
                 "prefix)") for c in cfg["channels"]]
     columns.append(("*", "", ""))
+    if located(manifest):
+        columns.append((LOCATION_COLUMN, "string", "where the defect is: none (healthy), ball, "
+                        "inner or outer (race)"))
     columns += [(label_column(r["key"]), "double", f"`{r['key']}` of this simulation, drawn "
                  f"uniformly in [{r['low']:g}, {r['high']:g}]") for r in cfg.get("randomize", [])]
     return skeleton(manifest, f"brsbench dataset `{manifest['name']}`",
@@ -121,6 +137,14 @@ def render(manifest: dict, counts, summary: dict | None = None) -> str:
 
 
 def class_table(windows: Counter, sims: Counter) -> list[str]:
+    """Simulations and windows per defect size, or per size and location where the counts
+    are keyed by ``(defect_mm, defect_location)``."""
+    if any(isinstance(k, tuple) for k in windows):
+        lines = ["| defect_mm | defect_location | simulations | windows |", "|---|---|---|---|"]
+        for d, where in sorted(windows):
+            lines.append(f"| {_fmt(d)}{' (healthy)' if d == 0 else ''} | {where} | "
+                         f"{sims[(d, where)]} | {windows[(d, where)]} |")
+        return lines
     lines = ["| defect_mm | simulations | windows |", "|---|---|---|"]
     for d in sorted(windows):
         lines.append(f"| {_fmt(d)}{' (healthy)' if d == 0 else ''} | {sims[d]} | {windows[d]} |")

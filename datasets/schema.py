@@ -9,8 +9,9 @@ generator version, the class names, the fully resolved config and its hash.
 from __future__ import annotations
 
 import json
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
+import numpy as np
 import pyarrow as pa
 
 from brsbench.errors import UserError
@@ -23,9 +24,9 @@ LABELS: tuple[tuple[str, pa.DataType, str], ...] = (
     ("sim_id", pa.int32(), "the clean simulation the window comes from: the group no split may cut"),
     ("window_index", pa.int32(), "place of the window in its record, from 0"),
     ("seed", pa.int64(), "the simulation's seed (start angles and measurement noise)"),
-    ("defect", pa.bool_(), "true when the ball has a defect"),
+    ("defect", pa.bool_(), "true when the bearing has a defect (on a ball, or where defect_location says)"),
     ("defect_mm", pa.float64(), "defect width, mm (0 = healthy)"),
-    ("size_class", pa.int16(), "index into the class names of the metadata (-1: sizes drawn from a range)"),
+    ("size_class", pa.int16(), "index into the class names of the metadata (-1: sizes drawn from a range, or a race defect)"),
     ("speed_rpm", pa.float64(), "nominal shaft speed, rpm"),
     ("speed_actual_rpm", pa.float64(), "simulated speed (differs from nominal with noise.speed_fluctuation_pct)"),
     ("slip_pct", pa.float64(), "ball and cage slip of this simulation, percent (0 = pure rolling)"),
@@ -72,6 +73,36 @@ def class_names(defect_sizes_mm: Sequence[float] | None) -> list[str]:
     if defect_sizes_mm is None:
         return []
     return ["healthy" if s == 0 else f"{s:g}mm" for s in sorted(defect_sizes_mm)]
+
+
+#: the label column of a defect's location: ``none`` (healthy), ``ball``, ``inner`` or
+#: ``outer``; written only by a dataset that sweeps locations beyond the ball
+#: (``sweep.defect_location``), so every dataset made before it keeps its bytes
+LOCATION_COLUMN = "defect_location"
+#: every value of that column, a healthy row's first
+LOCATIONS = ("none", "ball", "inner", "outer")
+#: an imported recording's ``condition`` as a location
+CONDITION_LOCATIONS = {"healthy": "none", "ball": "ball", "inner_race": "inner",
+                       "outer_race": "outer"}
+
+
+def defect_locations(labels: Mapping[str, Any]) -> np.ndarray:
+    """Where each row's defect is, one of :data:`LOCATIONS` (a string array), from whatever
+    the dataset holds: its ``defect_location`` column; an imported dataset's ``condition``
+    (``inner_race`` -> ``inner``...); else (every dataset written before the column, or
+    sweeping the ball alone) ``ball`` where ``defect`` is true and ``none`` where it is false.
+    The one reading of a row's location, for every reader (tasks, statistics, card)."""
+    if LOCATION_COLUMN in labels:
+        return np.asarray(labels[LOCATION_COLUMN]).astype(str)
+    if "condition" in labels:
+        cond = np.asarray(labels["condition"]).astype(str)
+        unknown = sorted(set(cond.tolist()) - set(CONDITION_LOCATIONS))
+        if unknown:
+            raise UserError(f"condition {unknown[0]!r} is not one of "
+                            f"{sorted(CONDITION_LOCATIONS)}; re-import the recordings with "
+                            "brsbench-import")
+        return np.array([CONDITION_LOCATIONS[c] for c in cond.tolist()], dtype=str)
+    return np.where(np.asarray(labels["defect"]).astype(bool), "ball", "none")
 
 
 #: the types an extra label column may have, by the name the metadata gives them

@@ -5,7 +5,8 @@ split assigns simulations, not rows, to ``train``, ``val`` and ``test``. Model s
 stopping, hyper-parameters) uses ``val`` only, which is always drawn from the training
 distribution; ``test`` is the shifted one.
 
-``iid``: random simulations, stratified by defect size. ``speed_shift``: the highest speeds are
+``iid``: random simulations, stratified by defect size (and location, where the dataset has a
+``defect_location`` column). ``speed_shift``: the highest speeds are
 unseen in training. ``clearance_shift``: the largest clearances likewise. ``noise_shift``: train
 and validate at high SNR, test at low SNR (on simulations held out of training).
 ``size_shift`` (detection): train on the larger defects, test on smaller, unseen ones (healthy
@@ -86,6 +87,20 @@ def _by_value(ids: np.ndarray, values: np.ndarray, sizes: np.ndarray, what: str,
     return train, val, np.sort(test), held
 
 
+def _strata(labels: Mapping[str, np.ndarray], first: np.ndarray,
+            defect_mm: np.ndarray) -> np.ndarray:
+    """What validation (and the random splits) stratify by, per simulation: the defect size,
+    and its location where the dataset has a ``defect_location`` column (a sweep placing
+    defects beyond the ball), so that every part holds each location. A dataset without the
+    column is stratified by size alone, as before it: its parts do not move."""
+    if "defect_location" not in labels:
+        return defect_mm
+    where = np.asarray(labels["defect_location"]).astype(str)[first]
+    pairs = np.stack([np.unique(defect_mm, return_inverse=True)[1].ravel(),
+                      np.unique(where, return_inverse=True)[1].ravel()], axis=1)
+    return np.unique(pairs, axis=0, return_inverse=True)[1].ravel().astype(np.float64)
+
+
 def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
                fractions: tuple[float, float, float] = (0.6, 0.2, 0.2),
                high_snr_db: float = 10.0, low_snr_db: float = 0.0) -> Split:
@@ -103,21 +118,21 @@ def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
     ids, first = _groups(labels)
     per_sim = {k: np.asarray(labels[k])[first] for k in ("defect_mm", "speed_rpm",
                                                            "clearance_um")}
+    strata = _strata(labels, first, per_sim["defect_mm"])
     sim = np.asarray(labels["sim_id"])
     snr = np.asarray(labels["snr_db"], dtype=np.float64)
     val_fraction = fractions[1] / (fractions[0] + fractions[1])
 
     if name == "iid":
-        train, val, test = _stratified(ids, per_sim["defect_mm"], fractions, rng)
+        train, val, test = _stratified(ids, strata, fractions, rng)
         held = "random simulations"
     elif name == "sim2real":
-        train, val = _stratified(ids, per_sim["defect_mm"], fractions[:2], rng)
+        train, val = _stratified(ids, strata, fractions[:2], rng)
         test = np.array([], dtype=ids.dtype)
         held = "the real dataset of split.test_dir (every ball-task window)"
     elif name in ("speed_shift", "clearance_shift"):
         key = "speed_rpm" if name == "speed_shift" else "clearance_um"
-        train, val, test, held = _by_value(ids, per_sim[key], per_sim["defect_mm"], key, rng,
-                                           val_fraction)
+        train, val, test, held = _by_value(ids, per_sim[key], strata, key, rng, val_fraction)
     elif name == "size_shift":
         sizes = np.unique(per_sim["defect_mm"][per_sim["defect_mm"] > 0])
         if len(sizes) < 2:
@@ -127,14 +142,14 @@ def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
         healthy = ids[per_sim["defect_mm"] == 0]
         h_train, h_val, h_test = _stratified(healthy, np.zeros(len(healthy)), fractions, rng)
         big = per_sim["defect_mm"] > small[-1]
-        l_train, l_val = _stratified(ids[big], per_sim["defect_mm"][big],
+        l_train, l_val = _stratified(ids[big], strata[big],
                                      (1.0 - val_fraction, val_fraction), rng)
         train = np.sort(np.r_[h_train, l_train])
         val = np.sort(np.r_[h_val, l_val])
         test = np.sort(np.r_[h_test, ids[np.isin(per_sim["defect_mm"], small)]])
         held = f"defect_mm <= {small[-1]:g} (and healthy)"
     else:  # noise_shift: simulations split at random; rows by SNR
-        train, val, test = _stratified(ids, per_sim["defect_mm"], fractions, rng)
+        train, val, test = _stratified(ids, strata, fractions, rng)
         high, low = snr >= high_snr_db, snr <= low_snr_db
         if not high.any() or not low.any():
             raise UserError(f"noise_shift needs rows at SNR >= {high_snr_db:g} dB and <= "

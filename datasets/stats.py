@@ -44,6 +44,7 @@ from brsbench.analysis.spectra import (ENVELOPE_BAND_HZ, band_energies, envelope
 
 from . import shards as S
 from .read import open_dataset, read_manifest, windows_array
+from .schema import LOCATION_COLUMN
 
 FORMAT = "brsbench-stats"
 #: The summary's file name beside a dataset's manifest (written when the dataset completes).
@@ -55,9 +56,15 @@ GROUP_BY = ("speed_rpm", "defect_mm", "clearance_um", "snr_db")
 
 
 def group_by(config: dict) -> tuple[str, ...]:
-    """The grouping labels of a dataset: ``GROUP_BY`` without its drawn axes."""
-    drawn = set(config.get("sweep", {}).get("drawn") or ())
-    return tuple(k for k in GROUP_BY if k not in drawn)
+    """The grouping labels of a dataset: ``GROUP_BY`` without its drawn axes, and the
+    defect's location after the size where the sweep places defects beyond the ball (its
+    config then holds ``sweep.defect_location``, and its rows the column)."""
+    sweep = config.get("sweep", {})
+    drawn = set(sweep.get("drawn") or ())
+    by = [k for k in GROUP_BY if k not in drawn]
+    if "defect_location" in sweep:
+        by.insert(by.index("defect_mm") + 1 if "defect_mm" in by else 0, LOCATION_COLUMN)
+    return tuple(by)
 #: Time statistics summarised (mean and std over windows).
 TIME_KEYS = ("rms", "kurtosis", "skewness", "crest", "peak_to_peak")
 N_BANDS = 8
@@ -86,11 +93,15 @@ def _key(keys: tuple, values: tuple) -> str:
     return " ".join(f"{k}={_num(v)}" for k, v in zip(keys, values))
 
 
-def _num(v: float) -> str:
+def _num(v: float | str) -> str:
+    if isinstance(v, str):  # a defect's location
+        return v
     return "inf" if v == math.inf else f"{v:g}"
 
 
-def _json_num(v: float) -> float | str:
+def _json_num(v: float | str) -> float | str:
+    if isinstance(v, str):
+        return v
     return "inf" if v == math.inf else ("-inf" if v == -math.inf else float(v))
 
 
@@ -329,21 +340,24 @@ def drift_table(drift: list[dict]) -> str:
 def card_table(summary: dict) -> list[str]:
     """The summary for the dataset card: per defect size and SNR (pooled over the other
     conditions, weighted by windows), each channel's RMS and kurtosis and the fb line."""
+    # a dataset that places defects beyond the ball keeps its locations apart
+    keys = (("defect_mm", LOCATION_COLUMN, "snr_db")
+            if LOCATION_COLUMN in summary.get("group_by", ()) else ("defect_mm", "snr_db"))
     pooled: dict = defaultdict(lambda: defaultdict(lambda: np.zeros(4)))
     for g in summary["groups"]:
-        cond = tuple(g["condition"].get(k, "drawn") for k in ("defect_mm", "snr_db"))
+        cond = tuple(g["condition"].get(k, "drawn") for k in keys)
         for ch, d in g["channels"].items():
             pooled[cond][ch] += g["windows"] * np.array(
                 [d["rms"]["mean"], d["kurtosis"]["mean"], d["env_fb"], 1.0])
     chans = summary["channels"]
-    head = "| defect_mm | snr_db | " + " | ".join(
+    head = "| " + " | ".join(keys) + " | " + " | ".join(
         f"{c} RMS | {c} kurtosis | {c} envelope at fb" for c in chans) + " |"
-    lines = [head, "|---|---|" + "---|" * (3 * len(chans))]
+    lines = [head, "|" + "---|" * len(keys) + "---|" * (3 * len(chans))]
 
-    def order(cond):  # sizes up; SNR from clean down to the noisiest
+    def order(cond):  # sizes up (locations in their order); SNR from clean to the noisiest
         def num(v):
             return math.inf if v == "inf" else (-1.0 if v == "drawn" else float(v))
-        return (num(cond[0]), -num(cond[1]))
+        return (num(cond[0]), *cond[1:-1], -num(cond[-1]))
 
     for cond in sorted(pooled, key=order):
         cells = []
@@ -351,5 +365,5 @@ def card_table(summary: dict) -> list[str]:
             s = pooled[cond][ch]
             cells += [f"{s[0] / s[3]:.4g}", f"{s[1] / s[3]:.2f}", f"{s[2] / s[3]:.3g}"]
         shown = [v if isinstance(v, str) else _num(v) for v in cond]
-        lines.append(f"| {shown[0]} | {shown[1]} | " + " | ".join(cells) + " |")
+        lines.append("| " + " | ".join(shown) + " | " + " | ".join(cells) + " |")
     return lines

@@ -16,7 +16,7 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.stats import qmc
 
-from brsbench.config import GenerateConfig, Range, SystemConfig
+from brsbench.config import DEFECT_LOCATIONS, GenerateConfig, Range, SystemConfig
 from brsbench.errors import UserError, invalid
 from brsbench.generator.geometry import get_bearing
 from brsbench.generator.simulate import CASE_KEYS
@@ -38,6 +38,13 @@ class SimPoint:
     speed_actual_rpm: float  # what was simulated (differs with noise.speed_fluctuation_pct)
     slip_pct: float
     randomized: tuple = ()  # (key, value) of each ``randomize`` entry, in config order
+    #: where the defect is (``ball``, ``inner``, ``outer``); ``none`` for a healthy point
+    defect_location: str = "ball"
+
+    def case(self) -> dict[str, Any]:
+        """The case keys of ``simulate_batch`` that locate the defect: the location of a
+        defective point (none for a healthy one, which has no defect to place)."""
+        return {} if self.defect_location == "none" else {"defect_location": self.defect_location}
 
 
 def _fix(key: str) -> str:
@@ -54,6 +61,26 @@ def _values(key: str, spec: list[float]) -> list[float]:
     if len(set(out)) != len(out):
         raise UserError(f"sweep.{key} repeats a value: {out}; use sweep.replicates for repeats")
     return out
+
+
+def location_axis(cfg: GenerateConfig) -> list[str]:
+    """Where the sweep's defects sit (``sweep.defect_location``): non-empty, no repeats, each
+    one of ``DEFECT_LOCATIONS`` (the schema checks the elements)."""
+    locs = list(cfg.sweep.defect_location)
+    fix = (f"give some of {list(DEFECT_LOCATIONS)}, e.g. 'sweep.defect_location=[ball,inner,"
+           "outer]' (a healthy point is simulated once, whatever the locations)")
+    if not locs:
+        raise UserError(f"sweep.defect_location is empty, got []; {fix}")
+    if len(set(locs)) != len(locs):
+        raise UserError(f"sweep.defect_location repeats a location, got {locs}; {fix}")
+    return locs
+
+
+def swept_locations(cfg: GenerateConfig) -> bool:
+    """Whether the dataset sweeps defect locations other than the default (the ball alone):
+    only then are its rows labelled with a ``defect_location`` column, so that every dataset
+    made before the axis keeps its bytes and its hash."""
+    return list(cfg.sweep.defect_location) != ["ball"]
 
 
 def snr_levels(cfg: GenerateConfig) -> list[float]:
@@ -91,6 +118,7 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
             fix=f"a defect must be narrower than the {defective.name}'s balls "
                 f"({defective.ball_mm:g} mm); 0 means healthy")
     snr_levels(cfg)
+    locations = location_axis(cfg)
     check_randomize(cfg)
     drawn = list(sw.drawn)
     for i, k in enumerate(drawn):
@@ -117,7 +145,7 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
     combos = list(itertools.product(*(axes[k] for k in grid_keys)))
     points = []
     for drawn in draws:
-        for combo in combos:
+        for combo, location in _located(combos, grid_keys, drawn, locations):
             values = {**dict(zip(grid_keys, combo)), **drawn}
             for rep in range(sw.replicates):
                 sim_id = len(points)
@@ -135,8 +163,19 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
                     sim_id=sim_id, speed_rpm=speed, defect_mm=float(values["defect_mm"]),
                     clearance_um=float(values["clearance_um"]), replicate=rep, seed=seed,
                     speed_actual_rpm=speed * (1.0 + fluct * noise.speed_fluctuation_pct / 100.0),
-                    slip_pct=float(slip * noise.slip_pct), randomized=randomized))
+                    slip_pct=float(slip * noise.slip_pct), randomized=randomized,
+                    defect_location=location))
     return points
+
+
+def _located(combos: list[tuple], grid_keys: list[str], drawn: dict, locations: list[str]):
+    """Each grid combination with each defect location, in that order (so a sweep of the
+    ball alone enumerates its points as before the axis); a healthy combination (defect_mm
+    0) once, located ``none``, whatever the locations."""
+    for combo in combos:
+        defect = {**dict(zip(grid_keys, combo)), **drawn}["defect_mm"]
+        for location in (["none"] if defect == 0 else locations):
+            yield combo, location
 
 
 #: the parts of a case a dataset may randomise per simulation (the sweep's axes are drawn by

@@ -31,10 +31,11 @@ from brsbench.generator.simulate import add_noise, simulate_batch, unit_noise
 from . import shards as S
 from . import writer
 from .card import write_card
-from .schema import LABEL_NAMES, SCHEMA_VERSION, build_schema, class_names, label_row
+from .schema import (EXTRA_TYPES, LABEL_NAMES, LOCATION_COLUMN, SCHEMA_VERSION, build_schema,
+                     class_names, label_row)
 from .stats import STATS, summarize_shards
 from .sweep import (SimPoint, build_points, label_column, randomized_case, shard_points,
-                    snr_levels)
+                    snr_levels, swept_locations)
 from .writer import (Rows, ShardFile, check_target, clear_other_layout, retire_manifest,
                      verified)
 
@@ -158,7 +159,7 @@ def _metadata(cfg: GenerateConfig, h: str) -> dict:
                                    or cfg.randomize)},
             "randomized": [{"key": r.key, "column": label_column(r.key), "low": r.low,
                             "high": r.high} for r in cfg.randomize],
-            "extra_labels": [[c, "double"] for c in randomized_labels(cfg)],
+            "extra_labels": [[c, typ] for c, typ in extra_label_types(cfg)],
             "config": content_config(cfg)}
 
 
@@ -167,7 +168,8 @@ class _Rows(Rows):
 
     def __init__(self, cfg: GenerateConfig, sizes: list[float] | None):
         super().__init__(cfg.channels, cfg.window,
-                         [(n, pa.float64()) for n in randomized_labels(cfg)])
+                         [(n, EXTRA_TYPES[typ]) for n, typ in extra_label_types(cfg)])
+        self.located = swept_locations(cfg)
         self.cfg, self.sizes = cfg, sizes
         r = cfg.rotor
         self.defective = get_bearing(r.front_bearing if r.defect_bearing == "front"
@@ -179,12 +181,17 @@ class _Rows(Rows):
             bad = [c for c, x in zip(self.cfg.channels, clean) if not np.isfinite(x).all()]
             raise SimulationError(
                 f"simulation {point.sim_id} (seed={point.seed}, speed_rpm="
-                f"{point.speed_actual_rpm:g}, defect_mm={point.defect_mm:g}, clearance_um="
+                f"{point.speed_actual_rpm:g}, defect_mm={point.defect_mm:g}, "
+                f"defect_location={point.defect_location}, clearance_um="
                 f"{point.clearance_um:g}) gave non-finite samples on {bad}; nothing of it was "
                 "written. Check the rotor parameters, or try a smaller integrator.rtol")
         unit = unit_noise(clean.shape, point.seed)
         power = clean.var(axis=-1, keepdims=True, dtype=np.float64)
-        size_class = self.sizes.index(point.defect_mm) if self.sizes is not None else -1
+        # the size task's classes are the ball's sizes: a race defect has no size class
+        size_class = (self.sizes.index(point.defect_mm)
+                      if self.sizes is not None and point.defect_location in ("none", "ball")
+                      else -1)
+        located = {LOCATION_COLUMN: point.defect_location} if self.located else {}
         for snr in snrs:
             sig = add_noise(clean, snr, point.seed, unit, power)
             self.add(label_row(
@@ -194,7 +201,7 @@ class _Rows(Rows):
                 clearance_um=point.clearance_um, snr_db=snr,
                 sample_rate_hz=self.cfg.sample_rate_hz, front_bearing=self.names[0],
                 rear_bearing=self.names[1], defect_bearing=self.cfg.rotor.defect_bearing,
-                defective=self.defective,
+                defective=self.defective, **located,
                 **{label_column(k): v for k, v in point.randomized}), list(sig))
 
 
@@ -207,8 +214,16 @@ def randomized_labels(cfg: GenerateConfig) -> list[str]:
     return [label_column(r.key) for r in cfg.randomize]
 
 
+def extra_label_types(cfg: GenerateConfig) -> list[tuple[str, str]]:
+    """The label columns after the fixed ones, with their types' names (``EXTRA_TYPES``):
+    ``defect_location`` (string) when the sweep places defects beyond the ball, then one
+    float64 per randomised key."""
+    located = [(LOCATION_COLUMN, "string")] if swept_locations(cfg) else []
+    return located + [(c, "double") for c in randomized_labels(cfg)]
+
+
 def _label_names(cfg: GenerateConfig) -> list[str]:
-    return list(LABEL_NAMES) + randomized_labels(cfg)
+    return list(LABEL_NAMES) + [c for c, _ in extra_label_types(cfg)]
 
 
 def _compression(cfg: GenerateConfig) -> dict:
@@ -220,7 +235,8 @@ def _compression(cfg: GenerateConfig) -> dict:
 def _parquet(cfg: GenerateConfig) -> dict:
     """The Parquet options of a generated shard: dictionaries for the few distinct strings,
     statistics for the labels (filters), none for the signals."""
-    return {"compression": _compression(cfg), "use_dictionary": _STRINGS,
+    strings = _STRINGS + ([LOCATION_COLUMN] if swept_locations(cfg) else [])
+    return {"compression": _compression(cfg), "use_dictionary": strings,
             "write_statistics": _label_names(cfg)}
 
 
@@ -301,7 +317,7 @@ def _write_shards(cfg: GenerateConfig, loc: S.Location, indices: Sequence[int],
                 sims = simulate_batch(
                     [dict(speed_rpm=p.speed_actual_rpm, defect_mm=p.defect_mm,
                           clearance_um=p.clearance_um, seed=p.seed, slip_pct=p.slip_pct,
-                          **randomized_case(cfg, p)) for p in batch],
+                          **p.case(), **randomized_case(cfg, p)) for p in batch],
                     n_threads=cfg.n_threads, **kwargs)
                 report.simulate_seconds += time.perf_counter() - t0
                 if pending is not None:

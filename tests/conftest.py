@@ -1,5 +1,6 @@
 """Shared test set-up: the tests folder on sys.path (for the scipy oracle, tests/oracle.py, and
-tests/tinyset.py), and the tiny dataset, written once per session for every test that reads it."""
+tests/tinyset.py), and the tiny dataset (and its variant with race defects), written once per
+session for every test that reads it."""
 
 import sys
 from pathlib import Path
@@ -8,7 +9,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from tinyset import tiny  # noqa: E402
+from tinyset import located, tiny  # noqa: E402
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -32,3 +33,11 @@ def tiny_dir(tmp_path_factory):
     tiny(path)
     return str(path)
 
+
+
+@pytest.fixture(scope="session")
+def located_dir(tmp_path_factory):
+    """The tiny sweep with defects on the ball, the inner and the outer race (40 simulations)."""
+    path = tmp_path_factory.mktemp("located")
+    located(path)
+    return str(path)

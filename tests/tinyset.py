@@ -1,5 +1,5 @@
-"""The tiny preset's sweep, written from Python: 8 simulations, 2 windows each, 2 SNRs; a small
-CWRU-like rig's dataset for the sim-to-real tests; the source of a user's own torch network."""
+"""The tiny preset's sweep, written from Python: 8 simulations, 2 windows each, 2 SNRs; the same
+with defects on both races too; a small CWRU-like rig's dataset for the sim-to-real tests; the source of a user's own torch network."""
 
 from brsbench.datasets import write_dataset
 
@@ -12,6 +12,18 @@ TINY = dict(name="tiny", duration_s=0.16, settle_s=0.05, progress=False,
 def tiny(out_dir, **overrides):
     """Write the tiny sweep to out_dir (a path or URI), with config overrides."""
     return write_dataset(out_dir=str(out_dir), **{**TINY, **overrides})
+
+
+#: the tiny sweep with defects on the ball and both races: 2 speeds x (healthy + 3 sizes x 3
+#: locations) x 2 replicates = 40 simulations, 2 windows each, clean and at 0 dB
+LOCATED = dict(TINY, name="tiny_located",
+               sweep=dict(TINY["sweep"], defect_location=["ball", "inner", "outer"],
+                          replicates=2))
+
+
+def located(out_dir, **overrides):
+    """Write the tiny sweep with race defects (``LOCATED``) to out_dir."""
+    return write_dataset(out_dir=str(out_dir), **{**LOCATED, **overrides})
 
 
 def rig(out_dir, duration_s=0.7, replicates=5):
