@@ -565,9 +565,9 @@ class BenchConfig:
     """``brsbench-bench``: train and evaluate one model on one task and split, with one seed.
 
     ``model``: ``{name, estimator}`` where ``estimator`` has a ``_target_`` (``conf/model/``);
-    ``task.name``: ``detect`` or ``size``; ``split``: ``{name, ...}`` with the keyword
-    arguments of ``brsbench.datasets.splits.make_split`` (``conf/split/``; ``sim2real`` adds
-    ``test_dir``, the real dataset it tests on).
+    ``task.name``: ``detect``, ``size`` or ``diagnose`` (``conf/task/``); ``split``: ``{name,
+    ...}`` with the keyword arguments of ``brsbench.datasets.splits.make_split``
+    (``conf/split/``; ``sim2real`` adds ``test_dir``, the real dataset it tests on).
     """
 
     data_dir: str = "???"

@@ -74,7 +74,9 @@ def run(cfg) -> None:
     m = rec["metrics"]
     print(f"{rec['model']:>14} {rec['task']:>6} {rec['split']:>15} seed {rec['seed']}: "
           f"accuracy {m['accuracy']:.3f}, macro-F1 {m['macro_f1']:.3f}"
-          + (f", AUROC {m['auroc']:.3f}" if "auroc" in m else f", MAE {m['mae_mm']:.3f} mm")
+          + (f", AUROC {m['auroc']:.3f}" if "auroc" in m else
+             f", MAE {m['mae_mm']:.3f} mm" if "mae_mm" in m else
+             f", balanced accuracy {m['balanced_accuracy']:.3f}")
           + f" ({rec['train_seconds']:.1f} s training); macro-F1 95 % interval "
           f"[{m['ci95']['macro_f1'][0]:.3f}, {m['ci95']['macro_f1'][1]:.3f}] over "
           f"{rec['n_test_simulations']} test simulations")

@@ -13,6 +13,7 @@ import pyarrow.parquet as pq
 from brsbench.errors import UserError
 from brsbench.files import atomic_path, write_json_atomic
 from brsbench.models.score import score_predictions, test_keys
+from brsbench.models.tasks import TASKS
 
 from . import guarded
 
@@ -29,7 +30,7 @@ def run(argv: list[str] | None = None) -> None:
             s.add_argument("predictions", help="a .csv or .parquet of sim_id, window_index, "
                                                "snr_db, content_hash, p_<class>...")
         s.add_argument("data_dir", help="the dataset")
-        s.add_argument("--task", default="detect", choices=("detect", "size"))
+        s.add_argument("--task", default="detect", choices=TASKS)
         s.add_argument("--split", default="iid")
         s.add_argument("--split-seed", type=int, default=0)
         if name == "keys":

@@ -48,9 +48,9 @@ from .features import Signal3D
 from .persist import model_dir_of
 from .persist import save_model as save_model_to
 from .record import ResultRecord
-from .sim2real import (MARGIN, PLACEBO_FACTOR, control_features, fit_controls, per_recording,
-                       placebo_frequencies)
-from .tasks import (BOOTSTRAP, balanced_accuracy, ball_rows, class_of, full_proba, targets,
+from .sim2real import (MARGIN, PLACEBO_FACTOR, control_features, control_proba, fit_controls,
+                       per_recording, placebo_frequencies)
+from .tasks import (BOOTSTRAP, balanced_accuracy, class_of, full_proba, targets, task_rows,
                     test_metrics)
 
 
@@ -156,16 +156,20 @@ def prepare(spec: RunSpec) -> Prepared:
     if spec.task == "size" and spec.split == "size_shift":
         raise UserError("split=size_shift is a detection split: its test defects are sizes "
                         "unseen in training, so a size classifier cannot name them; use "
-                        "task=detect, or another split for task=size")
+                        "task=detect or task=diagnose, or another split for task=size")
     Sim2RealStep.check(spec)
     _, labels, meta, manifest = load(spec.data_dir)
     kwargs = {k: v for k, v in spec.split_kwargs.items() if k != "test_dir"}
     sp = make_split(labels, spec.split, spec.split_seed, **kwargs)
     y, class_names, sizes = targets(spec.task, labels, meta)
+    # the rows the task poses (the ball tasks leave race defects out), in every part
+    posed = y >= 0
     # a model too slow for the whole training (or validation) set on the machine at hand: a
     # random subset of its windows (the run's seed), said in the record; the test set unchanged
-    tr, subsampled = _subsample(sp.train, spec.max_train_windows, [spec.seed, 0x5AB])
-    va, val_subsampled = _subsample(sp.val, spec.max_val_windows, [spec.seed, 0x5AC])
+    tr, subsampled = _subsample(sp.train[posed[sp.train]], spec.max_train_windows,
+                                [spec.seed, 0x5AB])
+    va, val_subsampled = _subsample(sp.val[posed[sp.val]], spec.max_val_windows,
+                                    [spec.seed, 0x5AC])
     if len(tr) == 0:
         raise UserError(f"split={spec.split} leaves the train part empty on {spec.data_dir}; "
                         "use a dataset with more simulations")
@@ -176,11 +180,11 @@ def prepare(spec: RunSpec) -> Prepared:
 
 def build_test_set(spec: RunSpec, data: Prepared) -> "TestSet":
     """Stage 2: the rows the model is scored on: the split's test part, or (the sim-to-real
-    step's) every ball-task window of a real dataset."""
+    step's) every window of a real dataset that the task poses."""
     if Sim2RealStep.applies(spec):
         test = Sim2RealStep.test_set(spec, data)
     else:
-        te = test_part(data.split, data.labels)
+        te = test_part(data.split, data.labels, spec.task)
         test = TestSet(x=data.x[te], labels=data.rows(te), y=data.y[te],
                        data_dir=spec.data_dir, rows=te,
                        excluded=int(len(data.split.test) - len(te)))
@@ -352,8 +356,8 @@ def evaluate(spec: RunSpec, data: Prepared, test: "TestSet",
 
 class Sim2RealStep:
     """The sim-to-real step, only for ``split=sim2real``: train on ``data_dir`` and test on
-    every ball-task window of ``split_kwargs['test_dir']`` (a real dataset, its windows also
-    the target a model that declares ``target_windows`` adapts to), beside the controls, the
+    every window the task poses of ``split_kwargs['test_dir']`` (a real dataset, its windows
+    also the target a model that declares ``target_windows`` adapts to), beside the controls, the
     placebo and the per-recording figures of ``brsbench.models.sim2real``. The only place that
     asks whether the split is ``sim2real`` (``prepare`` refuses one other pairing, a size task
     on ``size_shift``)."""
@@ -579,17 +583,19 @@ class TestSet:
     target: np.ndarray | None = None
 
 
-def test_part(sp, labels: dict) -> np.ndarray:
-    """The rows a split tests on: its test part, less the windows the ball tasks leave out."""
-    return sp.test[ball_rows(labels)[sp.test]]
+def test_part(sp, labels: dict, task: str) -> np.ndarray:
+    """The rows a split tests ``task`` on: its test part, less the windows the task leaves
+    out (the ball tasks, detect and size, leave out race defects)."""
+    return sp.test[task_rows(task, labels)[sp.test]]
 
 
 def real_test_set(test_dir: str, task: str, meta: dict, normalize: str,
                   train: tuple[str, dict] | None = None) -> TestSet:
-    """Every ball-task window of the dataset ``test_dir`` (a real one, by ``brsbench-import``),
-    as a test set for a model trained on a dataset with metadata ``meta``: its rate, window
-    and channels must match; for ``size``, its defect widths must be among the training
-    classes (a window of another width is left out and counted). ``train``: the training
+    """Every window of the dataset ``test_dir`` (a real one, by ``brsbench-import``) that
+    ``task`` poses, as a test set for a model trained on a dataset with metadata ``meta``: its
+    rate, window and channels must match; the ball tasks leave race faults out (counted), and
+    for ``size`` its defect widths must be among the training classes (a window of another
+    width is left out and counted); ``diagnose`` takes every window. ``train``: the training
     dataset's ``(path, manifest)``, which may share no source file and no content with it."""
     xr, lr, meta_r, manifest_r = load(test_dir)
     check_real_test_set(test_dir, meta_r, manifest_r, train)
@@ -711,7 +717,7 @@ def _sim2real_record(task, x_train, y_train, test: TestSet, proba, placebo, clas
     fitted = fit_controls(x_train, y_train)
     feats = control_features(test.x)
     for name, rule in fitted.items():
-        controls[name], _ = scores(rule.predict_proba(feats[name]), rule.classes_)
+        controls[name], _ = scores(control_proba(rule, feats[name]), rule.classes_)
     if placebo is not None:
         controls["placebo"], _ = scores(placebo, classes)
     model, pred = scores(proba, classes)

@@ -2,7 +2,8 @@
 
 ``build(results_dir)`` refuses results from different datasets (by dataset hash), writes
 ``leaderboard.md`` and ``leaderboard.csv`` beside them, ``runs.csv`` (one row per result), and
-the plots: the confusion matrices of the size task, and accuracy against SNR for every model.
+the plots: the confusion matrices of the size and diagnose tasks, and accuracy against SNR for
+every model.
 """
 
 from __future__ import annotations
@@ -20,7 +21,10 @@ from brsbench.errors import UserError
 from .record import ResultRecord
 from .tasks import PRIMARY, bootstrap_metrics
 
-METRICS = {"detect": ("accuracy", "macro_f1", "auroc"), "size": ("accuracy", "macro_f1", "mae_mm")}
+METRICS = {"detect": ("accuracy", "macro_f1", "auroc"), "size": ("accuracy", "macro_f1", "mae_mm"),
+           "diagnose": ("accuracy", "macro_f1", "balanced_accuracy")}
+#: the tasks whose results carry a confusion matrix, plotted per split
+CONFUSION_TASKS = ("size", "diagnose")
 WDCNN_SNRS = (-4, -2, 0, 2, 4, 6, 8, 10)  # the WDCNN noise protocol, dB
 
 
@@ -346,9 +350,9 @@ def _plots(records: list[dict], out_dir: str) -> list[str]:
     import matplotlib.pyplot as plt
 
     written = []
-    size = [r for r in records if r["task"] == "size"]
-    for split in sorted({r["split"] for r in size}):
-        rs = [r for r in size if r["split"] == split]
+    for task, split in sorted({(r["task"], r["split"]) for r in records
+                               if r["task"] in CONFUSION_TASKS}):
+        rs = [r for r in records if r["task"] == task and r["split"] == split]
         models = sorted({r["model"] for r in rs})
         fig, axes = plt.subplots(1, len(models), figsize=(3.2 * len(models), 3.4), squeeze=False)
         for ax, model in zip(axes[0], models):
@@ -364,9 +368,9 @@ def _plots(records: list[dict], out_dir: str) -> list[str]:
                 for j in range(len(names)):
                     ax.text(j, i, f"{cm[i, j]:.2f}", ha="center", va="center", fontsize=6,
                             color="white" if cm[i, j] > 0.5 else "black")
-        fig.suptitle(f"size / {split}: confusion matrices (rows: true, normalised)")
+        fig.suptitle(f"{task} / {split}: confusion matrices (rows: true, normalised)")
         fig.tight_layout()
-        path = os.path.join(out_dir, f"confusion_size_{split}.png")
+        path = os.path.join(out_dir, f"confusion_{task}_{split}.png")
         fig.savefig(path, dpi=110)
         plt.close(fig)
         written.append(path)

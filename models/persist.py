@@ -33,6 +33,7 @@ from brsbench.files import atomic_path, write_json_atomic
 
 from .data import NORMALIZE, check_compatible, inputs, load
 from .record import ResultRecord
+from .tasks import DIAGNOSE_CLASSES, TASKS
 
 FORMAT = "brsbench-model"
 #: The exact names, beyond skops' own trusted set, of the types a saved brsbench model may
@@ -55,7 +56,6 @@ ALLOWED_TYPES = (
 )
 #: what re-saving takes, said in every refusal of a damaged or edited model folder
 RESAVE = "re-save the model with brsbench-bench ... save_model=true"
-TASKS = ("detect", "size")
 DETECT_CLASSES = ["healthy", "defective"]
 
 
@@ -368,10 +368,11 @@ def check_description(desc: dict, est: Any, meta_path: str) -> None:
           f"one of {list(NORMALIZE)}")
     names = desc.get("class_names")
     sizes = desc.get("class_sizes_mm")
-    if task == "detect":
-        field(meta_path, "class_names", names, names == DETECT_CLASSES,
-              f"{DETECT_CLASSES} (the detect task's classes)")
-        field(meta_path, "class_sizes_mm", sizes, sizes is None, "null for task 'detect'")
+    fixed = {"detect": DETECT_CLASSES, "diagnose": DIAGNOSE_CLASSES}
+    if task in fixed:
+        field(meta_path, "class_names", names, names == fixed[task],
+              f"{fixed[task]} (the {task} task's classes)")
+        field(meta_path, "class_sizes_mm", sizes, sizes is None, f"null for task {task!r}")
     else:
         field(meta_path, "class_sizes_mm", sizes,
               isinstance(sizes, list) and len(sizes) > 0
@@ -411,6 +412,8 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     each class and the majority vote, and where the labels hold the model's classes, the
     windows' balanced accuracy. ``adabn``: re-estimate a torch model's batch-norm statistics
     on these windows first. ``module``: the user's own network (``load_model``)."""
+    from brsbench.datasets.schema import defect_locations
+
     from .sim2real import per_recording
     from .tasks import balanced_accuracy, class_of
 
@@ -446,6 +449,8 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     cols = {k: np.asarray(labels[k]) for k in ("sim_id", "window_index", "recording",
                                                 "condition", "defect", "defect_mm")
             if k in labels}
+    if desc["task"] == "diagnose":  # the truth the classes name, with the column or without
+        cols["defect_location"] = defect_locations(labels).astype(object)
     cols.update({f"p_{n}": full[:, i] for i, n in enumerate(names)})
     cols["predicted"] = np.asarray(names, dtype=object)[pred]
     recording = np.asarray(labels.get("recording", labels["sim_id"]))

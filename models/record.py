@@ -18,10 +18,10 @@ from typing import Any
 
 from brsbench.errors import UserError, is_number
 
+from .tasks import TASKS  # the tasks a record may be of (their metrics: tasks.test_metrics)
+
 #: the layout written now; bump it when a key changes meaning or goes, and read the old one
 SCHEMA_VERSION = 1
-#: the tasks a record may be of (their metrics are ``tasks.test_metrics``')
-TASKS = ("detect", "size")
 FIX = "delete it or rerun the brsbench-bench run that writes it"
 
 

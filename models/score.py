@@ -56,7 +56,7 @@ def _test_rows(data_dir: str, task: str, split: str, split_seed: int) -> np.ndar
     _, labels, meta, _ = load(data_dir)
     targets(task, labels, meta)  # refuses a task the dataset cannot pose
     sp = make_split(labels, split, split_seed, **split_kwargs(split))
-    return test_part(sp, labels)
+    return test_part(sp, labels, task)
 
 
 def test_keys(data_dir: str, task: str, split: str, split_seed: int = 0) -> tuple[dict, dict]:

@@ -7,7 +7,8 @@ in level, say). Every sim-to-real result therefore carries, on the same test win
 
 - an **RMS control** and a **kurtosis control**: one feature (the window's log RMS, or its log
   kurtosis), thresholded as the envelope rule thresholds its line (``EnvelopeRule``), fitted
-  on the synthetic training windows;
+  on the synthetic training windows; with more than two classes (size, diagnose) each window
+  gets the class of the interval its score falls in (``control_proba``);
 - a **placebo** for models that read the characteristic frequencies (the envelope lines):
   the same model scored with every frequency column multiplied by ``PLACEBO_FACTOR``, so that
   the lines are read where no defect puts them. A model whose placebo scores as well as the
@@ -61,6 +62,24 @@ def fit_controls(x_train: np.ndarray, y_train: np.ndarray) -> dict[str, Envelope
     """The RMS and kurtosis thresholds, fitted on the synthetic training windows."""
     return {name: EnvelopeRule().fit(f, y_train)
             for name, f in control_features(x_train).items()}
+
+
+def control_proba(rule: EnvelopeRule, f: np.ndarray) -> np.ndarray:
+    """A control's class probabilities on its feature ``f`` ``(n, 1)``, in ``rule.classes_``'
+    order. Two classes: the rule's own (the AUROC reads them; their most probable class is
+    the threshold's side). More (the size and diagnose tasks): the class whose interval
+    between the thresholds holds the window's score, with certainty. The rule's ordinal
+    logistic is scaled by the spread of all the training scores, too flat for a middle class
+    to be the most probable even inside its own interval (four classes told apart by their
+    level alone scored 0.5 instead of 1.0), which would understate what one feature tells
+    and make a control easy to beat."""
+    if len(rule.thresholds_) <= 1:
+        return rule.predict_proba(f)
+    score = np.asarray(f, dtype=np.float64).max(axis=1)
+    cls = rule.order_[np.searchsorted(rule.thresholds_, score, side="right")]
+    out = np.zeros((len(score), len(rule.classes_)))
+    out[np.arange(len(score)), np.searchsorted(rule.classes_, cls)] = 1.0
+    return out
 
 
 def per_recording(groups: np.ndarray, recording: np.ndarray, y: np.ndarray,

@@ -1,10 +1,17 @@
 """The benchmark's tasks: their targets, and their metrics.
 
-``detect``: healthy (0) against defective (1); accuracy, balanced accuracy, macro-F1, AUROC.
-``size``: the defect-size class, healthy included; accuracy, balanced accuracy, macro-F1, the
-confusion matrix, and the size error in mm (MAE) of the expected size under the predicted
-class probabilities. Both report accuracy per SNR level of the evaluated rows ("unknown" for
-real recordings).
+``detect``: healthy (0) against a defective ball (1); accuracy, balanced accuracy, macro-F1,
+AUROC. ``size``: the ball defect's size class, healthy included; accuracy, balanced accuracy,
+macro-F1, the confusion matrix, and the size error in mm (MAE) of the expected size under the
+predicted class probabilities. ``diagnose``: where the defect is, ``healthy``, ``ball``,
+``inner`` or ``outer`` (race); the size task's metrics but the MAE. Each reports accuracy per
+SNR level of the evaluated rows ("unknown" for real recordings).
+
+Detect and size are about ball defects: a row with a race defect (a generated
+``defect_location`` inner or outer, an imported ``inner_race`` or ``outer_race``) has no class
+in them (-1) and is left out of their training, validation and test sets alike. A row's
+location is read by ``brsbench.datasets.schema.defect_locations``, the one rule for every
+dataset, with the column or without it.
 """
 
 from __future__ import annotations
@@ -15,28 +22,54 @@ from typing import Mapping, Sequence
 import numpy as np
 from sklearn.metrics import accuracy_score, confusion_matrix, f1_score, roc_auc_score
 
-from brsbench.datasets.importer import BALL_CONDITIONS
+from brsbench.datasets.schema import defect_locations
 from brsbench.errors import UserError
 
-TASKS = ("detect", "size")
+TASKS = ("detect", "size", "diagnose")
+#: the diagnose task's classes, in order; a row's location ``none`` is ``healthy``
+DIAGNOSE_CLASSES = ["healthy", "ball", "inner", "outer"]
+_DIAGNOSE_INDEX = {"none": 0, "ball": 1, "inner": 2, "outer": 3}
+#: the locations of the ball tasks' rows (detect and size a ball defect)
+BALL_LOCATIONS = ("none", "ball")
 PRIMARY = "macro_f1"  # ranks the leaderboard: accuracy flatters the majority class on
 # imbalanced test sets (size_shift tests 24 defective simulations against 5 healthy ones)
 
 
 def targets(task: str, labels: Mapping[str, np.ndarray], meta: Mapping
             ) -> tuple[np.ndarray, list[str], np.ndarray | None]:
-    """``(y, class_names, class_sizes_mm)`` of every row for ``task``."""
+    """``(y, class_names, class_sizes_mm)`` of every row for ``task``; ``y`` is -1 on a row the
+    task leaves out (a race defect, for detect and size)."""
     if task == "detect":
-        return np.asarray(labels["defect"]).astype(np.int64), ["healthy", "defective"], None
+        y = np.asarray(labels["defect"]).astype(np.int64)
+        return np.where(ball_rows(labels), y, -1), ["healthy", "defective"], None
     if task == "size":
         names = list(meta.get("class_names") or [])
         if not names:
             raise UserError("task=size needs defect-size classes, and this dataset draws its "
                             "sizes from a range (size_class = -1); generate a dataset whose "
                             "sweep.defect_mm is a list")
-        return (np.asarray(labels["size_class"]).astype(np.int64), names,
+        y = np.asarray(labels["size_class"]).astype(np.int64)
+        return (np.where(ball_rows(labels), y, -1), names,
                 np.asarray(meta["class_sizes_mm"], dtype=np.float64))
-    raise UserError(f"task must be one of {list(TASKS)}, got {task!r}")
+    if task == "diagnose":
+        y = diagnose_classes(labels)
+        if not np.isin(y, (2, 3)).any():
+            raise UserError(
+                "task=diagnose tells ball defects from race defects, and this dataset holds "
+                "no race defect (its rows are healthy or ball: sweep.defect_location is "
+                "[ball], or an import without inner_race or outer_race recordings); generate "
+                "a dataset with 'sweep.defect_location=[ball,inner,outer]', or use task=detect")
+        return y, list(DIAGNOSE_CLASSES), None
+    raise UserError(f"task must be one of {list(TASKS)}, got {task!r}; choose it with "
+                    f"task=<name> (conf/task/)")
+
+
+def diagnose_classes(labels: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Each row's class of the diagnose task (index into :data:`DIAGNOSE_CLASSES`), from its
+    location (``defect_locations``: the column, an import's condition, or the rule for a
+    dataset without the column)."""
+    where = defect_locations(labels)
+    return np.array([_DIAGNOSE_INDEX[w] for w in where.tolist()], dtype=np.int64)
 
 
 def balanced_accuracy(y: np.ndarray, pred: np.ndarray) -> float:
@@ -46,17 +79,25 @@ def balanced_accuracy(y: np.ndarray, pred: np.ndarray) -> float:
 
 
 def ball_rows(labels: Mapping[str, np.ndarray]) -> np.ndarray:
-    """Rows of the ball tasks: an imported dataset's race faults are left out."""
-    if "condition" not in labels:
+    """Rows of the ball tasks (detect and size): healthy, or a ball defect; a race defect
+    (generated or imported) is left out."""
+    return np.isin(defect_locations(labels), BALL_LOCATIONS)
+
+
+def task_rows(task: str, labels: Mapping[str, np.ndarray]) -> np.ndarray:
+    """The rows ``task`` is posed on: every row for diagnose, the ball rows for the others."""
+    if task == "diagnose":
         return np.ones(len(labels["sim_id"]), dtype=bool)
-    return np.isin(labels["condition"], BALL_CONDITIONS)
+    return ball_rows(labels)
 
 
 def class_of(task: str, labels: Mapping[str, np.ndarray],
              class_sizes_mm: Sequence[float] | None) -> np.ndarray:
     """Each row's class for ``task`` among a model's classes (``class_sizes_mm``, for size),
-    or -1 where it has none: a race fault of an imported dataset (kept out of the ball
-    tasks), or a defect width the classes lack (matched within 1 um)."""
+    or -1 where it has none: a race defect (kept out of the ball tasks), or a defect width
+    the classes lack (matched within 1 um)."""
+    if task == "diagnose":
+        return diagnose_classes(labels)
     ok = ball_rows(labels)
     if task == "detect":
         y = np.asarray(labels["defect"]).astype(np.int64)
@@ -92,6 +133,7 @@ def evaluate(task: str, y_true: np.ndarray, proba: np.ndarray, classes: Sequence
                         if len(np.unique(y_true)) == 2 else math.nan)
     else:
         out["confusion"] = confusion_matrix(y_true, pred, labels=range(n_classes)).tolist()
+    if task == "size":
         out["mae_mm"] = float(np.abs(full @ sizes_mm - sizes_mm[y_true]).mean())
     by_snr = {}
     snr_db = np.asarray(snr_db, dtype=np.float64)

@@ -35,32 +35,47 @@ def board(name: str, intervals: bool = False) -> str:
 
 def sim2real(name: str) -> str:
     """The sim-to-real board: real balanced accuracy per task with its placebo, the controls,
-    and whether the model beats them."""
+    and whether the model beats them; a diagnose column pair where the board has diagnose
+    results (``sim2real_table`` for the rows).
+    """
+    rows = [r for r in _rows(name) if r["split"] == "sim2real"]
+    return "\n".join(sim2real_table(rows))
+
+
+def sim2real_table(rows: list[dict]) -> list[str]:
+    """The sim-to-real table of a board's sim2real rows (``leaderboard.csv``'s)."""
     def pm(mean, std) -> str:
         return format_mean_std(mean, std, 2)
 
-    rows = [r for r in _rows(name) if r["split"] == "sim2real"]
     by = {(r["model"], r["task"]): r for r in rows}
+    tasks = ["detect", "size"] + (["diagnose"] if any(r["task"] == "diagnose" for r in rows)
+                                  else [])
     models = sorted({r["model"] for r in rows},
                     key=lambda m: -by.get((m, "detect"), {}).get("real_balanced_accuracy", math.nan))
-    out = ["| model | detect | AUROC | placebo | size (5 classes) | placebo | "
-           "beats its controls (detect / size) |", "|---|---|---|---|---|---|---|"]
+    head = {"detect": "detect | AUROC | placebo", "size": "size (5 classes) | placebo",
+            "diagnose": "diagnose (4 classes) | placebo"}
+    width = {"detect": 3, "size": 2, "diagnose": 2}
+    out = ["| model | " + " | ".join(head[t] for t in tasks) + " | beats its controls ("
+           + " / ".join(tasks) + ") |", "|---|" + "---|" * (sum(width[t] for t in tasks) + 1)]
     for m in models:
-        d, s = by.get((m, "detect"), {}), by.get((m, "size"), {})
-        beats = " / ".join("-" if not x else ("yes" if x.get("beats_controls") is True
-                                               else "no") for x in (d, s))
-        out.append(f"| {m} | {pm(d.get('real_balanced_accuracy'), d.get('real_balanced_accuracy_std'))}"
-                   f" | {pm(d.get('real_auroc'), None)} | {pm(d.get('control_placebo'), None)}"
-                   f" | {pm(s.get('real_balanced_accuracy'), s.get('real_balanced_accuracy_std'))}"
-                   f" | {pm(s.get('control_placebo'), None)} | "
-                   + beats + " |")
-    any_d = next(r for r in rows if r["task"] == "detect")
-    any_s = next(r for r in rows if r["task"] == "size")
+        cells = []
+        for t in tasks:
+            x = by.get((m, t), {})
+            cells.append(pm(x.get("real_balanced_accuracy"), x.get("real_balanced_accuracy_std")))
+            if t == "detect":
+                cells.append(pm(x.get("real_auroc"), None))
+            cells.append(pm(x.get("control_placebo"), None))
+        beats = " / ".join("-" if not by.get((m, t)) else
+                           ("yes" if by[(m, t)].get("beats_controls") is True else "no")
+                           for t in tasks)
+        out.append(f"| {m} | " + " | ".join(cells) + " | " + beats + " |")
     for c in ("rms", "kurtosis"):
-        out.append(f"| {c.upper() if c == 'rms' else c} control | "
-                   f"{pm(any_d[f'control_{c}'], None)} | | | {pm(any_s[f'control_{c}'], None)}"
-                   " | | |")
-    return "\n".join(out)
+        line = f"| {c.upper() if c == 'rms' else c} control |"
+        for t in tasks:
+            any_t = next((r for r in rows if r["task"] == t), {})
+            line += f" {pm(any_t.get(f'control_{c}'), None)} |" + " |" * (width[t] - 1)
+        out.append(line + " |")
+    return out
 
 
 TABLES = {"small": lambda: board("small"),

@@ -71,3 +71,23 @@ def test_a_bug_keeps_its_traceback(capsys):
     assert code == 1 and "Traceback" in err and "KeyError" in err
     with pytest.raises(ZeroDivisionError):  # outside Hydra, a bug is not swallowed either
         guarded(lambda: 1 / 0)
+
+
+def test_a_task_the_dataset_cannot_pose_is_one_line_naming_the_fix(capsys, tiny_dir,
+                                                                  tmp_path):
+    from brsbench.cli.score import main as score_main
+
+    # tiny sweeps the ball alone: no race defect for diagnose to tell from a ball defect
+    code, err = _exit(capsys, bench_main, [f"data_dir={tiny_dir}", "task=diagnose",
+                                           f"results_dir={tmp_path}"])
+    line = _one_line(err)
+    assert code == 2
+    for w in ("task=diagnose", "no race defect", "sweep.defect_location=[ball,inner,outer]"):
+        assert w in line, line
+    code, err = _exit(capsys, score_main, ["keys", tiny_dir, "--task", "diagnose",
+                                           "--out", str(tmp_path / "k.csv")])
+    assert code == 2 and "task=diagnose" in _one_line(err)
+    code, err = _exit(capsys, bench_main, [f"data_dir={tiny_dir}", "task.name=sort",
+                                           f"results_dir={tmp_path}"])
+    line = _one_line(err)
+    assert code == 2 and "'sort'" in line and "diagnose" in line and "conf/task/" in line

@@ -26,13 +26,14 @@ def located(out_dir, **overrides):
     return write_dataset(out_dir=str(out_dir), **{**LOCATED, **overrides})
 
 
-def rig(out_dir, duration_s=0.7, replicates=5):
+def rig(out_dir, duration_s=0.7, replicates=5, defect_location=("ball",)):
     """A synthetic dataset of the CWRU rig's kind at 12 kHz (6205 bearings, 1,800 rpm, healthy
-    and 0.3 mm, one channel acc_y4, 2048-sample windows), for the sim-to-real tests."""
+    and 0.3 mm, one channel acc_y4, 2048-sample windows), for the sim-to-real tests; with
+    ``defect_location``, the 0.3 mm defect at each of those places."""
     write_dataset(out_dir=str(out_dir), duration_s=duration_s, settle_s=0.05,
                   sample_rate_hz=12000.0, window=2048, channels=["acc_y4"], progress=False,
                   sweep=dict(speed_rpm=[1800.0], defect_mm=[0.0, 0.3], clearance_um=[1.0],
-                             replicates=replicates),
+                             replicates=replicates, defect_location=list(defect_location)),
                   rotor=dict(front_bearing="6205", rear_bearing="6205"), shard=dict(count=2))
     return str(out_dir)
 
@@ -50,3 +51,30 @@ class TinyNet(torch.nn.Module):
     def forward(self, x):
         return self.net(x)
 '''
+
+
+def real_recordings(tmp_path, levels, name="real", value=None, fs=12000.0, window=2048):
+    """A 'real' dataset (brsbench-import of npz files) at ``fs`` on channel acc_y4: one
+    white-noise recording of 8 windows per (condition, RMS) in ``levels``, its defect 0.3 mm
+    unless healthy; with ``value`` every sample is that constant plus a tiny noise (a
+    signature no simulation has)."""
+    import numpy as np
+    import pandas as pd
+
+    from brsbench.datasets.importer import import_recordings
+
+    rng = np.random.default_rng(7)
+    rows = []
+    for i, (cond, rms) in enumerate(levels):
+        x = rng.standard_normal(8 * window) * rms
+        if value is not None:
+            x = value + 1e-3 * rng.standard_normal(8 * window)
+        np.savez(tmp_path / f"{name}{i}.npz", acc=x)
+        rows.append(dict(path=f"{name}{i}.npz", variable="acc", sample_rate_hz=fs, rpm=1800,
+                         bearing="6205", condition=cond,
+                         defect_mm=0.0 if cond == "healthy" else 0.3))
+    pd.DataFrame(rows).to_csv(tmp_path / f"{name}.csv", index=False)
+    out = tmp_path / name
+    import_recordings(source="files", src_dir=str(tmp_path), table=str(tmp_path / f"{name}.csv"),
+                      out_dir=str(out), channel="acc_y4", window=window, progress=False)
+    return str(out)

@@ -31,13 +31,19 @@ def test_every_model_named_in_the_issue_has_a_config():
 
 
 @pytest.mark.parametrize("model", MODELS)
-@pytest.mark.parametrize("task", ["detect", "size"])
-def test_model_trains_and_predicts_on_tiny(model, task, tiny_dir, tmp_path):
-    cfg = _compose([f"model={model}", f"task={task}"])
+@pytest.mark.parametrize("task", ["detect", "size", "diagnose"])
+def test_model_trains_and_predicts_on_tiny(model, task, tiny_dir, located_dir, tmp_path):
+    """Every model on every task: detect and size on tiny, diagnose (four classes) on tiny
+    with defects on the races too."""
+    data = located_dir if task == "diagnose" else tiny_dir
+    # gradient boosting grows a tree per class and iteration: fewer iterations on the larger
+    # four-class set keep the test short (on two cores 200 took 20-50 s)
+    fewer = ["model.estimator.max_iter=20"] if (model, task) == ("gboost", "diagnose") else []
+    cfg = _compose([f"model={model}", f"task={task}", *fewer])
     est = instantiate(cfg.model.estimator, seed=0, sample_rate_hz=25600.0)
     if isinstance(est, TorchClassifier):
         est.max_steps, est.epochs, est.batch_size = 3, 2, 4
-    rec = run(model, est, data_dir=tiny_dir, results_dir=str(tmp_path), task=task, split="iid",
+    rec = run(model, est, data_dir=data, results_dir=str(tmp_path), task=task, split="iid",
               seed=0)
     m = rec["metrics"]
     assert m["n"] == rec["n_test"] > 0 and rec["n_train"] > 0
@@ -45,11 +51,12 @@ def test_model_trains_and_predicts_on_tiny(model, task, tiny_dir, tmp_path):
     saved = json.loads((tmp_path / task / "iid" / model / "seed0.json").read_text())
     assert saved["metrics"] == json.loads(json.dumps(m)) and saved["model"] == model
     assert saved["dataset"]["dataset_hash"] == json.loads(
-        (Path(tiny_dir) / "manifest.json").read_text())["dataset_hash"]
-    if task == "size":
+        (Path(data) / "manifest.json").read_text())["dataset_hash"]
+    if task in ("size", "diagnose"):  # four classes each
         conf = np.array(m["confusion"])
         assert conf.shape == (4, 4) and conf.sum() == m["n"]
         assert m["accuracy"] == pytest.approx(np.trace(conf) / conf.sum())
+        assert ("mae_mm" in m) == (task == "size")
     else:
         assert "auroc" in m  # NaN where the few test simulations of tiny are one class
     # every test window is written at both SNRs, so the accuracy is the mean over them

@@ -3,17 +3,16 @@ trains on a real window; its controls on constructed cases with known answers; p
 normalisation and AdaBN."""
 
 import numpy as np
-import pandas as pd
 import pytest
 from sklearn.base import BaseEstimator, ClassifierMixin
 
 from brsbench.errors import UserError
-from brsbench.datasets.importer import import_recordings
 from brsbench.models import benchmark
 from brsbench.models.classical import make_logreg, make_random_forest
 from brsbench.models.persist import load_model, model_dir_of, predict_dataset
 from brsbench.models.sim2real import normalize_by_recording, per_recording
 from brsbench.models.training import TorchClassifier
+from tinyset import real_recordings as _real
 
 FS = 12000.0
 W = 2048
@@ -24,27 +23,6 @@ def synth(tmp_path_factory):
     from tinyset import rig
 
     return rig(tmp_path_factory.mktemp("s2r") / "synth")
-
-
-def _real(tmp_path, levels, name="real", value=None):
-    """A 'real' dataset: one white-noise recording per (condition, RMS) in ``levels``; with
-    ``value`` every sample is that constant plus a tiny noise (a signature no simulation has).
-    """
-    rng = np.random.default_rng(7)
-    rows = []
-    for i, (cond, rms) in enumerate(levels):
-        x = rng.standard_normal(8 * W) * rms
-        if value is not None:
-            x = value + 1e-3 * rng.standard_normal(8 * W)
-        np.savez(tmp_path / f"{name}{i}.npz", acc=x)
-        rows.append(dict(path=f"{name}{i}.npz", variable="acc", sample_rate_hz=FS, rpm=1800,
-                         bearing="6205", condition=cond,
-                         defect_mm=0.0 if cond == "healthy" else 0.3))
-    pd.DataFrame(rows).to_csv(tmp_path / f"{name}.csv", index=False)
-    out = tmp_path / name
-    import_recordings(source="files", src_dir=str(tmp_path), table=str(tmp_path / f"{name}.csv"),
-                      out_dir=str(out), channel="acc_y4", window=W, progress=False)
-    return str(out)
 
 
 class Spy(ClassifierMixin, BaseEstimator):
