@@ -22,13 +22,14 @@ from typing import Mapping, Sequence
 import numpy as np
 from sklearn.metrics import accuracy_score, confusion_matrix, f1_score, roc_auc_score
 
-from brsbench.datasets.schema import defect_locations
+from brsbench.datasets.schema import LOCATIONS, defect_locations
 from brsbench.errors import UserError
 
 TASKS = ("detect", "size", "diagnose")
-#: the diagnose task's classes, in order; a row's location ``none`` is ``healthy``
-DIAGNOSE_CLASSES = ["healthy", "ball", "inner", "outer"]
-_DIAGNOSE_INDEX = {"none": 0, "ball": 1, "inner": 2, "outer": 3}
+#: the diagnose task's classes, the locations in their order, ``none`` named ``healthy``:
+#: ``healthy``, ``ball``, ``inner``, ``outer``
+DIAGNOSE_CLASSES = ["healthy" if w == "none" else w for w in LOCATIONS]
+_DIAGNOSE_INDEX = {w: i for i, w in enumerate(LOCATIONS)}
 #: the locations of the ball tasks' rows (detect and size a ball defect)
 BALL_LOCATIONS = ("none", "ball")
 PRIMARY = "macro_f1"  # ranks the leaderboard: accuracy flatters the majority class on
