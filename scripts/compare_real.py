@@ -1,6 +1,6 @@
 """The CWRU rig preset against the real CWRU drive-end recordings (README "The CWRU rig").
 
-    python scripts/compare_real.py [--preset cwru] [--cwru ../shared/data/cwru]
+    python scripts/compare_real.py [--preset cwru] [--before cwru_edge] [--cwru ../shared/data/cwru]
                                    [--out docs/results/compare_real]
 
 Generates the preset's dataset (``brsbench-generate dataset=<preset>``) into a temporary

@@ -11,15 +11,21 @@ SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "compare_real.py"
 
 @needs_cwru
 def test_compare_real_prints_and_writes_the_table(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(sys, "argv", ["compare_real.py", "--preset", "cwru_small", "--cwru",
-                                      str(CWRU_DIR), "--out", str(tmp_path)])
+    monkeypatch.setattr(sys, "argv", ["compare_real.py", "--preset", "cwru_small", "--before",
+                                      "none", "--cwru", str(CWRU_DIR), "--out", str(tmp_path)])
     try:
         runpy.run_path(str(SCRIPT), run_name="__main__")
     except SystemExit as stop:
         assert stop.code == 0
     out = capsys.readouterr().out
     for words in ("| rms | healthy |", "| kurtosis | 0.014 in |", "| 2BSF line dB | 0.028 in |",
-                  "Cells in / overlapping / out", "rig preset", "paper model"):
+                  "| level re healthy | 0.021 in |", "| kurtosis | inner 0.014 in |",
+                  "| share 3-4 kHz | outer 0.021 in |", "Cells in / overlapping / out",
+                  "race conditions, every quantity: cwru_small", "paper model",
+                  "Median window kurtosis over the ball-defect records: real"):
         assert words in out, words
+    # the race rows are the preset's race defects beside the real race faults
+    row = next(line for line in out.splitlines() if line.startswith("| rms | outer 0.007 in |"))
+    assert row.count("[") == 2 and row.rstrip().endswith("|  |")  # real, preset; no paper model
     assert (tmp_path / "README.md").read_text().startswith("# The `cwru_small` preset")
     assert (tmp_path / "spectra.png").stat().st_size > 10_000

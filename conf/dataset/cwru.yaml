@@ -16,10 +16,15 @@
 # - the floor's roughness 0.5-5 um RMS over 10-100 um (EDM surfaces: Ra 1-6 um, craters of
 #   tens of um; docs/model.md section 14);
 # - the pass jitter 0.5-2 % (random slip of 1-2 %, Randall and Antoni 2011);
-# - the share of passes in the contact track 0.2-1 (the spin axis's wander);
+# - the share of passes that find the race 0.05-0.6: a point of the ball lies in the
+#   contact track (the ellipse's major half-axis a either side of the rolling great circle)
+#   for a share (a + L/2)/(Dw/2) of spin-axis directions, 0.28-0.42 on the 6205 (a = 1.0-1.3
+#   mm), and the wander need not visit directions evenly (docs/model.md section 12);
 # - the roll-off's corner between a quarter and a half of the sampling rate, order 2-8 (an
 #   accelerometer's usable band and a DAQ's anti-alias filter; CWRU documents neither);
-# - background, tones and gain as before (levels of a running induction motor rig).
+# - background, shaft and line tones and gain as before (levels of a running induction motor
+#   rig); one more tone anywhere in 2-6 kHz up to 1 m/s^2 (a machine's tones, from its
+#   electrical and mechanical sources, are as strong as its background or stronger).
 # 1,300 simulations of 1.7 s (100 draws x healthy, 4 ball, 4 inner, 4 outer): 13,000 windows.
 defaults:
   - override /rotor: cwru
@@ -50,7 +55,7 @@ sensor:
   gain: [0.5, 0.5]
 defect_model:
   profile: rough
-  contact_share: 0.6
+  contact_share: 0.3
   wander_hz: 2.0
   roughness_um: 1.0
   roughness_corr_um: 50.0
@@ -81,7 +86,7 @@ randomize:
   - {key: "sensor.zeta[1]", low: 0.01, high: 0.1}
   - {key: "sensor.gain[0]", low: 0.2, high: 1.5}
   - {key: "sensor.gain[1]", low: 0.2, high: 1.5}
-  - {key: defect_model.contact_share, low: 0.2, high: 1.0}
+  - {key: defect_model.contact_share, low: 0.05, high: 0.6}
   - {key: defect_model.roughness_um, low: 0.5, high: 5.0}
   - {key: defect_model.roughness_corr_um, low: 10.0, high: 100.0}
   - {key: defect_model.jitter_pct, low: 0.5, high: 2.0}
@@ -90,7 +95,7 @@ randomize:
   - {key: measurement.shaft_tone_rms, low: 0.0, high: 0.2}
   - {key: measurement.line_tone_rms, low: 0.0, high: 0.1}
   - {key: "measurement.tones_hz[0]", low: 2000.0, high: 6000.0}
-  - {key: "measurement.tones_rms[0]", low: 0.0, high: 0.3}
+  - {key: "measurement.tones_rms[0]", low: 0.0, high: 1.0}
   - {key: measurement.gain_db, low: -3.0, high: 3.0}
   - {key: measurement.rolloff_hz, low: 3000.0, high: 6000.0}
 shard:
