@@ -159,7 +159,7 @@ def test_every_dataset_preset_composes_and_validates(preset):
     assert len(points) >= cfg.shard.count
     if preset == "benchmark":
         assert len(points) >= 1000 and cfg.noise.slip_pct > 0
-    if preset in ("cwru", "cwru_small"):  # the CWRU drive-end conditions (issue text)
+    if preset in ("cwru", "cwru_small", "cwru_edge"):  # the CWRU drive-end conditions
         assert cfg.channels == ["acc_yh4"] and cfg.sensor.channel == "acc_yh4"
         assert cfg.rotor.flexible_housings and cfg.rotor.rear_bearing == "6205"
         assert cfg.sample_rate_hz == 12000.0 and cfg.window == 2048
@@ -168,8 +168,20 @@ def test_every_dataset_preset_composes_and_validates(preset):
         keys = {r.key for r in cfg.randomize}
         assert {"rotor.rear_housing.freq_y_hz", "sensor.freq_hz[0]",
                 "defect_model.contact_share", "measurement.gain_db"} <= keys
-        assert all(2000.0 <= r.low < r.high <= 5000.0 for r in cfg.randomize
-                   if r.key.endswith("freq_y_hz") or r.key.startswith("sensor.freq"))
+        resonances = [r for r in cfg.randomize if r.key.endswith(("freq_x_hz", "freq_y_hz"))
+                      or r.key.startswith("sensor.freq")]
+        assert len(resonances) == 6
+    if preset == "cwru_edge":  # the preset before section 14, kept for comparison
+        assert cfg.defect_model.profile == "edge" and list(cfg.sweep.defect_location) == ["ball"]
+        assert all(2000.0 <= r.low < r.high <= 5000.0 for r in resonances)
+    if preset in ("cwru", "cwru_small"):
+        # section 14's defects in every location, and resonances anywhere in the band the
+        # record holds: where a machine's resonances sit is unknown to its user (issue 19)
+        assert cfg.defect_model.profile == "rough"
+        assert {p.defect_location for p in points} == {"none", "ball", "inner", "outer"}
+        assert all(r.low <= 1000.0 and r.high == cfg.sample_rate_hz / 2 for r in resonances)
+        assert {"defect_model.roughness_um", "defect_model.jitter_pct",
+                "measurement.rolloff_hz"} <= keys
     if preset == "paper":
         assert {0.15, 0.3, 0.6} <= {p.defect_mm for p in points}
         assert {4000.0, 6000.0} <= {p.speed_rpm for p in points}

@@ -45,3 +45,29 @@ def test_the_real_files_read_with_their_lengths(number, n):
     x, fs = load_recording(str(CWRU_DIR), number)
     assert x.size == n and np.isfinite(x).all()
     assert 0.05 < np.sqrt(np.mean(x ** 2)) < 50.0  # m/s^2, not g
+
+
+@needs_cwru
+def test_the_table_knows_every_drive_end_file_of_the_folder():
+    """Every 12 kHz drive-end file that the folder holds and its PROVENANCE.md describes is
+    in the table with the condition, width, load and speed given there (read from the folder:
+    a file added to it is checked without editing this test)."""
+    import re
+
+    text = (CWRU_DIR / "PROVENANCE.md").read_text()
+    kinds = {"Ball": "ball", "Inner race": "inner_race", "Outer race, centred @6:00": "outer_race"}
+    seen = 0
+    for m in re.finditer(r"^\| (\d+) \| `([^`]+)` \| 12k Drive End Bearing Fault Data: "
+                         r"([^|]+?) \| ([\d.]+) \([\d.]+\) \| (\d) \| (\d+|none[^|]*) \| 12000 \|",
+                         text, re.M):
+        number, path, kind, inches, load, rpm = m.groups()
+        assert (CWRU_DIR / path).is_file(), path
+        rec = RECORDINGS[int(number)]
+        assert (rec.path, rec.condition, rec.defect_in, rec.load_hp) == (
+            path, kinds[kind], float(inches), int(load)), number
+        if rpm.isdigit():
+            assert rec.rpm == float(rpm), number
+        seen += 1
+    assert seen >= 40  # 16 ball (4 of them 0.028 in), 12 inner- and 12 outer-race files
+    assert len(recordings("inner_race", 12000.0)) == 12
+    assert len(recordings("outer_race", 12000.0)) == 12

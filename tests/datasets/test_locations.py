@@ -121,10 +121,13 @@ def test_a_dataset_of_the_ball_alone_has_no_location_column_and_keeps_its_bytes(
 
 
 #: the content hashes of the shipped presets, before the location axis existed: the axis's
-#: default stays out of every dataset's content (tests/golden/tiny_stats.json holds tiny's)
+#: default stays out of every dataset's content (tests/golden/tiny_stats.json holds tiny's).
+#: The cwru presets moved on purpose (section 14's defects); cwru_edge, the cwru preset as it
+#: was, gives the old cwru and cwru_small hashes under their names
 PRESET_HASHES = {"tiny": "3b5e5b0f238847f0", "small": "25442a3e12fbfaa7",
-                 "benchmark": "d2018232567d7ce9", "cwru": "dc85f92fafcd111a",
-                 "cwru_small": "6c70f73fac8304d3", "paper": "5e18fdae632e5377"}
+                 "benchmark": "d2018232567d7ce9", "paper": "5e18fdae632e5377"}
+OLD_CWRU = {"cwru": ("dc85f92fafcd111a", []),
+            "cwru_small": ("6c70f73fac8304d3", ["sweep.n_draws=5", "shard.count=2"])}
 
 
 @pytest.mark.parametrize("preset", sorted(PRESET_HASHES))
@@ -203,3 +206,22 @@ def test_splits_stratify_by_size_and_location_where_the_column_is():
     plain = {k: v for k, v in t.items() if k != "defect_location"}
     by_size = make_split(plain, "iid", 0)
     assert Counter(rows[i] for i in by_size.test) != {c: 2 for c in cells}
+
+
+@pytest.mark.parametrize("name", sorted(OLD_CWRU))
+def test_the_previous_cwru_presets_are_reproducible(name):
+    """The boards published with the cwru presets before section 14 name their dataset's hash;
+    cwru_edge regenerates exactly that content."""
+    from hydra import compose, initialize_config_module
+    from omegaconf import OmegaConf
+
+    from brsbench.config import register_configs
+
+    want, extra = OLD_CWRU[name]
+    register_configs()
+    with initialize_config_module(config_module="brsbench.conf", version_base="1.3"):
+        old = compose(config_name="generate",
+                      overrides=["dataset=cwru_edge", f"name={name}", "out_dir=x", *extra])
+        new = compose(config_name="generate", overrides=[f"dataset={name}", "out_dir=x"])
+    assert dataset_hash(to_generate_config(OmegaConf.to_container(old, resolve=True))) == want
+    assert dataset_hash(to_generate_config(OmegaConf.to_container(new, resolve=True))) != want
