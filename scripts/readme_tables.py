@@ -80,7 +80,8 @@ def sim2real_table(rows: list[dict]) -> list[str]:
 
 TABLES = {"small": lambda: board("small"),
           "benchmark": lambda: board("benchmark", intervals=True),
-          "sim2real_cwru": lambda: sim2real("sim2real_cwru")}
+          "sim2real_cwru": lambda: sim2real("sim2real_cwru"),
+          "sim2real_cwru_edge": lambda: sim2real("sim2real_cwru_edge")}
 
 
 def render(text: str) -> str:
