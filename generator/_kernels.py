@@ -208,7 +208,7 @@ def _floor_point(a, tr, p):
     return p[P_DEF_SIGMA] * acc * s * s
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def rough_depth(a, beta, p):
     """The rough profile's excitation (m) at window coordinate a: eq. 1's pit with its rough
     floor, averaged over the contact's half-width ``beta`` (in units of a), and never below
@@ -245,7 +245,7 @@ def pass_offset(k, p):
     return p[P_DEF_JIT] * (2.0 * u - 1.0)
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def defect_contact(t, p):
     """Where the defect acts at t: ``(j, u, a, beta_per_root)``. Ball j of the defective
     bearing (-1: none) sees the excitation u (m) of the paper and edge profiles; with the
@@ -434,13 +434,13 @@ def bearing_force(x, y, t, p, b, uf):
     return fx, fy
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def bearing_force_at(x, y, t, p, b, uf, jd, a, beta):
     """``bearing_force`` with the defect on ball ``jd`` (-1: none), as ``defect_contact``
     gives it: with ``beta`` > 0 (the rough profile) that ball's excitation is
     ``rough_depth(a, beta sqrt(delta))`` at its approach delta, else ``uf`` (section 14). A
-    copy of the loop rather than a branch in it, and a call rather than inlined, so that the
-    paper model's right-hand side stays as lean as it was."""
+    copy of the loop rather than a branch in it, so that the paper model's stays as it was
+    (only ``_rhs_general`` inlines this one)."""
     z, kn, u, cd, sd, c, s = _ball_frame(p, b, t)
     fx = 0.0
     fy = 0.0
