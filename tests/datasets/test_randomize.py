@@ -81,9 +81,13 @@ def test_the_cwru_small_preset_generates_with_its_label_columns(tmp_path):
         cfg = compose(config_name="generate", overrides=[
             "dataset=cwru_small", f"out_dir={tmp_path / 'cw'}", "progress=false"])
     report = write_dataset(OmegaConf.to_container(cfg, resolve=True))
-    assert report.complete and report.rows == 250
+    # 5 draws x (healthy + 4 widths on the ball, the inner race and the outer race)
+    assert report.complete and report.rows == 650
     t = pads.dataset(str(tmp_path / "cw" / "data")).to_table().to_pandas()
     assert len(t.acc_yh4.iloc[0]) == 2048 and (t.sample_rate_hz == 12000.0).all()
     for col in ("rotor_rear_housing_freq_y_hz", "sensor_freq_hz_1", "defect_model_contact_share",
-                "measurement_background_rms", "measurement_tones_hz_0"):
-        assert t.groupby("sim_id")[col].first().nunique() == 25, col
+                "defect_model_roughness_um", "measurement_background_rms",
+                "measurement_tones_hz_0", "measurement_rolloff_hz"):
+        assert t.groupby("sim_id")[col].first().nunique() == 65, col
+    assert t.groupby("defect_location").sim_id.nunique().to_dict() == {
+        "none": 5, "ball": 20, "inner": 20, "outer": 20}
