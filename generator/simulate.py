@@ -231,16 +231,17 @@ def _pack_defect_location(p: np.ndarray, c: SimulateConfig, defective: Bearing,
                           brg_offset: int) -> None:
     """The race window and the rough profile's constants (docs/model.md section 14)."""
     dm = c.defect_model
+    loc = c.defect_location
+    if loc == "ball" and dm.profile != "rough":
+        return  # the paper's defect (and the edge profile): nothing of section 14
     tr = p[K.P_DEF_TR]
     r = p[K.P_DEF_R]
-    loc = c.defect_location
-    races = {"outer": "outer", "inner": "inner"}
     if loc == "ball":
         arc_per_a = r  # the window coordinate is the ball's angle: arc r a on its surface
     else:
         p[K.P_DEF_LOC] = K.LOC_OUTER if loc == "outer" else K.LOC_INNER
         length = c.defect_mm * 1e-3
-        span = length / raceway_radius_m(defective, races[loc])  # the pit's arc on the race
+        span = length / raceway_radius_m(defective, loc)  # the pit's arc on its race
         z = defective.n_balls
         p[K.P_DEF_RPER] = 2.0 * math.pi / z
         p[K.P_DEF_RSCALE] = tr / span
