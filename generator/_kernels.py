@@ -315,8 +315,8 @@ GATE_TABLE_MAX = 1 << 20
 def with_gate_table(p, t0, t_end):
     """p, or, when the wander gates the defect, a copy of p with ``pass_meets`` of every pass
     between t0 and t_end appended: ``(k_first, count, met 1.0/0.0 ...)`` after N_PARAMS."""
-    if p[P_DEF_ON] == 0.0 or p[P_DEF_WANDER] == 0.0:
-        return p
+    if p[P_DEF_ON] == 0.0 or p[P_DEF_WANDER] == 0.0 or p[P_DEF_LOC] != LOC_BALL:
+        return p  # (the wander is the ball's spin axis: a race defect never reads the gate)
     phi0 = p[P_DEF_PHI0]
     wb = p[P_DEF_WB]
     k0 = math.floor((phi0 + wb * t0) / math.pi) - 1

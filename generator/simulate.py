@@ -188,11 +188,22 @@ def _validate_options(c: SimulateConfig) -> None:
 
 
 def _validate_case(c: SimulateConfig, defect_brg: Bearing, where: str = "") -> None:
-    """What depends on the bearing: the defect must be narrower than the ball."""
+    """What depends on the bearing: the defect must be narrower than the ball, and a race
+    pit shorter than half the balls' spacing on its race (one ball in it at a time, with a gap
+    between passes: docs/model.md section 14)."""
     Range(0.0, defect_brg.ball_mm, hi_open=True, unit="mm").check(
         f"{where}defect_mm", c.defect_mm,
         fix=f"the defect width must stay below the ball diameter of the {defect_brg.name} "
             f"({defect_brg.ball_mm:g} mm); 0 means healthy")
+    if c.defect_location != "ball" and c.defect_mm > 0:
+        spacing = 2.0 * math.pi * raceway_radius_m(defect_brg, c.defect_location) \
+            / defect_brg.n_balls * 1e3
+        if c.defect_mm >= 0.5 * spacing:
+            raise invalid(f"{where}defect_mm", c.defect_mm,
+                          f"below half the balls' spacing on the {c.defect_location} race of "
+                          f"the {defect_brg.name} ({0.5 * spacing:.3g} mm) for a race defect",
+                          "narrow the pit: wider, two balls would be in it at once, which the "
+                          "model of docs/model.md section 14 does not hold")
 
 
 # --------------------------------------------------------------------------- packing
@@ -533,7 +544,8 @@ def _finish(prep: Case, raw: np.ndarray, names: tuple, counters: np.ndarray) -> 
     params = {"speed_rpm": float(c.speed_rpm), "defect_mm": float(c.defect_mm),
               "clearance_um": float(c.clearance_um), "snr_db": float(c.snr_db),
               "seed": int(c.seed), "slip_pct": float(c.slip_pct),
-              "defect": bool(c.defect_mm > 0), **prep.draws,
+              "defect": bool(c.defect_mm > 0), "defect_location": c.defect_location,
+              **prep.draws,
               "frequencies": prep.freqs}
     stats = {"steps": int(counters[0]), "rejected": int(counters[1])}
     return Simulation(signals=np.ascontiguousarray(sig), channels=names,

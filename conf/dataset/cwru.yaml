@@ -18,9 +18,9 @@
 # - the pass jitter 0.5-2 % (random slip of 1-2 %, Randall and Antoni 2011);
 # - the share of passes that find the race 0.05-0.6: a point of the ball lies in the
 #   contact track (the ellipse's major half-axis a either side of the rolling great circle)
-#   for a share (a + L/2)/(Dw/2) of spin-axis directions, 0.21-0.42 on the 6205 (a = 0.7-1.3
-#   mm at ball loads of 300-1000 N), and the wander need not visit directions evenly
-#   (docs/model.md section 14);
+#   for a share (a + L/2)/(Dw/2) of spin-axis directions, 0.11-0.19 on this rotor's 6205 (a =
+#   0.34-0.40 mm at its ball loads of about 30 N), and the wander need not visit directions
+#   evenly (docs/model.md section 14);
 # - the roll-off's corner between a quarter and a half of the sampling rate, order 2-8 (an
 #   accelerometer's usable band and a DAQ's anti-alias filter; CWRU documents neither);
 # - background, shaft and line tones and gain as before (levels of a running induction motor

@@ -86,10 +86,12 @@ def test_the_rough_profile_is_the_pit_averaged_over_the_contact(roughness_um):
     q = _params(defect_model=dict(profile="rough", roughness_um=0.0))
     for a in np.linspace(0.01, 0.99, 9) * tr:
         assert K.rough_depth(a, 0.0, q) == pytest.approx(_pit(a, q), rel=1e-12)
-    # a contact as wide as the pit halves the depth it reaches (the average of eq. 1's
-    # nearly parabolic path over its own width is about half its deepest point)
+    # a contact as wide as the pit reaches a third of its depth (the average of eq. 1's
+    # nearly parabolic path, two arcs meeting at the middle, over its own width), a contact
+    # twice as wide a sixth
     deepest = _pit(tr / 2, q)
-    assert K.rough_depth(tr / 2, tr / 2, q) < 0.6 * deepest
+    assert K.rough_depth(tr / 2, tr / 2, q) == pytest.approx(deepest / 3, rel=0.01)
+    assert K.rough_depth(tr / 2, tr, q) == pytest.approx(deepest / 6, rel=0.01)
 
 
 def test_the_floor_has_the_configured_rms_and_is_drawn_from_the_seed():
@@ -224,3 +226,27 @@ def test_refinement_moves_rms_and_the_line_by_under_one_percent(location, model,
         r2, a2 = measure(**refined)
         assert r2 == pytest.approx(rms, rel=0.01), refined
         assert a2 == pytest.approx(amp, rel=0.01), refined
+
+
+def test_a_race_pit_wider_than_half_the_ball_spacing_is_refused():
+    from brsbench.errors import UserError
+    from brsbench.generator.geometry import get_bearing, raceway_radius_m
+
+    b = get_bearing("7009C")
+    half = math.pi * raceway_radius_m(b, "inner") / b.n_balls * 1e3  # mm
+    assert half < b.ball_mm  # the 7009C's inner race: narrower than a ball, so the check bites
+    with pytest.raises(UserError, match=r"defect_mm.*half the balls' spacing on the inner race"):
+        simulate(speed_rpm=4000.0, defect_mm=1.01 * half, defect_location="inner",
+                 duration_s=0.01)
+    simulate(speed_rpm=4000.0, defect_mm=0.99 * half, defect_location="inner",
+             duration_s=0.01, settle_s=0.0)
+
+
+def test_a_race_defect_builds_no_wander_table_and_reads_none():
+    p = _params(defect_location="outer", defect_model=dict(contact_share=0.3))
+    assert K.with_gate_table(p, 0.0, 1.0) is p or K.with_gate_table(p, 0.0, 1.0).shape == p.shape
+    on = simulate(speed_rpm=4000.0, defect_mm=0.4, duration_s=0.05, settle_s=0.02,
+                  defect_location="outer", defect_model=dict(contact_share=0.3)).signals
+    off = simulate(speed_rpm=4000.0, defect_mm=0.4, duration_s=0.05, settle_s=0.02,
+                   defect_location="outer").signals
+    assert np.array_equal(on, off)
