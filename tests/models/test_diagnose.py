@@ -235,14 +235,43 @@ def test_diagnose_sim2real_takes_every_real_window_and_carries_its_controls(synt
     assert {line.count("|") for line in table} == {table[0].count("|")}
     assert table[2].startswith("| logreg |")
     assert table[2].endswith((" / - / no |", " / - / yes |"))  # no size result here
+    # scripts/sim2real_confusion.py: the confusion per true class, the shares of each row
+    conf = _script("sim2real_confusion")
+    found = conf.confusions(str(tmp_path / "r"))
+    names, counts, seeds = found["logreg"]
+    assert names == DIAGNOSE_CLASSES and seeds == 1
+    assert np.array_equal(counts, np.array(rec["metrics"]["confusion"], dtype=float))
+    lines = conf.table(names, counts)
+    for line, row in zip(lines[2:], counts):
+        shares = [float(v) for v in line.strip("|").split("|")[1:5]]
+        assert sum(shares) == pytest.approx(1.0, abs=0.02)
+        assert line.rstrip().endswith(f"| {row.sum():.0f} |")
 
 
-def _readme_tables():
-    spec = importlib.util.spec_from_file_location("readme_tables",
-                                                  ROOT / "scripts" / "readme_tables.py")
+def test_the_confusion_script_counts_a_detectors_alarms_per_condition(tmp_path):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    t = pa.table({"condition": ["healthy"] * 4 + ["inner_race"] * 4 + ["ball"] * 2,
+                  "recording": [1] * 4 + [2, 2, 3, 3] + [4, 4],
+                  "predicted": ["healthy", "healthy", "healthy", "defective",
+                                "defective", "defective", "defective", "healthy",
+                                "defective", "defective"]})
+    pq.write_table(t, tmp_path / "p.parquet")
+    lines = _script("sim2real_confusion").alarms(str(tmp_path / "p.parquet"))
+    assert lines[2:] == ["| healthy | 1 | 4 | 0.25 |", "| inner_race | 2 | 4 | 0.75 |",
+                         "| ball | 1 | 2 | 1.00 |"]
+
+
+def _script(name):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def _readme_tables():
+    return _script("readme_tables")
 
 
 def _levels(levels, n=12, seed=0):
