@@ -416,31 +416,18 @@ def bearing_force(x, y, t, p, b, uf):
     """Hertz force ``(fx, fy)`` (N) of bearing b (0 front, 1 rear) on its journal at (x, y).
 
     ``delta_j = x cos(theta_j) + y sin(theta_j) - u - u_f,j`` and ``Q_j = k_n delta_j^1.5`` for
-    ``delta_j > 0``; ``uf`` is the defect's excitation, applied to ball 0 of the bearing.
-    Ball angles advance by the rotation (cos, sin)(2 pi / Z): two trig calls per bearing.
+    ``delta_j > 0``; ``uf`` is the defect's excitation, applied to ball 0 of the bearing
+    (``bearing_force_at`` with constant arguments: inlined, its other branches fold away).
     """
-    z, kn, u, cd, sd, c, s = _ball_frame(p, b, t)
-    fx = 0.0
-    fy = 0.0
-    for j in range(z):
-        d = x * c + y * s - u
-        if j == 0:
-            d -= uf
-        if d > 0.0:
-            q = kn * d * math.sqrt(d)
-            fx += q * c
-            fy += q * s
-        c, s = c * cd - s * sd, s * cd + c * sd
-    return fx, fy
+    return bearing_force_at(x, y, t, p, b, uf, 0, 0.0, 0.0)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def bearing_force_at(x, y, t, p, b, uf, jd, a, beta):
     """``bearing_force`` with the defect on ball ``jd`` (-1: none), as ``defect_contact``
     gives it: with ``beta`` > 0 (the rough profile) that ball's excitation is
-    ``rough_depth(a, beta sqrt(delta))`` at its approach delta, else ``uf`` (section 14). A
-    copy of the loop rather than a branch in it, so that the paper model's stays as it was
-    (only ``_rhs_general`` inlines this one)."""
+    ``rough_depth(a, beta sqrt(delta))`` at its approach delta, else ``uf`` (section 14).
+    Ball angles advance by the rotation (cos, sin)(2 pi / Z): two trig calls per bearing."""
     z, kn, u, cd, sd, c, s = _ball_frame(p, b, t)
     fx = 0.0
     fy = 0.0

@@ -16,22 +16,37 @@ from __future__ import annotations
 
 import argparse
 import glob
-import json
 import os
 import sys
 
 import numpy as np
 
+from brsbench.errors import USER_ERRORS, UserError
+from brsbench.models.record import ResultRecord
+
 
 def confusions(results: str) -> dict[str, tuple[list[str], np.ndarray, int]]:
-    """``model -> (class names, confusion summed over seeds, seeds)`` of the diagnose runs."""
+    """``model -> (class names, confusion summed over seeds, seeds)`` of the diagnose runs,
+    each record read through the board's checked reader (``ResultRecord.read``) and its
+    confusion matrix checked: square over the record's classes, counts that are finite and
+    not negative, the same classes at every seed."""
     out = {}
     for path in sorted(glob.glob(os.path.join(results, "diagnose", "sim2real", "*",
                                               "seed*.json"))):
-        rec = json.load(open(path))
-        conf = np.asarray(rec["metrics"]["confusion"], dtype=float)
-        names, total, n = out.get(rec["model"], (rec["class_names"], 0.0, 0))
-        out[rec["model"]] = (names, total + conf, n + 1)
+        rec = ResultRecord.read(path)
+        k = len(rec.class_names)
+        try:
+            conf = np.asarray(rec.metrics.get("confusion"), dtype=float)
+        except (TypeError, ValueError):
+            conf = np.empty(0)
+        if conf.shape != (k, k) or not np.isfinite(conf).all() or (conf < 0).any():
+            raise UserError(f"{path}: metrics.confusion must be a {k} x {k} matrix of counts "
+                            f"over {rec.class_names}; rerun the bench for this record")
+        names, total, n = out.get(rec.model, (list(rec.class_names), 0.0, 0))
+        if list(rec.class_names) != names:
+            raise UserError(f"{path}: classes {rec.class_names} differ from the model's other "
+                            f"seeds ({names}); rerun the bench for this model")
+        out[rec.model] = (names, total + conf, n + 1)
     return out
 
 
@@ -61,7 +76,11 @@ def main(argv=None) -> int:
     ap.add_argument("--detect-predictions")
     ap.add_argument("--out")
     a = ap.parse_args(argv)
-    found = confusions(a.results)
+    try:
+        found = confusions(a.results)
+    except USER_ERRORS as err:
+        print(err, file=sys.stderr)
+        return 2
     if not found:
         print(f"no diagnose sim2real records under {a.results}", file=sys.stderr)
         return 2
@@ -71,12 +90,17 @@ def main(argv=None) -> int:
     for model, (names, conf, n) in sorted(found.items()):
         text += [f"## {model} ({n} seeds)", "", *table(names, conf), ""]
     if a.detect_predictions:
+        try:
+            counts = alarms(a.detect_predictions)
+        except (OSError, KeyError, ValueError) as err:
+            print(f"{a.detect_predictions}: cannot be read as brsbench-predict's predictions "
+                  f"of a detect model ({type(err).__name__}: {err})", file=sys.stderr)
+            return 2
         text += ["## A ball detector on race faults", "",
                  f"`{a.detect_predictions}`: the share of each condition's windows a detect "
                  "model calls defective (the detect task leaves race faults out of its score; "
                  "a detector that alarms on them is the behaviour a user wants on a machine, "
-                 "though it cannot say where the fault is).", "", *alarms(a.detect_predictions),
-                 ""]
+                 "though it cannot say where the fault is).", "", *counts, ""]
     out = "\n".join(text)
     print(out)
     if a.out:

@@ -244,7 +244,9 @@ def test_a_race_pit_wider_than_half_the_ball_spacing_is_refused():
 
 def test_a_race_defect_builds_no_wander_table_and_reads_none():
     p = _params(defect_location="outer", defect_model=dict(contact_share=0.3))
-    assert K.with_gate_table(p, 0.0, 1.0) is p or K.with_gate_table(p, 0.0, 1.0).shape == p.shape
+    assert K.with_gate_table(p, 0.0, 1.0).shape == p.shape  # no table appended
+    ball = _params(defect_model=dict(contact_share=0.3))
+    assert K.with_gate_table(ball, 0.0, 1.0).shape[0] > ball.shape[0]  # a ball's has one
     on = simulate(speed_rpm=4000.0, defect_mm=0.4, duration_s=0.05, settle_s=0.02,
                   defect_location="outer", defect_model=dict(contact_share=0.3)).signals
     off = simulate(speed_rpm=4000.0, defect_mm=0.4, duration_s=0.05, settle_s=0.02,

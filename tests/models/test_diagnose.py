@@ -208,7 +208,7 @@ def synth_races(tmp_path_factory):
 
 
 def test_diagnose_sim2real_takes_every_real_window_and_carries_its_controls(synth_races,
-                                                                          tmp_path):
+                                                                          tmp_path, capsys):
     real = real_recordings(tmp_path, [("healthy", 1.0), ("ball", 2.0), ("inner_race", 3.0),
                                       ("outer_race", 4.0)])
     common = dict(data_dir=synth_races, split="sim2real", seed=0,
@@ -246,6 +246,20 @@ def test_diagnose_sim2real_takes_every_real_window_and_carries_its_controls(synt
         shares = [float(v) for v in line.strip("|").split("|")[1:5]]
         assert sum(shares) == pytest.approx(1.0, abs=0.02)
         assert line.rstrip().endswith(f"| {row.sum():.0f} |")
+    # a damaged record is refused by name, never read as a matrix it is not
+    path = next((tmp_path / "r" / "diagnose" / "sim2real" / "logreg").glob("seed*.json"))
+    good = path.read_text()
+    rec_json = json.loads(good)
+
+    def with_confusion(c):
+        return json.dumps({**rec_json, "metrics": {**rec_json["metrics"], "confusion": c}})
+
+    for bad in (with_confusion([[[1]]]), with_confusion([[1, -2], [3, 4]]),
+                with_confusion(np.eye(4).tolist()[:3]), with_confusion("[[1]]"), "[1, 2]"):
+        path.write_text(bad)
+        assert conf.main([str(tmp_path / "r")]) == 2
+        assert str(path) in capsys.readouterr().err
+    path.write_text(good)
 
 
 def test_the_confusion_script_counts_a_detectors_alarms_per_condition(tmp_path):
