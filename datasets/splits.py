@@ -12,7 +12,11 @@ and validate at high SNR, test at low SNR (on simulations held out of training).
 ``size_shift`` (detection): train on the larger defects, test on smaller, unseen ones (healthy
 simulations are split at random across the parts). ``sim2real``: train and validate on this
 dataset (its simulations split as ``iid`` by the first two fractions), test on another, real
-one (the harness reads it from ``split.test_dir``): this dataset's test part is empty.
+one (the harness reads it from ``split.test_dir``): this dataset's test part is empty. Its
+validation is, by default, a **rig shift** (``validation='rig_shift'``, ``rig_shift_region``):
+the simulations whose randomised rig lies beyond a cap of the rig space that no training
+simulation reaches, so that early stopping and model choice score on machines no model trained
+on; ``validation='random'`` draws it as ``iid`` does.
 """
 
 from __future__ import annotations
@@ -26,6 +30,10 @@ from brsbench.errors import UserError
 
 SPLITS = ("iid", "speed_shift", "noise_shift", "clearance_shift", "size_shift", "sim2real")
 PARTS = ("train", "val", "test")
+#: how ``sim2real`` validates: on rigs no training simulation reaches, or at random
+VALIDATIONS = ("rig_shift", "random")
+#: randomised keys that describe the defect, not the machine: left out of the rig space
+NOT_RIG = ("defect_model.",)
 
 
 @dataclass(frozen=True)
@@ -101,19 +109,62 @@ def _strata(labels: Mapping[str, np.ndarray], first: np.ndarray,
     return np.unique(pairs, axis=0, return_inverse=True)[1].ravel().astype(np.float64)
 
 
+def rig_space(randomized: list[dict] | None) -> list[dict]:
+    """The randomised keys of a dataset (its metadata's ``randomized``: ``{key, column, low,
+    high}`` each) that describe the machine: housings, mounts, the sensor's path, the
+    measurement chain, the bearing where drawn; not the defect's own parameters
+    (``defect_model.*``), which are the fault, not the rig."""
+    return [r for r in (randomized or []) if not str(r["key"]).startswith(NOT_RIG)]
+
+
+def rig_shift_region(labels: Mapping[str, np.ndarray], first: np.ndarray, rig: list[dict],
+                     seed: int, fraction: float) -> tuple[np.ndarray, str]:
+    """Per simulation, whether its rig lies in the held-out cap of the rig space, and what
+    the cap is.
+
+    Each rig key is scaled to ``u`` in [0, 1] over its randomised range; a corner of that cube
+    is drawn from the split's seed (each key's end, low or high: ``w`` = -1 or +1), and a rig's
+    reach toward it is ``s = mean_k w_k (u_k - 1/2)``. The cap is ``s >= s*``, ``s*`` the
+    ``1 - fraction`` quantile of the simulations' ``s``: the held-out rigs have every key
+    pushed, together, toward one end of its range, further than any training rig's keys are
+    pushed together. That is what a new machine is to a model: not one resonance moved inside
+    the ranges it was trained on, but all of its resonances, dampings, gains and noise
+    different at once, in a combination no training machine had. The seed fixes the corner,
+    so every model and seed validates on the same rigs."""
+    corner = np.where(np.random.default_rng([seed, 0x816]).random(len(rig)) < 0.5, -1.0, 1.0)
+    u = np.empty((len(first), len(rig)))
+    for k, r in enumerate(rig):
+        col = np.asarray(labels[r["column"]], dtype=np.float64)[first]
+        u[:, k] = (col - r["low"]) / (r["high"] - r["low"]) if r["high"] > r["low"] else 0.5
+    s = (u - 0.5) @ corner / len(rig)
+    cut = np.quantile(s, 1.0 - fraction)
+    ends = ", ".join(f"{r['key']} {'high' if w > 0 else 'low'}" for r, w in zip(rig, corner))
+    return s >= cut, (f"rigs toward the corner ({ends}) of the {len(rig)} randomised rig keys: "
+                      f"mean reach >= {cut:.4f}")
+
+
 def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
                fractions: tuple[float, float, float] = (0.6, 0.2, 0.2),
-               high_snr_db: float = 10.0, low_snr_db: float = 0.0) -> Split:
+               high_snr_db: float = 10.0, low_snr_db: float = 0.0,
+               validation: str = "random", rig: list[dict] | None = None) -> Split:
     """Rows of each part for split ``name`` over the label columns ``labels``.
 
     ``labels`` maps column names to arrays (``sim_id``, ``defect_mm``, ``speed_rpm``,
     ``clearance_um``, ``snr_db``: ``read_labels(ds).to_pydict()`` or a pandas frame).
     ``seed`` is the split's own (the benchmark passes ``split_seed``, fixed by default, not
     the model's), so every model and seed is tested on the same simulations; validation is
-    stratified by defect size on every split.
+    stratified by defect size on every split but ``sim2real`` with ``validation='rig_shift'``,
+    which validates on the rigs of ``rig_shift_region`` over the rig keys ``rig``
+    (``rig_space`` of the dataset's metadata), or refuses a dataset that randomises none.
     """
     if name not in SPLITS:
         raise UserError(f"split must be one of {list(SPLITS)}, got {name!r}")
+    if validation not in VALIDATIONS:
+        raise UserError(f"split.validation={validation!r} is not a validation scheme; choose "
+                        f"among {list(VALIDATIONS)} (rig_shift: sim2real only)")
+    if validation != "random" and name != "sim2real":
+        raise UserError(f"split.validation={validation!r} is for split=sim2real only; "
+                        f"split={name} validates at random (drop the key)")
     rng = np.random.default_rng([seed, SPLITS.index(name)])
     ids, first = _groups(labels)
     per_sim = {k: np.asarray(labels[k])[first] for k in ("defect_mm", "speed_rpm",
@@ -127,9 +178,20 @@ def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
         train, val, test = _stratified(ids, strata, fractions, rng)
         held = "random simulations"
     elif name == "sim2real":
-        train, val = _stratified(ids, strata, fractions[:2], rng)
         test = np.array([], dtype=ids.dtype)
-        held = "the real dataset of split.test_dir (every ball-task window)"
+        held = "the real dataset of split.test_dir (every window the task poses)"
+        if validation == "rig_shift":
+            if not rig:
+                raise UserError(
+                    "split.validation=rig_shift validates on rigs unlike any in training, but "
+                    "this dataset randomises no rig key (randomize: housings, sensor, "
+                    "measurement); generate a preset that does (dataset=cwru) or pass "
+                    "split.validation=random")
+            region, where = rig_shift_region(labels, first, rig, seed, val_fraction)
+            train, val = ids[~region], ids[region]
+            held += f"; validation: {where}"
+        else:
+            train, val = _stratified(ids, strata, fractions[:2], rng)
     elif name in ("speed_shift", "clearance_shift"):
         key = "speed_rpm" if name == "speed_shift" else "clearance_um"
         train, val, test, held = _by_value(ids, per_sim[key], strata, key, rng, val_fraction)

@@ -36,7 +36,7 @@ from sklearn.pipeline import Pipeline
 import brsbench
 from brsbench.config import BenchConfig
 from brsbench.datasets.read import read_manifest
-from brsbench.datasets.splits import make_split
+from brsbench.datasets.splits import make_split, rig_space
 from brsbench.errors import UserError, invalid
 from brsbench.files import atomic_path, write_json_atomic
 
@@ -48,8 +48,8 @@ from .features import Signal3D
 from .persist import model_dir_of
 from .persist import save_model as save_model_to
 from .record import ResultRecord
-from .sim2real import (MARGIN, PLACEBO_FACTOR, control_features, control_proba, fit_controls,
-                       per_recording, placebo_frequencies)
+from .sim2real import (MARGIN, PLACEBO_FACTOR, control_features, control_proba, corrections,
+                       fit_controls, per_recording, placebo_frequencies)
 from .tasks import (BOOTSTRAP, balanced_accuracy, class_of, full_proba, targets, task_rows,
                     test_metrics)
 
@@ -160,7 +160,8 @@ def prepare(spec: RunSpec) -> Prepared:
     Sim2RealStep.check(spec)
     _, labels, meta, manifest = load(spec.data_dir)
     kwargs = {k: v for k, v in spec.split_kwargs.items() if k != "test_dir"}
-    sp = make_split(labels, spec.split, spec.split_seed, **kwargs)
+    sp = make_split(labels, spec.split, spec.split_seed, rig=rig_space(meta.get("randomized")),
+                    **kwargs)
     y, class_names, sizes = targets(spec.task, labels, meta)
     # the rows the task poses (the ball tasks leave race defects out), in every part
     posed = y >= 0
@@ -394,6 +395,29 @@ class Sim2RealStep:
         record.sim2real = _sim2real_record(
             spec.task, data.x[data.train], data.y[data.train], test, ev.proba,
             strategy.placebo(test), strategy.classes_, data.class_names)
+        record.sim2real.update(Sim2RealStep.decisions(spec, data, test, strategy, ev))
+
+    @staticmethod
+    def decisions(spec: RunSpec, data: Prepared, test: "TestSet", strategy: FitStrategy,
+                  ev: Evaluation) -> dict:
+        """The model's score on its validation windows (``validation``: the rig-shift ones by
+        default, what a user without real labels can read) and the real score under each
+        correction of ``brsbench.models.sim2real.corrections`` (``corrected``), none of which
+        reads a real label."""
+        n = len(data.class_names)
+        val = TestSet(x=data.x[data.val], labels=data.rows(data.val), y=data.y[data.val],
+                      data_dir=spec.data_dir, rows=data.val)
+        pv, _ = strategy.predict_proba(val)
+        full_val = full_proba(pv, strategy.classes_, n)
+        v = {"scheme": spec.split_kwargs.get("validation", "random"),
+             "windows": int(len(val.y)),
+             "balanced_accuracy": balanced_accuracy(val.y, full_val.argmax(axis=1))}
+        if spec.task == "detect" and len(np.unique(val.y)) == 2:
+            from sklearn.metrics import roc_auc_score
+            v["auroc"] = float(roc_auc_score(val.y, full_val[:, 1]))
+        priors = np.bincount(data.y[data.train], minlength=n) / len(data.train)
+        return {"validation": v,
+                "corrected": corrections(test.y, ev.full, full_val, val.y, priors)}
 
 
 def make_record(spec: RunSpec, data: Prepared, test: "TestSet", strategy: FitStrategy,

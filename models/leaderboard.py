@@ -28,6 +28,10 @@ CONFUSION_TASKS = ("size", "diagnose")
 WDCNN_SNRS = (-4, -2, 0, 2, 4, 6, 8, 10)  # the WDCNN noise protocol, dB
 
 
+#: the label-free corrections of a sim-to-real score (``brsbench.models.sim2real``)
+CORRECTIONS = ("val_offsets", "em_prior")
+
+
 class MixedDatasetsError(UserError):
     """Results of different datasets cannot share a leaderboard."""
 
@@ -198,6 +202,15 @@ def _sim2real_row(row: dict, rs: list[dict]) -> None:
     row["vote_balanced_accuracy"], _ = _mean_std(
         x["per_recording"].get("vote_balanced_accuracy") for x in s2r)
     row["beats_controls"] = all(x["beats_controls"] for x in s2r)
+    # what a user without real labels reads (the validation score) and the real score under
+    # each label-free correction (records before them have neither: NaN)
+    schemes = {x.get("validation", {}).get("scheme") for x in s2r} - {None}
+    row["validation_scheme"] = ", ".join(sorted(schemes)) or "-"
+    row["validation_balanced_accuracy"], row["validation_balanced_accuracy_std"] = _mean_std(
+        x.get("validation", {}).get("balanced_accuracy") for x in s2r)
+    for c in CORRECTIONS:
+        row[f"corrected_{c}"], _ = _mean_std(
+            x.get("corrected", {}).get(c, {}).get("balanced_accuracy") for x in s2r)
 
 
 def format_mean_std(mean, std, digits=3) -> str:
@@ -314,10 +327,36 @@ def _recordings_phrase(rs: list[dict]) -> str:
                               " recordings, by model")
 
 
+def pick(rs: list[dict]) -> dict | None:
+    """The model the board tells a user to pick, reading no real label: the highest
+    validation balanced accuracy (mean over seeds; on the rig-shift validation windows, rigs
+    no training simulation reached); of equal ones, the better ranked. None without
+    validation scores (records from before them)."""
+    scored = [r for r in rs if not math.isnan(r.get("validation_balanced_accuracy", math.nan))]
+    return max(scored, key=lambda r: r["validation_balanced_accuracy"]) if scored else None
+
+
+def pick_summary(rs: list[dict]) -> str:
+    """One sentence: the rule's pick, its real score, and the real best beside it."""
+    chosen = pick(rs)
+    if chosen is None:
+        return ""
+    best = max(rs, key=lambda r: r["real_balanced_accuracy"])
+    gap = best["real_balanced_accuracy"] - chosen["real_balanced_accuracy"]
+    return (f"The rule's pick (the highest {chosen['validation_scheme']} validation balanced "
+            f"accuracy, {chosen['validation_balanced_accuracy']:.2f}; no real label read): "
+            f"**{chosen['model']}**, real {chosen['real_balanced_accuracy']:.2f}"
+            + (" — the real best." if chosen is best else
+               f"; the real best is {best['model']} at {best['real_balanced_accuracy']:.2f} "
+               f"({gap:.2f} above the pick)."))
+
+
 def sim2real_table(rows: list[dict], task: str) -> list[str]:
     """The sim-to-real results of ``task`` with their controls, fitted on the synthetic
-    training windows and scored on the same real windows."""
+    training windows and scored on the same real windows; each model's validation score and
+    its real score under the label-free corrections; the rule's pick marked."""
     rs = [r for r in rows if r["task"] == task and r["split"] == "sim2real"]
+    chosen = pick(rs)
     lines = [f"## {task} / sim2real: trained on synthetic, tested on `{rs[0]['test_dataset']}`",
              "", "Balanced accuracy on the real windows (normalisation: "
              f"{', '.join(sorted({r['normalize'] for r in rs}))}); the controls score the same "
@@ -326,21 +365,35 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
              "(placebo). A model that does not beat every control by 0.05 at every seed says "
              "so. Recording votes: the balanced accuracy of each recording's majority vote. The "
              "interval: a bootstrap over the test recordings "
-             f"({_recordings_phrase(rs)}: as wide as its fewest class makes it).",
+             f"({_recordings_phrase(rs)}: as wide as its fewest class makes it). Validation: "
+             "the model's balanced accuracy on its synthetic validation windows "
+             f"({', '.join(sorted({r.get('validation_scheme', '-') for r in rs}))}: rig_shift "
+             "holds out the rigs toward a corner of the randomised rig space), the score a "
+             "user without real labels can read; the pick (marked) is the highest. Corrected "
+             "(no real label read): val offsets, per-class offsets of the log-probabilities "
+             "chosen on the validation windows (with two classes, the threshold); EM prior, "
+             "the target's class priors re-estimated from its unlabelled windows (Saerens et "
+             "al. 2002).",
              "",
              "| rank | model | balanced accuracy | 95 % interval | AUROC | RMS control | "
              "kurtosis control | placebo | beats its controls | recording votes, balanced | "
-             "seeds |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "validation | corrected: val offsets | corrected: EM prior | seeds |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rs:
+        mark = " (pick)" if r is chosen else ""
         lines.append(
-            f"| {r['rank']} | {r['model']} | "
+            f"| {r['rank']} | {r['model']}{mark} | "
             f"{format_mean_std(r['real_balanced_accuracy'], r['real_balanced_accuracy_std'])} | "
             f"{_interval(r)} | {format_mean_std(r['real_auroc'], r['real_auroc_std'])} | "
             + " | ".join(format_mean_std(r[f"control_{c}"], None) for c in CONTROLS)
             + f" | {'yes' if r['beats_controls'] else '**no**'} | "
-            f"{format_mean_std(r['vote_balanced_accuracy'], None, 2)} | {r['seeds']} |")
-    return lines + [""]
+            f"{format_mean_std(r['vote_balanced_accuracy'], None, 2)} | "
+            f"{format_mean_std(r.get('validation_balanced_accuracy', math.nan), None, 2)} | "
+            + " | ".join(format_mean_std(r.get(f"corrected_{c}", math.nan), None, 2)
+                         for c in CORRECTIONS)
+            + f" | {r['seeds']} |")
+    summary = pick_summary(rs)
+    return lines + ([""] + [summary] if summary else []) + [""]
 
 
 def _plots(records: list[dict], out_dir: str) -> list[str]:

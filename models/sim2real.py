@@ -109,3 +109,102 @@ def per_recording(groups: np.ndarray, recording: np.ndarray, y: np.ndarray,
 
 def placebo_frequencies(freqs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
     return {k: np.asarray(v) * PLACEBO_FACTOR for k, v in freqs.items()}
+
+
+# ---- decisions that transfer: corrections that read no real label ---------------------------
+#
+# A model's ranking of windows carries across machines more often than its decision does
+# (AUROC high, balanced accuracy at chance: every real window's score shifted to one side of
+# the synthetic threshold). Two corrections, each reading no real label, are reported beside
+# every sim-to-real score:
+#
+# - ``val_offsets``: per-class offsets added to the log-probabilities, chosen to maximise the
+#   balanced accuracy on the rig-shift validation set (synthetic rigs no training simulation
+#   reaches; ``brsbench.datasets.splits.rig_shift_region``). With two classes this is the
+#   decision threshold chosen on shifted rigs.
+# - ``em_prior``: the EM re-estimation of the target's class priors from its unlabelled
+#   windows (Saerens, Latinne and Decaestecker, Neural Computation 14, 2002): the posteriors
+#   are re-weighted by the ratio of the estimated target priors to the training priors until
+#   the priors are the mean of the re-weighted posteriors. It corrects a shift of the class
+#   shares, and moves the decision toward the classes the target holds most of.
+
+#: the floor of a probability before its logarithm (a model's exact zeros stay finite)
+LOG_FLOOR = 1e-9
+#: offset candidates per class and coordinate sweep (quantiles of the flip points)
+N_CANDIDATES = 101
+N_SWEEPS = 3
+
+
+def fit_offsets(proba_val: np.ndarray, y_val: np.ndarray) -> np.ndarray:
+    """Per-class offsets ``b`` (``b[0] = 0``) for ``argmax(log p + b)`` that maximise the
+    balanced accuracy on the validation windows (``proba_val`` ``(n, K)`` in class-index
+    order, ``y_val`` class indices): coordinate ascent, each class's offset tried at the
+    quantiles of the values where some window's decision flips to or from it."""
+    logp = np.log(np.maximum(np.asarray(proba_val, dtype=np.float64), LOG_FLOOR))
+    y = np.asarray(y_val)
+    n, k = logp.shape
+    b = np.zeros(k)
+    best = balanced_accuracy(y, np.argmax(logp + b, axis=1))
+    for _ in range(N_SWEEPS):
+        moved = False
+        for c in range(1, k):
+            others = np.delete(logp + b, c, axis=1).max(axis=1)
+            flips = others - logp[:, c]  # b_c above this makes class c win window i
+            cands = np.unique(np.quantile(flips, np.linspace(0.0, 1.0, N_CANDIDATES)))
+            cands = np.r_[cands - 1e-9, cands + 1e-9, 0.0]
+            for v in cands:
+                trial = b.copy()
+                trial[c] = v
+                score = balanced_accuracy(y, np.argmax(logp + trial, axis=1))
+                if score > best + 1e-12:
+                    best, b, moved = score, trial, True
+        if not moved:
+            break
+    return b
+
+
+def apply_offsets(proba: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """The probabilities re-weighted by ``exp(offsets)`` and renormalised: their argmax is
+    ``argmax(log p + offsets)``."""
+    logp = np.log(np.maximum(np.asarray(proba, dtype=np.float64), LOG_FLOOR)) + offsets
+    w = np.exp(logp - logp.max(axis=1, keepdims=True))
+    return w / w.sum(axis=1, keepdims=True)
+
+
+def em_priors(proba: np.ndarray, train_priors: np.ndarray, tol: float = 1e-8,
+              max_iter: int = 1000) -> tuple[np.ndarray, np.ndarray, int]:
+    """Saerens et al.'s EM on the unlabelled target posteriors ``proba`` ``(n, K)``: the
+    adjusted posteriors, the estimated target priors and the iterations taken. A class
+    absent from training (prior 0) stays at 0."""
+    p = np.asarray(proba, dtype=np.float64)
+    ps = np.asarray(train_priors, dtype=np.float64)
+    live = ps > 0
+    ratio_base = np.where(live, 1.0 / np.where(live, ps, 1.0), 0.0)
+    pt = ps.copy()
+    for it in range(1, max_iter + 1):
+        w = p * (pt * ratio_base)[None, :]
+        adj = w / np.maximum(w.sum(axis=1, keepdims=True), 1e-300)
+        new = adj.mean(axis=0)
+        if np.max(np.abs(new - pt)) < tol:
+            return adj, new, it
+        pt = new
+    return adj, pt, max_iter
+
+
+def corrections(y_test: np.ndarray, proba_test: np.ndarray, proba_val: np.ndarray | None,
+                y_val: np.ndarray | None, train_priors: np.ndarray) -> dict:
+    """Each correction's balanced accuracy on the real windows (``y_test``: their labels,
+    used only to score), with what it estimated; the probabilities are full (every class of
+    the task, in index order). ``val_offsets`` needs the validation predictions."""
+    out = {}
+    if proba_val is not None and len(proba_val):
+        b = fit_offsets(proba_val, y_val)
+        pred = np.argmax(apply_offsets(proba_test, b), axis=1)
+        out["val_offsets"] = {"balanced_accuracy": balanced_accuracy(y_test, pred),
+                              "offsets": [float(v) for v in b],
+                              "validation_balanced_accuracy": balanced_accuracy(
+                                  y_val, np.argmax(apply_offsets(proba_val, b), axis=1))}
+    adj, priors, its = em_priors(proba_test, train_priors)
+    out["em_prior"] = {"balanced_accuracy": balanced_accuracy(y_test, np.argmax(adj, axis=1)),
+                       "priors": [float(v) for v in priors], "iterations": int(its)}
+    return out

@@ -1,6 +1,11 @@
 # brsbench-bench split=sim2real split.test_dir=data/cwru_real data_dir=data/cwru
-# Train and validate on the synthetic dataset (its simulations split 80/20), test on every
-# ball-task window of a real dataset imported by brsbench-import (race faults left out).
+# Train on the synthetic dataset, test on every window the task poses of a real dataset
+# imported by brsbench-import (the ball tasks leave race faults out). Validation (early
+# stopping, the rig-shift score a user reads to choose a model): rig_shift, the fifth of the
+# simulations whose randomised rig lies furthest toward a corner of the rig space drawn from
+# split_seed, a region no training simulation reaches (brsbench.datasets.splits.
+# rig_shift_region); random: a stratified fifth, as before.
 name: sim2real
 test_dir: ???
 fractions: [0.8, 0.2, 0.0]
+validation: rig_shift

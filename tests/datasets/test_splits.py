@@ -96,3 +96,65 @@ def test_sim2real_trains_and_validates_on_every_simulation_stratified():
     for part in (sp.train, sp.val):
         assert set(lab["defect_mm"][part]) == {0.0, 0.1, 0.15, 0.3, 0.6}
     assert len(set(lab["sim_id"][sp.val])) == pytest.approx(0.2 * 120, abs=1)
+
+
+def _rig_labels(n=400, seed=3):
+    """``n`` simulations of one window each, five sizes, three randomised rig keys and one
+    defect key (which is not the rig)."""
+    rng = np.random.default_rng(seed)
+    rig = [{"key": "sensor.freq_hz[0]", "column": "sensor_freq_hz_0", "low": 500.0,
+            "high": 6000.0},
+           {"key": "sensor.gain[0]", "column": "sensor_gain_0", "low": 0.2, "high": 1.5},
+           {"key": "measurement.background_rms", "column": "measurement_background_rms",
+            "low": 0.2, "high": 1.0},
+           {"key": "defect_model.contact_share", "column": "defect_model_contact_share",
+            "low": 0.05, "high": 0.6}]
+    lab = {"sim_id": np.arange(n), "defect_mm": np.tile([0.0, 0.1, 0.2, 0.3, 0.4], n // 5),
+           "speed_rpm": np.full(n, 1750.0), "clearance_um": np.full(n, 5.0),
+           "snr_db": np.full(n, np.inf)}
+    for r in rig:
+        lab[r["column"]] = r["low"] + rng.random(n) * (r["high"] - r["low"])
+    return lab, rig
+
+
+def test_rig_shift_validates_on_a_cap_of_the_rig_space_no_training_rig_reaches():
+    from brsbench.datasets.splits import rig_shift_region, rig_space
+
+    lab, randomized = _rig_labels()
+    rig = rig_space(randomized)
+    assert [r["key"] for r in rig] == [r["key"] for r in randomized[:3]]  # not the defect's
+    sp = make_split(lab, "sim2real", 7, fractions=(0.8, 0.2, 0.0), validation="rig_shift",
+                    rig=rig)
+    assert len(sp.test) == 0 and len(sp.train) + len(sp.val) == 400
+    assert len(sp.val) == pytest.approx(80, abs=1)
+    # the reach of every validation rig toward the corner exceeds every training rig's
+    region, where = rig_shift_region(lab, np.arange(400), rig, 7, 0.2)
+    assert set(sp.val) == set(np.flatnonzero(region)) and "corner" in where
+    u = np.stack([(lab[r["column"]] - r["low"]) / (r["high"] - r["low"]) for r in rig], 1)
+    reach_by_sign = {}
+    for signs in np.array(np.meshgrid(*[[-1, 1]] * 3)).T.reshape(-1, 3):
+        s = (u - 0.5) @ signs / 3
+        reach_by_sign[tuple(signs)] = s[sp.val].min() > s[sp.train].max()
+    assert sum(reach_by_sign.values()) == 1  # exactly one corner separates them: the drawn one
+    # every class is in both parts (the rig keys are drawn apart from the defect)
+    for part in (sp.train, sp.val):
+        assert set(lab["defect_mm"][part]) == {0.0, 0.1, 0.2, 0.3, 0.4}
+    # the split's seed fixes the corner: the same rigs for every model and seed
+    again = make_split(lab, "sim2real", 7, fractions=(0.8, 0.2, 0.0), validation="rig_shift",
+                       rig=rig)
+    assert np.array_equal(again.val, sp.val)
+    other = [make_split(lab, "sim2real", s, fractions=(0.8, 0.2, 0.0),
+                        validation="rig_shift", rig=rig).val for s in range(8)]
+    assert len({tuple(v) for v in other}) > 1
+    # the held-out region is said in the record
+    assert "sensor.freq_hz[0]" in sp.held_out and "defect_model" not in sp.held_out
+
+
+def test_rig_shift_refuses_what_it_cannot_do():
+    lab, randomized = _rig_labels()
+    with pytest.raises(ValueError, match="randomises no rig key.*split.validation=random"):
+        make_split(lab, "sim2real", 0, validation="rig_shift", rig=[])
+    with pytest.raises(ValueError, match="sim2real only"):
+        make_split(lab, "iid", 0, validation="rig_shift", rig=randomized)
+    with pytest.raises(ValueError, match="split.validation='held'.*rig_shift"):
+        make_split(lab, "sim2real", 0, validation="held", rig=randomized)

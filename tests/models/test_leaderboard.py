@@ -58,7 +58,7 @@ def test_empty_results_dir_says_what_to_run(tmp_path):
         build(str(tmp_path))
 
 
-def _write_s2r(root, model, seed, bacc, controls, beats):
+def _write_s2r(root, model, seed, bacc, controls, beats, val=None):
     _write(root, model, seed, 0.9, split="sim2real")
     path = root / "detect" / "sim2real" / model / f"seed{seed}.json"
     rec = json.loads(path.read_text())
@@ -68,6 +68,11 @@ def _write_s2r(root, model, seed, bacc, controls, beats):
                          "beats_controls": beats,
                          "per_recording": {"vote_accuracy": 1.0,
                                            "vote_balanced_accuracy": 1.0, "recordings": []}})
+    if val is not None:  # a record with the rig-shift score and the corrections
+        rec["sim2real"].update(
+            validation={"scheme": "rig_shift", "windows": 40, "balanced_accuracy": val},
+            corrected={"val_offsets": {"balanced_accuracy": bacc + 0.02},
+                       "em_prior": {"balanced_accuracy": bacc - 0.01}})
     path.write_text(json.dumps(rec))
 
 
@@ -84,9 +89,30 @@ def test_the_sim2real_column_ranks_by_real_balanced_accuracy_and_names_its_contr
     assert math.isnan(b["control_placebo"]) and not b["beats_controls"]
     assert "## detect / sim2real: trained on synthetic, tested on `cwru`" in md
     assert ("| 1 | a | 0.910 ± 0.014 | - | 0.960 ± 0.014 | 0.500 | 0.600 | 0.550 | yes | 1.00 "
-            "| 2 |") in md  # no saved predictions here: no interval
+            "| - | - | - | 2 |") in md  # no saved predictions here: no interval; records
+    # from before the validation score: no pick
     assert "| 2 | b | 0.700 | - | 0.750 | 0.750 | 0.600 | - | **no** |" in md
     assert "0.70 (not above its controls)" in md  # the summary matrix says so too
+    assert "(pick)" not in md and "The rule's pick" not in md
+
+
+def test_the_board_names_the_pick_by_validation_and_its_real_gap(tmp_path):
+    """The pick reads the validation score only: b validates best and is picked, though a
+    is the real best; the sentence says both, and each correction has its column."""
+    _write(tmp_path, "a", 0, 0.8)
+    _write_s2r(tmp_path, "a", 0, 0.92, {"rms": 0.5, "kurtosis": 0.6}, True, val=0.80)
+    _write_s2r(tmp_path, "a", 1, 0.90, {"rms": 0.5, "kurtosis": 0.6}, True, val=0.84)
+    _write_s2r(tmp_path, "b", 0, 0.70, {"rms": 0.75, "kurtosis": 0.6}, False, val=0.90)
+    md, rows, _ = build(str(tmp_path), plots=False)
+    a = next(r for r in rows if r["model"] == "a" and r["split"] == "sim2real")
+    assert a["validation_balanced_accuracy"] == pytest.approx(0.82)
+    assert a["corrected_val_offsets"] == pytest.approx(0.93)
+    assert a["corrected_em_prior"] == pytest.approx(0.90)
+    assert "| 2 | b (pick) | 0.700 |" in md and "| 1 | a |" in md
+    assert "| 0.82 | 0.93 | 0.90 | 2 |" in md
+    assert ("The rule's pick (the highest rig_shift validation balanced accuracy, 0.90; no real "
+            "label read): **b**, real 0.70; the real best is a at 0.91 (0.21 above the pick)."
+            ) in md
 
 
 def test_intervals_and_paired_comparisons_from_saved_predictions(tmp_path, tiny_dir):

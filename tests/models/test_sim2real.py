@@ -55,8 +55,12 @@ def test_sim2real_never_trains_or_validates_on_a_real_window(synth, tmp_path):
     fitted = np.concatenate(Spy.seen_fit)
     assert len(fitted) == rec["n_train"] + rec["n_val"] > 0
     assert np.abs(fitted - 123.0).min() > 1.0  # no real window (all near 123) among them
+    # asked about: the real test windows, and (for the rig-shift score a user reads, the
+    # corrections' offsets) the synthetic validation windows
     asked = np.concatenate(Spy.seen_predict)
-    assert len(asked) == rec["n_test"] == 16 and np.abs(asked - 123.0).max() < 0.01
+    real_rows = np.abs(asked - 123.0).max(axis=(1, 2)) < 0.01
+    assert real_rows.sum() == rec["n_test"] == 16
+    assert (~real_rows).sum() == rec["n_val"] == rec["sim2real"]["validation"]["windows"]
     assert rec["n_test_excluded"] == 8  # the outer-race recording is kept out
     assert rec["test_dataset"]["name"] == "recordings"
 
@@ -265,3 +269,33 @@ def test_a_saved_torch_model_with_the_old_normalize_key_still_loads():
     back = TorchClassifier.from_state(desc, state)
     assert back.input_scale == "window"
     assert np.allclose(back.predict_proba(X), est.predict_proba(X))
+
+
+def test_rig_shift_validation_and_corrections_reach_the_record(tmp_path):
+    """``split.validation=rig_shift`` (the preset's default): the model is validated on the
+    rigs toward a corner of the randomised rig space, its score there and the corrected real
+    scores are in the record, and the held-out region is said."""
+    from brsbench.datasets import write_dataset
+
+    synth = str(tmp_path / "synth")
+    write_dataset(out_dir=synth, duration_s=0.7, settle_s=0.05, sample_rate_hz=12000.0,
+                  window=2048, channels=["acc_y4"], progress=False,
+                  sweep=dict(speed_rpm=[1800.0], defect_mm=[0.0, 0.3], clearance_um=[1.0],
+                             replicates=10),
+                  rotor=dict(front_bearing="6205", rear_bearing="6205"),
+                  measurement=dict(background_rms=0.5),
+                  randomize=[{"key": "measurement.background_rms", "low": 0.1, "high": 1.0},
+                             {"key": "measurement.gain_db", "low": -3.0, "high": 3.0}])
+    real = _real(tmp_path, [("healthy", 1.0), ("ball", 3.0)])
+    rec = benchmark.run("rf", make_random_forest(12000.0, n_estimators=20), data_dir=synth,
+                        results_dir=str(tmp_path / "r"), task="detect", split="sim2real",
+                        seed=0, split_kwargs={"test_dir": real, "fractions": (0.8, 0.2, 0.0),
+                                              "validation": "rig_shift"})
+    s2r = rec["sim2real"]
+    assert s2r["validation"]["scheme"] == "rig_shift"
+    assert s2r["validation"]["windows"] == rec["n_val"] > 0
+    assert 0.0 <= s2r["validation"]["balanced_accuracy"] <= 1.0
+    assert "measurement.background_rms" in rec["held_out"]
+    assert set(s2r["corrected"]) == {"val_offsets", "em_prior"}
+    for c in s2r["corrected"].values():
+        assert 0.0 <= c["balanced_accuracy"] <= 1.0

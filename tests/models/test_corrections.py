@@ -1,0 +1,78 @@
+"""The decision corrections of the sim-to-real board (``brsbench.models.sim2real``): the
+offsets chosen on the rig-shift validation windows, and Saerens et al.'s EM prior estimate;
+neither reads a label of the windows it corrects."""
+
+import numpy as np
+import pytest
+
+from brsbench.models.sim2real import apply_offsets, corrections, em_priors, fit_offsets
+from brsbench.models.tasks import balanced_accuracy
+
+
+def _two_gaussians(n0, n1, shift, rng):
+    """Scores of two classes, unit-variance Gaussians 3 apart, moved by ``shift``, as the
+    logistic posteriors of a model calibrated on the unshifted, balanced problem."""
+    s = np.r_[rng.normal(0.0, 1.0, n0), rng.normal(3.0, 1.0, n1)] + shift
+    p1 = 1.0 / (1.0 + np.exp(-(3.0 * s - 4.5)))
+    return np.stack([1 - p1, p1], 1), np.r_[np.zeros(n0, int), np.ones(n1, int)]
+
+
+def test_two_class_offsets_are_the_best_threshold_on_validation():
+    rng = np.random.default_rng(0)
+    pv, yv = _two_gaussians(500, 500, 1.2, rng)  # a shifted rig: every score moved up
+    b = fit_offsets(pv, yv)
+    assert b[0] == 0.0
+    got = balanced_accuracy(yv, np.argmax(apply_offsets(pv, b), axis=1))
+    # brute force over every threshold of the class-1 probability
+    best = max(balanced_accuracy(yv, (pv[:, 1] > t).astype(int))
+               for t in np.r_[0.0, np.unique(pv[:, 1])])
+    assert got == pytest.approx(best, abs=2e-3)
+    base = balanced_accuracy(yv, pv.argmax(axis=1))
+    assert got > base + 0.1  # the shift cost the plain threshold; the offsets recover it
+    # on a test set shifted alike, the validation's offsets carry over
+    pt, yt = _two_gaussians(300, 700, 1.2, np.random.default_rng(1))
+    assert balanced_accuracy(yt, np.argmax(apply_offsets(pt, b), axis=1)) > \
+        balanced_accuracy(yt, pt.argmax(axis=1)) + 0.1
+
+
+def test_offsets_help_a_middle_class_of_four():
+    rng = np.random.default_rng(2)
+    y = np.repeat(np.arange(4), 200)
+    logits = np.eye(4)[y] * 2.0 + rng.normal(0, 1, (800, 4))
+    logits[:, 3] += 2.5  # one class pulled up everywhere: it takes most windows
+    p = np.exp(logits) / np.exp(logits).sum(1, keepdims=True)
+    b = fit_offsets(p, y)
+    assert b[3] == min(b) and b[3] < -1.0
+    assert balanced_accuracy(y, np.argmax(apply_offsets(p, b), 1)) > \
+        balanced_accuracy(y, p.argmax(1)) + 0.2
+
+
+def test_em_recovers_the_target_priors():
+    """Posteriors calibrated at priors 0.5/0.5, a target holding 80 % of class 1: EM's
+    estimate is near 0.8 (Saerens et al. 2002), and it never moves a class absent from
+    training."""
+    rng = np.random.default_rng(4)
+    n1, n0 = 4000, 1000
+    x = np.r_[rng.normal(0, 1, n0), rng.normal(2, 1, n1)]
+    l0, l1 = np.exp(-x ** 2 / 2), np.exp(-(x - 2) ** 2 / 2)
+    p = np.stack([l0, l1], 1) / (l0 + l1)[:, None]
+    adj, priors, its = em_priors(p, np.array([0.5, 0.5]))
+    assert priors[1] == pytest.approx(0.8, abs=0.02) and its > 1
+    assert np.allclose(adj.sum(1), 1.0)
+    three = np.c_[p, np.zeros(len(p))]
+    _, pr3, _ = em_priors(three, np.array([0.5, 0.5, 0.0]))
+    assert pr3[2] == 0.0
+
+
+def test_corrections_read_no_label_of_the_windows_they_correct():
+    rng = np.random.default_rng(5)
+    pv, yv = _two_gaussians(400, 400, 1.0, rng)
+    pt, yt = _two_gaussians(200, 600, 1.0, np.random.default_rng(6))
+    a = corrections(yt, pt, pv, yv, np.array([0.5, 0.5]))
+    b = corrections(rng.permutation(yt), pt, pv, yv, np.array([0.5, 0.5]))
+    assert a["val_offsets"]["offsets"] == b["val_offsets"]["offsets"]
+    assert a["em_prior"]["priors"] == b["em_prior"]["priors"]
+    # the labels only score the result
+    pred = np.argmax(apply_offsets(pt, np.array(a["val_offsets"]["offsets"])), 1)
+    assert a["val_offsets"]["balanced_accuracy"] == balanced_accuracy(yt, pred)
+    assert "val_offsets" not in corrections(yt, pt, None, None, np.array([0.5, 0.5]))
