@@ -521,6 +521,11 @@ class GenerateConfig(SystemConfig, RecordingConfig):
     sweep: SweepConfig = field(default_factory=SweepConfig)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
     randomize: List[RandomizeConfig] = field(default_factory=list, metadata={OPTIONAL: True})
+    # every randomize range scaled about its centre (clipped to its key's range): 1 the ranges
+    # as written, 0.5 half as wide, 2 twice; what a board's sensitivity to them is read with
+    randomize_width: float = field(default=1.0, metadata={
+        "range": Range(0.0, 10.0, fix="a factor, e.g. 0.5 (narrower) or 1.5 (wider)"),
+        OPTIONAL: True})
 
 
 @dataclass

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import math
 import re
 from dataclasses import dataclass
 from typing import Any, Sequence
@@ -144,6 +145,7 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
     grid_keys = [k for k in AXES if k not in drawn]
     combos = list(itertools.product(*(axes[k] for k in grid_keys)))
     points = []
+    ranges = randomize_ranges(cfg)
     for drawn in draws:
         for combo, location in _located(combos, grid_keys, drawn, locations):
             values = {**dict(zip(grid_keys, combo)), **drawn}
@@ -155,9 +157,9 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
                 randomized = ()
                 if cfg.randomize:  # the simulation's own stream, apart from the one above
                     rz = np.random.default_rng(np.random.SeedSequence([cfg.seed, sim_id, 2]))
-                    u = rz.random(len(cfg.randomize))
-                    randomized = tuple((r.key, float(r.low + x * (r.high - r.low)))
-                                       for r, x in zip(cfg.randomize, u))
+                    u = rz.random(len(ranges))
+                    randomized = tuple((key, float(lo + x * (hi - lo)))
+                                       for (key, lo, hi), x in zip(ranges, u))
                 speed = float(values["speed_rpm"])
                 points.append(SimPoint(
                     sim_id=sim_id, speed_rpm=speed, defect_mm=float(values["defect_mm"]),
@@ -250,6 +252,35 @@ def check_randomize(cfg: GenerateConfig) -> None:
         if r.high < r.low:
             raise UserError(f"{where} must have low <= high, got [{r.low:g}, {r.high:g}]; "
                             "swap them")
+
+
+def randomize_ranges(cfg: GenerateConfig) -> list[tuple[str, float, float]]:
+    """``(key, low, high)`` of each ``randomize`` entry as drawn: its range scaled about its
+    centre by ``randomize_width``, on a log scale where the range is positive (a frequency,
+    a damping ratio, a level: ``[0.01, 0.1]`` at width 2 is ``[0.00316, 0.316]``, a ratio of
+    100 for 10, never reaching 0), else linearly (``[-3, 3]`` dB at width 2 is ``[-6, 6]``);
+    clipped to the key's own range (an open bound stays just inside). At width 1 the ranges
+    as written, bit for bit."""
+    out = []
+    for i, r in enumerate(cfg.randomize):
+        lo, hi = float(r.low), float(r.high)
+        w = cfg.randomize_width
+        if w != 1.0:
+            rng, _, _ = _field(cfg, r.key, f"randomize[{i}]")
+            if lo > 0.0:
+                c, ratio = math.sqrt(lo * hi), math.sqrt(hi / lo) ** w
+                lo, hi = c / ratio, c * ratio
+            else:
+                c, half = 0.5 * (lo + hi), 0.5 * (hi - lo) * w
+                lo, hi = c - half, c + half
+            if rng.lo is not None:
+                floor = rng.lo + (1e-6 * max(abs(rng.lo), hi - lo, 1e-12) if rng.lo_open else 0)
+                lo, hi = max(lo, floor), max(hi, floor)
+            if rng.hi is not None:
+                ceil = rng.hi - (1e-6 * max(abs(rng.hi), hi - lo, 1e-12) if rng.hi_open else 0)
+                lo, hi = min(lo, ceil), min(hi, ceil)
+        out.append((r.key, lo, hi))
+    return out
 
 
 def randomized_case(cfg: GenerateConfig, point: SimPoint) -> dict[str, Any]:

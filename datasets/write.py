@@ -34,8 +34,8 @@ from .card import write_card
 from .schema import (EXTRA_TYPES, LABEL_NAMES, LOCATION_COLUMN, SCHEMA_VERSION, build_schema,
                      class_names, label_row)
 from .stats import STATS, summarize_shards
-from .sweep import (SimPoint, build_points, label_column, randomized_case, shard_points,
-                    snr_levels, swept_locations)
+from .sweep import (SimPoint, build_points, label_column, randomize_ranges, randomized_case,
+                    shard_points, snr_levels, swept_locations)
 from .writer import (Rows, ShardFile, check_target, clear_other_layout, retire_manifest,
                      verified)
 
@@ -157,8 +157,8 @@ def _metadata(cfg: GenerateConfig, h: str) -> dict:
                         "slip_pct": cfg.noise.slip_pct,
                         "on": bool(cfg.noise.speed_fluctuation_pct or cfg.noise.slip_pct
                                    or cfg.randomize)},
-            "randomized": [{"key": r.key, "column": label_column(r.key), "low": r.low,
-                            "high": r.high} for r in cfg.randomize],
+            "randomized": [{"key": key, "column": label_column(key), "low": lo, "high": hi}
+                           for key, lo, hi in randomize_ranges(cfg)],
             "extra_labels": [[c, typ] for c, typ in extra_label_types(cfg)],
             "config": content_config(cfg)}
 

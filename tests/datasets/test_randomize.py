@@ -91,3 +91,32 @@ def test_the_cwru_small_preset_generates_with_its_label_columns(tmp_path):
         assert t.groupby("sim_id")[col].first().nunique() == 65, col
     assert t.groupby("defect_location").sim_id.nunique().to_dict() == {
         "none": 5, "ball": 20, "inner": 20, "outer": 20}
+
+
+def test_randomize_width_scales_every_range_about_its_centre_clipped_to_its_key():
+    """``randomize_width``: the ranges a board's sensitivity is read with. Width 1 draws the
+    ranges as written (the points bit for bit); 0.5 halves each about its centre, on a log
+    scale for a positive range; 3 widens it, clipped where the key's own range ends."""
+    from brsbench.datasets.sweep import build_points, randomize_ranges
+    from brsbench.datasets.write import to_generate_config
+
+    entries = RANDOM + [dict(key="rotor.rear_housing.zeta_y", low=0.01, high=0.1)]
+    base = dict(BASE, randomize=entries, out_dir="x")
+    one = to_generate_config(base)
+    assert randomize_ranges(one) == [(r["key"], r["low"], r["high"]) for r in entries]
+    assert build_points(to_generate_config(base, randomize_width=1.0)) == build_points(one)
+    half = dict((k, (lo, hi)) for k, lo, hi in randomize_ranges(
+        to_generate_config(base, randomize_width=0.5)))
+    lo, hi = half["rotor.rear_housing.freq_y_hz"]  # 2000-5000 Hz: a ratio 2.5, now its root
+    assert hi / lo == pytest.approx(2.5 ** 0.5) and lo * hi == pytest.approx(2000.0 * 5000.0)
+    assert half["measurement.gain_db"] == (-1.5, 1.5)
+    wide = dict((k, (lo, hi)) for k, lo, hi in randomize_ranges(
+        to_generate_config(base, randomize_width=3.0)))
+    assert wide["measurement.gain_db"] == (-9.0, 9.0)
+    lo, hi = wide["rotor.rear_housing.zeta_y"]  # 0.01-0.1 -> a ratio of 1000 about 0.0316
+    assert lo == pytest.approx(0.001) and hi == pytest.approx(1.0)  # the key's bound: 1
+    for p in build_points(to_generate_config(base, randomize_width=0.5)):
+        for key, value in p.randomized:
+            assert half[key][0] <= value <= half[key][1]
+    with pytest.raises(ValueError, match="randomize_width"):
+        to_generate_config(base, randomize_width=-1.0)
