@@ -259,8 +259,8 @@ class DefectModelConfig:
     defect's width and the speed (0.5 returns at the pivot's rate ``L w_b / 2``); ``rough``:
     eq. 1's pit seen through the Hertz contact's width at the ball's load (the depth averaged
     over the contact), with a rough floor (``roughness_um`` RMS, correlation length
-    ``roughness_corr_um``) and, for a ball defect, each pass's start jittered by random slip
-    (``jitter_pct`` of the pass period, RMS).
+    ``roughness_corr_um``) and each pass's start jittered by random slip (``jitter_pct`` of
+    the pass period, RMS: a ball defect's pass, or a race defect's ball spacing).
     ``contact_share``: the share of passes on which the wandering spin axis brings a ball
     defect into the contact track (1: every pass, the paper); ``wander_hz``: the bandwidth of
     that slow random wander. ``outer_angle_deg``: where an outer-race defect sits (-90: the

@@ -77,7 +77,8 @@ P_DEF_RSCALE = P_DEF_LOC + 4  # race: window coordinate a per rad of chi, theta_
 P_DEF_BETA_O = P_DEF_LOC + 5  # rough: contact half-width (in a) per sqrt(m) of approach, outer
 P_DEF_BETA_I = P_DEF_LOC + 6  # ... at the inner race
 P_DEF_SIGMA = P_DEF_LOC + 7  # rough: floor amplitude sigma sqrt(2 / N_ROUGH), m
-P_DEF_JIT = P_DEF_LOC + 8  # rough ball: half-range of a pass's start offset, rad of phi
+P_DEF_JIT = P_DEF_LOC + 8  # rough: half-range of a pass's start offset (ball: rad of phi;
+#                            race: of the window coordinate a)
 P_DEF_KEY = P_DEF_LOC + 9  # rough ball: the offsets' hash key, an integer below 2^52
 P_DEF_ROUGH = P_DEF_LOC + 10  # rough: (wavenumber per unit a, phase) of each floor term
 N_ROUGH = 4
@@ -235,8 +236,9 @@ def rough_depth(a, beta, p):
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def pass_offset(k, p):
-    """Pass k's start offset (rad of phi), uniform in [-JIT, JIT]: splitmix64 of the pass
-    index and the simulation's key, so that any pass's offset is known without a table."""
+    """Pass k's start offset, uniform in [-JIT, JIT] (a ball defect: rad of phi; a race
+    defect: of the window coordinate a): splitmix64 of the pass index and the simulation's
+    key, so that any pass's offset is known without a table."""
     z = np.uint64(p[P_DEF_KEY]) + np.uint64(k) * np.uint64(0x9E3779B97F4A7C15)
     z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
     z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
@@ -281,7 +283,15 @@ def defect_contact(t, p):
     tr = p[P_DEF_TR]
     k = math.floor(chi / per)
     a = (chi - per * k) * sc
-    if a > 0.5 * (tr + per * sc):  # past the gap's middle: the next ball's pass
+    if rough:  # each ball's pass jittered by slip, as a rough ball's (section 14)
+        ok = pass_offset(k, p)
+        ok1 = pass_offset(k + 1, p)
+        if a > 0.5 * (ok + tr + per * sc + ok1):  # past the gap's middle: the next pass
+            k += 1
+            a -= per * sc + ok1
+        else:
+            a -= ok
+    elif a > 0.5 * (tr + per * sc):  # past the gap's middle: the next ball's pass
         k += 1
         a -= per * sc
     # the ball in the window: -k mod Z on the outer race (the balls run forward over it),

@@ -274,11 +274,12 @@ def _pack_defect_location(p: np.ndarray, c: SimulateConfig, defective: Bearing,
         p[key] = half_width_per_root_approach(defective, race, c.rotor.series) / arc_per_a
     p[K.P_DEF_SIGMA] = dm.roughness_um * 1e-6 * math.sqrt(2.0 / K.N_ROUGH)
     p[K.P_DEF_ROUGH:K.P_DEF_ROUGH + 2 * K.N_ROUGH] = draws["terms"].ravel()
-    if loc == "ball":
-        # each pass's start offset, uniform in [-J, J]: its RMS J / sqrt(3) is jitter_pct of
-        # the pass (pi of phi)
-        p[K.P_DEF_JIT] = math.sqrt(3.0) * dm.jitter_pct / 100.0 * math.pi
-        p[K.P_DEF_KEY] = float(draws["key"])
+    # each pass's start offset, uniform in [-J, J]: its RMS J / sqrt(3) is jitter_pct of the
+    # pass (a ball defect: pi of phi; a race defect: a ball spacing, 2 pi / Z of the cage, as
+    # an extent of the window coordinate a)
+    period = math.pi if loc == "ball" else p[K.P_DEF_RPER] * p[K.P_DEF_RSCALE]
+    p[K.P_DEF_JIT] = math.sqrt(3.0) * dm.jitter_pct / 100.0 * period
+    p[K.P_DEF_KEY] = float(draws["key"])
 
 
 def pack_params(c: SimulateConfig, front: Bearing, rear: Bearing, draws: Mapping[str, float]

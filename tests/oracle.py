@@ -89,7 +89,11 @@ class Oracle:
             self.key = d["key"]
             self.floor_terms = d["terms"]
             self.sigma = dm.roughness_um * 1e-6
-            self.jitter = math.sqrt(3) * dm.jitter_pct / 100 * math.pi
+            # a pass's offset: RMS jitter_pct of a ball pass (ball: pi of phi; race: one ball
+            # spacing of the cage's angle, in the window coordinate)
+            period = math.pi if location == "ball" else \
+                2 * math.pi / db.n_balls * self.theta_r / self.span
+            self.jitter = math.sqrt(3) * dm.jitter_pct / 100 * period
             self.hw = {race: half_width_per_root_approach(db, race, r.series)
                        for race in ("inner", "outer")}
             self.outer_angle = math.radians(dm.outer_angle_deg)
@@ -175,13 +179,23 @@ class Oracle:
         return None
 
     def race_coordinate(self, th, t):
-        """Window coordinate a of each ball at angles th over a race defect."""
+        """Window coordinate a of each ball at angles th over a race defect, less its pass's
+        offset with the rough profile. The pass is numbered as the defect meets the balls:
+        ball j's n-th turn past an outer-race defect is pass Z n - j (the balls run forward
+        over it: ball 0 first, then ball Z-1...), past an inner-race one Z n + j."""
+        z = len(th)
+        j = np.arange(z)
         if self.location == "outer":
-            raw = th - self.outer_angle + self.span / 2
+            unwrapped = th - self.outer_angle + self.span / 2
         else:  # the defect turns with the shaft; the balls fall behind it
-            raw = self.inner_angle0 + self.w * t + self.span / 2 - th
-        raw = (raw + math.pi) % (2 * math.pi) - math.pi  # in [-pi, pi)
-        return raw * self.theta_r / self.span
+            unwrapped = self.inner_angle0 + self.w * t + self.span / 2 - th
+        turns = np.floor((unwrapped + math.pi) / (2 * math.pi))
+        raw = unwrapped - 2 * math.pi * turns  # in [-pi, pi)
+        a = raw * self.theta_r / self.span
+        if self.rough:
+            passes = z * turns - j if self.location == "outer" else z * turns + j
+            a = a - np.array([self.offset(int(k)) for k in passes])
+        return a
 
     def excite(self, d, th, t):
         """Subtract the defect's excitation from the approaches d of the defective bearing's

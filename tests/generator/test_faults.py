@@ -125,6 +125,32 @@ def test_the_passes_start_offsets_have_the_configured_rms():
     assert j == 0 and K.rough_depth(a, 0.0, p) > 0
 
 
+@pytest.mark.parametrize("location", ["outer", "inner"])
+def test_a_race_defects_passes_are_jittered_by_a_share_of_the_ball_spacing(location):
+    """A rough race defect: each ball's pass over the pit starts late or early by a random
+    share of the ball spacing (RMS jitter_pct; slip of the cage and balls, as for a ball
+    defect): the ball in the pit at the pass's nominal start is not yet (or already) in it,
+    and the pass times between successive balls spread accordingly."""
+    p = _params(defect_location=location, defect_model=dict(profile="rough", jitter_pct=2.0))
+    per_a = p[K.P_DEF_RPER] * p[K.P_DEF_RSCALE]  # a ball spacing in the window coordinate
+    z = int(p[K.P_BRG + K.BLOCK + K.B_Z])
+    off = np.array([K.pass_offset(k, p) for k in range(20_000)])
+    assert off.std() == pytest.approx(0.02 * per_a, rel=0.03)
+    # pass k's window starts at its offset: nothing just before it, the pit just after
+    chi0, rate = p[K.P_DEF_RPH0], p[K.P_DEF_RRATE]
+    for k in (30, 31, 57):
+        start = (k * p[K.P_DEF_RPER] + K.pass_offset(k, p) / p[K.P_DEF_RSCALE] - chi0) / rate
+        step = 1e-7 * rate * p[K.P_DEF_RSCALE]  # 0.1 us of the pass in the coordinate
+        _, _, a, _ = K.defect_contact(start - 1e-7, p)
+        assert a == pytest.approx(-step, rel=1e-3) and K.rough_depth(a, 0.0, p) == 0.0
+        j, _, a, _ = K.defect_contact(start + 1e-7, p)
+        assert a == pytest.approx(step, rel=1e-3)
+        assert j == (k % z if location == "inner" else (-k) % z)
+    # without jitter the passes are where they were
+    q = _params(defect_location=location, defect_model=dict(profile="rough", jitter_pct=0.0))
+    assert K.pass_offset(30, q) == 0.0
+
+
 def test_the_options_off_leave_the_paper_model_bit_for_bit():
     kw = dict(speed_rpm=4000.0, defect_mm=0.4, duration_s=0.05, settle_s=0.05)
     paper = simulate(**kw).signals
