@@ -78,6 +78,35 @@ def sim2real_table(rows: list[dict]) -> list[str]:
     return out
 
 
+def choice(name: str) -> str:
+    """Model choice without real labels: per task, each model's validation score (on the
+    rig-shift validation windows), its real score, and the real score under each label-free
+    correction; under the table, the rule's pick per task (the highest validation score) with
+    its real score beside the real best."""
+    from brsbench.models.leaderboard import CORRECTIONS, pick_summary
+
+    rows = [r for r in _rows(name) if r["split"] == "sim2real"]
+    tasks = [t for t in ("detect", "size", "diagnose") if any(r["task"] == t for r in rows)]
+    by = {(r["model"], r["task"]): r for r in rows}
+    models = sorted({r["model"] for r in rows}, key=lambda m: -by.get(
+        (m, "detect"), {}).get("validation_balanced_accuracy", math.nan))
+    out = ["| model | " + " | ".join(f"{t}: validation | real | val offsets | EM prior"
+                                     for t in tasks) + " |",
+           "|---|" + "---|" * (4 * len(tasks))]
+    for m in models:
+        cells = []
+        for t in tasks:
+            x = by.get((m, t), {})
+            cells += [format_mean_std(x.get("validation_balanced_accuracy"), None, 2),
+                      format_mean_std(x.get("real_balanced_accuracy"), None, 2)]
+            cells += [format_mean_std(x.get(f"corrected_{c}"), None, 2) for c in CORRECTIONS]
+        out.append(f"| {m} | " + " | ".join(cells) + " |")
+    out.append("")
+    for t in tasks:
+        out.append(f"- {t}: " + pick_summary([r for r in rows if r["task"] == t]))
+    return "\n".join(out)
+
+
 TABLES = {"small": lambda: board("small"),
           "benchmark": lambda: board("benchmark", intervals=True),
           "sim2real_cwru": lambda: sim2real("sim2real_cwru"),
