@@ -521,6 +521,23 @@ class GenerateConfig(SystemConfig, RecordingConfig):
     sweep: SweepConfig = field(default_factory=SweepConfig)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
     randomize: List[RandomizeConfig] = field(default_factory=list, metadata={OPTIONAL: True})
+    # the target's healthy history (datasets/history.py, docs/model.md section 15): a real
+    # dataset by brsbench-import whose healthy windows are the background of every row, each
+    # defective row adding the simulated defect's contribution at the sensor (the defective
+    # simulation minus the same seed's healthy one) times a severity factor; null: off
+    background_dir: Optional[str] = field(default=None, metadata={OPTIONAL: True})
+    # the share of each healthy recording's windows, from its start, used as history (the
+    # rest stays for testing and is never a background)
+    background_fraction: float = field(default=0.5, metadata={
+        "range": Range(0.0, 1.0, lo_open=True, hi_open=True,
+                       fix="give the share of each healthy recording kept as history, e.g. "
+                           "background_fraction=0.5"), OPTIONAL: True})
+    # the severity factor's range [low, high], drawn log-uniformly per simulation: the
+    # contribution is scaled by it before it is added to the real window
+    background_severity: List[float] = field(default_factory=lambda: [0.5, 2.0], metadata={
+        "range": Range(0.0, 1e6, lo_open=True,
+                       fix="give background_severity=[low,high] with 0 < low <= high"),
+        OPTIONAL: True})
 
 
 @dataclass

@@ -28,6 +28,7 @@ from brsbench.errors import DatasetExistsError, SimulationError, UserError  # no
 from brsbench.generator import get_bearing, resolve_config
 from brsbench.generator.simulate import add_noise, simulate_batch, unit_noise
 
+from . import history
 from . import shards as S
 from . import writer
 from .card import write_card
@@ -100,10 +101,14 @@ def content_config(cfg: GenerateConfig) -> dict:
     return d
 
 
-def dataset_hash(cfg: GenerateConfig) -> str:
+def dataset_hash(cfg: GenerateConfig, background: str | None = None) -> str:
     """The hash of the normalised config's content keys: ``[4000, 6000]`` and
-    ``[4000.0, 6000.0]`` (or ``"4000"``) are one sweep, one hash."""
-    blob = json.dumps(content_config(cfg), sort_keys=True, default=str).encode()
+    ``[4000.0, 6000.0]`` (or ``"4000"``) are one sweep, one hash. ``background``: the content
+    hash of ``background_dir``'s dataset, whose windows are in every row."""
+    content = content_config(cfg)
+    if background is not None:
+        content = {**content, "background_content_hash": background}
+    blob = json.dumps(content, sort_keys=True, default=str).encode()
     return hashlib.sha256(blob).hexdigest()[:16]
 
 
@@ -114,6 +119,8 @@ def simulate_kwargs(cfg: GenerateConfig) -> dict:
     keys = dataclasses.fields(RecordingConfig) + dataclasses.fields(SystemConfig)
     out = {f.name: getattr(cfg, f.name) for f in keys}
     out["channels"] = list(cfg.channels)
+    if cfg.background_dir is not None:  # the real windows carry the background and tones
+        out["measurement"] = history.linear_chain(cfg.measurement)
     return {**out, "snr_db": math.inf}
 
 
@@ -137,6 +144,9 @@ def validate(config: Any = None, **overrides: Any
         raise UserError(f"window must be an integer in [16, {n_samples}] (the samples of one "
                         f"record: duration_s x sample_rate_hz), got {cfg.window!r}; shorten "
                         "the window or lengthen duration_s")
+    if cfg.background_dir is not None:
+        history.check_config(cfg)
+        history.load_background(cfg)
     sh = cfg.shard
     if sh.index is not None and sh.index >= sh.count:
         raise UserError(f"shard.index must be in [0, {sh.count - 1}] or null (every shard), got "
@@ -163,6 +173,11 @@ def _metadata(cfg: GenerateConfig, h: str) -> dict:
             "config": content_config(cfg)}
 
 
+def _background_meta(bg: history.Background | None) -> dict:
+    """What the metadata and the manifest say of a history-based dataset's background."""
+    return {} if bg is None else {"background": bg.record()}
+
+
 class _Rows(Rows):
     """The rows of one row group from many simulations: each written once per SNR."""
 
@@ -187,22 +202,39 @@ class _Rows(Rows):
                 "written. Check the rotor parameters, or try a smaller integrator.rtol")
         unit = unit_noise(clean.shape, point.seed)
         power = clean.var(axis=-1, keepdims=True, dtype=np.float64)
+        for snr in snrs:
+            sig = add_noise(clean, snr, point.seed, unit, power)
+            self.add(self.labels(point, snr), list(sig))
+
+    def labels(self, point: SimPoint, snr: float, **extra) -> dict:
         # the size task's classes are the ball's sizes: a race defect has no size class
         size_class = (self.sizes.index(point.defect_mm)
                       if self.sizes is not None and point.defect_location in ("none", "ball")
                       else -1)
         located = {LOCATION_COLUMN: point.defect_location} if self.located else {}
-        for snr in snrs:
-            sig = add_noise(clean, snr, point.seed, unit, power)
-            self.add(label_row(
-                sim_id=point.sim_id, seed=point.seed, defect=point.defect_mm > 0,
-                defect_mm=point.defect_mm, size_class=size_class, speed_rpm=point.speed_rpm,
-                speed_actual_rpm=point.speed_actual_rpm, slip_pct=point.slip_pct,
-                clearance_um=point.clearance_um, snr_db=snr,
-                sample_rate_hz=self.cfg.sample_rate_hz, front_bearing=self.names[0],
-                rear_bearing=self.names[1], defect_bearing=self.cfg.rotor.defect_bearing,
-                defective=self.defective, **located,
-                **{label_column(k): v for k, v in point.randomized}), list(sig))
+        return label_row(
+            sim_id=point.sim_id, seed=point.seed, defect=point.defect_mm > 0,
+            defect_mm=point.defect_mm, size_class=size_class, speed_rpm=point.speed_rpm,
+            speed_actual_rpm=point.speed_actual_rpm, slip_pct=point.slip_pct,
+            clearance_um=point.clearance_um, snr_db=snr,
+            sample_rate_hz=self.cfg.sample_rate_hz, front_bearing=self.names[0],
+            rear_bearing=self.names[1], defect_bearing=self.cfg.rotor.defect_bearing,
+            defective=self.defective, **located,
+            **{label_column(k): v for k, v in point.randomized}, **extra)
+
+    def add_history(self, point: SimPoint, contribution: np.ndarray | None,
+                    bg: history.Background) -> None:
+        """A history-based simulation: real windows, plus the scaled contribution of its
+        defect (``contribution``: the defective minus the healthy run; None when healthy)."""
+        if contribution is not None and not np.isfinite(contribution).all():
+            self.add_simulation(point, contribution, [])  # raises, naming the simulation
+        cfg = self.cfg
+        n_windows = int(round(cfg.duration_s * cfg.sample_rate_hz)) // cfg.window
+        record, cols, s = history.compose(bg, point.seed, n_windows, cfg.window,
+                                          cfg.background_severity, contribution)
+        self.add(self.labels(point, math.inf, background_severity=s,
+                             background_recording=-1, background_window=-1),
+                 list(record), cols)
 
 
 #: label columns worth a dictionary (few distinct strings)
@@ -219,7 +251,8 @@ def extra_label_types(cfg: GenerateConfig) -> list[tuple[str, str]]:
     ``defect_location`` (string) when the sweep places defects beyond the ball, then one
     float64 per randomised key."""
     located = [(LOCATION_COLUMN, "string")] if swept_locations(cfg) else []
-    return located + [(c, "double") for c in randomized_labels(cfg)]
+    background = list(history.EXTRA) if cfg.background_dir is not None else []
+    return located + [(c, "double") for c in randomized_labels(cfg)] + background
 
 
 def _label_names(cfg: GenerateConfig) -> list[str]:
@@ -257,7 +290,7 @@ def _verified(cfg: GenerateConfig, loc: S.Location, index: int, h: str) -> bool:
 
 def _write_shards(cfg: GenerateConfig, loc: S.Location, indices: Sequence[int],
                   points: list[SimPoint], snrs: list[float], schema: pa.Schema, h: str,
-                  report: WriteReport) -> None:
+                  report: WriteReport, bg: history.Background | None = None) -> None:
     """Simulate and write the shards ``indices`` (skipping verified ones).
 
     Noise, windows and the Parquet write of one batch run on a second thread while the next
@@ -281,7 +314,10 @@ def _write_shards(cfg: GenerateConfig, loc: S.Location, indices: Sequence[int],
     def write_group(shard: ShardFile, batch, sims) -> None:
         group = _Rows(cfg, sizes)
         for p, sim in zip(batch, sims):
-            group.add_simulation(p, sim.signals, snrs)
+            if bg is None:
+                group.add_simulation(p, sim.signals, snrs)
+            else:
+                group.add_history(p, sim, bg)
         shard.write(group.table(schema), len(batch))
         bar.update(len(batch))
 
@@ -314,11 +350,13 @@ def _write_shards(cfg: GenerateConfig, loc: S.Location, indices: Sequence[int],
             for start in range(0, len(mine), cfg.batch_size):
                 batch = mine[start:start + cfg.batch_size]
                 t0 = time.perf_counter()
-                sims = simulate_batch(
-                    [dict(speed_rpm=p.speed_actual_rpm, defect_mm=p.defect_mm,
-                          clearance_um=p.clearance_um, seed=p.seed, slip_pct=p.slip_pct,
-                          **p.case(), **randomized_case(cfg, p)) for p in batch],
-                    n_threads=cfg.n_threads, **kwargs)
+                cases = [dict(speed_rpm=p.speed_actual_rpm, defect_mm=p.defect_mm,
+                              clearance_um=p.clearance_um, seed=p.seed, slip_pct=p.slip_pct,
+                              **p.case(), **randomized_case(cfg, p)) for p in batch]
+                if bg is None:
+                    sims = simulate_batch(cases, n_threads=cfg.n_threads, **kwargs)
+                else:
+                    sims = _contributions(cases, cfg.n_threads, kwargs)
                 report.simulate_seconds += time.perf_counter() - t0
                 if pending is not None:
                     pending.result()  # at most one batch waits: memory stays bounded
@@ -341,7 +379,25 @@ def _write_shards(cfg: GenerateConfig, loc: S.Location, indices: Sequence[int],
         bar.close()
 
 
-def finalize(cfg: GenerateConfig, loc: S.Location, h: str, command: str | None) -> str | None:
+def _contributions(cases: list[dict], n_threads: int | None, kwargs: dict) -> list:
+    """Per case, the defect's contribution at the sensor: its run minus the same case
+    healthy (the same seed, rotor, randomised keys, sensor path and chain), in float64; None
+    for a healthy case (nothing to simulate: its rows are real windows)."""
+    defective = [i for i, c in enumerate(cases) if c["defect_mm"] > 0]
+    pairs = []
+    for i in defective:
+        healthy = {k: v for k, v in cases[i].items() if k != "defect_location"}
+        pairs += [cases[i], {**healthy, "defect_mm": 0.0}]
+    sims = simulate_batch(pairs, n_threads=n_threads, **kwargs) if pairs else []
+    out: list = [None] * len(cases)
+    for k, i in enumerate(defective):
+        a, b = sims[2 * k].signals, sims[2 * k + 1].signals
+        out[i] = a.astype(np.float64) - b.astype(np.float64)
+    return out
+
+
+def finalize(cfg: GenerateConfig, loc: S.Location, h: str, command: str | None,
+             bg: history.Background | None = None) -> str | None:
     """Write the manifest and the card if every shard is present (returning the card's count
     table), and remove an overwritten layout's files; None while shards are missing."""
     count = cfg.shard.count
@@ -354,7 +410,8 @@ def finalize(cfg: GenerateConfig, loc: S.Location, h: str, command: str | None) 
         mine.append(rec)
     clear_other_layout(loc, [r["file"].rsplit("/", 1)[1] for r in mine])
     S.remove_temps(loc)
-    manifest = writer.manifest(cfg.name, h, mine, command, content_config(cfg))
+    manifest = writer.manifest(cfg.name, h, mine, command, content_config(cfg),
+                               **_background_meta(bg))
     # the manifest marks the dataset complete, so it comes last: a run that fails before it
     # (in the statistics pass, say) leaves every shard verified and the rerun finishes it
     summary = None
@@ -374,14 +431,15 @@ def write_dataset(config: Any = None, *, command: str | None = None, **overrides
     t0 = time.perf_counter()
     cfg, points, snrs = validate(config, **overrides)
     loc = S.locate(cfg.out_dir)
-    h = dataset_hash(cfg)
+    bg = history.load_background(cfg) if cfg.background_dir is not None else None
+    h = dataset_hash(cfg, bg.content_hash if bg else None)
     check_target(loc, h, cfg.overwrite, n_shards=cfg.shard.count)
     retire_manifest(loc, h)
-    schema = build_schema(cfg.channels, cfg.window, _metadata(cfg, h))
+    schema = build_schema(cfg.channels, cfg.window, {**_metadata(cfg, h), **_background_meta(bg)})
     report = WriteReport(out_dir=loc.uri, dataset_hash=h)
     indices = range(cfg.shard.count) if cfg.shard.index is None else [cfg.shard.index]
-    _write_shards(cfg, loc, indices, points, snrs, schema, h, report)
-    report.summary = finalize(cfg, loc, h, command)
+    _write_shards(cfg, loc, indices, points, snrs, schema, h, report, bg)
+    report.summary = finalize(cfg, loc, h, command, bg)
     report.complete = report.summary is not None
     report.seconds = time.perf_counter() - t0
     return report

@@ -57,21 +57,25 @@ class Rows:
         self.channels, self.window, self.extra = list(channels), window, list(extra)
         self.blocks: list[dict] = []  # the label row of each block
         self.counts: list[int] = []  # and its number of windows
+        self.per_window: list[dict] = []  # and its columns that differ by window
         self.signals: dict[str, list] = {c: [] for c in self.channels}
 
     @property
     def n(self) -> int:
         return sum(self.counts)
 
-    def add(self, labels: dict, signals: Sequence[np.ndarray]) -> int:
+    def add(self, labels: dict, signals: Sequence[np.ndarray],
+            per_window: dict | None = None) -> int:
         """One block: a label row and a signal per channel (in ``channels`` order), cut into
-        the whole windows it holds; returns their number."""
+        the whole windows it holds; returns their number. ``per_window``: label columns whose
+        value differs by window (an array of one value per window each), over the label row's."""
         w = self.window
         nw = min(x.shape[-1] for x in signals) // w
         for name, x in zip(self.channels, signals):
             self.signals[name].append(x[:nw * w])
         self.blocks.append(labels)
         self.counts.append(nw)
+        self.per_window.append({k: np.asarray(v)[:nw] for k, v in (per_window or {}).items()})
         return nw
 
     def table(self, schema: pa.Schema) -> pa.Table:
@@ -84,6 +88,12 @@ class Rows:
         for name, typ in [(n, t) for n, t, _ in LABELS] + self.extra:
             if name == "window_index":
                 vals = np.concatenate([np.arange(c, dtype=np.int32) for c in counts])
+            elif any(name in pw for pw in self.per_window):
+                dtype = object if pa.types.is_string(typ) else typ.to_pandas_dtype()
+                vals = np.concatenate([
+                    np.asarray(pw[name], dtype=dtype) if name in pw
+                    else np.repeat(np.array([b[name]], dtype=dtype), c)
+                    for b, pw, c in zip(self.blocks, self.per_window, counts)])
             else:
                 per_block = [b[name] for b in self.blocks]
                 dtype = object if pa.types.is_string(typ) else typ.to_pandas_dtype()
