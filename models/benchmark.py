@@ -45,6 +45,7 @@ from .classical import iter_estimators, needs_frequencies
 from .data import (NORMALIZE, NORMALIZE_CHOICE, check_compatible, content_hash,  # noqa: F401
                    dataset_info, inputs, load, recording_groups, rows_hash, window_keys)
 from .features import Signal3D
+from . import history as H
 from .persist import model_dir_of
 from .persist import save_model as save_model_to
 from .record import ResultRecord
@@ -382,8 +383,27 @@ class Sim2RealStep:
     def test_set(spec: RunSpec, data: Prepared) -> "TestSet":
         test = real_test_set(spec.split_kwargs["test_dir"], spec.task, data.meta,
                              spec.normalize, train=(spec.data_dir, data.manifest))
+        test = Sim2RealStep.without_history(spec, data, test)
         test.target = test.x  # unlabelled: a model adapting to it gets the windows alone
         return test
+
+    @staticmethod
+    def without_history(spec: RunSpec, data: Prepared, test: "TestSet") -> "TestSet":
+        """A training set built on the test set's own healthy history (``background_dir``):
+        the test set less the history windows, never a test window (counted in
+        ``history_dropped`` and ``excluded``)."""
+        bg = H.background_of(data.manifest)
+        if bg is None:
+            return test
+        test_dir = spec.split_kwargs["test_dir"]
+        _, _, _, manifest_r = load(test_dir)
+        if not H.check_test_history(bg, test_dir, manifest_r, content_hash(manifest_r)):
+            return test
+        keep = ~H.history_mask(bg, test.labels)
+        dropped = int((~keep).sum())
+        return TestSet(x=test.x[keep], labels={k: v[keep] for k, v in test.labels.items()},
+                       y=test.y[keep], data_dir=test.data_dir, rows=test.rows[keep],
+                       excluded=test.excluded + dropped, history_dropped=dropped)
 
     @staticmethod
     def add_to(record: ResultRecord, spec: RunSpec, data: Prepared, test: "TestSet",
@@ -391,9 +411,32 @@ class Sim2RealStep:
         if not Sim2RealStep.applies(spec):
             return
         record.test_dataset = dataset_info(spec.split_kwargs["test_dir"])
+        bg = H.background_of(data.manifest)
+        one_class = Sim2RealStep.one_class(spec, data, test, bg) if bg else None
         record.sim2real = _sim2real_record(
             spec.task, data.x[data.train], data.y[data.train], test, ev.proba,
-            strategy.placebo(test), strategy.classes_, data.class_names)
+            strategy.placebo(test), strategy.classes_, data.class_names,
+            {k: v for k, v in (one_class or {}).items() if k != "note"})
+        if bg is not None:
+            record.sim2real["history"] = {
+                "background_dir": bg["path"], "content_hash": bg["content_hash"],
+                "fraction": bg["fraction"], "test_windows_dropped": test.history_dropped,
+                "history_windows": sum(len(r["history_windows"]) for r in bg["recordings"]),
+                **({"one_class": one_class["note"]} if "note" in one_class else {})}
+
+    @staticmethod
+    def one_class(spec: RunSpec, data: Prepared, test: "TestSet", bg: dict) -> dict:
+        """The one-class controls of a history-based training set, fitted on the history's
+        windows alone (no label of any set) and scored on the test windows: detect only."""
+        if spec.task != "detect":
+            return H.one_class_record(spec.task, None, test.x, None, test.y)
+        from .classical import LINE_COLUMNS
+
+        xh, fh = H.history_windows(bg, spec.normalize, list(data.meta["channels"]))
+        controls = H.OneClassControls(float(data.meta["config"]["sample_rate_hz"]),
+                                      random_state=spec.seed).fit(xh, fh)
+        freqs = np.stack([np.asarray(test.labels[c], dtype=np.float64) for c in LINE_COLUMNS], 1)
+        return H.one_class_record(spec.task, controls, test.x, freqs, test.y)
 
 
 def make_record(spec: RunSpec, data: Prepared, test: "TestSet", strategy: FitStrategy,
@@ -581,6 +624,8 @@ class TestSet:
     #: set's (the sim-to-real step sets it); None for a split of one dataset, whose test part
     #: is of the training domain
     target: np.ndarray | None = None
+    #: test windows left out because the training set stands on them (its healthy history)
+    history_dropped: int = 0
 
 
 def test_part(sp, labels: dict, task: str) -> np.ndarray:
@@ -699,7 +744,7 @@ def _subsample(ids: np.ndarray, limit: int | None, seed) -> tuple[np.ndarray, di
 
 
 def _sim2real_record(task, x_train, y_train, test: TestSet, proba, placebo, classes,
-                     class_names) -> dict:
+                     class_names, one_class: dict | None = None) -> dict:
     """The controls, the placebo and the per-recording figures of a sim-to-real result."""
     from sklearn.metrics import roc_auc_score
 
@@ -720,6 +765,7 @@ def _sim2real_record(task, x_train, y_train, test: TestSet, proba, placebo, clas
         controls[name], _ = scores(control_proba(rule, feats[name]), rule.classes_)
     if placebo is not None:
         controls["placebo"], _ = scores(placebo, classes)
+    controls.update(one_class or {})  # fitted on the healthy history alone (models/history.py)
     model, pred = scores(proba, classes)
     best = max(c["balanced_accuracy"] for c in controls.values())
     recording = np.asarray(test.labels.get("recording", test.labels["sim_id"]))

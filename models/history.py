@@ -1,0 +1,157 @@
+"""The sim-to-real track on a training set built on the target's healthy history
+(``brsbench-generate background_dir=...``, ``brsbench.datasets.history``).
+
+Two things follow from a training set whose rows stand on real windows of the target:
+
+- **its history windows are never test windows**: when the real test set is the dataset the
+  history came from (by content hash), its history windows (recorded in the training set's
+  manifest) are dropped from the test set, their number said in the record; a test set that
+  shares a source file with the history but is another import of it (other windows, another
+  rate) is refused, since its windows cannot be told apart from the history's;
+- **one-class controls**: what the healthy history alone tells, without a simulation and
+  without a label: an alarm above the history's 99th percentile of the window's RMS, one
+  above its 99th percentile of kurtosis, and an IsolationForest on the feature models'
+  features (``make_features``) whose offset is the history's 1 % contamination (its 99th
+  percentile of anomaly score). Each is fitted on the history windows alone and answers the
+  detect task only: healthy or not is all a model of healthy data can say.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from brsbench.errors import invalid
+
+#: the history's percentile above which a one-class control alarms
+PERCENTILE = 99.0
+#: the one-class controls' names in a record's controls, in the board's order
+ONE_CLASS = ("history_rms", "history_kurtosis", "history_iforest")
+#: what a record says for the tasks a one-class control cannot answer
+CANNOT_ANSWER = ("a one-class control, fitted on healthy windows alone, says healthy or not: "
+                 "it answers the detect task only")
+
+
+def background_of(manifest: dict) -> dict | None:
+    """The training set's background record (``brsbench.datasets.history``), or None for a
+    dataset not built on a real history."""
+    return manifest.get("background")
+
+
+def history_mask(bg: dict, labels: dict) -> np.ndarray:
+    """The rows of the background's own real dataset (its labels) that are history windows."""
+    rec = np.asarray(labels["recording"]).astype(np.int64)
+    win = np.asarray(labels["window_index"]).astype(np.int64)
+    out = np.zeros(len(rec), dtype=bool)
+    for r in bg["recordings"]:
+        out |= (rec == r["recording"]) & np.isin(win, r["history_windows"])
+    return out
+
+
+def check_test_history(bg: dict, test_dir: str, manifest_r: dict, content: str) -> bool:
+    """Whether the real test set ``test_dir`` (its manifest, its content hash) is the
+    history's own dataset (whose history windows must then be dropped). Refuses one that
+    holds a history recording's source file in another import."""
+    if content == bg["content_hash"]:
+        return True
+    mine = {r.get("sha256") for r in bg["recordings"]} - {None}
+    shared = sorted(s["file"] for s in manifest_r.get("sources", []) if s.get("sha256") in mine)
+    if shared:
+        raise invalid("split.test_dir", test_dir,
+                      "the real dataset the history came from, or one without its recordings",
+                      f"it holds the history's source file(s) {shared} in another import than "
+                      f"background_dir={bg['path']} (content {bg['content_hash']}), so its "
+                      "history windows cannot be dropped; test on that import itself")
+    return False
+
+
+def history_windows(bg: dict, normalize: str, channels: list[str]
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """The history's windows as the run scales them, in the training set's channel order, and
+    their characteristic frequencies (``LINE_COLUMNS``, for the envelope features)."""
+    from .classical import LINE_COLUMNS
+
+    from .data import content_hash, inputs, load
+
+    _, labels, meta, manifest = load(bg["path"])
+    if content_hash(manifest) != bg["content_hash"]:
+        raise invalid("background_dir", bg["path"],
+                      f"the dataset of content hash {bg['content_hash']} the training set was "
+                      "built on", f"it now holds content {content_hash(manifest)}; import it "
+                      "again as it was, or generate the training set again")
+    rows = np.flatnonzero(history_mask(bg, labels))
+    idx = [list(meta["channels"]).index(c) for c in channels]
+    freqs = np.stack([np.asarray(labels[c], dtype=np.float64)[rows] for c in LINE_COLUMNS], 1)
+    return inputs(bg["path"], normalize)[rows][:, idx], freqs
+
+
+class OneClassControls:
+    """The three one-class controls, fitted on healthy windows alone (``fit(X)``: no label
+    is taken). ``thresholds_``: the RMS and kurtosis alarms' thresholds (the history's
+    ``PERCENTILE`` of each) and the forest's offset; ``score(X)``: per control, a score that
+    grows with the evidence of a fault, and its alarm (score above threshold)."""
+
+    def __init__(self, sample_rate_hz: float = 25600.0, percentile: float = PERCENTILE,
+                 random_state: int = 0):
+        self.sample_rate_hz = sample_rate_hz
+        self.percentile = percentile
+        self.random_state = random_state
+
+    @staticmethod
+    def _stats(X) -> dict:
+        from .sim2real import control_features
+
+        f = control_features(np.asarray(X))
+        return {"history_rms": f["rms"][:, 0], "history_kurtosis": f["kurtosis"][:, 0]}
+
+    def _features(self, X, freqs) -> np.ndarray:
+        import sklearn
+
+        with sklearn.config_context(enable_metadata_routing=True):
+            return self.features_.transform(X, freqs=np.asarray(freqs, dtype=np.float64))
+
+    def fit(self, X, freqs):
+        """Fit on healthy windows ``X`` and their characteristic frequencies ``freqs`` (``(n,
+        len(LINE_COLUMNS))``, Hz); no label."""
+        import sklearn
+        from sklearn.ensemble import IsolationForest
+
+        from .classical import features
+
+        X = np.asarray(X)
+        self.thresholds_ = {k: float(np.percentile(v, self.percentile))
+                            for k, v in self._stats(X).items()}
+        with sklearn.config_context(enable_metadata_routing=True):
+            self.features_ = features(self.sample_rate_hz).fit(
+                X[:2], freqs=np.asarray(freqs, dtype=np.float64)[:2])
+        self.forest_ = IsolationForest(contamination=1.0 - self.percentile / 100.0,
+                                       random_state=self.random_state)
+        self.forest_.fit(self._features(X, freqs))
+        self.thresholds_["history_iforest"] = float(-self.forest_.offset_)
+        self.n_history_ = int(len(X))
+        return self
+
+    def score(self, X, freqs) -> dict[str, np.ndarray]:
+        out = self._stats(X)
+        out["history_iforest"] = -self.forest_.score_samples(self._features(X, freqs))
+        return out
+
+
+def one_class_record(task: str, controls: OneClassControls | None, test_x: np.ndarray,
+                     freqs: np.ndarray, y: np.ndarray) -> dict:
+    """The one-class controls' scores on the test windows: detect only (balanced accuracy of
+    the alarm, AUROC of the score); for another task, why there is none."""
+    from sklearn.metrics import roc_auc_score
+
+    from .tasks import balanced_accuracy
+
+    if task != "detect":
+        return {"note": CANNOT_ANSWER}
+    out = {}
+    for name, s in controls.score(test_x, freqs).items():
+        alarm = (s > controls.thresholds_[name]).astype(int)
+        rec = {"balanced_accuracy": balanced_accuracy(y, alarm),
+               "threshold": controls.thresholds_[name], "one_class": True}
+        if len(np.unique(y)) == 2:
+            rec["auroc"] = float(roc_auc_score(y, s))
+        out[name] = rec
+    return out
