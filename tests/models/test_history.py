@@ -1,0 +1,171 @@
+"""split=sim2real on a training set built on the target's healthy history: no history window
+is ever a test window, and the one-class controls are fitted on the history alone."""
+
+import numpy as np
+import pytest
+from sklearn.base import BaseEstimator, ClassifierMixin
+
+from brsbench.datasets import write_dataset
+from brsbench.errors import UserError
+from brsbench.models import benchmark
+from brsbench.models import history as H
+from brsbench.models.data import load
+from tinyset import real_recordings
+
+RIG = dict(name="hist", duration_s=0.35, settle_s=0.05, sample_rate_hz=12000.0, window=2048,
+           channels=["acc_y4"], progress=False, rotor=dict(front_bearing="6205",
+                                                            rear_bearing="6205"),
+           sweep=dict(speed_rpm=[1800.0], defect_mm=[0.0, 0.3], clearance_um=[1.0],
+                      replicates=3), shard={"count": 1})
+LEVELS = [("healthy", 1.0), ("ball", 1.0), ("outer_race", 1.0)]
+
+
+@pytest.fixture(scope="module")
+def track(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("hist_track")
+    real = real_recordings(tmp, LEVELS)
+    out = tmp / "hist"
+    write_dataset(out_dir=str(out), background_dir=real, **RIG)
+    return dict(tmp=tmp, real=real, synth=str(out))
+
+
+class Spy(ClassifierMixin, BaseEstimator):
+    """Records what it is fitted on and asked about; predicts the last class."""
+
+    brsbench_inputs = frozenset({"validation", "target_windows"})
+    fitted: list = []
+    asked: list = []
+    fit_kwargs: list = []
+
+    def fit(self, X, y, X_val=None, y_val=None, X_target=None):
+        Spy.fitted.append(np.asarray(X))
+        Spy.fit_kwargs.append({"X_target": X_target})
+        if X_val is not None:
+            Spy.fitted.append(np.asarray(X_val))
+        self.classes_ = np.unique(y)
+        return self
+
+    def predict_proba(self, X):
+        Spy.asked.append(np.asarray(X))
+        return np.tile(np.eye(len(self.classes_))[-1], (len(X), 1))
+
+
+def _run(track, tmp_path, task="detect", model=None, **kw):
+    return benchmark.run("spy", model or Spy(), data_dir=track["synth"],
+                         results_dir=str(tmp_path / "r"), task=task, split="sim2real", seed=0,
+                         split_kwargs={"test_dir": track["real"], "fractions": (0.8, 0.2, 0.0)},
+                         **kw)
+
+
+def _real(track):
+    x, labels, _, _ = load(track["real"])
+    return x, labels
+
+
+def _same_rows(a, b):
+    """Whether any window of ``a`` equals any window of ``b``."""
+    fa = a.reshape(len(a), -1)
+    fb = b.reshape(len(b), -1)
+    return any((np.abs(fb - row).max(axis=1) == 0).any() for row in fa)
+
+
+def test_no_history_window_is_ever_a_test_window(track, tmp_path):
+    Spy.fitted.clear()
+    Spy.asked.clear()
+    Spy.fit_kwargs.clear()
+    rec = _run(track, tmp_path)
+    x, labels = _real(track)
+    hist = H.history_mask(load(track["synth"])[3]["background"], labels)
+    assert hist.sum() == 4 and set(labels["window_index"][hist]) == {0, 1, 2, 3}
+    asked = np.concatenate(Spy.asked)
+    # 4 later healthy windows and the 8 ball windows; the outer race left out, the history
+    # dropped, both counted
+    assert len(asked) == rec["n_test"] == 12
+    assert rec["n_test_excluded"] == 8 + 4
+    assert rec["sim2real"]["history"]["test_windows_dropped"] == 4
+    assert not _same_rows(asked, x[hist])  # no history window was scored
+    assert not _same_rows(Spy.fit_kwargs[0]["X_target"], x[hist])  # nor adapted to
+    # the per-window predictions name the test rows: none of them a history window
+    import pandas as pd
+    pred = pd.read_parquet(str(tmp_path / "r/detect/sim2real/spy/seed0.predictions.parquet"))
+    healthy = pred[pred.y_true == 0]
+    assert sorted(healthy.window_index) == [4, 5, 6, 7]
+
+
+def test_the_track_trains_on_no_test_window_and_no_real_label(track, tmp_path):
+    Spy.fitted.clear()
+    Spy.asked.clear()
+    rec = _run(track, tmp_path)
+    x, labels = _real(track)
+    hist = H.history_mask(load(track["synth"])[3]["background"], labels)
+    fitted = np.concatenate(Spy.fitted)
+    assert len(fitted) == rec["n_train"] + rec["n_val"] > 0
+    assert not _same_rows(fitted, x[~hist])  # training sees history windows only
+    # the training labels are the simulations', never the real set's: the training set's
+    # label columns hold no real condition
+    _, lt, _, _ = load(track["synth"])
+    assert "condition" not in lt
+
+
+def test_another_import_of_the_history_is_refused(track, tmp_path):
+    from brsbench.datasets.importer import import_recordings
+
+    tmp = track["tmp"]
+    other = tmp / "real_again"
+    import_recordings(source="files", src_dir=str(tmp), table=str(tmp / "real.csv"),
+                      out_dir=str(other), channel="acc_y4", window=2048, progress=False,
+                      name="again")
+    with pytest.raises(UserError, match="split.test_dir.*history's source file"):
+        benchmark.run("spy", Spy(), data_dir=track["synth"], results_dir=str(tmp_path / "r"),
+                      task="detect", split="sim2real", seed=0,
+                      split_kwargs={"test_dir": str(other), "fractions": (0.8, 0.2, 0.0)})
+
+
+def test_one_class_controls_are_fitted_on_the_history_alone(track, tmp_path, monkeypatch):
+    seen = []
+    fit = H.OneClassControls.fit
+
+    def spy(self, X, freqs):
+        seen.append(np.asarray(X))
+        return fit(self, X, freqs)
+
+    monkeypatch.setattr(H.OneClassControls, "fit", spy)
+    rec = _run(track, tmp_path)
+    x, labels = _real(track)
+    hist = H.history_mask(load(track["synth"])[3]["background"], labels)
+    [got] = seen
+    assert np.array_equal(got, x[hist])
+    controls = rec["sim2real"]["controls"]
+    assert set(H.ONE_CLASS) <= set(controls)
+    first = {k: controls[k]["threshold"] for k in H.ONE_CLASS}
+    for k in H.ONE_CLASS:
+        assert 0.0 <= controls[k]["balanced_accuracy"] <= 1.0 and "auroc" in controls[k]
+    # the test labels turned round: the scores move, the thresholds do not
+    real_class_of = benchmark.class_of
+    monkeypatch.setattr(benchmark, "class_of",
+                        lambda *a: np.where(real_class_of(*a) >= 0, 1 - real_class_of(*a), -1))
+    rec2 = _run(track, tmp_path)
+    assert {k: rec2["sim2real"]["controls"][k]["threshold"] for k in H.ONE_CLASS} == first
+
+
+def test_the_alarms_sit_at_the_historys_99th_percentile():
+    rng = np.random.default_rng(0)
+    levels = np.exp(rng.uniform(-1.0, 1.0, 300))
+    x = (rng.standard_normal((300, 1, 512)) * levels[:, None, None]).astype(np.float32)
+    freqs = np.tile([30.0, 12.0, 70.0, 107.0], (300, 1))
+    c = H.OneClassControls(12000.0).fit(x, freqs)
+    rms = np.log(np.sqrt(np.mean(x.astype(np.float64) ** 2, axis=2)))[:, 0]
+    assert c.thresholds_["history_rms"] == pytest.approx(np.percentile(rms, 99.0), rel=1e-6)
+    s = c.score(x, freqs)
+    for k in H.ONE_CLASS:
+        assert (s[k] > c.thresholds_[k]).mean() <= 0.011 + 1e-9
+    # a window far louder than any of the history alarms on RMS
+    loud = x[:1] * 100.0
+    assert c.score(loud, freqs[:1])["history_rms"][0] > c.thresholds_["history_rms"]
+
+
+def test_size_and_diagnose_say_the_one_class_controls_cannot_answer(track, tmp_path):
+    rec = _run(track, tmp_path, task="size")
+    assert not set(H.ONE_CLASS) & set(rec["sim2real"]["controls"])
+    assert rec["sim2real"]["history"]["one_class"] == H.CANNOT_ANSWER
+    assert rec["sim2real"]["history"]["test_windows_dropped"] == 4
