@@ -135,3 +135,38 @@ def test_a_missing_or_synthetic_background_is_refused(tmp_path, tiny_dir):
         validate(out_dir=str(tmp_path / "o"), background_dir=str(tmp_path / "none"), **RIG)
     with pytest.raises(UserError, match="background_dir must be a real dataset"):
         validate(out_dir=str(tmp_path / "o"), background_dir=tiny_dir, **RIG)
+
+
+def _compose(overrides):
+    from hydra import compose, initialize_config_module
+    from omegaconf import OmegaConf
+
+    from brsbench.config import register_configs
+
+    register_configs()
+    with initialize_config_module(config_module="brsbench.conf", version_base="1.3"):
+        return OmegaConf.to_container(compose(config_name="generate", overrides=[
+            "out_dir=unused", *overrides]), resolve=True)
+
+
+def test_the_cwru_history_preset_validates_on_a_cwru_like_import(tmp_path):
+    import pandas as pd
+
+    from brsbench.datasets.importer import import_recordings
+
+    x = np.random.default_rng(3).standard_normal(6 * W)
+    np.savez(tmp_path / "h.npz", acc=x)
+    pd.DataFrame([dict(path="h.npz", variable="acc", sample_rate_hz=12000.0, rpm=1797,
+                       bearing="6205", condition="healthy", defect_mm=0.0)]).to_csv(
+        tmp_path / "t.csv", index=False)
+    real = str(tmp_path / "real")
+    import_recordings(source="files", src_dir=str(tmp_path), table=str(tmp_path / "t.csv"),
+                      out_dir=real, channel="acc_yh4", progress=False)
+    cfg, points, _ = validate(_compose(["dataset=cwru_history", f"background_dir={real}"]))
+    assert cfg.name == "cwru_history" and cfg.background_dir == real
+    assert {p.defect_location for p in points} == {"none", "ball", "inner", "outer"}
+    assert not [r.key for r in cfg.randomize if r.key.startswith("measurement.")
+                and r.key not in ("measurement.gain_db", "measurement.rolloff_hz")]
+    # the cwru preset itself draws the chain's additive levels: refused, with the fix
+    with pytest.raises(UserError, match="randomize.*remove the entry"):
+        validate(_compose(["dataset=cwru", f"background_dir={real}"]))
