@@ -177,6 +177,11 @@ def _rank_metric(row: dict) -> str:
 
 #: the controls of a sim-to-real result, in the board's order
 CONTROLS = ("rms", "kurtosis", "placebo")
+#: the one-class controls of a training set built on the target's healthy history
+#: (``brsbench.models.history``), shown as rows of their own, with what they are
+ONE_CLASS = {"history_rms": "RMS above the history's 99th percentile",
+             "history_kurtosis": "kurtosis above the history's 99th percentile",
+             "history_iforest": "IsolationForest on the features, fitted on the history"}
 
 
 def _sim2real_row(row: dict, rs: list[dict]) -> None:
@@ -198,6 +203,12 @@ def _sim2real_row(row: dict, rs: list[dict]) -> None:
     row["vote_balanced_accuracy"], _ = _mean_std(
         x["per_recording"].get("vote_balanced_accuracy") for x in s2r)
     row["beats_controls"] = all(x["beats_controls"] for x in s2r)
+    if any("history" in x for x in s2r):
+        row["history_test_windows_dropped"] = s2r[0]["history"]["test_windows_dropped"]
+        for c in ONE_CLASS:
+            for key, col in (("balanced_accuracy", f"control_{c}"),
+                             ("auroc", f"control_{c}_auroc")):
+                row[col], _ = _mean_std(x["controls"].get(c, {}).get(key) for x in s2r)
 
 
 def format_mean_std(mean, std, digits=3) -> str:
@@ -340,7 +351,30 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
             + " | ".join(format_mean_std(r[f"control_{c}"], None) for c in CONTROLS)
             + f" | {'yes' if r['beats_controls'] else '**no**'} | "
             f"{format_mean_std(r['vote_balanced_accuracy'], None, 2)} | {r['seeds']} |")
-    return lines + [""]
+    return lines + _one_class_rows(rs, task) + [""]
+
+
+def _one_class_rows(rs: list[dict], task: str) -> list[str]:
+    """The one-class controls of a history-based training set, as control rows under the
+    models (one per control: each is fitted on the history alone, the same for every model),
+    and a line saying which history windows left the test set; on size and diagnose, that
+    they cannot answer."""
+    hist = [r for r in rs if r.get("history_test_windows_dropped") is not None]
+    if not hist:
+        return []
+    note = [f"The training set stands on the target's healthy history: its "
+            f"{hist[0]['history_test_windows_dropped']} history windows were dropped from the "
+            "test set."]
+    if task != "detect":
+        return ["", *note, "The one-class controls (fitted on the history alone) say healthy "
+                "or not: they answer the detect task only."]
+    rows = []
+    for c, what in ONE_CLASS.items():
+        ba, _ = _mean_std(r.get(f"control_{c}") for r in hist)
+        au, _ = _mean_std(r.get(f"control_{c}_auroc") for r in hist)
+        rows.append(f"| control | {what} (one-class) | {format_mean_std(ba, None)} | - | "
+                    f"{format_mean_std(au, None)} | - | - | - | - | - | - |")
+    return rows + ["", *note]
 
 
 def _plots(records: list[dict], out_dir: str) -> list[str]:

@@ -169,3 +169,19 @@ def test_size_and_diagnose_say_the_one_class_controls_cannot_answer(track, tmp_p
     assert not set(H.ONE_CLASS) & set(rec["sim2real"]["controls"])
     assert rec["sim2real"]["history"]["one_class"] == H.CANNOT_ANSWER
     assert rec["sim2real"]["history"]["test_windows_dropped"] == 4
+
+
+def test_the_board_shows_the_one_class_controls_as_control_rows(track, tmp_path):
+    from brsbench.models.leaderboard import ONE_CLASS, build
+
+    for task in ("detect", "size"):
+        _run(track, tmp_path, task=task)
+    md, rows, _ = build(str(tmp_path / "r"), plots=False)
+    detect = md.split("## detect / sim2real")[1].split("## ")[0]
+    for what in ONE_CLASS.values():
+        assert f"| control | {what} (one-class) |" in detect
+    assert "4 history windows were dropped from the test set" in detect
+    size = md.split("## size / sim2real")[1]
+    assert "answer the detect task only" in size and "(one-class) |" not in size
+    [row] = [r for r in rows if r["task"] == "detect"]
+    assert 0.0 <= row["control_history_rms"] <= 1.0
