@@ -432,7 +432,9 @@ class Sim2RealStep:
             return H.one_class_record(spec.task, None, test.x, None, test.y)
         from .classical import LINE_COLUMNS
 
-        xh, fh = H.history_windows(bg, spec.normalize, list(data.meta["channels"]))
+        same = test.history_dropped > 0  # the test set is the history's own dataset
+        xh, fh = H.history_windows(bg, spec.normalize, list(data.meta["channels"]),
+                                   spec.split_kwargs["test_dir"] if same else None)
         controls = H.OneClassControls(float(data.meta["config"]["sample_rate_hz"]),
                                       random_state=spec.seed).fit(xh, fh)
         freqs = np.stack([np.asarray(test.labels[c], dtype=np.float64) for c in LINE_COLUMNS], 1)

@@ -64,24 +64,27 @@ def check_test_history(bg: dict, test_dir: str, manifest_r: dict, content: str) 
     return False
 
 
-def history_windows(bg: dict, normalize: str, channels: list[str]
+def history_windows(bg: dict, normalize: str, channels: list[str], path: str | None = None
                     ) -> tuple[np.ndarray, np.ndarray]:
     """The history's windows as the run scales them, in the training set's channel order, and
-    their characteristic frequencies (``LINE_COLUMNS``, for the envelope features)."""
+    their characteristic frequencies (``LINE_COLUMNS``, for the envelope features); read from
+    ``path`` (the test set, when it is the history's dataset) or the recorded path."""
     from .classical import LINE_COLUMNS
+
+    path = path or bg["path"]
 
     from .data import content_hash, inputs, load
 
-    _, labels, meta, manifest = load(bg["path"])
+    _, labels, meta, manifest = load(path)
     if content_hash(manifest) != bg["content_hash"]:
-        raise invalid("background_dir", bg["path"],
+        raise invalid("background_dir", path,
                       f"the dataset of content hash {bg['content_hash']} the training set was "
                       "built on", f"it now holds content {content_hash(manifest)}; import it "
                       "again as it was, or generate the training set again")
     rows = np.flatnonzero(history_mask(bg, labels))
     idx = [list(meta["channels"]).index(c) for c in channels]
     freqs = np.stack([np.asarray(labels[c], dtype=np.float64)[rows] for c in LINE_COLUMNS], 1)
-    return inputs(bg["path"], normalize)[rows][:, idx], freqs
+    return inputs(path, normalize)[rows][:, idx], freqs
 
 
 class OneClassControls:
