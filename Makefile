@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: install run sim2real board-benchmark test test-slow bench analysis clean
+.PHONY: install run sim2real history board-benchmark test test-slow bench analysis clean
 
 # torch==2.13.0 is the CPU build on these machines' local disk; an unpinned torch would pull a
 # multi-GB CUDA build, so it is installed first wherever no torch is present.
@@ -31,6 +31,11 @@ run: $(STAMP)
 # controls (scripts/run_sim2real.sh cwru 0,1,2 runs the full preset and three seeds)
 sim2real: $(STAMP)
 	BIN=$(VENV)/bin/ scripts/run_sim2real.sh cwru_small 0
+
+# the sim-to-real track on the target's healthy history (README "Training on your machine's
+# healthy history"): cwru_history on recording 97's first half, tested on the rest (2 minutes)
+history: $(STAMP)
+	BIN=$(VENV)/bin/ scripts/run_history.sh random_forest,logreg,envelope_rule,majority 0
 
 # the `benchmark` preset's board as published in docs/results/benchmark: 216,000 windows
 # (3.3 GiB, about 2 minutes to generate), then every model on every split at seed 0 and seeds
