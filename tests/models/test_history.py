@@ -156,6 +156,14 @@ def test_the_alarms_sit_at_the_historys_99th_percentile():
     c = H.OneClassControls(12000.0).fit(x, freqs)
     rms = np.log(np.sqrt(np.mean(x.astype(np.float64) ** 2, axis=2)))[:, 0]
     assert c.thresholds_["history_rms"] == pytest.approx(np.percentile(rms, 99.0), rel=1e-6)
+    from scipy.stats import kurtosis
+
+    kurt = np.log(kurtosis(x.astype(np.float64), axis=2, fisher=False))[:, 0]  # 3 for Gaussian
+    assert c.thresholds_["history_kurtosis"] == pytest.approx(np.percentile(kurt, 99.0),
+                                                              rel=1e-5)
+    # the forest's threshold: its anomaly score's 99th percentile on the history itself
+    s_if = -c.forest_.score_samples(c._features(x, freqs))
+    assert c.thresholds_["history_iforest"] == pytest.approx(np.percentile(s_if, 99.0), rel=1e-9)
     s = c.score(x, freqs)
     for k in H.ONE_CLASS:
         assert (s[k] > c.thresholds_[k]).mean() <= 0.011 + 1e-9
