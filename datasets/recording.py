@@ -35,7 +35,13 @@ class Source:
     defect_mm: float
     load_hp: int = -1
     scale: float = 1.0  # to m/s^2
-    front_bearing: str = ""  # the other bearing, where known
+    # where the rotor's bearings are, where known: ``bearing`` is the defective one (whose
+    # characteristic frequencies the labels carry), at node 4 (``defect_bearing`` rear, the
+    # default) or node 2 (front); ``front_bearing`` and ``rear_bearing`` name the bearing at
+    # node 2 and node 4, "" where unknown (or, at the defect's node, ``bearing`` itself)
+    front_bearing: str = ""
+    defect_bearing: str = "rear"
+    rear_bearing: str = ""
 
 
 # --------------------------------------------------------------------------- reading a file
