@@ -550,12 +550,16 @@ class ImportConfig:
                                  fix="the rate to store the windows at, e.g. 12000")
     window: int = _like(GenerateConfig, "window")
     channel: str = "acc_yh4"  # the housing channel the sensor's signal stands for
-    # cwru: the accelerometer, DE (drive end), FE (fan end) or BA (base); not ``sensor``,
-    # which Hydra reads as the simulator's config group
-    cwru_sensor: str = _choice("DE", ("DE", "the drive-end accelerometer, at the bearing with "
-                                            "the seeded defect"),
-                               ("FE", "the fan end"), ("BA", "the base"))
-    recordings: List[int] = field(default_factory=list)  # cwru: file numbers; [] = all
+    # cwru: the accelerometer (README "Real recordings"); not ``sensor``, which Hydra reads as
+    # the simulator's config group. Its default recordings: DE the 44 drive-end files and 97;
+    # FE the fan-end ball files 282-293 and 97 (channel=acc_yh2); near every file at the end
+    # of its defect and 97 at both (its fan-end reading as recording 10097); BA those of DE
+    # that hold a base accelerometer
+    cwru_sensor: str = _choice("DE", ("DE", "the drive-end accelerometer (drive-end defects)"),
+                               ("FE", "the fan-end accelerometer (fan-end defects)"),
+                               ("near", "each file at the accelerometer of its defect's end"),
+                               ("BA", "the base"))
+    recordings: List[int] = field(default_factory=list)  # cwru: file numbers; [] = the sensor's
     shard_count: int = _int(1, 1, 10**4)
     progress: bool = True
 

@@ -88,19 +88,59 @@ def _unset(value: Any) -> bool:
     return value is None or str(value).strip() in ("", "???")
 
 
+#: the node of the housing each CWRU accelerometer sits on (conf/rotor/cwru.yaml)
+_SENSOR_NODE = {"DE": "4", "FE": "2"}
+
+
+def default_cwru_files(sensor: str) -> list[int]:
+    """The CWRU files ``cwru_sensor=<sensor>`` imports when ``recordings`` is empty: DE the
+    drive-end files and 97 (the import as it has always been); FE the fan-end ball files
+    282-293 and 97; near every file of the table; BA those of DE that hold a base
+    accelerometer."""
+    table = cwru.RECORDINGS.values()
+    if sensor == "near":
+        return [r.number for r in table]
+    if sensor == "FE":
+        return [r.number for r in table if r.defect_end in ("FE", "")]
+    return [r.number for r in table if r.defect_end in ("DE", "")
+            and (sensor != "BA" or "BA" in r.sensors)]
+
+
 def cwru_sources(cfg: ImportConfig) -> list[Source]:
-    """The CWRU recordings ``cfg.recordings`` (all of the table when empty), labelled by the
-    package's table."""
+    """The CWRU recordings ``cfg.recordings`` (the sensor's default files when empty,
+    :func:`default_cwru_files`), labelled by the package's table. ``cwru_sensor=near`` reads
+    each file at the accelerometer of its defect's end and the healthy 97 at both (recordings
+    97 and 10097, one file: the manifest lists it twice, with one sha256)."""
     if _unset(cfg.src_dir):
         raise invalid("src_dir", cfg.src_dir, "the folder of the CWRU files",
                       "pass src_dir=<folder>, e.g. src_dir=../shared/data/cwru")
-    numbers = list(cfg.recordings) or list(cwru.RECORDINGS)
+    sensor = cfg.cwru_sensor
+    node = _SENSOR_NODE.get(sensor)
+    if node is not None and cfg.channel[-1:] != node:
+        other = "2" if node == "4" else "4"
+        end = "drive-end" if sensor == "DE" else "fan-end"
+        raise invalid("channel", cfg.channel,
+                      f"a channel at node {node} with cwru_sensor={sensor} (the {end} "
+                      f"accelerometer sits on the node-{node} housing, not node {other}'s)",
+                      f"pass channel=acc_yh{node}")
+    numbers = list(cfg.recordings) or default_cwru_files(sensor)
     out = []
     for i, n in enumerate(numbers):
         if n not in cwru.RECORDINGS:
             raise invalid(f"recordings[{i}]", n, f"a CWRU file number of the table "
                           f"({sorted(cwru.RECORDINGS)})", "see brsbench.datasets.cwru")
-        out.append(cwru.cwru_source(n, cfg.src_dir, cfg.cwru_sensor))
+        r = cwru.RECORDINGS[n]
+        reads = [r.own_end] if sensor == "near" else [sensor]
+        if sensor == "near" and r.condition == "healthy":
+            reads = ["DE", "FE"]
+        for at in reads:
+            if at not in r.sensors:
+                raise invalid(f"recordings[{i}]", n,
+                              f"a file holding the {at} accelerometer with cwru_sensor="
+                              f"{sensor} (file {r.path} holds {', '.join(r.sensors)} only)",
+                              f"drop {n} from recordings, or pick cwru_sensor="
+                              f"{r.sensors[0]}")
+            out.append(cwru.cwru_source(n, cfg.src_dir, at))
     return out
 
 
@@ -233,8 +273,18 @@ def _check(cfg: ImportConfig, sources: list[Source]) -> None:
                             f"{s.defect_mm:g}; a healthy recording has defect_mm 0 and a "
                             "faulty one a width above 0")
         b = get_bearing(s.bearing, f"{where}: bearing")
-        if s.front_bearing:
-            get_bearing(s.front_bearing, f"{where}: front_bearing")
+        if s.defect_bearing not in ("front", "rear"):
+            raise UserError(f"{where}: defect_bearing must be 'front' or 'rear', got "
+                            f"{s.defect_bearing!r}; say where the defective bearing sits")
+        for place in ("front", "rear"):
+            name = getattr(s, f"{place}_bearing")
+            if not name:
+                continue
+            other = get_bearing(name, f"{where}: {place}_bearing")
+            if place == s.defect_bearing and other.name != b.name:
+                raise UserError(f"{where}: {place}_bearing {other.name!r} is not the "
+                                f"defective bearing {b.name!r}, which sits at the "
+                                f"{place}; name one bearing there")
         if s.defect_mm >= b.ball_mm:
             raise UserError(f"{where}: defect_mm must be below the ball diameter of the "
                             f"{b.name} ({b.ball_mm:g} mm), got {s.defect_mm:g}; give the "
@@ -280,13 +330,15 @@ def _labels(cfg: ImportConfig, sim_id: int, s: Source, sizes: list[float]) -> di
     """The label row of a recording's windows (group id ``sim_id``): the labels it knows,
     NaN for those it does not (slip, clearance, SNR), and the import's columns (EXTRA)."""
     b = get_bearing(s.bearing)
+    names = {p: get_bearing(getattr(s, f"{p}_bearing")).name if getattr(s, f"{p}_bearing")
+             else (b.name if p == s.defect_bearing else "") for p in ("front", "rear")}
     return label_row(
         sim_id=sim_id, seed=0, defect=s.condition != "healthy", defect_mm=s.defect_mm,
         size_class=sizes.index(s.defect_mm) if s.condition in BALL_CONDITIONS else -1,
         speed_rpm=s.rpm, speed_actual_rpm=s.rpm, slip_pct=math.nan, clearance_um=math.nan,
         snr_db=math.nan, sample_rate_hz=cfg.sample_rate_hz,
-        front_bearing=get_bearing(s.front_bearing).name if s.front_bearing else "",
-        rear_bearing=b.name, defect_bearing="rear", defective=b, recording=s.recording,
+        front_bearing=names["front"], rear_bearing=names["rear"],
+        defect_bearing=s.defect_bearing, defective=b, recording=s.recording,
         condition=s.condition, load_hp=s.load_hp, source_file=os.path.basename(s.path))
 
 
@@ -294,11 +346,19 @@ def _labels(cfg: ImportConfig, sim_id: int, s: Source, sizes: list[float]) -> di
 _RUN_KEYS = ("src_dir", "out_dir", "overwrite", "progress", "table")
 
 
+#: Source fields added after the first imports, with the value they had implicitly before
+_LATER_FIELDS = {"defect_bearing": "rear", "rear_bearing": ""}
+
+
 def _source_record(s: Source, base: str, sha256: str, size: int) -> dict:
     """A source as the manifest lists it and the hash covers it: every field of the Source
     (the path relative to the base folder, so the hash does not depend on where the files
     lie), the bearing's geometry, and the file's sha256 and size."""
     rec = dataclasses.asdict(s)
+    # fields added after imports were published enter only when set, so those keep their hash
+    for key, default in _LATER_FIELDS.items():
+        if rec[key] == default:
+            del rec[key]
     rec["file"] = os.path.relpath(rec.pop("path"), base)
     rec["bearing_geometry"] = dataclasses.asdict(get_bearing(s.bearing))
     rec.update(sha256=sha256, bytes=size)
