@@ -1,4 +1,6 @@
 """Leakage-free splits: every part holds whole simulations, never a window of one on two sides.
+(An imported dataset's readings of one file, e.g. a CWRU file at two accelerometers, are one
+group; ``_group_ids``.)
 
 All windows of one clean simulation (all its windows, at all its SNRs) share a ``sim_id``; a
 split assigns simulations, not rows, to ``train``, ``val`` and ``test``. Model selection (early
@@ -42,10 +44,27 @@ class Split:
         return getattr(self, name)
 
 
-def _groups(labels: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """Unique sim_ids and the row index of each one's first row."""
+def _group_ids(labels: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Each row's group: its ``sim_id``, except that in an imported dataset (``source_file``)
+    the readings of one file (the CWRU baseline 97 at both accelerometers, ``cwru_sensor=
+    near``) are one run and share the group of the file's first reading. A dataset with one
+    reading per file keeps its sim_ids, and its splits do not move."""
     sim = np.asarray(labels["sim_id"])
-    uniq, first = np.unique(sim, return_index=True)
+    if "source_file" not in labels or len(sim) == 0:
+        return sim
+    files = np.asarray(labels["source_file"]).astype(str)
+    names, inverse = np.unique(files, return_inverse=True)
+    inverse = inverse.ravel()
+    if len(names) == len(np.unique(sim)):
+        return sim
+    lowest = np.full(len(names), np.iinfo(np.int64).max)
+    np.minimum.at(lowest, inverse, sim.astype(np.int64))
+    return lowest[inverse].astype(sim.dtype)
+
+
+def _groups(labels: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Unique groups (:func:`_group_ids`) and the row index of each one's first row."""
+    uniq, first = np.unique(_group_ids(labels), return_index=True)
     return uniq, first
 
 
@@ -119,7 +138,7 @@ def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
     per_sim = {k: np.asarray(labels[k])[first] for k in ("defect_mm", "speed_rpm",
                                                            "clearance_um")}
     strata = _strata(labels, first, per_sim["defect_mm"])
-    sim = np.asarray(labels["sim_id"])
+    sim = _group_ids(labels)
     snr = np.asarray(labels["snr_db"], dtype=np.float64)
     val_fraction = fractions[1] / (fractions[0] + fractions[1])
 
