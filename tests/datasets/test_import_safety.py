@@ -332,13 +332,14 @@ def test_the_documented_cwru_sensor_works_on_the_command_line(tmp_path, capsys):
     savemat(tmp_path / "118.mat", {"X118_DE_time": de[:, None], "X118_FE_time": fe[:, None]})
     out = tmp_path / "out"
     import_main([f"src_dir={tmp_path}", f"out_dir={out}", "recordings=[118]",
-                 "cwru_sensor=FE", f"window={W}", "progress=false"])
+                 "cwru_sensor=FE", "channel=acc_yh2", f"window={W}", "progress=false"])
     x, lab = load_windows(str(out))
     np.testing.assert_allclose(x[0, 0], (fe[:W] * G).astype(np.float32), rtol=1e-6)
-    assert set(lab.column("recording").to_pylist()) == {118}
+    # the drive-end file read at the fan end: its own recording id (cwru module docstring)
+    assert set(lab.column("recording").to_pylist()) == {10118}
     code, err = _cli(capsys, [f"src_dir={tmp_path}", f"out_dir={tmp_path / 'o2'}",
                               "recordings=[118]", "cwru_sensor=XX"])
-    assert code == 2 and "cwru_sensor must be one of 'DE', 'FE', 'BA', got 'XX'" in err
+    assert code == 2 and "cwru_sensor must be one of 'DE', 'FE', 'near', 'BA', got 'XX'" in err
     assert len(err.strip().splitlines()) == 1
 
 
