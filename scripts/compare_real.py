@@ -1,7 +1,7 @@
 """The CWRU rig preset against the real CWRU drive-end recordings (README "The CWRU rig").
 
-    python scripts/compare_real.py [--preset cwru] [--before cwru_edge] [--cwru ../shared/data/cwru]
-                                   [--out docs/results/compare_real]
+    python scripts/compare_real.py [--preset cwru] [--before cwru_edge] [--fan-end cwru_fe]
+                                   [--cwru ../shared/data/cwru] [--out docs/results/compare_real]
 
 Generates the preset's dataset (``brsbench-generate dataset=<preset>``) into a temporary
 folder, reads back each simulation's record, and summarises every record (real or simulated)
@@ -11,6 +11,9 @@ paper's model on the same rotor (rigid housings, the journal's acceleration, eq.
 measurement chain) at the same speeds. Prints the table and writes it, with a figure of real
 and simulated spectra side by side, under ``--out``. Nothing here is fitted to the real
 recordings: the preset's ranges come from the rig's description (conf/dataset/cwru.yaml).
+``--fan-end`` adds the fan-end rows (``FE ...``): the fan-end ball files 282-293 and 97 at
+the fan-end accelerometer against the fan-end preset (conf/dataset/cwru_fe.yaml), their lines
+the 6203's; ``--fan-end none`` leaves them out.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ import time
 import numpy as np
 import pyarrow.dataset as pads
 
-from brsbench.analysis.realism import LEVEL, compare, markdown, record_summary
+from brsbench.analysis.realism import LEVEL, QUANTITIES, compare, markdown, record_summary
 from brsbench.analysis.spectra import resample
 from brsbench.datasets.cwru import load_recording, recordings
 from brsbench.datasets.write import write_dataset
@@ -61,15 +64,17 @@ def condition_name(location: str, defect_mm: float) -> str:
     return size if location == "ball" else f"{location} {size}"
 
 
-def real_summaries(src: str, segment: int) -> tuple[dict, dict]:
+def real_summaries(src: str, segment: int, end: str = "DE") -> tuple[dict, dict]:
     """Summaries of the 12 kHz drive-end ball, inner- and outer-race files and of the healthy
     97 (48 kHz, resampled to 12 kHz), cut into records of ``segment`` samples (a simulation's
-    length), by condition; and one file per ball condition for the figure."""
-    brg = get_bearing("6205")
+    length), by condition; and one file per ball condition for the figure. ``end="FE"``: the
+    fan-end ball files and 97, at the fan-end accelerometer, with the 6203's lines."""
+    brg = get_bearing("6205" if end == "DE" else "6203")
     out, examples = {}, {}
-    for rec in (recordings("healthy") + recordings("ball", 12000.0)
-                + recordings("inner_race", 12000.0) + recordings("outer_race", 12000.0)):
-        x, fs = load_recording(src, rec.number)
+    for rec in (recordings("healthy") + recordings("ball", 12000.0, defect_end=end)
+                + recordings("inner_race", 12000.0, defect_end=end)
+                + recordings("outer_race", 12000.0, defect_end=end)):
+        x, fs = load_recording(src, rec.number, end)
         x = resample(x, fs, FS)
         cond = condition_name(RACES.get(rec.condition, rec.condition), rec.defect_mm)
         freqs = characteristic_frequencies(brg, rec.rpm)
@@ -89,7 +94,7 @@ def preset_summaries(cfg: dict) -> tuple[dict, dict, float]:
     table = pads.dataset(os.path.join(cfg["out_dir"], "data")).to_table().to_pandas()
     table = table[np.isinf(table.snr_db)] if np.isinf(table.snr_db).any() else table
     channel = cfg["channels"][0]
-    brg = get_bearing(cfg["rotor"]["rear_bearing"])
+    brg = get_bearing(cfg["rotor"][f"{cfg['rotor']['defect_bearing']}_bearing"])
     out, examples = {}, {}
     for sim_id, rows in table.sort_values(["sim_id", "window_index"]).groupby("sim_id"):
         x = np.concatenate(rows[channel].to_numpy()).astype(np.float64)
@@ -165,6 +170,8 @@ def main(argv=None) -> int:
     ap.add_argument("--preset", default="cwru")
     ap.add_argument("--before", default="cwru_edge",
                     help="the preset to show beside it (the previous one); 'none' for none")
+    ap.add_argument("--fan-end", default="cwru_fe",
+                    help="the fan-end preset of the FE rows (the fan-end files); 'none' for none")
     ap.add_argument("--cwru", default=os.path.join(os.path.dirname(__file__), "..", "..",
                                                    "shared", "data", "cwru"))
     ap.add_argument("--out", default="docs/results/compare_real")
@@ -175,17 +182,29 @@ def main(argv=None) -> int:
     presets = {f"{args.preset}": args.preset}
     if args.before != "none":
         presets = {f"before: {args.before}": args.before, **presets}
+    fan = {} if args.fan_end == "none" else {f"fan end: {args.fan_end}": args.fan_end}
     sources, examples, seconds, n_sims = {}, {}, {}, {}
     with tempfile.TemporaryDirectory() as tmp:
-        for label, name in presets.items():
-            cfg = _compose(name, os.path.join(tmp, name))
-            sources[label], examples[label], seconds[label] = preset_summaries(cfg)
+        for label, name in {**presets, **fan}.items():
+            c = _compose(name, os.path.join(tmp, name))
+            sources[label], examples[label], seconds[label] = preset_summaries(c)
             n_sims[label] = sum(len(v) for v in sources[label].values())
+            if label in presets:
+                cfg = c
     segment = int(round(cfg["duration_s"] * FS)) // cfg["window"] * cfg["window"]
     real, real_examples = real_summaries(args.cwru, segment)
+    fan_sources = {label: sources.pop(label) for label in fan}
     sources["paper model"] = paper_model_summaries(cfg)
     rows = compare(real, sources)
     names = list(sources)
+    fan_real = {}
+    if fan:  # the fan-end rows: real fan-end files against the fan-end preset, FE-prefixed
+        fan_real, _ = real_summaries(args.cwru, segment, end="FE")
+        for row in compare(fan_real, fan_sources):
+            rows.append({**row, "condition": f"FE {row['condition']}"})
+        names += list(fan_sources)
+        sources.update(fan_sources)
+    rows.sort(key=lambda r: QUANTITIES.index(r["quantity"]))  # each quantity's rows together
     table = markdown(rows, names)
     ball = set(CONDITIONS.values())
     groups = {
@@ -193,8 +212,12 @@ def main(argv=None) -> int:
             lambda r: r["condition"] in ball and r["quantity"] != LEVEL,
         "level re healthy, ball conditions (5 cells)":
             lambda r: r["condition"] in ball and r["quantity"] == LEVEL,
-        "race conditions, every quantity": lambda r: r["condition"] not in ball,
+        "race conditions, every quantity":
+            lambda r: r["condition"] not in ball and not r["condition"].startswith("FE "),
     }
+    if fan:
+        groups["fan-end ball conditions and healthy at the fan end, every quantity"] = (
+            lambda r: r["condition"].startswith("FE "))
 
     def tops(by_cond):  # the strongest lines above 1 kHz, to 10 Hz, with their counts
         out = {}
@@ -212,9 +235,17 @@ def main(argv=None) -> int:
             if sum(c.values()):
                 parts.append(f"{name} {c['in']} / {c['overlaps']} / {c['out']}")
         count_lines.append(f"- {group}: " + "; ".join(parts))
-    kurt = "; ".join(f"{name} {_ball_kurtosis(sources[name]):.1f}" for name in names)
+    kurt = "; ".join(f"{name} {_ball_kurtosis(sources[name]):.1f}" for name in names
+                     if name not in fan)
+    if fan:
+        kurt += "; fan end: real " + f"{_ball_kurtosis(fan_real):.1f}, " + "; ".join(
+            f"{name} {_ball_kurtosis(sources[name]):.1f}" for name in fan)
     gen = "; ".join(f"{label}: {n_sims[label]} simulations, {seconds[label]:.0f} s to generate"
-                    for label in presets)
+                    for label in {**presets, **fan})
+    fan_text = (f" Rows `FE ...`: the 12 kHz fan-end ball files 282-293 and 97, at the fan-end "
+                f"accelerometer, against the fan-end preset `{args.fan_end}` (its sensor on the "
+                "fan-end housing, acc_yh2), the lines the 6203's; level re healthy is re 97 at "
+                "the fan end." if fan else "")
     text = "\n".join([
         f"# The `{args.preset}` preset against the real CWRU drive-end recordings", "",
         f"Real: the 12 kHz drive-end ball, inner-race and outer-race files and the healthy 97 "
@@ -226,13 +257,15 @@ def main(argv=None) -> int:
         "5th to 95th percentile]. 'in': the real median lies within the central 90 % (the "
         "randomisation covers the real machine); 'overlaps': it does not, but the simulated "
         "and real ranges overlap; 'out': they are disjoint. Nothing is fitted to the real "
-        "records: the ranges are argued in conf/dataset/cwru.yaml and docs/model.md.", "",
+        "records: the ranges are argued in conf/dataset/cwru.yaml and docs/model.md."
+        + fan_text, "",
         table, "",
         "Cells in / overlapping / out:", "", *count_lines, "",
         f"Median window kurtosis over the ball-defect records: real "
         f"{_ball_kurtosis(real):.1f}; {kurt}.", "",
         "Strongest line above 1 kHz (the three most common per condition, records counted):",
         "", f"- real: {tops(real)}",
+        *([f"- real, fan end: {tops(fan_real)}"] if fan else []),
         *[f"- {name}: {tops(sources[name])}" for name in names], ""])
     print(text)
     os.makedirs(args.out, exist_ok=True)

@@ -12,7 +12,8 @@ SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "compare_real.py"
 @needs_cwru
 def test_compare_real_prints_and_writes_the_table(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(sys, "argv", ["compare_real.py", "--preset", "cwru_small", "--before",
-                                      "none", "--cwru", str(CWRU_DIR), "--out", str(tmp_path)])
+                                      "none", "--fan-end", "cwru_fe_small", "--cwru",
+                                      str(CWRU_DIR), "--out", str(tmp_path)])
     try:
         runpy.run_path(str(SCRIPT), run_name="__main__")
     except SystemExit as stop:
@@ -22,8 +23,15 @@ def test_compare_real_prints_and_writes_the_table(tmp_path, capsys, monkeypatch)
                   "| level re healthy | 0.021 in |", "| kurtosis | inner 0.014 in |",
                   "| share 3-4 kHz | outer 0.021 in |", "Cells in / overlapping / out",
                   "race conditions, every quantity: cwru_small", "paper model",
-                  "Median window kurtosis over the ball-defect records: real"):
+                  "Median window kurtosis over the ball-defect records: real",
+                  "| rms | FE healthy |", "| 2BSF line dB | FE 0.021 in |",
+                  "fan-end ball conditions and healthy at the fan end, every quantity: "
+                  "fan end: cwru_fe_small", "- real, fan end:"):
         assert words in out, words
+    # a fan-end row: the real fan-end files and the fan-end preset, no drive-end source
+    row = next(line for line in out.splitlines() if line.startswith("| kurtosis | FE 0.007 in |"))
+    assert row.count("[") == 2
+    assert "| FE 0.028 in |" not in out  # there is no 0.028 in fan-end file
     # the race rows are the preset's race defects beside the real race faults
     row = next(line for line in out.splitlines() if line.startswith("| rms | outer 0.007 in |"))
     assert row.count("[") == 2 and row.rstrip().endswith("|  |")  # real, preset; no paper model
