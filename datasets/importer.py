@@ -4,7 +4,8 @@
 dataset's rate through the simulator's anti-aliasing path (``brsbench.analysis.spectra.
 resample``), cuts it into non-overlapping windows and writes them under the channel name a
 simulation would use (``acc_yh4``, the drive-end housing's vertical acceleration, for the
-CWRU drive-end sensor; ``acc_yh2``, the fan-end housing's, for the fan-end one), in m/s^2, with the generated schema's labels. Each recording is one
+CWRU drive-end sensor; ``acc_yh2``, the fan-end housing's, for the fan-end one), in m/s^2,
+with the generated schema's labels. Each recording is one
 group (``sim_id``), so no split cuts a recording. Four label columns are added: ``recording``
 (its number), ``condition`` (healthy, ball, inner_race, outer_race), ``load_hp`` (-1 when
 unknown) and ``source_file``. Labels a recording does not know (clearance, slip, SNR) are NaN.

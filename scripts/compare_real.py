@@ -238,8 +238,8 @@ def main(argv=None) -> int:
     kurt = "; ".join(f"{name} {_ball_kurtosis(sources[name]):.1f}" for name in names
                      if name not in fan)
     if fan:
-        kurt += "; fan end: real " + f"{_ball_kurtosis(fan_real):.1f}, " + "; ".join(
-            f"{name} {_ball_kurtosis(sources[name]):.1f}" for name in fan)
+        kurt += f"; at the fan end: real {_ball_kurtosis(fan_real):.1f}, " + ", ".join(
+            f"{fan[name]} {_ball_kurtosis(sources[name]):.1f}" for name in fan)
     gen = "; ".join(f"{label}: {n_sims[label]} simulations, {seconds[label]:.0f} s to generate"
                     for label in {**presets, **fan})
     fan_text = (f" Rows `FE ...`: the 12 kHz fan-end ball files 282-293 and 97, at the fan-end "

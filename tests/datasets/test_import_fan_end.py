@@ -83,7 +83,8 @@ def test_the_fan_end_import_carries_the_6203_and_97_once_per_sensor(tmp_path):
     assert set(first.front_bearing) == {"6203"} and set(first.defect_bearing) == {"front"}
     want = characteristic_frequencies(get_bearing("6203"), 1798.0)["fb"]
     assert first.loc[282, "fb_hz"] == pytest.approx(want)
-    assert first.loc[10097, "condition"] == "healthy" and first.loc[10097, "source_file"] == "97.mat"
+    assert (first.loc[10097, "condition"], first.loc[10097, "source_file"]) == ("healthy",
+                                                                              "97.mat")
     _, man = read_manifest(str(tmp_path / "fe"))
     assert {s["variable"] for s in man["sources"]} == (
         {f"X{n}_FE_time" for n in FAN_END} | {"X097_FE_time"})
