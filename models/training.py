@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import time
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
@@ -21,6 +22,7 @@ from torch import nn
 from brsbench.errors import UserError, invalid, is_number
 from brsbench.files import atomic_path
 
+from .adaptation import (ADAPTATIONS, IN_LOOP, InLoopAdaptation, select_pseudo_labels)
 from .cnn import ResNet1D, WDCNN, n_parameters
 
 MODULES: dict[str, Callable[..., nn.Module]] = {"wdcnn": WDCNN, "resnet1d": ResNet1D}
@@ -100,6 +102,24 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
     the window's shaft speed as one more input channel (the side information the feature
     models read as their frequencies); ``fit``, ``predict_proba`` and ``adapt`` then take
     ``speed=`` (Hz).
+
+    ``adaptation`` (unsupervised domain adaptation to the target's unlabelled windows, which
+    the harness gives a model declaring ``target_windows``, as it does for every value but
+    ``none``; ``brsbench.models.adaptation``): ``none``; ``adabn`` (as ``adabn=True``, which
+    stays its alias); ``dann`` (a domain classifier on the penultimate features behind a
+    gradient-reversal layer, source batches against target batches of the same size, the
+    reversal ``dann_weight`` times ``2 / (1 + exp(-10 p)) - 1`` at training progress ``p``;
+    Ganin & Lempitsky 2015); ``coral`` (``coral_weight`` times the CORAL loss of the source
+    and target batches' penultimate features; Sun & Saenko 2016); ``self_training`` (after the
+    source training, ``self_training_rounds`` rounds of: label the target windows whose
+    largest probability is at least ``self_training_threshold`` by the model's prediction,
+    class-balanced (``select_pseudo_labels``, at most ``self_training_max_per_class`` a
+    class), then train ``self_training_epochs`` epochs on the source and those windows). For
+    ``dann`` and ``coral`` each step runs one batch of source and target windows together
+    (batch norm sees both, as in the Transfer-Learning-Library's DANN). The epoch (and a
+    self-training round's epoch) is still chosen on the synthetic validation set alone;
+    without target windows (a split of one dataset) the model trains as ``none``. The domain
+    head exists only in training: the saved weights are the network's.
     """
 
     def __init__(self, module: Any = "wdcnn", module_kwargs: dict | None = None,
@@ -110,7 +130,10 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
                  input_scale: str = "dataset", sample_rate_hz: float | None = None,
                  adabn: bool = False, representation: str = "raw",
                  class_weight: str | None = None, schedule: str | None = None,
-                 select: str = "val_loss", shift: bool = False, speed_input: bool = False):
+                 select: str = "val_loss", shift: bool = False, speed_input: bool = False,
+                 adaptation: str = "none", dann_weight: float = 1.0, coral_weight: float = 1.0,
+                 self_training_threshold: float = 0.9, self_training_rounds: int = 2,
+                 self_training_epochs: int = 3, self_training_max_per_class: int | None = None):
         self.module = module
         self.module_kwargs = module_kwargs
         self.epochs = epochs
@@ -132,6 +155,13 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         self.select = select
         self.shift = shift
         self.speed_input = speed_input
+        self.adaptation = adaptation
+        self.dann_weight = dann_weight
+        self.coral_weight = coral_weight
+        self.self_training_threshold = self_training_threshold
+        self.self_training_rounds = self_training_rounds
+        self.self_training_epochs = self_training_epochs
+        self.self_training_max_per_class = self_training_max_per_class
 
     def _device(self) -> torch.device:
         if self.device == "auto":
@@ -185,31 +215,66 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         if self.select not in ("val_loss", "val_macro_f1"):
             raise UserError(f"select must be 'val_loss' or 'val_macro_f1', got "
                             f"{self.select!r}")
+        self._method()
+        for key in ("dann_weight", "coral_weight"):
+            value = getattr(self, key)
+            if not (is_number(value) and value >= 0):
+                raise invalid(key, value, "a number >= 0", f"e.g. model.estimator.{key}=1.0 "
+                              "(0 leaves the adaptation's loss out)")
+        value = self.self_training_threshold
+        if not (is_number(value) and 0 < value <= 1):
+            raise invalid("self_training_threshold", value, "a probability in (0, 1]",
+                          "e.g. model.estimator.self_training_threshold=0.9")
+        for key in ("self_training_rounds", "self_training_epochs",
+                    "self_training_max_per_class"):
+            value = getattr(self, key)
+            if value is None and key.endswith("per_class"):
+                continue
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+                raise invalid(key, value, "a whole number >= 1" + (
+                    " or null" if key.endswith("per_class") else ""),
+                              f"e.g. model.estimator.{key}=" + (
+                                  "null (no cap but the balance)" if key.endswith("per_class")
+                                  else "2"))
+
+    def _method(self) -> str:
+        """The adaptation in effect: ``adaptation``, with ``adabn=True`` its alias ``adabn``."""
+        if self.adaptation not in ADAPTATIONS:
+            raise invalid("adaptation", self.adaptation, f"one of {list(ADAPTATIONS)}",
+                          "e.g. model.estimator.adaptation=dann (conf/model/wdcnn_dann.yaml)")
+        if self.adabn and self.adaptation not in ("none", "adabn"):
+            raise invalid("adabn", self.adabn, f"false with adaptation={self.adaptation!r}",
+                          "adabn=true is adaptation=adabn, one adaptation at a time; set "
+                          "model.estimator.adabn=false")
+        return "adabn" if self.adabn else self.adaptation
 
     @property
     def brsbench_inputs(self) -> frozenset:
         """What the harness may give ``fit`` beyond ``(X, y)`` (``benchmark.INPUTS``): the
         validation windows (epoch choice), a checkpoint path and progress always; the shaft
-        speed with ``speed_input``; the target's unlabelled windows with ``adabn``."""
+        speed with ``speed_input``; the target's unlabelled windows with every ``adaptation``
+        but ``none`` (and with ``adabn``)."""
         return frozenset({"validation", "checkpoint", "progress"}
                          | ({"speed"} if self.speed_input else set())
-                         | ({"target_windows"} if self.adabn else set()))
+                         | ({"target_windows"} if self._method() != "none" else set()))
 
     def fit(self, X, y, X_val=None, y_val=None, speed=None, speed_val=None, X_target=None,
             speed_target=None):
-        """Train on ``(X, y)``, choosing the epoch on ``(X_val, y_val)``; with ``adabn`` and
+        """Train on ``(X, y)``, choosing the epoch on ``(X_val, y_val)``, adapting to
         ``X_target`` (the target domain's unlabelled windows, ``speed_target`` their shaft
-        speeds), end with :meth:`adapt` on them."""
-        self._fit(X, y, X_val, y_val, speed, speed_val)
-        if self.adabn and X_target is not None:
+        speeds) by ``adaptation``: AdaBN ends with :meth:`adapt` on them."""
+        self._check_recipe()
+        method = self._method()
+        self._fit(X, y, X_val, y_val, speed, speed_val,
+                  X_target if method in (*IN_LOOP, "self_training") else None, speed_target)
+        if method == "adabn" and X_target is not None:
             self.adapt(X_target, speed=speed_target)
         return self
 
-    def _fit(self, X, y, X_val=None, y_val=None, speed=None, speed_val=None):
-        from sklearn.metrics import f1_score
-        from tqdm.auto import tqdm
-
+    def _fit(self, X, y, X_val=None, y_val=None, speed=None, speed_val=None, X_target=None,
+             speed_target=None):
         self._check_recipe()
+        method = self._method()
         R = represent(X, self.representation, self.sample_rate_hz)
         self.offset_ = None
         if self.representation != "raw" and self.input_scale == "dataset":
@@ -230,6 +295,7 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
         index = {c: i for i, c in enumerate(self.classes_)}
         yi = np.array([index[c] for c in y], dtype=np.int64)
         has_val = X_val is not None and len(X_val) > 0
+        Xv = yv = None
         if has_val:
             keep = np.isin(y_val, self.classes_)  # classes unseen in training cannot be scored
             Xv = torch.from_numpy(self._inputs(
@@ -238,16 +304,36 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
             yv = torch.from_numpy(np.array([index[c] for c in np.asarray(y_val)[keep]],
                                            dtype=np.int64))
             has_val = len(yv) > 0
+        # the target's windows as the network sees them (scaled as the source's): no label
+        Xg = None
+        if X_target is not None and len(X_target) >= 2 and method != "none":
+            Xg = torch.from_numpy(self._inputs(X_target, speed_target))
+        self.n_target_windows_ = 0 if Xg is None else int(len(Xg))
         dev = self._device()
         torch.manual_seed(self.seed)
         gen = torch.Generator().manual_seed(self.seed)
         deterministic = torch.are_deterministic_algorithms_enabled()
         torch.use_deterministic_algorithms(True, warn_only=True)
+        adapt = None
         try:
             self.input_shape_ = (int(X.shape[1]), int(X.shape[2]))
             net = self._build(X.shape[1], len(self.classes_), X.shape[2]).to(dev)
             self.n_params_ = n_parameters(net)
-            opt = torch.optim.Adam(net.parameters(), lr=self.lr, weight_decay=self.weight_decay)
+            Xt, yt = torch.from_numpy(X), torch.from_numpy(yi)
+            if method in IN_LOOP and Xg is not None:
+                # built after the network, so that the network's initial weights are the
+                # same as without adaptation; the target batches have their own stream
+                n_batches = sum(1 for s in range(0, len(Xt), self.batch_size)
+                                if min(self.batch_size, len(Xt) - s) >= 2)
+                total = self.epochs * n_batches
+                if self.max_steps is not None:
+                    total = min(total, self.max_steps)
+                adapt = InLoopAdaptation(
+                    method, net, len(self.classes_), Xg,
+                    self.dann_weight if method == "dann" else self.coral_weight,
+                    seed=self.seed, total_steps=total, device=dev)
+            params = list(net.parameters()) + ([] if adapt is None else adapt.parameters())
+            opt = torch.optim.Adam(params, lr=self.lr, weight_decay=self.weight_decay)
             sched = (torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=self.epochs)
                      if self.schedule == "cosine" else None)
             weight = None
@@ -255,65 +341,23 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
                 counts = np.bincount(yi, minlength=len(self.classes_)).astype(np.float64)
                 weight = torch.tensor(len(yi) / (len(counts) * np.maximum(counts, 1)),
                                       dtype=torch.float32, device=dev)
-            loss_fn = nn.CrossEntropyLoss(weight=weight)
-            eval_loss = nn.CrossEntropyLoss()  # validation loss, unweighted
-            Xt, yt = torch.from_numpy(X), torch.from_numpy(yi)
-            n_time = Xt.shape[-1]
-            best, best_state, bad, steps = -np.inf, None, 0, 0
+            run = _Run(dev=dev, gen=gen, loss_fn=nn.CrossEntropyLoss(weight=weight),
+                       eval_loss=nn.CrossEntropyLoss(),  # validation loss, unweighted
+                       Xv=Xv, yv=yv, has_val=has_val)
             self.history_ = []
             t0 = time.perf_counter()
-            seen = 0
-            bar = tqdm(range(self.epochs), desc=f"{self.module}", disable=not self.progress,
-                       leave=False)
-            for epoch in bar:
-                net.train()
-                order = torch.randperm(len(Xt), generator=gen)
-                total = 0.0
-                for s in range(0, len(order), self.batch_size):
-                    idx = order[s:s + self.batch_size]
-                    if len(idx) < 2:  # batch norm needs two windows
-                        continue
-                    xb, yb = Xt[idx], yt[idx]
-                    if self.shift:  # a random circular shift per window
-                        off = torch.randint(0, n_time, (len(idx), 1), generator=gen)
-                        cols = (torch.arange(n_time)[None, :] + off) % n_time
-                        xb = xb.gather(2, cols[:, None, :].expand(-1, xb.shape[1], -1))
-                    xb, yb = xb.to(dev), yb.to(dev)
-                    opt.zero_grad()
-                    loss = loss_fn(net(xb), yb)
-                    loss.backward()
-                    opt.step()
-                    total += loss.item() * len(idx)
-                    seen += len(idx)
-                    steps += 1
-                    if self.max_steps is not None and steps >= self.max_steps:
-                        break
-                if sched is not None:
-                    sched.step()
-                entry = {"epoch": epoch, "train_loss": total / max(len(Xt), 1)}
-                if has_val:
-                    entry["val_loss"], pred = self._evaluate(net, Xv, yv, eval_loss, dev)
-                    entry["val_macro_f1"] = float(f1_score(yv.numpy(), pred, average="macro"))
-                else:
-                    entry["val_loss"] = entry["train_loss"]
-                self.history_.append(entry)
-                score = (entry["val_macro_f1"] if self.select == "val_macro_f1" and has_val
-                         else -entry["val_loss"])
-                bar.set_postfix(val_loss=f"{entry['val_loss']:.4f}")
-                if score > best + 1e-6:
-                    best, best_state, bad = score, copy.deepcopy(net.state_dict()), 0
-                    self.best_epoch_ = epoch
-                    self.val_macro_f1_ = entry.get("val_macro_f1")
-                else:
-                    bad += 1
-                if (self.patience is not None and bad >= self.patience) or (
-                        self.max_steps is not None and steps >= self.max_steps):
-                    break
+            got = self._epochs(net, opt, sched, Xt, yt, self.epochs, self.patience, run, adapt)
+            seen = got["seen"]
+            if got["best_state"] is not None:
+                net.load_state_dict(got["best_state"])
+            if adapt is not None:
+                adapt.remove()
+                adapt = None
+            if method == "self_training" and Xg is not None:
+                seen += self._self_train(net, Xt, yt, Xg, run)
             self.train_seconds_ = time.perf_counter() - t0
             self.train_windows_per_second_ = seen / max(self.train_seconds_, 1e-9)
             self.epochs_run_ = len(self.history_)
-            if best_state is not None:
-                net.load_state_dict(best_state)
             if self.checkpoint_path:
                 with atomic_path(self.checkpoint_path) as tmp:
                     torch.save(net.state_dict(), tmp)
@@ -321,8 +365,118 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
                                                map_location=dev))
             self.net_ = net.eval()
         finally:
+            if adapt is not None:
+                adapt.remove()
             torch.use_deterministic_algorithms(deterministic)
         return self
+
+    def _epochs(self, net, opt, sched, Xt, yt, epochs: int, patience: int | None, run: "_Run",
+                adapt: InLoopAdaptation | None = None, tag: dict | None = None) -> dict:
+        """Up to ``epochs`` epochs of Adam on ``(Xt, yt)`` (with ``adapt``'s loss on target
+        batches beside each batch), each scored on the validation set, appended to
+        ``history_`` (with ``tag``'s keys); stops after ``patience`` epochs without a better
+        score, or at ``max_steps``. Returns the best epoch's state, and the windows seen."""
+        from sklearn.metrics import f1_score
+        from tqdm.auto import tqdm
+
+        dev, gen, loss_fn = run.dev, run.gen, run.loss_fn
+        n_time = Xt.shape[-1]
+        best, best_state, bad, steps, seen = -np.inf, None, 0, 0, 0
+        bar = tqdm(range(epochs), desc=f"{self.module}", disable=not self.progress,
+                   leave=False)
+        for epoch in bar:
+            net.train()
+            order = torch.randperm(len(Xt), generator=gen)
+            total, extra = 0.0, 0.0
+            for s in range(0, len(order), self.batch_size):
+                idx = order[s:s + self.batch_size]
+                if len(idx) < 2:  # batch norm needs two windows
+                    continue
+                xb, yb = Xt[idx], yt[idx]
+                if self.shift:  # a random circular shift per window
+                    off = torch.randint(0, n_time, (len(idx), 1), generator=gen)
+                    cols = (torch.arange(n_time)[None, :] + off) % n_time
+                    xb = xb.gather(2, cols[:, None, :].expand(-1, xb.shape[1], -1))
+                xb, yb = xb.to(dev), yb.to(dev)
+                opt.zero_grad()
+                if adapt is None:
+                    loss = loss_fn(net(xb), yb)
+                    full = loss
+                else:
+                    loss, more, full = adapt.losses(net, xb, yb, loss_fn)
+                    extra += more.item() * len(idx)
+                full.backward()
+                opt.step()
+                total += loss.item() * len(idx)
+                seen += len(idx)
+                steps += 1
+                if self.max_steps is not None and steps >= self.max_steps:
+                    break
+            if sched is not None:
+                sched.step()
+            entry = {**(tag or {}), "epoch": len(self.history_),
+                     "train_loss": total / max(len(Xt), 1)}
+            if adapt is not None:
+                entry[f"{adapt.method}_loss"] = extra / max(len(Xt), 1)
+            if run.has_val:
+                entry["val_loss"], pred = self._evaluate(net, run.Xv, run.yv, run.eval_loss,
+                                                         dev)
+                entry["val_macro_f1"] = float(f1_score(run.yv.numpy(), pred, average="macro"))
+            else:
+                entry["val_loss"] = entry["train_loss"]
+            self.history_.append(entry)
+            score = (entry["val_macro_f1"] if self.select == "val_macro_f1" and run.has_val
+                     else -entry["val_loss"])
+            bar.set_postfix(val_loss=f"{entry['val_loss']:.4f}")
+            if score > best + 1e-6:
+                best, best_state, bad = score, copy.deepcopy(net.state_dict()), 0
+                self.best_epoch_ = entry["epoch"]
+                self.val_macro_f1_ = entry.get("val_macro_f1")
+            else:
+                bad += 1
+            if (patience is not None and bad >= patience) or (
+                    self.max_steps is not None and steps >= self.max_steps):
+                break
+        return {"best_state": best_state, "seen": seen}
+
+    def _self_train(self, net, Xt, yt, Xg, run: "_Run") -> int:
+        """Self-training's rounds after the source training: pseudo-label ``Xg`` by the
+        network's own confident predictions (``select_pseudo_labels``), then train
+        ``self_training_epochs`` epochs on the source windows and those, keeping the epoch of
+        the best synthetic validation score (the round's own epochs; no target label is
+        read anywhere). Records each round in ``self_training_`` and its rows and classes in
+        ``pseudo_labels_``; returns the windows seen."""
+        self.self_training_, self.pseudo_labels_ = [], []
+        seen = 0
+        for r in range(self.self_training_rounds):
+            rows, labels = select_pseudo_labels(self._net_proba(net, Xg),
+                                                self.self_training_threshold,
+                                                self.self_training_max_per_class)
+            self.pseudo_labels_.append((rows, labels))
+            self.self_training_.append({
+                "round": r, "pseudo_labelled": int(len(rows)),
+                "per_class": np.bincount(labels, minlength=len(self.classes_)).tolist()})
+            if len(rows) == 0:  # nothing confident: further rounds would find the same
+                break
+            Xc = torch.cat([Xt, Xg[torch.from_numpy(rows)]])
+            yc = torch.cat([yt, torch.from_numpy(labels)])
+            opt = torch.optim.Adam(net.parameters(), lr=self.lr, weight_decay=self.weight_decay)
+            got = self._epochs(net, opt, None, Xc, yc, self.self_training_epochs, None, run,
+                               tag={"round": r})
+            seen += got["seen"]
+            if got["best_state"] is not None:
+                net.load_state_dict(got["best_state"])
+        return seen
+
+    def _net_proba(self, net, Xs: torch.Tensor) -> np.ndarray:
+        """The class probabilities of scaled windows ``Xs`` by ``net`` in evaluation mode."""
+        dev = self._device()
+        net.eval()
+        out = []
+        with torch.no_grad():
+            for s in range(0, len(Xs), 512):
+                out.append(torch.softmax(net(Xs[s:s + 512].to(dev)), dim=1).cpu().numpy())
+        return np.concatenate(out) if out else np.empty((0, len(self.classes_)))
 
     @staticmethod
     def _evaluate(net, Xv, yv, loss_fn, dev) -> tuple[float, np.ndarray]:
@@ -338,13 +492,7 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
 
     def predict_proba(self, X, speed=None) -> np.ndarray:
         check_is_fitted(self, "net_")
-        Xt = torch.from_numpy(self._inputs(X, speed))
-        dev = self._device()
-        out = []
-        with torch.no_grad():
-            for s in range(0, len(Xt), 512):
-                out.append(torch.softmax(self.net_(Xt[s:s + 512].to(dev)), dim=1).cpu().numpy())
-        return np.concatenate(out) if out else np.empty((0, len(self.classes_)))
+        return self._net_proba(self.net_, torch.from_numpy(self._inputs(X, speed)))
 
     def predict(self, X, speed=None) -> np.ndarray:
         return self.classes_[self.predict_proba(X, speed).argmax(axis=1)]
@@ -524,6 +672,20 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
                             "network it was trained on") from None
         est.net_ = net.to(est._device()).eval()
         return est
+
+
+@dataclass
+class _Run:
+    """What every epoch of one ``fit`` shares: the device, the random stream of batch orders
+    and shifts, the training and validation losses and the validation set."""
+
+    dev: torch.device
+    gen: torch.Generator
+    loss_fn: nn.Module
+    eval_loss: nn.Module
+    Xv: torch.Tensor | None
+    yv: torch.Tensor | None
+    has_val: bool
 
 
 def _plain(value: Any) -> bool:
