@@ -159,7 +159,7 @@ def prepare(spec: RunSpec) -> Prepared:
                         "task=detect or task=diagnose, or another split for task=size")
     Sim2RealStep.check(spec)
     _, labels, meta, manifest = load(spec.data_dir)
-    kwargs = {k: v for k, v in spec.split_kwargs.items() if k != "test_dir"}
+    kwargs = {k: v for k, v in spec.split_kwargs.items() if k not in Sim2RealStep.KEYS}
     sp = make_split(labels, spec.split, spec.split_seed, **kwargs)
     y, class_names, sizes = targets(spec.task, labels, meta)
     # the rows the task poses (the ball tasks leave race defects out), in every part
@@ -293,7 +293,8 @@ class GeneralEstimator:
             kw["groups"] = np.asarray(data.labels["sim_id"])[data.train]
         if "target_windows" in self.takes and test.target is not None:
             kw["X_target"] = test.target  # the windows only: their labels stay in the test set
-            kw.update({f"{k}_target": v for k, v in self._speed(test.labels).items()})
+            kw.update({f"{k}_target": v for k, v in self._speed(
+                test.labels if test.target_speed is None else test.target_speed).items()})
         return kw
 
     def fit(self, spec: RunSpec, data: Prepared, test: "TestSet") -> float:
@@ -362,16 +363,32 @@ class Sim2RealStep:
     asks whether the split is ``sim2real`` (``prepare`` refuses one other pairing, a size task
     on ``size_shift``)."""
 
+    #: the split keys that are the step's, not ``make_split``'s
+    KEYS = ("test_dir", "target_part")
+    #: which real windows an adapting model sees (``split.target_part``): ``test``, the test
+    #: windows themselves (transductive, the default); ``first_half``, the first half in time
+    #: of each recording, the run scored on the rest
+    TARGET_PARTS = ("test", "first_half")
+
     @staticmethod
     def applies(spec: RunSpec) -> bool:
         return spec.split == "sim2real"
 
     @staticmethod
     def check(spec: RunSpec) -> None:
-        """A sim-to-real run names a finished dataset to test on (by its key)."""
+        """A sim-to-real run names a finished dataset to test on (by its key), and which of
+        its windows an adapting model sees."""
         test_dir = spec.split_kwargs.get("test_dir")
+        part = spec.split_kwargs.get("target_part", "test")
         if not Sim2RealStep.applies(spec):
+            if "target_part" in spec.split_kwargs:
+                raise invalid("split.target_part", part, "set only with split=sim2real",
+                              "a split of one dataset has no target domain; leave it out")
             return
+        if part not in Sim2RealStep.TARGET_PARTS:
+            raise invalid("split.target_part", part, f"one of {list(Sim2RealStep.TARGET_PARTS)}",
+                          "split.target_part=test adapts to the test windows (transductive), "
+                          "first_half to the first half of each recording, scored on the rest")
         if test_dir in (None, "", "???"):
             raise invalid("split.test_dir", test_dir, "the path of a real dataset",
                           "import one with brsbench-import and pass split.test_dir=<its "
@@ -382,7 +399,17 @@ class Sim2RealStep:
     def test_set(spec: RunSpec, data: Prepared) -> "TestSet":
         test = real_test_set(spec.split_kwargs["test_dir"], spec.task, data.meta,
                              spec.normalize, train=(spec.data_dir, data.manifest))
-        test.target = test.x  # unlabelled: a model adapting to it gets the windows alone
+        part = spec.split_kwargs.get("target_part", "test")
+        if part == "test":
+            test.target = test.x  # unlabelled: a model adapting to it gets the windows alone
+        else:  # first_half: adapt to each recording's first half, score the second
+            first = first_half(test.labels)
+            target, speed = test.x[first], {"fs_hz": np.asarray(test.labels["fs_hz"])[first]}
+            keep = ~first
+            test = TestSet(x=test.x[keep], labels={k: v[keep] for k, v in test.labels.items()},
+                           y=test.y[keep], data_dir=test.data_dir, rows=test.rows[keep],
+                           excluded=test.excluded, target=target, target_speed=speed)
+        test.target_part = part
         return test
 
     @staticmethod
@@ -394,6 +421,9 @@ class Sim2RealStep:
         record.sim2real = _sim2real_record(
             spec.task, data.x[data.train], data.y[data.train], test, ev.proba,
             strategy.placebo(test), strategy.classes_, data.class_names)
+        # what an adapting model saw of the real set (its windows, never their labels)
+        record.sim2real.update(target_part=test.target_part,
+                               n_target=int(len(test.target)))
 
 
 def make_record(spec: RunSpec, data: Prepared, test: "TestSet", strategy: FitStrategy,
@@ -581,6 +611,10 @@ class TestSet:
     #: set's (the sim-to-real step sets it); None for a split of one dataset, whose test part
     #: is of the training domain
     target: np.ndarray | None = None
+    #: the target windows' ``fs_hz`` (their operating condition, never their class) where they
+    #: are not the test rows (``split.target_part=first_half``); None: the test rows'
+    target_speed: dict | None = None
+    target_part: str | None = None  # which real windows ``target`` holds (TARGET_PARTS)
 
 
 def test_part(sp, labels: dict, task: str) -> np.ndarray:
@@ -611,6 +645,19 @@ def real_test_set(test_dir: str, task: str, meta: dict, normalize: str,
     x = inputs(test_dir, normalize)[rows][:, channels]
     return TestSet(x=x, labels={k: v[rows] for k, v in lr.items()}, y=y[rows],
                    data_dir=test_dir, rows=rows, excluded=int(len(keep) - len(rows)))
+
+
+def first_half(labels: dict) -> np.ndarray:
+    """Which rows are in the first half in time of their recording (``sim_id``, one per real
+    recording): per recording, its ``n // 2`` windows of the lowest ``window_index`` (an odd
+    recording's middle window is in the second half)."""
+    sim = np.asarray(labels["sim_id"])
+    order = np.lexsort((np.asarray(labels["window_index"]), sim))
+    out = np.zeros(len(sim), dtype=bool)
+    starts = np.flatnonzero(np.r_[True, sim[order][1:] != sim[order][:-1]])
+    for a, b in zip(starts, np.r_[starts[1:], len(sim)]):
+        out[order[a:a + (b - a) // 2]] = True
+    return out
 
 
 def check_real_test_set(test_dir: str, meta_r: dict, manifest_r: dict,
