@@ -2,6 +2,8 @@
 trains on a real window; its controls on constructed cases with known answers; per-recording
 normalisation and AdaBN."""
 
+import os
+
 import numpy as np
 import pytest
 from sklearn.base import BaseEstimator, ClassifierMixin
@@ -265,3 +267,135 @@ def test_a_saved_torch_model_with_the_old_normalize_key_still_loads():
     back = TorchClassifier.from_state(desc, state)
     assert back.input_scale == "window"
     assert np.allclose(back.predict_proba(X), est.predict_proba(X))
+
+
+class SpyTorch(TorchClassifier):
+    """The real TorchClassifier, recording every keyword its fit is given and the windows of
+    every later prediction."""
+
+    calls: list = []
+    asked: list = []
+
+    def fit(self, X, y, **kw):
+        SpyTorch.calls.append({"X": np.asarray(X), "y": np.asarray(y), **kw})
+        return super().fit(X, y, **kw)
+
+    def predict_proba(self, X, speed=None):
+        SpyTorch.asked.append(np.asarray(X))
+        return super().predict_proba(X, speed)
+
+
+ADAPT = dict(module="wdcnn", epochs=2, max_steps=4, batch_size=8, seed=0, device="cpu",
+             self_training_threshold=0.5, self_training_epochs=1, self_training_rounds=1)
+
+
+@pytest.mark.parametrize("adaptation", ["dann", "coral", "self_training"])
+def test_an_adapting_cnn_sees_the_real_windows_never_their_labels(adaptation, synth,
+                                                                  tmp_path):
+    """Each adaptation gets the real windows (all near 123), trains and validates on the
+    synthetic ones alone, and is the same model, epoch for epoch, when the real labels are
+    swapped: no real label reaches training, validation or the choice of the epoch. Saved,
+    it reloads to the same probabilities."""
+    import pyarrow.parquet as pq
+
+    levels = [("healthy", 1.0), ("ball", 1.0)]
+    real = _real(tmp_path, levels, name="ra", value=123.0)
+    swapped = _real(tmp_path, levels[::-1], name="rb", value=123.0)  # same windows
+    out = []
+    for i, test_dir in enumerate((real, swapped)):
+        SpyTorch.calls.clear()
+        est = SpyTorch(**ADAPT, adaptation=adaptation)
+        rec = benchmark.run(adaptation, est, data_dir=synth, results_dir=str(tmp_path / f"r{i}"),
+                            task="detect", split="sim2real", seed=0, save_model=True,
+                            split_kwargs={"test_dir": test_dir})
+        (call,) = SpyTorch.calls
+        assert set(call) == {"X", "y", "X_val", "y_val", "X_target"}  # no target label
+        assert np.abs(call["X_target"] - 123.0).max() < 0.01 and len(call["X_target"]) == 16
+        assert np.abs(call["X"] - 123.0).min() > 1.0
+        assert np.abs(call["X_val"] - 123.0).min() > 1.0
+        assert est.n_target_windows_ == 16
+        assert rec["sim2real"]["target_part"] == "test" and rec["sim2real"]["n_target"] == 16
+        pred = pq.read_table(os.path.join(os.path.dirname(rec["model_dir"]),
+                                          rec["predictions"])).to_pandas()
+        out.append((est.history_, pred[["p_healthy", "p_defective"]].to_numpy(),
+                    pred["y_true"].to_numpy()))
+        loaded, _ = load_model(rec["model_dir"])
+        x_real = benchmark.load(test_dir)[0]
+        np.testing.assert_array_equal(loaded.predict_proba(x_real), est.predict_proba(x_real))
+        assert loaded.adaptation == adaptation
+    (h0, p0, y0), (h1, p1, y1) = out
+    assert h0 == h1 and np.array_equal(p0, p1) and not np.array_equal(y0, y1)
+
+
+def _indexed_recordings(tmp_path, n_windows=8, window=2048):
+    """A 'real' dataset of two recordings (healthy, ball) whose every sample of window k of
+    recording r is 100 r + k (plus a tiny noise): each window says where it comes from."""
+    import pandas as pd
+
+    from brsbench.datasets.importer import import_recordings
+
+    rng = np.random.default_rng(3)
+    rows = []
+    for r, cond in enumerate(("healthy", "ball")):
+        x = np.repeat(100.0 * (r + 1) + np.arange(n_windows), window)
+        np.savez(tmp_path / f"ix{r}.npz", acc=x + 1e-4 * rng.standard_normal(x.size))
+        rows.append(dict(path=f"ix{r}.npz", variable="acc", sample_rate_hz=FS, rpm=1800,
+                         bearing="6205", condition=cond,
+                         defect_mm=0.0 if cond == "healthy" else 0.3))
+    pd.DataFrame(rows).to_csv(tmp_path / "ix.csv", index=False)
+    import_recordings(source="files", src_dir=str(tmp_path), table=str(tmp_path / "ix.csv"),
+                      out_dir=str(tmp_path / "ix"), channel="acc_y4", window=window,
+                      progress=False)
+    return str(tmp_path / "ix")
+
+
+def test_target_part_first_half_adapts_on_the_first_half_and_scores_the_second(synth,
+                                                                               tmp_path):
+    import pyarrow.parquet as pq
+
+    real = _indexed_recordings(tmp_path)
+    SpyTorch.calls.clear()
+    SpyTorch.asked.clear()
+    rec = benchmark.run("half", SpyTorch(**ADAPT, adaptation="coral"), data_dir=synth,
+                        results_dir=str(tmp_path / "r"), task="detect", split="sim2real",
+                        seed=0, split_kwargs={"test_dir": real, "target_part": "first_half"})
+    (call,) = SpyTorch.calls
+    seen = np.round(call["X_target"][:, 0, :].mean(axis=1)).astype(int)
+    assert sorted(seen.tolist()) == [100, 101, 102, 103, 200, 201, 202, 203]
+    scored = np.round(SpyTorch.asked[-1][:, 0, :].mean(axis=1)).astype(int)
+    assert sorted(scored.tolist()) == [104, 105, 106, 107, 204, 205, 206, 207]
+    assert rec["n_test"] == 8 and rec["sim2real"]["target_part"] == "first_half"
+    assert rec["sim2real"]["n_target"] == 8
+    pred = pq.read_table(os.path.join(tmp_path / "r" / "detect" / "sim2real" / "half",
+                                      rec["predictions"])).to_pandas()
+    assert sorted(pred["window_index"].tolist()) == [4, 4, 5, 5, 6, 6, 7, 7]
+    assert [v["windows"] for v in rec["sim2real"]["per_recording"]["recordings"]] == [4, 4]
+    # the default adapts to the test windows themselves, and scores them all
+    SpyTorch.calls.clear()
+    rec = benchmark.run("half", SpyTorch(**ADAPT, adaptation="coral"), data_dir=synth,
+                        results_dir=str(tmp_path / "d"), task="detect", split="sim2real",
+                        seed=0, split_kwargs={"test_dir": real})
+    assert len(SpyTorch.calls[0]["X_target"]) == rec["n_test"] == 16
+    assert rec["sim2real"]["target_part"] == "test"
+
+
+def test_target_part_is_checked_by_its_key(synth, tmp_path):
+    real = _real(tmp_path, [("healthy", 1.0), ("ball", 1.0)], name="tp")
+    with pytest.raises(UserError, match=r"split.target_part must be one of \['test', "
+                                        r"'first_half'\], got 'second_half'"):
+        benchmark.run("x", Spy(), data_dir=synth, results_dir=str(tmp_path / "r"),
+                      task="detect", split="sim2real", seed=0,
+                      split_kwargs={"test_dir": real, "target_part": "second_half"})
+    with pytest.raises(UserError, match=r"split.target_part must be set only with "
+                                        r"split=sim2real"):
+        benchmark.run("x", Spy(), data_dir=synth, results_dir=str(tmp_path / "s"),
+                      task="detect", split="iid", seed=0,
+                      split_kwargs={"target_part": "test"})
+
+
+def test_first_half_is_by_window_index_within_each_recording():
+    labels = {"sim_id": np.array([7, 7, 7, 3, 3, 7, 3, 3, 3]),
+              "window_index": np.array([2, 0, 1, 4, 0, 3, 2, 1, 3])}
+    got = benchmark.first_half(labels)
+    # recording 7: windows 0..3, the first two; recording 3: 0..4 (odd), the first two
+    assert got.tolist() == [False, True, True, False, True, False, False, True, False]
