@@ -210,3 +210,16 @@ def test_a_network_without_a_final_linear_layer_is_refused_for_feature_adaptatio
                                         r"network's last linear layer.*adaptation=adabn"):
         TorchClassifier(module=NoLinear, device="cpu", epochs=1, max_steps=1,
                         adaptation="coral").fit(X, y, X_target=T)
+
+
+def test_a_model_saved_before_adaptation_existed_loads_as_it_was():
+    X, y, T = _arrays(5, n=16, n_target=8)
+    est = TorchClassifier(**KW, epochs=1, max_steps=1, adabn=True).fit(X, y, X_target=T)
+    desc, state = est.export_state()
+    assert desc["params"]["adaptation"] == "none" and desc["params"]["adabn"] is True
+    for key in [k for k in desc["params"] if "adaptation" in k or k.startswith(
+            ("dann_", "coral_", "self_training_"))]:
+        del desc["params"][key]  # as a model.json of before these parameters
+    back = TorchClassifier.from_state(desc, state)
+    assert back._method() == "adabn" and "target_windows" in back.brsbench_inputs
+    np.testing.assert_array_equal(back.predict_proba(T), est.predict_proba(T))

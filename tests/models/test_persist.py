@@ -363,6 +363,10 @@ FIELD_EDITS = {  # case: (model, edit, field named)
     "torch_old_normalize": ("wdcnn", lambda d: d["torch"]["params"].update(
         normalize=d["torch"]["params"].pop("input_scale") and "none"), "input_scale"),
     "torch_missing": ("wdcnn", _set("torch", KeyError), "torch"),
+    "torch_adaptation": ("wdcnn", lambda d: d["torch"]["params"].update(adaptation="mmd"),
+                         "adaptation"),
+    "torch_dann_weight": ("wdcnn", lambda d: d["torch"]["params"].update(dann_weight=-1.0),
+                          "dann_weight"),
 }
 
 

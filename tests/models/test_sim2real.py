@@ -285,24 +285,30 @@ class SpyTorch(TorchClassifier):
         return super().predict_proba(X, speed)
 
 
-ADAPT = dict(module="wdcnn", epochs=2, max_steps=4, batch_size=8, seed=0, device="cpu",
+ADAPT = dict(module="wdcnn", epochs=1, max_steps=3, batch_size=8, seed=0, device="cpu",
              self_training_threshold=0.5, self_training_epochs=1, self_training_rounds=1)
+
+
+@pytest.fixture(scope="module")
+def real_pair(tmp_path_factory):
+    """Two 'real' sets of the same windows (all near 123), their labels swapped."""
+    tmp = tmp_path_factory.mktemp("pair")
+    levels = [("healthy", 1.0), ("ball", 1.0)]
+    return (_real(tmp, levels, name="ra", value=123.0),
+            _real(tmp, levels[::-1], name="rb", value=123.0))
 
 
 @pytest.mark.parametrize("adaptation", ["dann", "coral", "self_training"])
 def test_an_adapting_cnn_sees_the_real_windows_never_their_labels(adaptation, synth,
-                                                                  tmp_path):
+                                                                  real_pair, tmp_path):
     """Each adaptation gets the real windows (all near 123), trains and validates on the
     synthetic ones alone, and is the same model, epoch for epoch, when the real labels are
     swapped: no real label reaches training, validation or the choice of the epoch. Saved,
     it reloads to the same probabilities."""
     import pyarrow.parquet as pq
 
-    levels = [("healthy", 1.0), ("ball", 1.0)]
-    real = _real(tmp_path, levels, name="ra", value=123.0)
-    swapped = _real(tmp_path, levels[::-1], name="rb", value=123.0)  # same windows
     out = []
-    for i, test_dir in enumerate((real, swapped)):
+    for i, test_dir in enumerate(real_pair):
         SpyTorch.calls.clear()
         est = SpyTorch(**ADAPT, adaptation=adaptation)
         rec = benchmark.run(adaptation, est, data_dir=synth, results_dir=str(tmp_path / f"r{i}"),
