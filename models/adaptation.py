@@ -120,11 +120,11 @@ class PenultimateFeatures:
     def __init__(self, net: nn.Module, n_classes: int, adaptation: str):
         linears = [m for m in net.modules() if isinstance(m, nn.Linear)]
         if not linears or linears[-1].out_features != n_classes:
+            found = (f"of {linears[-1].out_features} outputs" if linears
+                     else "missing (there is none)")
             raise UserError(f"adaptation={adaptation!r} reads the input of the network's last "
-                            "linear layer as its features, and this network's last layer is "
-                            f"{type(linears[-1]).__name__ if linears else 'no linear layer'}"
-                            f"{'' if not linears else f' of {linears[-1].out_features} outputs'}"
-                            f", not the {n_classes} class scores; end the network with "
+                            f"linear layer as its features, and that layer is {found}, not "
+                            f"one of the {n_classes} class scores; end the network with "
                             "nn.Linear(features, n_classes), or use adaptation=adabn")
         self.layer = linears[-1]
         self.value: torch.Tensor | None = None
