@@ -5,7 +5,11 @@
 # simulations whose randomised rig lies furthest toward a corner of the rig space drawn from
 # split_seed, a region no training simulation reaches (brsbench.datasets.splits.
 # rig_shift_region); random: a stratified fifth, as before.
+# target_part: which real windows a model that adapts (adabn, dann, coral, self_training) sees,
+# unlabelled: "test", the test windows themselves (transductive); "first_half", the first half
+# in time of each real recording (by window index), the run then scored on the second half.
 name: sim2real
 test_dir: ???
 fractions: [0.8, 0.2, 0.0]
 validation: rig_shift
+target_part: test
