@@ -524,7 +524,8 @@ class GenerateConfig(SystemConfig, RecordingConfig):
     # every randomize range scaled about its centre (clipped to its key's range): 1 the ranges
     # as written, 0.5 half as wide, 2 twice; what a board's sensitivity to them is read with
     randomize_width: float = field(default=1.0, metadata={
-        "range": Range(0.0, 10.0, fix="a factor, e.g. 0.5 (narrower) or 1.5 (wider)"),
+        "range": Range(0.0, 10.0, lo_open=True,
+                       fix="a factor, e.g. 0.5 (narrower) or 1.5 (wider)"),
         OPTIONAL: True})
     # the target's healthy history (datasets/history.py, docs/model.md section 15): a real
     # dataset by brsbench-import whose healthy windows are the background of every row, each

@@ -136,30 +136,75 @@ def rig_space(randomized: list[dict] | None) -> list[dict]:
     return [r for r in (randomized or []) if not str(r["key"]).startswith(NOT_RIG)]
 
 
+def _rig_coordinates(labels: Mapping[str, np.ndarray], first: np.ndarray,
+                     rig: list[dict]) -> np.ndarray:
+    """Each simulation's rig keys scaled to [0, 1] over their randomised ranges, or a refusal
+    naming the key (a column the labels lack, a value not finite)."""
+    u = np.empty((len(first), len(rig)))
+    for k, r in enumerate(rig):
+        if r["column"] not in labels:
+            raise UserError(f"split.validation=rig_shift: the dataset randomises {r['key']} but "
+                            f"its labels have no column {r['column']!r}; regenerate it, or "
+                            "pass split.validation=random")
+        col = np.asarray(labels[r["column"]], dtype=np.float64)[first]
+        if not np.isfinite(col).all():
+            raise UserError(f"split.validation=rig_shift: column {r['column']!r} holds values "
+                            "that are not finite; regenerate the dataset, or pass "
+                            "split.validation=random")
+        u[:, k] = (col - r["low"]) / (r["high"] - r["low"]) if r["high"] > r["low"] else 0.5
+    return u
+
+
+def _top(score: np.ndarray, count: int, tie: np.ndarray) -> np.ndarray:
+    """The indices of the ``count`` largest scores (ties broken by ``tie``)."""
+    return np.lexsort((tie, -score))[:count]
+
+
 def rig_shift_region(labels: Mapping[str, np.ndarray], first: np.ndarray, rig: list[dict],
-                     seed: int, fraction: float) -> tuple[np.ndarray, str]:
+                     seed: int, fraction: float,
+                     strata: np.ndarray | None = None) -> tuple[np.ndarray, str]:
     """Per simulation, whether its rig lies in the held-out cap of the rig space, and what
     the cap is.
 
     Each rig key is scaled to ``u`` in [0, 1] over its randomised range; a corner of that cube
     is drawn from the split's seed (each key's end, low or high: ``w`` = -1 or +1), and a rig's
-    reach toward it is ``s = mean_k w_k (u_k - 1/2)``. The cap is ``s >= s*``, ``s*`` the
-    ``1 - fraction`` quantile of the simulations' ``s``: the held-out rigs have every key
-    pushed, together, toward one end of its range, further than any training rig's keys are
-    pushed together. That is what a new machine is to a model: not one resonance moved inside
-    the ranges it was trained on, but all of its resonances, dampings, gains and noise
-    different at once, in a combination no training machine had. The seed fixes the corner,
-    so every model and seed validates on the same rigs."""
-    corner = np.where(np.random.default_rng([seed, 0x816]).random(len(rig)) < 0.5, -1.0, 1.0)
-    u = np.empty((len(first), len(rig)))
-    for k, r in enumerate(rig):
-        col = np.asarray(labels[r["column"]], dtype=np.float64)[first]
-        u[:, k] = (col - r["low"]) / (r["high"] - r["low"]) if r["high"] > r["low"] else 0.5
-    s = (u - 0.5) @ corner / len(rig)
-    cut = np.quantile(s, 1.0 - fraction)
+    reach toward it is ``s = mean_k w_k (u_k - 1/2)``. The cap is the ``fraction`` of the
+    simulations of largest reach (ties broken by a seeded draw): no training rig leans as far
+    toward that corner, all its keys taken together, as any validation rig does. It is a
+    joint shift, not an extrapolation in any one key (each key of a validation rig stays in
+    the range the training rigs cover; on ``cwru`` the validation rigs sit about a tenth of
+    each range further toward the corner on average): a new machine differs from the trained
+    ones in all its resonances, dampings, gains and noise at once, in a combination none of
+    them had. The seed fixes the corner, so every model and seed validates on the same rigs.
+    Where one cut would leave a stratum (``strata``: a class) out of validation or training
+    (a small dataset), each stratum's own cap is taken instead, and the description says so."""
+    rng = np.random.default_rng([seed, 0x816])
+    corner = np.where(rng.random(len(rig)) < 0.5, -1.0, 1.0)
+    tie = rng.random(len(first))
+    s = (_rig_coordinates(labels, first, rig) - 0.5) @ corner / len(rig)
+    if np.ptp(s) == 0.0:
+        raise UserError("split.validation=rig_shift: every simulation has the same rig (the "
+                        "randomised rig keys do not vary; randomize_width=0?); randomise them, "
+                        "or pass split.validation=random")
+    n = len(s)
+    held = np.zeros(n, bool)
+    held[_top(s, int(np.clip(round(fraction * n), 1, n - 1)), tie)] = True
     ends = ", ".join(f"{r['key']} {'high' if w > 0 else 'low'}" for r, w in zip(rig, corner))
-    return s >= cut, (f"rigs toward the corner ({ends}) of the {len(rig)} randomised rig keys: "
-                      f"mean reach >= {cut:.4f}")
+    where = f"rigs toward the corner ({ends}) of the {len(rig)} randomised rig keys"
+    strata = np.zeros(n) if strata is None else np.asarray(strata)
+    every = set(np.unique(strata))
+    if set(strata[held]) == every and set(strata[~held]) == every:
+        return held, f"{where}: the {held.sum()} of largest reach (>= {s[held].min():.4f})"
+    held[:] = False
+    for c in every:
+        idx = np.flatnonzero(strata == c)
+        if len(idx) < 2:
+            raise UserError(f"split.validation=rig_shift: a class has {len(idx)} simulation, "
+                            "too few to hold one out; use a dataset with more simulations, "
+                            "or pass split.validation=random")
+        count = int(np.clip(round(fraction * len(idx)), 1, len(idx) - 1))
+        held[idx[_top(s[idx], count, tie[idx])]] = True
+    return held, f"{where}: per class, the {fraction:.0%} of largest reach (a small dataset)"
 
 
 def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
@@ -206,7 +251,7 @@ def make_split(labels: Mapping[str, np.ndarray], name: str, seed: int = 0,
                     "this dataset randomises no rig key (randomize: housings, sensor, "
                     "measurement); generate a preset that does (dataset=cwru) or pass "
                     "split.validation=random")
-            region, where = rig_shift_region(labels, first, rig, seed, val_fraction)
+            region, where = rig_shift_region(labels, first, rig, seed, val_fraction, strata)
             train, val = ids[~region], ids[region]
             held += f"; validation: {where}"
         else:

@@ -273,11 +273,14 @@ def randomize_ranges(cfg: GenerateConfig) -> list[tuple[str, float, float]]:
             else:
                 c, half = 0.5 * (lo + hi), 0.5 * (hi - lo) * w
                 lo, hi = c - half, c + half
+            # an open bound is kept by a millionth of the written range (or of the bound)
+            inset = 1e-6 * max(float(r.high) - float(r.low), abs(rng.lo or 0.0),
+                               abs(rng.hi or 0.0), 1e-12)
             if rng.lo is not None:
-                floor = rng.lo + (1e-6 * max(abs(rng.lo), hi - lo, 1e-12) if rng.lo_open else 0)
+                floor = rng.lo + (inset if rng.lo_open else 0.0)
                 lo, hi = max(lo, floor), max(hi, floor)
             if rng.hi is not None:
-                ceil = rng.hi - (1e-6 * max(abs(rng.hi), hi - lo, 1e-12) if rng.hi_open else 0)
+                ceil = rng.hi - (inset if rng.hi_open else 0.0)
                 lo, hi = min(lo, ceil), min(hi, ceil)
         out.append((r.key, lo, hi))
     return out

@@ -411,7 +411,8 @@ class Sim2RealStep:
             keep = ~first
             test = TestSet(x=test.x[keep], labels={k: v[keep] for k, v in test.labels.items()},
                            y=test.y[keep], data_dir=test.data_dir, rows=test.rows[keep],
-                           excluded=test.excluded, target=target, target_speed=speed,
+                           excluded=test.excluded + int(first.sum()), target=target,
+                           target_speed=speed,
                            history_dropped=test.history_dropped)
         test.target_part = part
         return test
@@ -465,19 +466,24 @@ class Sim2RealStep:
         correction of ``brsbench.models.sim2real.corrections`` (``corrected``), none of which
         reads a real label."""
         n = len(data.class_names)
-        val = TestSet(x=data.x[data.val], labels=data.rows(data.val), y=data.y[data.val],
-                      data_dir=spec.data_dir, rows=data.val)
-        pv, _ = strategy.predict_proba(val)
-        full_val = full_proba(pv, strategy.classes_, n)
         v = {"scheme": spec.split_kwargs.get("validation", "random"),
-             "windows": int(len(val.y)),
-             "balanced_accuracy": balanced_accuracy(val.y, full_val.argmax(axis=1))}
-        if spec.task == "detect" and len(np.unique(val.y)) == 2:
-            from sklearn.metrics import roc_auc_score
-            v["auroc"] = float(roc_auc_score(val.y, full_val[:, 1]))
-        priors = np.bincount(data.y[data.train], minlength=n) / len(data.train)
+             "windows": int(len(data.val)), "balanced_accuracy": None}
+        full_val, y_val = None, None
+        if len(data.val):
+            val = TestSet(x=data.x[data.val], labels=data.rows(data.val), y=data.y[data.val],
+                          data_dir=spec.data_dir, rows=data.val)
+            pv, _ = strategy.predict_proba(val)
+            full_val, y_val = full_proba(pv, strategy.classes_, n), val.y
+            v["balanced_accuracy"] = balanced_accuracy(y_val, full_val.argmax(axis=1))
+            if spec.task == "detect" and len(np.unique(y_val)) == 2:
+                from sklearn.metrics import roc_auc_score
+                v["auroc"] = float(roc_auc_score(y_val, full_val[:, 1]))
+        counts = np.bincount(data.y[data.train], minlength=n)
+        if _balanced_weights(strategy):  # its posteriors assume every class equally likely
+            counts = (counts > 0).astype(float)
+        priors = counts / counts.sum()
         return {"validation": v,
-                "corrected": corrections(test.y, ev.full, full_val, val.y, priors)}
+                "corrected": corrections(test.y, ev.full, full_val, y_val, priors)}
 
     @staticmethod
     def one_class(spec: RunSpec, data: Prepared, test: "TestSet", bg: dict) -> dict:
@@ -494,6 +500,14 @@ class Sim2RealStep:
                                       random_state=spec.seed).fit(xh, fh)
         freqs = np.stack([np.asarray(test.labels[c], dtype=np.float64) for c in LINE_COLUMNS], 1)
         return H.one_class_record(spec.task, controls, test.x, freqs, test.y)
+
+
+def _balanced_weights(strategy: FitStrategy) -> bool:
+    """Whether the model (a pipeline's last step) was trained with balanced class weights."""
+    est = getattr(strategy, "estimator", None)
+    if isinstance(est, Pipeline):
+        est = est.steps[-1][1]
+    return getattr(est, "class_weight", None) == "balanced"
 
 
 def make_record(spec: RunSpec, data: Prepared, test: "TestSet", strategy: FitStrategy,

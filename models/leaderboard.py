@@ -217,7 +217,8 @@ def _sim2real_row(row: dict, rs: list[dict]) -> None:
         row[f"corrected_{c}"], _ = _mean_std(
             x.get("corrected", {}).get(c, {}).get("balanced_accuracy") for x in s2r)
     if any("history" in x for x in s2r):
-        row["history_test_windows_dropped"] = s2r[0]["history"]["test_windows_dropped"]
+        row["history_test_windows_dropped"] = next(
+            x["history"] for x in s2r if "history" in x)["test_windows_dropped"]
         for c in ONE_CLASS:
             for key, col in (("balanced_accuracy", f"control_{c}"),
                              ("auroc", f"control_{c}_auroc")):
@@ -338,26 +339,40 @@ def _recordings_phrase(rs: list[dict]) -> str:
                               " recordings, by model")
 
 
+def _tied_best(rs: list[dict]) -> list[dict]:
+    """The rows of the highest validation balanced accuracy (by model name; a row without
+    one is left out), or none where the rows were validated by different schemes."""
+    scored = [r for r in rs if not math.isnan(r.get("validation_balanced_accuracy", math.nan))]
+    if not scored or len({r.get("validation_scheme") for r in scored}) != 1:
+        return []
+    top = max(r["validation_balanced_accuracy"] for r in scored)
+    return sorted((r for r in scored if r["validation_balanced_accuracy"] == top),
+                  key=lambda r: r["model"])
+
+
 def pick(rs: list[dict]) -> dict | None:
     """The model the board tells a user to pick, reading no real label: the highest
-    validation balanced accuracy (mean over seeds; on the rig-shift validation windows, rigs
-    no training simulation reached); of equal ones, the better ranked. None without
-    validation scores (records from before them)."""
-    scored = [r for r in rs if not math.isnan(r.get("validation_balanced_accuracy", math.nan))]
-    return max(scored, key=lambda r: r["validation_balanced_accuracy"]) if scored else None
+    validation balanced accuracy (mean over seeds; on the rig-shift validation windows by
+    default); of tied ones, the first by name (never by a real score). None without
+    validation scores (records from before them) or with rows of different schemes."""
+    tied = _tied_best(rs)
+    return tied[0] if tied else None
 
 
 def pick_summary(rs: list[dict]) -> str:
     """One sentence: the rule's pick, its real score, and the real best beside it."""
-    chosen = pick(rs)
-    if chosen is None:
+    tied = _tied_best(rs)
+    if not tied:
         return ""
+    chosen = tied[0]
     best = max(rs, key=lambda r: r["real_balanced_accuracy"])
     gap = best["real_balanced_accuracy"] - chosen["real_balanced_accuracy"]
+    ties = (f" (tied on validation with {', '.join(r['model'] for r in tied[1:])}: the first "
+            "by name)" if len(tied) > 1 else "")
     return (f"The rule's pick (the highest {chosen['validation_scheme']} validation balanced "
             f"accuracy, {chosen['validation_balanced_accuracy']:.2f}; no real label read): "
-            f"**{chosen['model']}**, real {chosen['real_balanced_accuracy']:.2f}"
-            + (" — the real best." if chosen is best else
+            f"**{chosen['model']}**{ties}, real {chosen['real_balanced_accuracy']:.2f}"
+            + (" — the real best." if gap <= 0 else
                f"; the real best is {best['model']} at {best['real_balanced_accuracy']:.2f} "
                f"({gap:.2f} above the pick)."))
 

@@ -132,6 +132,7 @@ class ResultRecord:
                 (rec.get("test_dataset") or {}).get("dataset_hash"), str):
             raise UserError(f"{where}: a sim2real result without test_dataset.dataset_hash; "
                             f"{FIX}")
+        _check_sim2real(rec.get("sim2real"), where)
         names = {f.name for f in dataclasses.fields(cls)} - {"other", "absent"}
         known = {k: v for k, v in rec.items() if k in names}
         known["schema_version"] = SCHEMA_VERSION
@@ -160,3 +161,31 @@ _NUMBERS = ("train_seconds", "inference_seconds", "inference_windows_per_second"
 _OPTIONAL = frozenset(("n_params", "epochs", "best_epoch", "validation_macro_f1",
                        "train_windows_per_second", "feature_seconds_per_window", "note",
                        "model_dir", "model_id", "test_dataset", "sim2real", "scored_from"))
+
+
+def _check_sim2real(s2r: Any, where: str) -> None:
+    """The sim-to-real part a board reads: its model score, each control's, the validation
+    score and each correction's are numbers (or None where undefined), in mappings."""
+    if s2r is None:
+        return
+    if not isinstance(s2r, dict):
+        raise UserError(f"{where}: sim2real must be a mapping, got {type(s2r).__name__}; {FIX}")
+
+    def score(path: str, part: Any) -> None:
+        if not isinstance(part, dict):
+            raise UserError(f"{where}: sim2real.{path} must be a mapping, got {part!r}; {FIX}")
+        value = part.get("balanced_accuracy")
+        if value is not None and not is_number(value):
+            raise UserError(f"{where}: sim2real.{path}.balanced_accuracy must be a number, got "
+                            f"{value!r}; {FIX}")
+
+    score("model", s2r.get("model"))
+    for group in ("controls", "corrected"):
+        if group in s2r:
+            if not isinstance(s2r[group], dict):
+                raise UserError(f"{where}: sim2real.{group} must be a mapping, got "
+                                f"{s2r[group]!r}; {FIX}")
+            for name, part in s2r[group].items():
+                score(f"{group}.{name}", part)
+    if "validation" in s2r:
+        score("validation", s2r["validation"])

@@ -195,9 +195,20 @@ def corrections(y_test: np.ndarray, proba_test: np.ndarray, proba_val: np.ndarra
                 y_val: np.ndarray | None, train_priors: np.ndarray) -> dict:
     """Each correction's balanced accuracy on the real windows (``y_test``: their labels,
     used only to score), with what it estimated; the probabilities are full (every class of
-    the task, in index order). ``val_offsets`` needs the validation predictions."""
+    the task, in index order). ``val_offsets`` needs the validation predictions of every
+    trained class (else its score is None, with a note). ``train_priors``: the class shares
+    the model's posteriors assume (uniform for a model trained with balanced class weights).
+    EM on hard (0/1) posteriors runs to a corner of the simplex: such a model's prior estimate
+    says little, and its score under it is reported as it falls."""
     out = {}
-    if proba_val is not None and len(proba_val):
+    trained = set(np.flatnonzero(np.asarray(train_priors) > 0))
+    if proba_val is None or not len(proba_val):
+        out["val_offsets"] = {"balanced_accuracy": None, "note": "no validation windows"}
+    elif not trained <= set(np.asarray(y_val).tolist()):
+        # balanced accuracy over the classes present would push every window to them
+        out["val_offsets"] = {"balanced_accuracy": None,
+                              "note": "a trained class is missing from validation"}
+    else:
         b = fit_offsets(proba_val, y_val)
         pred = np.argmax(apply_offsets(proba_test, b), axis=1)
         out["val_offsets"] = {"balanced_accuracy": balanced_accuracy(y_test, pred),

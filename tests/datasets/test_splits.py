@@ -158,3 +158,39 @@ def test_rig_shift_refuses_what_it_cannot_do():
         make_split(lab, "iid", 0, validation="rig_shift", rig=randomized)
     with pytest.raises(ValueError, match="split.validation='held'.*rig_shift"):
         make_split(lab, "sim2real", 0, validation="held", rig=randomized)
+
+
+def test_rig_shift_keeps_every_class_in_both_parts_of_a_small_dataset():
+    """Ten simulations whose five furthest rigs are all healthy: one cut would validate on
+    healthy rigs alone, so each class's own cap is taken instead, and the record says so."""
+    from brsbench.datasets.splits import rig_shift_region
+
+    lab, randomized = _rig_labels(n=10)
+    rig = randomized[:1]
+    far, _ = rig_shift_region(lab, np.arange(10), rig, 0, 0.5)  # one cut, no classes
+    lab["defect_mm"] = np.where(far, 0.0, 0.3)
+    sp = make_split(lab, "sim2real", 0, fractions=(0.8, 0.2, 0.0), validation="rig_shift",
+                    rig=rig)
+    assert set(lab["defect_mm"][sp.val]) == {0.0, 0.3} == set(lab["defect_mm"][sp.train])
+    assert "per class" in sp.held_out
+    # each class's validation rigs are its own furthest
+    reach = lab[rig[0]["column"]] * (1 if lab[rig[0]["column"]][far].min() >
+                                     lab[rig[0]["column"]][~far].max() else -1)
+    for d in (0.0, 0.3):
+        mine = lab["defect_mm"] == d
+        assert reach[mine & np.isin(np.arange(10), sp.val)].min() > \
+            reach[mine & np.isin(np.arange(10), sp.train)].max()
+
+
+def test_rig_shift_refuses_rigs_that_do_not_vary_or_are_not_labelled():
+    lab, randomized = _rig_labels()
+    rig = randomized[:3]
+    flat = dict(lab, **{r["column"]: np.full(400, r["low"]) for r in rig})
+    with pytest.raises(ValueError, match="same rig.*split.validation=random"):
+        make_split(flat, "sim2real", 0, validation="rig_shift", rig=rig)
+    gone = {k: v for k, v in lab.items() if k != rig[1]["column"]}
+    with pytest.raises(ValueError, match="sensor.gain\\[0\\].*'sensor_gain_0'"):
+        make_split(gone, "sim2real", 0, validation="rig_shift", rig=rig)
+    nan = dict(lab, **{rig[0]["column"]: np.r_[np.nan, lab[rig[0]["column"]][1:]]})
+    with pytest.raises(ValueError, match="not finite"):
+        make_split(nan, "sim2real", 0, validation="rig_shift", rig=rig)

@@ -75,4 +75,9 @@ def test_corrections_read_no_label_of_the_windows_they_correct():
     # the labels only score the result
     pred = np.argmax(apply_offsets(pt, np.array(a["val_offsets"]["offsets"])), 1)
     assert a["val_offsets"]["balanced_accuracy"] == balanced_accuracy(yt, pred)
-    assert "val_offsets" not in corrections(yt, pt, None, None, np.array([0.5, 0.5]))
+    assert corrections(yt, pt, None, None, np.array([0.5, 0.5]))["val_offsets"][
+        "balanced_accuracy"] is None
+    # a trained class missing from validation: no offsets (they would send every window to
+    # the classes present)
+    one = corrections(yt, pt, pv[yv == 1], yv[yv == 1], np.array([0.5, 0.5]))["val_offsets"]
+    assert one["balanced_accuracy"] is None and "missing" in one["note"]

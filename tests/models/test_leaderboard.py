@@ -6,6 +6,7 @@ import math
 
 import pytest
 
+from brsbench.errors import UserError
 from brsbench.models.leaderboard import MixedDatasetsError, build, summary_matrix
 
 
@@ -113,6 +114,10 @@ def test_the_board_names_the_pick_by_validation_and_its_real_gap(tmp_path):
     assert ("The rule's pick (the highest rig_shift validation balanced accuracy, 0.90; no real "
             "label read): **b**, real 0.70; the real best is a at 0.91 (0.21 above the pick)."
             ) in md
+    # a tie on validation is broken by the model's name, never by its real score
+    _write_s2r(tmp_path, "c", 0, 0.99, {"rms": 0.5, "kurtosis": 0.6}, True, val=0.90)
+    md, rows, _ = build(str(tmp_path), plots=False)
+    assert "**b** (tied on validation with c: the first by name), real 0.70" in md
 
 
 def test_intervals_and_paired_comparisons_from_saved_predictions(tmp_path, tiny_dir):
@@ -159,3 +164,16 @@ def test_intervals_and_paired_comparisons_from_saved_predictions(tmp_path, tiny_
     line = next(x for x in with_ci if x.startswith("| majority |"))
     assert f"[{maj['ci_lo']:.2f}, {maj['ci_hi']:.2f}]" in line
     assert "[" not in next(x for x in summary_matrix(rows) if x.startswith("| majority |"))
+
+
+@pytest.mark.parametrize("part, value", [("validation", "high"),
+                                          ("corrected", {"em_prior": {"balanced_accuracy": "x"}}),
+                                          ("controls", [0.5])])
+def test_a_damaged_sim2real_part_is_refused_by_name(tmp_path, part, value):
+    _write_s2r(tmp_path, "a", 0, 0.9, {"rms": 0.5}, True, val=0.8)
+    path = tmp_path / "detect" / "sim2real" / "a" / "seed0.json"
+    rec = json.loads(path.read_text())
+    rec["sim2real"][part] = value
+    path.write_text(json.dumps(rec))
+    with pytest.raises(UserError, match=f"seed0.json: sim2real.{part}"):
+        build(str(tmp_path), plots=False)
