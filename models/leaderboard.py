@@ -109,6 +109,7 @@ def aggregate(records: list[dict]) -> list[dict]:
         row["train_windows_per_second"], _ = _mean_std(
             r.get("train_windows_per_second") for r in rs)
         row["n_params"] = rs[0].get("n_params")
+        row["n_classes"] = len(rs[0].get("class_names") or [])
         # the training windows the model saw, and of how many when subsampled
         row["n_train"] = rs[0].get("n_train")
         row["n_train_of"] = (rs[0].get("train_subsample") or {}).get("of")

@@ -42,18 +42,27 @@ def sim2real(name: str) -> str:
     return "\n".join(sim2real_table(rows))
 
 
+def _classes(rows: list[dict], task: str) -> str:
+    """``5 classes``: a task's classes on the board (its rows' ``n_classes``)."""
+    n = next((r.get("n_classes") for r in rows if r["task"] == task
+              and isinstance(r.get("n_classes"), int) and r.get("n_classes")), None)
+    return f"{n} classes" if n else "classes"
+
+
 def sim2real_table(rows: list[dict]) -> list[str]:
     """The sim-to-real table of a board's sim2real rows (``leaderboard.csv``'s)."""
     def pm(mean, std) -> str:
         return format_mean_std(mean, std, 2)
 
     by = {(r["model"], r["task"]): r for r in rows}
-    tasks = ["detect", "size"] + (["diagnose"] if any(r["task"] == "diagnose" for r in rows)
-                                  else [])
+    tasks = [t for t in ("detect", "size", "diagnose") if any(r["task"] == t for r in rows)]
     models = sorted({r["model"] for r in rows},
-                    key=lambda m: -by.get((m, "detect"), {}).get("real_balanced_accuracy", math.nan))
-    head = {"detect": "detect | AUROC | placebo", "size": "size (5 classes) | placebo",
-            "diagnose": "diagnose (4 classes) | placebo"}
+                    key=lambda m: -by.get((m, tasks[0]), {}).get("real_balanced_accuracy",
+                                                                 math.nan))
+    classes = {t: _classes(rows, t) for t in tasks}
+    head = {"detect": "detect | AUROC | placebo", "size": f"size ({classes['size']}) | placebo"
+            if "size" in tasks else "", "diagnose": f"diagnose ({classes['diagnose']}) | placebo"
+            if "diagnose" in tasks else ""}
     width = {"detect": 3, "size": 2, "diagnose": 2}
     out = ["| model | " + " | ".join(head[t] for t in tasks) + " | beats its controls ("
            + " / ".join(tasks) + ") |", "|---|" + "---|" * (sum(width[t] for t in tasks) + 1)]
@@ -110,7 +119,11 @@ def choice(name: str) -> str:
 TABLES = {"small": lambda: board("small"),
           "benchmark": lambda: board("benchmark", intervals=True),
           "sim2real_cwru": lambda: sim2real("sim2real_cwru"),
-          "sim2real_cwru_edge": lambda: sim2real("sim2real_cwru_edge")}
+          "sim2real_cwru_choice": lambda: choice("sim2real_cwru"),
+          "sim2real_cwru_prev": lambda: sim2real("sim2real_cwru_prev"),
+          "sim2real_cwru_fe": lambda: sim2real("sim2real_cwru_fe"),
+          "sim2real_cwru_near": lambda: sim2real("sim2real_cwru_near"),
+          "history_cwru": lambda: sim2real("history_cwru")}
 
 
 def render(text: str) -> str:
