@@ -229,12 +229,12 @@ def test_diagnose_sim2real_takes_every_real_window_and_carries_its_controls(synt
     assert "## diagnose / sim2real" in md and "## detect / sim2real" in md
     # the README's sim-to-real table gains the diagnose columns
     table = _readme_tables().sim2real_table([r for r in rows if r["split"] == "sim2real"])
-    assert table[0] == ("| model | detect | AUROC | placebo | size (5 classes) | placebo | "
-                        "diagnose (4 classes) | placebo | beats its controls "
-                        "(detect / size / diagnose) |")
+    # (the tasks the board holds: no size runs here, no size columns)
+    assert table[0] == ("| model | detect | AUROC | placebo | diagnose (4 classes) | placebo | "
+                        "beats its controls (detect / diagnose) |")
     assert {line.count("|") for line in table} == {table[0].count("|")}
     assert table[2].startswith("| logreg |")
-    assert table[2].endswith((" / - / no |", " / - / yes |"))  # no size result here
+    assert table[2].endswith((" / no |", " / yes |")) and " / - / " not in table[2]
     # scripts/sim2real_confusion.py: the confusion per true class, the shares of each row
     conf = _script("sim2real_confusion")
     found = conf.confusions(str(tmp_path / "r"))
