@@ -256,7 +256,8 @@ def summary_matrix(rows: list[dict], intervals: bool = False) -> list[str]:
     task and split; with ``intervals``, each entry's 95 % interval after it."""
     cols = sorted({(r["task"], r["split"]) for r in rows})
     models = sorted({r["model"] for r in rows},
-                    key=lambda m: -np.nanmean([r[PRIMARY] for r in rows if r["model"] == m]))
+                    key=lambda m: (-np.nanmean([r[PRIMARY] for r in rows if r["model"] == m]),
+                                   m))  # ties by name: one order whatever the hash seed
     cell = {(r["model"], r["task"], r["split"]): r for r in rows}
     lines = ["| model | " + " | ".join(f"{t} / {s}" for t, s in cols) + " |",
              "|---|" + "---|" * len(cols)]

@@ -42,6 +42,14 @@ def sim2real(name: str) -> str:
     return "\n".join(sim2real_table(rows))
 
 
+def _order(row: dict, key: str, model: str) -> tuple:
+    """A table's row order: the score, highest first (a missing one last), then the model's
+    name, so that tied scores keep one order whatever the set's iteration order."""
+    v = row.get(key, math.nan)
+    missing = v is None or (isinstance(v, float) and math.isnan(v))
+    return (missing, 0.0 if missing else -v, model)
+
+
 def _classes(rows: list[dict], task: str) -> str:
     """``5 classes``: a task's classes on the board (its rows' ``n_classes``)."""
     n = next((r.get("n_classes") for r in rows if r["task"] == task
@@ -57,8 +65,7 @@ def sim2real_table(rows: list[dict]) -> list[str]:
     by = {(r["model"], r["task"]): r for r in rows}
     tasks = [t for t in ("detect", "size", "diagnose") if any(r["task"] == t for r in rows)]
     models = sorted({r["model"] for r in rows},
-                    key=lambda m: -by.get((m, tasks[0]), {}).get("real_balanced_accuracy",
-                                                                 math.nan))
+                    key=lambda m: _order(by.get((m, tasks[0]), {}), "real_balanced_accuracy", m))
     classes = {t: _classes(rows, t) for t in tasks}
     head = {"detect": "detect | AUROC | placebo", "size": f"size ({classes['size']}) | placebo"
             if "size" in tasks else "", "diagnose": f"diagnose ({classes['diagnose']}) | placebo"
@@ -97,8 +104,8 @@ def choice(name: str) -> str:
     rows = [r for r in _rows(name) if r["split"] == "sim2real"]
     tasks = [t for t in ("detect", "size", "diagnose") if any(r["task"] == t for r in rows)]
     by = {(r["model"], r["task"]): r for r in rows}
-    models = sorted({r["model"] for r in rows}, key=lambda m: -by.get(
-        (m, "detect"), {}).get("validation_balanced_accuracy", math.nan))
+    models = sorted({r["model"] for r in rows}, key=lambda m: _order(
+        by.get((m, tasks[0]), {}), "validation_balanced_accuracy", m))
     out = ["| model | " + " | ".join(f"{t}: validation | real | val offsets | EM prior"
                                      for t in tasks) + " |",
            "|---|" + "---|" * (4 * len(tasks))]
