@@ -24,7 +24,6 @@ test set of the same real dataset (``brsbench.models.history``).
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import math
 from dataclasses import dataclass
 
@@ -65,13 +64,6 @@ class Background:
         return {"path": self.path, "name": self.name, "dataset_hash": self.dataset_hash,
                 "content_hash": self.content_hash, "fraction": self.fraction,
                 "recordings": self.recordings}
-
-
-def content_hash(manifest: dict) -> str:
-    """A dataset's content hash: its shards' sha256s, in order (as
-    ``brsbench.models.data.content_hash``)."""
-    blob = "\n".join(sh["sha256"] for sh in manifest["shards"]).encode()
-    return hashlib.sha256(blob).hexdigest()[:16]
 
 
 def history_split(recording: np.ndarray, window_index: np.ndarray, healthy: np.ndarray,
@@ -118,7 +110,7 @@ def load_background(cfg: GenerateConfig) -> Background:
     """The history of ``cfg.background_dir``, checked against the dataset to generate: a
     finished real dataset at its sample rate and window, holding its channels, with at least
     one healthy recording long enough for one history window."""
-    from .read import dataset_meta, load_windows, open_verified
+    from .read import content_hash, dataset_meta, load_windows, open_verified
 
     path = cfg.background_dir
     fix = ("import the target's healthy recordings with brsbench-import (README \"Real "

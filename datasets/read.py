@@ -229,6 +229,13 @@ def open_dataset(path: str, *, checksum: bool = True, key: str = "data_dir") -> 
     return open_verified(path, checksum=checksum, key=key)[0]
 
 
+def content_hash(manifest: dict) -> str:
+    """The hash of a dataset's content: of its shards' sha256s, in order (the config hash
+    says how it was made; this, what it holds)."""
+    blob = "\n".join(sh["sha256"] for sh in manifest["shards"]).encode()
+    return hashlib.sha256(blob).hexdigest()[:16]
+
+
 def open_verified(path: str, *, checksum: bool = True, key: str = "data_dir"
                   ) -> tuple[pads.Dataset, dict]:
     """``(dataset, manifest)``: ``open_dataset``'s dataset with the manifest it was verified

@@ -128,7 +128,14 @@ def validate(config: Any = None, **overrides: Any
              ) -> tuple[GenerateConfig, list[SimPoint], list[float]]:
     """Everything a run needs, checked before any simulation: the normalised config, its
     points and its SNRs. Every key is typed and ranged by the schema; this adds what depends
-    on several keys."""
+    on several keys (and, with ``background_dir``, reads and checks the background)."""
+    return _checked(config, **overrides)[:3]
+
+
+def _checked(config: Any = None, **overrides: Any
+             ) -> tuple[GenerateConfig, list[SimPoint], list[float], history.Background | None]:
+    """``validate``'s checks, with the background they read (None without
+    ``background_dir``), so that a run reads it once."""
     cfg = to_generate_config(config, **overrides)
     if cfg.out_dir in ("", "???"):
         raise UserError(f"out_dir must be a path or URI, got {cfg.out_dir!r}; pass "
@@ -144,9 +151,10 @@ def validate(config: Any = None, **overrides: Any
         raise UserError(f"window must be an integer in [16, {n_samples}] (the samples of one "
                         f"record: duration_s x sample_rate_hz), got {cfg.window!r}; shorten "
                         "the window or lengthen duration_s")
+    bg = None
     if cfg.background_dir is not None:
         history.check_config(cfg)
-        history.load_background(cfg)
+        bg = history.load_background(cfg)
     sh = cfg.shard
     if sh.index is not None and sh.index >= sh.count:
         raise UserError(f"shard.index must be in [0, {sh.count - 1}] or null (every shard), got "
@@ -154,7 +162,7 @@ def validate(config: Any = None, **overrides: Any
     if sh.count > len(points):
         raise UserError(f"shard.count={sh.count} exceeds the {len(points)} simulations of the "
                         f"sweep: some shards would be empty; use shard.count<={len(points)}")
-    return cfg, points, snrs
+    return cfg, points, snrs, bg
 
 
 def _metadata(cfg: GenerateConfig, h: str) -> dict:
@@ -429,9 +437,8 @@ def write_dataset(config: Any = None, *, command: str | None = None, **overrides
                   ) -> WriteReport:
     """Generate a dataset (or its shard ``shard.index``) under ``out_dir``; see GenerateConfig."""
     t0 = time.perf_counter()
-    cfg, points, snrs = validate(config, **overrides)
+    cfg, points, snrs, bg = _checked(config, **overrides)
     loc = S.locate(cfg.out_dir)
-    bg = history.load_background(cfg) if cfg.background_dir is not None else None
     h = dataset_hash(cfg, bg.content_hash if bg else None)
     check_target(loc, h, cfg.overwrite, n_shards=cfg.shard.count)
     retire_manifest(loc, h)

@@ -16,7 +16,7 @@ import numpy as np
 
 from brsbench.config import BenchConfig
 from brsbench.datasets import dataset_meta, load_windows
-from brsbench.datasets.read import open_verified
+from brsbench.datasets.read import content_hash, open_verified  # noqa: F401 (models' name)
 from brsbench.errors import UserError
 
 from .sim2real import normalize_by_recording
@@ -55,13 +55,6 @@ def inputs(data_dir: str, normalize: str = "none") -> np.ndarray:
     if normalize == "none":
         return x
     return normalize_by_recording(x, recording_groups(labels))
-
-
-def content_hash(manifest: dict) -> str:
-    """The hash of a dataset's content: of its shards' sha256s, in order (the config hash
-    says how it was made; this, what it holds)."""
-    blob = "\n".join(sh["sha256"] for sh in manifest["shards"]).encode()
-    return hashlib.sha256(blob).hexdigest()[:16]
 
 
 def dataset_info(data_dir: str) -> dict:

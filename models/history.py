@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from brsbench.errors import invalid
+from brsbench.errors import invalid, is_number
 
 #: the history's percentile above which a one-class control alarms
 PERCENTILE = 99.0
@@ -33,8 +33,39 @@ CANNOT_ANSWER = ("a one-class control, fitted on healthy windows alone, says hea
 
 def background_of(manifest: dict) -> dict | None:
     """The training set's background record (``brsbench.datasets.history``), or None for a
-    dataset not built on a real history."""
-    return manifest.get("background")
+    dataset not built on a real history; a record of another shape (a damaged or edited
+    manifest) is refused by name, before any of it is read."""
+    bg = manifest.get("background")
+    if bg is None:
+        return None
+    fix = "regenerate the training set with brsbench-generate background_dir=<the real set>"
+    where = f"the training set's manifest ({manifest.get('name')!r}): background"
+
+    def bad(key, value, expected):
+        return invalid(f"{where}.{key}" if key else where, value, expected, fix)
+
+    if not isinstance(bg, dict):
+        raise bad("", bg, "a mapping")
+    for key in ("path", "content_hash"):
+        if not isinstance(bg.get(key), str):
+            raise bad(key, bg.get(key), "a string")
+    if not (is_number(bg.get("fraction")) and 0 < bg["fraction"] < 1):
+        raise bad("fraction", bg.get("fraction"), "a number in (0, 1)")
+    recs = bg.get("recordings")
+    if not isinstance(recs, list) or not recs:
+        raise bad("recordings", recs, "a non-empty list")
+    for i, r in enumerate(recs):
+        ok = (isinstance(r, dict) and _whole(r.get("recording"))
+              and isinstance(r.get("history_windows"), list)
+              and all(_whole(w) for w in r["history_windows"]))
+        if not ok:
+            raise bad(f"recordings[{i}]", r, "{recording: an integer, history_windows: a "
+                      "list of integers, ...}")
+    return bg
+
+
+def _whole(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 def history_mask(bg: dict, labels: dict) -> np.ndarray:

@@ -262,8 +262,8 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
             speed_target=None):
         """Train on ``(X, y)``, choosing the epoch on ``(X_val, y_val)``, adapting to
         ``X_target`` (the target domain's unlabelled windows, ``speed_target`` their shaft
-        speeds) by ``adaptation``: AdaBN ends with :meth:`adapt` on them."""
-        self._check_recipe()
+        speeds) by ``adaptation``: AdaBN ends with :meth:`adapt` on them (``_fit`` checks
+        the recipe)."""
         method = self._method()
         self._fit(X, y, X_val, y_val, speed, speed_val,
                   X_target if method in (*IN_LOOP, "self_training") else None, speed_target)

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from brsbench.datasets import write_dataset
-from brsbench.datasets.history import content_hash, history_split
+from brsbench.datasets.history import history_split
+from brsbench.datasets.read import content_hash
 from brsbench.datasets.read import load_windows, open_verified
 from brsbench.datasets.sweep import build_points, randomized_case
 from brsbench.datasets.write import simulate_kwargs, to_generate_config, validate

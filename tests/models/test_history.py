@@ -197,3 +197,19 @@ def test_the_board_shows_the_one_class_controls_as_control_rows(track, tmp_path)
     assert "answer the detect task only" in size and "(one-class) |" not in size
     [row] = [r for r in rows if r["task"] == "detect"]
     assert 0.0 <= row["control_history_rms"] <= 1.0
+
+
+@pytest.mark.parametrize("key, value", [("recordings", "all"), ("fraction", 2.0),
+                                        ("path", None), ("recordings", [{"recording": "97"}])])
+def test_a_damaged_background_record_is_refused_by_name(track, key, value):
+    """The background record of a training set's manifest is read only once it has the
+    shape the generator writes: an edited one is refused, naming the key."""
+    from brsbench.errors import UserError
+
+    manifest = load(track["synth"])[3]
+    good = H.background_of(manifest)
+    assert good is not None and good["recordings"]
+    bad = dict(manifest, background={**manifest["background"], key: value})
+    with pytest.raises(UserError, match=f"background.{key}"):
+        H.background_of(bad)
+    assert H.background_of({"name": "plain"}) is None
