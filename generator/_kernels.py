@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 from numba import njit, prange
+from numba.extending import intrinsic
 
 # ----------------------------------------------------------------------- parameter layout
 P_W = 0  # shaft angular speed w, rad/s
@@ -36,9 +37,7 @@ B_KN = 1  # ball stiffness k_n, N/m^1.5
 B_U = 2  # radial clearance, m
 B_WC = 3  # cage angular speed, rad/s
 B_TH0 = 4  # cage start angle, rad
-B_CD = 5  # cos(2 pi / Z)
-B_SD = 6  # sin(2 pi / Z)
-BLOCK = 7
+BLOCK = 5
 P_DEF_ON = P_BRG + 2 * BLOCK  # 1.0 when a ball has a defect
 P_DEF_BRG = P_DEF_ON + 1  # 0 front, 1 rear
 P_DEF_R = P_DEF_ON + 2  # ball radius Dw/2, m
@@ -82,7 +81,11 @@ P_DEF_JIT = P_DEF_LOC + 8  # rough: half-range of a pass's start offset (ball: r
 P_DEF_KEY = P_DEF_LOC + 9  # rough ball: the offsets' hash key, an integer below 2^52
 P_DEF_ROUGH = P_DEF_LOC + 10  # rough: (wavenumber per unit a, phase) of each floor term
 N_ROUGH = 4
-N_PARAMS = P_DEF_ROUGH + 2 * N_ROUGH
+# the balls' angles at t = 0 (docs/model.md section 16): for bearing b, cos(theta_0 + 2 pi j / Z)
+# at P_BALLS + 2 MAX_BALLS b + j and the sine MAX_BALLS further, j < Z
+P_BALLS = P_DEF_ROUGH + 2 * N_ROUGH
+MAX_BALLS = 100  # BearingConfig.n_balls's upper bound
+N_PARAMS = P_BALLS + 4 * MAX_BALLS
 
 PROFILE_PAPER = 0.0
 PROFILE_EDGE = 1.0
@@ -116,6 +119,10 @@ CH_SENSOR = 3  # an acceleration seen through the sensor path
 
 # a displacement past this (m) means the rotor has left its bearings: stop and report
 DIVERGE_M = 1e-3
+
+# rows of the integrators' work arrays (state, stages, trial states, the recording's RHS)
+N_WORK_DOPRI5 = 11
+N_WORK_RK4 = 7
 
 
 # ----------------------------------------------------------------------- the defect (eq. 1)
@@ -409,16 +416,59 @@ def _race_breakpoint(t, p):
     return np.inf
 
 
+# ----------------------------------------------------------------------- sine and cosine
+
+
+# sine and cosine without a library call (docs/model.md section 16): Cody-Waite reduction by
+# pi/2 in three parts (the first two of 33 significant bits, so that k times them is exact for
+# |k| < 2^20), then the Taylor series on [-pi/4, pi/4] to the terms of order 17 and 16, whose
+# first omitted terms are under 8e-20 and 2e-18 there
+_PIO2_1 = 1.5707963267341256  # pi/2 to 33 bits
+_PIO2_2 = 6.077100506303966e-11  # the next 33 bits
+_PIO2_3 = 2.0222662487959506e-21  # the rest, to 53 bits
+_TWO_OVER_PI = 0.6366197723675814
+SINCOS_MAX = 8.0e5  # |x| below 2^19 pi/2; beyond it the library's sin and cos
+_S3, _S5, _S7, _S9, _S11, _S13, _S15, _S17 = (
+    (-1.0) ** i / math.factorial(2 * i + 1) for i in range(1, 9))
+_C4, _C6, _C8, _C10, _C12, _C14, _C16 = (
+    (-1.0) ** i / math.factorial(2 * i) for i in range(2, 9))
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def sincos(x):
+    """``(sin x, cos x)``, each within two units in the last place of 1 of the library's,
+    inlined where it is called: no call, no branch on the quadrant, the polynomials by
+    Estrin's scheme (products of powers of r^2 side by side), so that its chain of dependent
+    operations is about a third of Horner's and the RHS's three sincos run at once
+    (section 16)."""
+    if not abs(x) < SINCOS_MAX:
+        return math.sin(x), math.cos(x)
+    k = math.floor(x * _TWO_OVER_PI + 0.5)
+    r = ((x - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
+    z = r * r
+    z2 = z * z
+    z4 = z2 * z2
+    ps = ((_S3 + _S5 * z) + z2 * (_S7 + _S9 * z)) + z4 * (
+        (_S11 + _S13 * z) + z2 * (_S15 + _S17 * z))
+    pc = ((_C4 + _C6 * z) + z2 * (_C8 + _C10 * z)) + z4 * ((_C12 + _C14 * z) + z2 * _C16)
+    sn = r + (r * z) * ps  # sin r
+    cs = (1.0 - 0.5 * z) + z2 * pc  # cos r
+    q = int(k) & 3  # x = k pi/2 + r: (sin, cos) x = (sn, cs), (cs, -sn), (-sn, -cs), (-cs, sn)
+    odd = (q & 1) == 1
+    a = cs if odd else sn
+    b = sn if odd else cs
+    return a * float(1 - (q & 2)), b * float(1 - 2 * ((q ^ (q >> 1)) & 1))
+
+
 # ----------------------------------------------------------------------- contact forces
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _ball_frame(p, b, t):
-    """Bearing b's ``(Z, k_n, u, cos(2pi/Z), sin(2pi/Z), cos(theta_0), sin(theta_0))`` at t."""
-    o = P_BRG + b * BLOCK
-    th = p[o + B_TH0] + p[o + B_WC] * t
-    return (int(p[o + B_Z]), p[o + B_KN], p[o + B_U], p[o + B_CD], p[o + B_SD],
-            math.cos(th), math.sin(th))
+def cage_sincos(p, b, t):
+    """``(sin, cos)(w_c t)`` of bearing b's cage: ball j's angle at t is
+    ``w_c t + theta_0 + 2 pi j / Z``, whose cosine and sine at t = 0 the table ``P_BALLS``
+    holds."""
+    return sincos(p[P_BRG + b * BLOCK + B_WC] * t)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -426,23 +476,64 @@ def bearing_force(x, y, t, p, b, uf):
     """Hertz force ``(fx, fy)`` (N) of bearing b (0 front, 1 rear) on its journal at (x, y).
 
     ``delta_j = x cos(theta_j) + y sin(theta_j) - u - u_f,j`` and ``Q_j = k_n delta_j^1.5`` for
-    ``delta_j > 0``; ``uf`` is the defect's excitation, applied to ball 0 of the bearing
-    (``bearing_force_at`` with constant arguments: inlined, its other branches fold away).
+    ``delta_j > 0``; ``uf`` is the defect's excitation, applied to ball 0 of the bearing.
     """
-    return bearing_force_at(x, y, t, p, b, uf, 0, 0.0, 0.0)
+    sw, cw = cage_sincos(p, b, t)
+    return contact(x, y, cw, sw, p, b, uf)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def bearing_force_at(x, y, t, p, b, uf, jd, a, beta):
-    """``bearing_force`` with the defect on ball ``jd`` (-1: none), as ``defect_contact``
-    gives it: with ``beta`` > 0 (the rough profile) that ball's excitation is
-    ``rough_depth(a, beta sqrt(delta))`` at its approach delta, else ``uf`` (section 14).
-    Ball angles advance by the rotation (cos, sin)(2 pi / Z): two trig calls per bearing."""
-    z, kn, u, cd, sd, c, s = _ball_frame(p, b, t)
+def contact(x, y, cw, sw, p, b, uf):
+    """``bearing_force`` with the cage's ``(cos, sin)(w_c t)`` given (the RHS computes the
+    sincos of its three angles together). The sums run in the cage's frame, each ball's
+    angle read from the table ``P_BALLS`` (no rotation from ball to ball, whose serial chain
+    bounded the loop); see docs/model.md section 16."""
+    o = P_BRG + b * BLOCK
+    z = int(p[o + B_Z])
+    kn = p[o + B_KN]
+    u = p[o + B_U]
+    tab = P_BALLS + 2 * MAX_BALLS * b
+    xr = x * cw + y * sw  # the journal in the cage's frame: delta_j = xr c0_j + yr s0_j - u
+    yr = y * cw - x * sw
+    fx = 0.0
+    fy = 0.0
+    c0 = p[tab]
+    s0 = p[tab + MAX_BALLS]
+    d = xr * c0 + yr * s0 - u - uf
+    if d > 0.0:
+        q = kn * d * math.sqrt(d)
+        fx = q * c0
+        fy = q * s0
+    for j in range(1, z):
+        c0 = p[tab + j]
+        s0 = p[tab + MAX_BALLS + j]
+        d = xr * c0 + yr * s0 - u
+        if d > 0.0:
+            q = kn * d * math.sqrt(d)
+            fx += q * c0
+            fy += q * s0
+    # back from the cage's frame to the fixed one
+    return fx * cw - fy * sw, fy * cw + fx * sw
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def contact_at(x, y, cw, sw, p, b, uf, jd, a, beta):
+    """``contact`` with the defect on ball ``jd`` (-1: none), as ``defect_contact`` gives it:
+    with ``beta`` > 0 (the rough profile) that ball's excitation is
+    ``rough_depth(a, beta sqrt(delta))`` at its approach delta, else ``uf`` (section 14)."""
+    o = P_BRG + b * BLOCK
+    z = int(p[o + B_Z])
+    kn = p[o + B_KN]
+    u = p[o + B_U]
+    tab = P_BALLS + 2 * MAX_BALLS * b
+    xr = x * cw + y * sw
+    yr = y * cw - x * sw
     fx = 0.0
     fy = 0.0
     for j in range(z):
-        d = x * c + y * s - u
+        c0 = p[tab + j]
+        s0 = p[tab + MAX_BALLS + j]
+        d = xr * c0 + yr * s0 - u
         if j == jd:
             if beta > 0.0:
                 if d > 0.0:  # an unloaded ball stays out of contact whatever the pit
@@ -451,20 +542,28 @@ def bearing_force_at(x, y, t, p, b, uf, jd, a, beta):
                 d -= uf
         if d > 0.0:
             q = kn * d * math.sqrt(d)
-            fx += q * c
-            fy += q * s
-        c, s = c * cd - s * sd, s * cd + c * sd
-    return fx, fy
+            fx += q * c0
+            fy += q * s0
+    return fx * cw - fy * sw, fy * cw + fx * sw
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def bearing_stiffness(x, y, t, p, b, uf):
     """Tangent stiffness ``(kxx, kxy, kyy)`` (N/m) of bearing b's Hertz forces at (x, y)."""
-    z, kn, u, cd, sd, c, s = _ball_frame(p, b, t)
+    o = P_BRG + b * BLOCK
+    z = int(p[o + B_Z])
+    kn = p[o + B_KN]
+    u = p[o + B_U]
+    tab = P_BALLS + 2 * MAX_BALLS * b
+    sw, cw = cage_sincos(p, b, t)
     kxx = 0.0
     kxy = 0.0
     kyy = 0.0
     for j in range(z):
+        c0 = p[tab + j]
+        s0 = p[tab + MAX_BALLS + j]
+        c = cw * c0 - sw * s0
+        s = sw * c0 + cw * s0
         d = x * c + y * s - u
         if j == 0:
             d -= uf
@@ -473,7 +572,6 @@ def bearing_stiffness(x, y, t, p, b, uf):
             kxx += kd * c * c
             kxy += kd * c * s
             kyy += kd * s * s
-        c, s = c * cd - s * sd, s * cd + c * sd
     return kxx, kxy, kyy
 
 
@@ -508,7 +606,7 @@ def _rhs_general(t, st, p, dst, brgs, unbalance, modes):
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def general_defect(p):
     """A race defect or the rough profile (section 14): the contact loop of
-    ``bearing_force_at``, in ``_rhs_general``."""
+    ``contact_at``, in ``_rhs_general``."""
     return p[P_DEF_LOC] != LOC_BALL or p[P_DEF_PROFILE] == PROFILE_ROUGH
 
 
@@ -524,11 +622,16 @@ def _rhs_part(t, st, p, dst, brgs, unbalance, modes, general):
     w = p[P_W]
     e = p[P_E]
     g = p[P_G]
+    # the three angles' sincos first, side by side (no dependence between them)
     cw = 0.0
     sw = 0.0
     if unbalance:
-        cw = math.cos(w * t)
-        sw = math.sin(w * t)
+        sw, cw = sincos(w * t)
+    s0, c0, s1, c1 = 0.0, 1.0, 0.0, 1.0
+    if brgs & 1:
+        s0, c0 = cage_sincos(p, 0, t)
+    if brgs & 2:
+        s1, c1 = cage_sincos(p, 1, t)
     ew2 = e * w * w
     for i in range(5):
         dst[i] = st[nd + i]
@@ -562,21 +665,23 @@ def _rhs_part(t, st, p, dst, brgs, unbalance, modes, general):
             continue
         node = 1 + 2 * b
         ufb = uf if b == dbrg else 0.0
+        cb = c0 if b == 0 else c1
+        sb = s0 if b == 0 else s1
         if nd == 10:  # rigid housing: the outer ring is fixed
             if general and b == dbrg:
-                fx, fy = bearing_force_at(st[node], st[5 + node], t, p, b, uf, jd, a, beta)
+                fx, fy = contact_at(st[node], st[5 + node], cb, sb, p, b, uf, jd, a, beta)
             else:
-                fx, fy = bearing_force(st[node], st[5 + node], t, p, b, ufb)
+                fx, fy = contact(st[node], st[5 + node], cb, sb, p, b, ufb)
             dst[nd + node] -= fx + cn * st[nd + node]
             dst[nd + 5 + node] -= fy + cn * st[nd + 5 + node]
         else:  # the contact acts between journal and housing (section 10)
             hx = 10 + b
             hy = 12 + b
             if general and b == dbrg:
-                fx, fy = bearing_force_at(st[node] - st[hx], st[5 + node] - st[hy], t, p, b,
-                                          uf, jd, a, beta)
+                fx, fy = contact_at(st[node] - st[hx], st[5 + node] - st[hy], cb, sb, p, b,
+                                    uf, jd, a, beta)
             else:
-                fx, fy = bearing_force(st[node] - st[hx], st[5 + node] - st[hy], t, p, b, ufb)
+                fx, fy = contact(st[node] - st[hx], st[5 + node] - st[hy], cb, sb, p, b, ufb)
             fx += cn * (st[nd + node] - st[nd + hx])
             fy += cn * (st[nd + 5 + node] - st[nd + hy])
             dst[nd + node] -= fx
@@ -872,11 +977,33 @@ def _state_ok(st, nd):
     return OK
 
 
+# ----------------------------------------------------------------------- borrowed views
+
+
+@intrinsic
+def _borrowed(typingctx, arr):
+    """A view of ``arr`` that holds no reference to its memory (a null owner, as numba's
+    ``carray`` views have), for use while ``arr`` itself stays alive in the same function.
+
+    Numba counts references across calls between kernels: each RHS call took and dropped one
+    on every array argument, two atomic operations apiece, 17 % of the default case's kernel
+    time (a perf profile, docs/model.md section 16). On a view with a null owner the counting
+    is a test and a return. Values, order of operations and outputs are unchanged."""
+    def codegen(context, builder, sig, args):
+        src = context.make_array(sig.args[0])(context, builder, value=args[0])
+        dst = context.make_array(sig.return_type)(context, builder)
+        context.populate_array(dst, data=src.data, shape=src.shape, strides=src.strides,
+                               itemsize=src.itemsize, meminfo=None)
+        return dst._getvalue()
+    return arr(arr), codegen
+
+
 # ----------------------------------------------------------------------- Dormand-Prince 5(4)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _dopri5_body(p, y0, t0, t_first, dt_out, channels, settings, out, counters, general):
+def _dopri5_body(p, y0, t0, t_first, dt_out, channels, settings, out, counters, own,
+                 general):
     """Adaptive Dormand-Prince 5(4) from the state y0 at t0, recording at ``t_first + i dt_out``
     (``t_first >= t0``).
 
@@ -896,18 +1023,24 @@ def _dopri5_body(p, y0, t0, t_first, dt_out, channels, settings, out, counters, 
     nd = int(p[P_NDOF])
     brgs, unbalance = _record_needs(channels, nd)
 
-    y = y0.copy()
-    yn = np.empty(n)
-    yt = np.empty(n)
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    k5 = np.empty(n)
-    k6 = np.empty(n)
-    k7 = np.empty(n)
-    work = np.empty(n)
+    # the work arrays are rows of ``own``, which the caller holds for the whole run: the
+    # loop uses views of it, of p, channels and out that hold no reference (``_borrowed``)
+    own[0] = y0
+    y = _borrowed(own[0])
+    yn = _borrowed(own[1])
+    yt = _borrowed(own[2])
+    k1 = _borrowed(own[3])
+    k2 = _borrowed(own[4])
+    k3 = _borrowed(own[5])
+    k4 = _borrowed(own[6])
+    k5 = _borrowed(own[7])
+    k6 = _borrowed(own[8])
+    k7 = _borrowed(own[9])
+    work = _borrowed(own[10])
     sc = np.empty(n)
+    p = _borrowed(p)
+    channels = _borrowed(channels)
+    out = _borrowed(out)
 
     t = t0
     _rhs_any(t, y, p, k1, general)
@@ -1036,16 +1169,18 @@ def _dopri5_body(p, y0, t0, t_first, dt_out, channels, settings, out, counters, 
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
+def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters, own):
     """``_dopri5_body`` for the paper's contact (its own machine code: no branch to the
-    general one's anywhere in its loop)."""
-    return _dopri5_body(p, y0, t0, t_first, dt_out, channels, settings, out, counters, False)
+    general one's anywhere in its loop); ``own``: an (N_WORK_DOPRI5, n) array for its work."""
+    return _dopri5_body(p, y0, t0, t_first, dt_out, channels, settings, out, counters, own,
+                        False)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _dopri5_general(p, y0, t0, t_first, dt_out, channels, settings, out, counters):
+def _dopri5_general(p, y0, t0, t_first, dt_out, channels, settings, out, counters, own):
     """``_dopri5_body`` with a race defect or the rough profile (section 14)."""
-    return _dopri5_body(p, y0, t0, t_first, dt_out, channels, settings, out, counters, True)
+    return _dopri5_body(p, y0, t0, t_first, dt_out, channels, settings, out, counters, own,
+                        True)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -1066,8 +1201,9 @@ def _rk4_step(t, h, y, p, k1, k2, k3, k4, yt, general):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters, general):
-    """Fixed-step RK4, ``substeps`` steps per sample interval, split at defect-window edges."""
+def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters, own, general):
+    """Fixed-step RK4, ``substeps`` steps per sample interval, split at defect-window edges;
+    ``own``: an (N_WORK_RK4, n) array for its work."""
     n_out = out.shape[1]
     sub = int(settings[S_SUBSTEPS])
     h = dt_out / sub
@@ -1075,13 +1211,17 @@ def _rk4(p, y0, t0, t_first, dt_out, channels, settings, out, counters, general)
     n = y0.shape[0]
     nd = int(p[P_NDOF])
     brgs, unbalance = _record_needs(channels, nd)
-    y = y0.copy()
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    yt = np.empty(n)
-    work = np.empty(n)
+    own[0] = y0  # as in _dopri5_body: views of what the caller holds
+    y = _borrowed(own[0])
+    k1 = _borrowed(own[1])
+    k2 = _borrowed(own[2])
+    k3 = _borrowed(own[3])
+    k4 = _borrowed(own[4])
+    yt = _borrowed(own[5])
+    work = _borrowed(own[6])
+    p = _borrowed(p)
+    channels = _borrowed(channels)
+    out = _borrowed(out)
     t = t0
     tb = next_breakpoint(t, p)
     n_steps = 0
@@ -1125,11 +1265,13 @@ def simulate_from(p, y0, t0, t_first, dt_out, channels, settings, out, counters)
     within the integrator's tolerance)."""
     pg = with_gate_table(p, t0, t_first + (out.shape[1] - 1) * dt_out)
     if settings[S_METHOD] == 0.0:
+        own = np.empty((N_WORK_DOPRI5, y0.shape[0]))
         if general_defect(p):
             return _dopri5_general(pg, y0, t0, t_first, dt_out, channels, settings, out,
-                                   counters)
-        return _dopri5(pg, y0, t0, t_first, dt_out, channels, settings, out, counters)
-    return _rk4(pg, y0, t0, t_first, dt_out, channels, settings, out, counters,
+                                   counters, own)
+        return _dopri5(pg, y0, t0, t_first, dt_out, channels, settings, out, counters, own)
+    own = np.empty((N_WORK_RK4, y0.shape[0]))
+    return _rk4(pg, y0, t0, t_first, dt_out, channels, settings, out, counters, own,
                 general_defect(p))
 
 

@@ -304,8 +304,11 @@ def pack_params(c: SimulateConfig, front: Bearing, rear: Bearing, draws: Mapping
         p[o + K.B_U] = c.clearance_um * 1e-6
         p[o + K.B_WC] = 2.0 * np.pi * f["fc"] * rolling
         p[o + K.B_TH0] = th0
-        p[o + K.B_CD] = math.cos(2.0 * math.pi / brg.n_balls)
-        p[o + K.B_SD] = math.sin(2.0 * math.pi / brg.n_balls)
+        # the balls' angles at t = 0, theta_0 + 2 pi j / Z (docs/model.md section 16)
+        ang = th0 + 2.0 * np.pi * np.arange(brg.n_balls) / brg.n_balls
+        tab = K.P_BALLS + 2 * K.MAX_BALLS * b
+        p[tab:tab + brg.n_balls] = np.cos(ang)
+        p[tab + K.MAX_BALLS:tab + K.MAX_BALLS + brg.n_balls] = np.sin(ang)
     dbrg = 0 if r.defect_bearing == "front" else 1
     defective = front if dbrg == 0 else rear
     p[K.P_DEF_BRG] = dbrg

@@ -4,9 +4,10 @@
    21's speed-ups): that commit's generator package is materialised under build/bench_prev/
    (kept, so numba's cache survives between runs) and imported under another name beside this
    one; both run the default and the housing case interleaved, one thread, median of
-   ``--repeats`` runs, with the ratio. Also the accepted and rejected steps and the RHS
-   evaluations per integrated second (stages: 1 + 6 per attempted step; recording: one per
-   oversampled sample, each evaluating only what the recorded channels need since issue 21).
+   ``--repeats`` runs, with the ratio and the largest change of any output as a share of its
+   channel's peak (issue 21 allows 1e-6: round-off). Also the accepted and rejected steps and
+   the RHS evaluations per integrated second (stages: 1 + 6 per attempted step; recording: one
+   per oversampled sample, each evaluating only what the recorded channels need since issue 21).
 1. Simulated seconds per CPU-second on one thread at the default case (4000 rpm, 0.3 mm defect,
    1 um clearance, 25,600 Hz, channels acc_x4 and acc_y4, default dopri5 tolerances), counting
    the recorded second only and counting everything integrated (settling included).
@@ -171,11 +172,11 @@ def main():
     rec, total = cfg.duration_s, cfg.duration_s + cfg.settle_s
     print(f"[1] one thread, default case: {cpu:.3f} CPU-s per record -> "
           f"{rec / cpu:.1f} recorded s per CPU-s ({total / cpu:.1f} integrated s per CPU-s)"
-          f"   target >= 8")
+          f"   target >= 20")
     cpu_h = _median_time(lambda: simulate(**HOUSED), args.repeats, time.process_time)
     print(f"    housing case (housings, sensor path, edge impact, wander): {cpu_h:.3f} CPU-s "
           f"-> {rec / cpu_h:.1f} recorded s per CPU-s; {cpu_h / cpu:.2f}x the default's cost"
-          f"   target >= 8")
+          f"   target >= 15")
 
     # 2. batch scaling
     cases = [dict(seed=s) for s in range(args.batch)]

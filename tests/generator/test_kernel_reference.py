@@ -3,8 +3,13 @@ the kernel before issue 21's speed-ups, with scripts/make_kernel_reference.py): 
 case and a short housing case (flexible housings, a two-mode sensor path, the edge impact, the
 wander), raw oversampled float64 output, step counts and finished float32 signals.
 
-The speed-ups that only reorganise work (the recording evaluating only what it records, inlined
-helpers, the wander gate once per pass) must leave every output equal to the last bit.
+The speed-ups that only reorganised work (the recording evaluating only what it records,
+inlined helpers, the wander gate once per pass, views that hold no reference) left every output
+equal to the last bit; those that change the arithmetic (the contact sums in the cage's frame
+over a table of ball angles, the inline sincos: docs/model.md section 16) may move each channel
+by round-off only: at most 1e-6 of its peak (issue 21; measured 4.4e-8 on the default case and
+1.5e-7 on the housing case, a thousand times below the integrator's own error), the same
+accepted and rejected steps.
 """
 
 import sys
@@ -27,12 +32,49 @@ def ref():
         return {k: z[k] for k in z.files}
 
 
+#: each channel's largest departure from the reference, as a share of its peak
+ROUND_OFF = 1e-6
+
+
+def _share_of_peak(got, want):
+    peak = np.abs(want).max(axis=-1)
+    assert (peak > 0).all()
+    return (np.abs(got.astype(np.float64) - want).max(axis=-1) / peak).max()
+
+
 @pytest.mark.parametrize("name", sorted(CASES))
-def test_kernel_output_is_bit_identical_to_the_reference(ref, name):
+def test_kernel_output_agrees_with_the_reference_to_round_off(ref, name):
     raw, counters = raw_output(CASES[name])
     np.testing.assert_array_equal(counters, ref[f"{name}_counters"])
-    np.testing.assert_array_equal(raw, ref[f"{name}_raw"])
-    np.testing.assert_array_equal(simulate(**CASES[name]).signals, ref[f"{name}_signals"])
+    assert raw.shape == ref[f"{name}_raw"].shape
+    assert _share_of_peak(raw, ref[f"{name}_raw"]) <= ROUND_OFF
+    signals = simulate(**CASES[name]).signals
+    assert signals.dtype == ref[f"{name}_signals"].dtype
+    assert _share_of_peak(signals, ref[f"{name}_signals"]) <= ROUND_OFF
+    # it did change: a round-off bound that the reference itself passes proves nothing
+    assert not np.array_equal(raw, ref[f"{name}_raw"])
+
+
+def test_the_bound_catches_a_change_above_round_off(ref):
+    raw = ref["default_raw"].copy()
+    raw[0, raw.shape[1] // 2] += 2e-6 * np.abs(raw[0]).max()
+    assert _share_of_peak(raw, ref["default_raw"]) > ROUND_OFF
+
+
+def test_the_kernel_sincos_is_within_two_ulp_of_the_library():
+    from brsbench.generator import _kernels as K
+
+    rng = np.random.default_rng(0)
+    quarter = np.pi / 2 * np.arange(-2000, 2001)
+    x = np.r_[rng.uniform(-4.0, 4.0, 20000), rng.uniform(-3e3, 3e3, 20000),
+              rng.uniform(-7e5, 7e5, 20000), quarter, np.nextafter(quarter, np.inf),
+              np.nextafter(quarter, -np.inf), quarter + np.pi / 4, 0.0, -0.0, 1e-300,
+              2e6, -3e7, 1e12]  # the last four past SINCOS_MAX: the library's
+    got = np.array([K.sincos(v) for v in x])
+    want = np.c_[np.sin(x), np.cos(x)]
+    # in units of the last place of the larger of sin and cos (the size of both errors)
+    ulp = np.spacing(np.maximum(np.abs(want).max(axis=1), 1e-300))[:, None]
+    assert (np.abs(got - want) <= 2 * ulp).all(), np.abs(got - want).max(axis=0)
 
 
 @pytest.mark.parametrize("ov", [2, 3, 4, 8])
