@@ -6,4 +6,4 @@ The top-level folders of the repository are the sub-packages: ``generator/`` is
 ``brsbench.models`` and ``conf/`` is ``brsbench.conf`` (the Hydra configs).
 """
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"

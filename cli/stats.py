@@ -6,7 +6,8 @@ import argparse
 import json
 import sys
 
-from brsbench.datasets.stats import compare, drift_table, load_summary, summarize, write_summary
+from brsbench.datasets.stats import (compare, drift_table, generators_line, load_summary,
+                                     summarize, write_summary)
 
 from . import guarded
 
@@ -36,7 +37,9 @@ def run(argv: list[str] | None = None) -> None:
         else:
             print(json.dumps(summary, indent=1))
         return
-    drift = compare(_summary(args.baseline), _summary(args.dataset))
+    baseline, current = _summary(args.baseline), _summary(args.dataset)
+    drift = compare(baseline, current)
+    print(generators_line(baseline, current))
     print(drift_table(drift))
     if drift:
         print(f"\n{len(drift)} statistics drifted from {args.baseline}", file=sys.stderr)

@@ -319,6 +319,16 @@ def compare(baseline: dict, current: dict) -> list[dict]:
     return drift
 
 
+def generators_line(baseline: dict, current: dict) -> str:
+    """Which generator wrote each side (the manifests' ``generator_version``): a kernel change
+    moves signals, so a comparison across versions says so before its table."""
+    vb, vc = (s.get("dataset", {}).get("generator_version") for s in (baseline, current))
+    if vb == vc:
+        return f"both written by brsbench {vb}"
+    return (f"written by different generators: baseline brsbench {vb}, current brsbench {vc} "
+            "(what drifted below may be the generator's change)")
+
+
 def drift_table(drift: list[dict]) -> str:
     """The drift as a Markdown table (``no drift`` when empty)."""
     if not drift:

@@ -22,8 +22,8 @@ from tinyset import TINY, tiny
 
 from brsbench.cli.stats import main as stats_main
 from brsbench.datasets import load_windows, open_dataset
-from brsbench.datasets.stats import (STATS, TOLERANCES, compare, drift_table, load_summary,
-                                     summarize, write_summary)
+from brsbench.datasets.stats import (STATS, TOLERANCES, compare, drift_table, generators_line,
+                                     load_summary, summarize, write_summary)
 from brsbench.analysis.spectra import time_statistics
 
 GOLDEN = Path(__file__).parents[1] / "golden" / "tiny_stats.json"
@@ -43,6 +43,14 @@ def test_regenerated_tiny_matches_the_golden_summary(tiny_dir):
     assert drift == [], drift_table(drift)
     # the golden file was made by the YAML preset, the test's dataset from Python: same rows
     assert golden["dataset"]["dataset_hash"] == current["dataset"]["dataset_hash"]
+
+
+def test_a_comparison_names_the_generators_of_both_sides():
+    a = {"dataset": {"generator_version": "0.2.0"}}
+    b = {"dataset": {"generator_version": "0.3.0"}}
+    assert generators_line(a, a) == "both written by brsbench 0.2.0"
+    line = generators_line(a, b)
+    assert "different generators" in line and "0.2.0" in line and "0.3.0" in line
 
 
 def test_a_slight_physics_change_is_flagged(tmp_path, capsys):
