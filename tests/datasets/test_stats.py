@@ -43,6 +43,8 @@ def test_regenerated_tiny_matches_the_golden_summary(tiny_dir):
     assert drift == [], drift_table(drift)
     # the golden file was made by the YAML preset, the test's dataset from Python: same rows
     assert golden["dataset"]["dataset_hash"] == current["dataset"]["dataset_hash"]
+    # and by this generator (re-baselined in a commit of its own whenever the kernel moves)
+    assert golden["dataset"]["generator_version"] == current["dataset"]["generator_version"]
 
 
 def test_a_comparison_names_the_generators_of_both_sides():
