@@ -20,6 +20,7 @@ never reads a ``fit`` signature, and has no branch per kind of model.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -48,7 +49,7 @@ from .features import Signal3D
 from . import history as H
 from .persist import model_dir_of
 from .persist import save_model as save_model_to
-from .record import ResultRecord
+from .record import PHASES, ResultRecord
 from .sim2real import (MARGIN, PLACEBO_FACTOR, control_features, control_proba, corrections,
                        fit_controls, per_recording, placebo_frequencies)
 from .tasks import (BOOTSTRAP, balanced_accuracy, class_of, full_proba, targets, task_rows,
@@ -537,21 +538,55 @@ def execute(spec: RunSpec, estimator: Any) -> ResultRecord:
     model and seed is tested on the same simulations, whose keys' hash the record holds with
     the dataset's content hash, the CPU and (torch models) the thread count, fixed to
     ``n_threads`` when given (torch's results depend on it). ``save_model`` stores the fitted
-    model beside the record (``brsbench.models.persist``), with the run's id in both."""
-    data = prepare(spec)
-    test = build_test_set(spec, data)
+    model beside the record (``brsbench.models.persist``), with the run's id in both. The
+    record's ``timing`` holds each stage's wall-clock seconds (``record.PHASES``)."""
+    clock = _Clock()
+    with clock("prepare_s"):
+        data = prepare(spec)
+    with clock("test_set_s"):
+        test = build_test_set(spec, data)
     torch_settings = _torch_settings(estimator, spec.n_threads)
     strategy = strategy_for(estimator, spec)
-    train_s = strategy.fit(spec, data, test)
-    saved = _save(estimator, spec, data, strategy.cols) if spec.save_model else {}
-    ev = evaluate(spec, data, test, strategy)
-    predictions = save_predictions(spec.path, test.labels, test.y, ev.full, data.class_names)
+    with clock("fit_s"):
+        train_s = strategy.fit(spec, data, test)
+    with clock("write_s"):
+        saved = _save(estimator, spec, data, strategy.cols) if spec.save_model else {}
+    with clock("evaluate_s"):
+        ev = evaluate(spec, data, test, strategy)
+    with clock("write_s"):
+        predictions = save_predictions(spec.path, test.labels, test.y, ev.full,
+                                       data.class_names)
     record = make_record(spec, data, test, strategy, ev, train_s, predictions)
     record.torch = torch_settings
     record.model_dir, record.model_id = saved.get("model_dir"), saved.get("model_id")
-    Sim2RealStep.add_to(record, spec, data, test, strategy, ev)
+    with clock("sim2real_s"):
+        Sim2RealStep.add_to(record, spec, data, test, strategy, ev)
+    record.timing = clock.done()
     write_json_atomic(spec.path, record.to_dict())
     return record
+
+
+class _Clock:
+    """Wall-clock seconds per stage of one run (a stage timed twice adds up); the features
+    computed within a stage (``_compute_features``, never a cache read) are taken out of it
+    and counted as ``features_s``; ``total_s`` the whole run but the record's own writing."""
+
+    def __init__(self):
+        self.t0, self.phases = time.perf_counter(), {p: 0.0 for p in PHASES}
+
+    @contextlib.contextmanager
+    def __call__(self, phase: str):
+        t, f = time.perf_counter(), _FEATURE_SECONDS[0]
+        try:
+            yield
+        finally:
+            features = _FEATURE_SECONDS[0] - f
+            self.phases[phase] += time.perf_counter() - t - features
+            self.phases["features_s"] += features
+
+    def done(self) -> dict:
+        self.phases["total_s"] = time.perf_counter() - self.t0
+        return {k: round(max(v, 0.0), 4) for k, v in self.phases.items()}
 
 
 def run(model_name: str, estimator: Any, **spec: Any) -> dict:
@@ -630,6 +665,10 @@ def _read_cache(path: str, rows: int) -> tuple[np.ndarray, float] | None:
     return feats, per_row
 
 
+#: seconds this process spent computing features (``_compute_features``), for ``_Clock``
+_FEATURE_SECONDS = [0.0]
+
+
 def _compute_features(data_dir: str, step, normalize: str = "none") -> tuple[np.ndarray, float]:
     """(features of every row, seconds per row it took)."""
     x = inputs(data_dir, normalize)
@@ -639,7 +678,9 @@ def _compute_features(data_dir: str, step, normalize: str = "none") -> tuple[np.
     t0 = time.perf_counter()
     with sklearn.config_context(enable_metadata_routing=True):
         feats = step.fit(x[:2], None, **{k: v[:2] for k, v in kw.items()}).transform(x, **kw)
-    return feats, (time.perf_counter() - t0) / len(x)
+    spent = time.perf_counter() - t0
+    _FEATURE_SECONDS[0] += spent
+    return feats, spent / len(x)
 
 
 def _stateless(step) -> bool:

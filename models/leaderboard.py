@@ -18,7 +18,7 @@ import numpy as np
 
 from brsbench.errors import UserError
 
-from .record import ResultRecord
+from .record import PHASES, ResultRecord
 from .tasks import PRIMARY, bootstrap_metrics
 
 METRICS = {"detect": ("accuracy", "macro_f1", "auroc"), "size": ("accuracy", "macro_f1", "mae_mm"),
@@ -532,7 +532,7 @@ RUN_FIELDS = ("task", "split", "model", "seed", "macro_f1", "macro_f1_lo", "macr
               "accuracy", "auroc", "mae_mm", "n_train", "n_train_of", "n_val", "n_val_of",
               "n_test", "n_test_simulations", "train_seconds", "inference_windows_per_second",
               "torch_threads", "split_seed", "test_rows_hash", "content_hash", "git_commit",
-              "cpu")
+              "cpu") + tuple(f"wall_{p}" for p in PHASES)
 
 
 def run_row(r: dict) -> dict:
@@ -552,7 +552,9 @@ def run_row(r: dict) -> dict:
             "torch_threads": torch_.get("threads"), "split_seed": r.get("split_seed"),
             "test_rows_hash": r.get("test_rows_hash"),
             "content_hash": r["dataset"].get("content_hash"), "git_commit": r.get("git_commit"),
-            "cpu": (r.get("machine") or {}).get("cpu")}
+            "cpu": (r.get("machine") or {}).get("cpu"),
+            # the run's wall-clock seconds by stage (records written before them: empty)
+            **{f"wall_{p}": (r.get("timing") or {}).get(p) for p in PHASES}}
 
 
 def write_runs(records: list[dict], path: str) -> None:

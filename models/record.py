@@ -73,6 +73,8 @@ class ResultRecord:
     test_dataset: dict | None = None
     sim2real: dict | None = None
     scored_from: str | None = None
+    #: the run's wall-clock seconds by stage, as spent in its own process (``PHASES``)
+    timing: dict | None = None
     other: dict = field(default_factory=dict)  # keys of a layout this version does not know
     #: the fields a record read back did not hold (an older or a hand-made one): left out of
     #: its JSON form again, so that a reader's ``"key" in record`` means what it did on disk
@@ -133,6 +135,7 @@ class ResultRecord:
             raise UserError(f"{where}: a sim2real result without test_dataset.dataset_hash; "
                             f"{FIX}")
         _check_sim2real(rec.get("sim2real"), where)
+        _check_timing(rec.get("timing"), where)
         names = {f.name for f in dataclasses.fields(cls)} - {"other", "absent"}
         known = {k: v for k, v in rec.items() if k in names}
         known["schema_version"] = SCHEMA_VERSION
@@ -160,7 +163,30 @@ _NUMBERS = ("train_seconds", "inference_seconds", "inference_windows_per_second"
             "n_val", "n_test", "train_windows_per_second", "n_params")
 _OPTIONAL = frozenset(("n_params", "epochs", "best_epoch", "validation_macro_f1",
                        "train_windows_per_second", "feature_seconds_per_window", "note",
-                       "model_dir", "model_id", "test_dataset", "sim2real", "scored_from"))
+                       "model_dir", "model_id", "test_dataset", "sim2real", "scored_from",
+                       "timing"))
+#: a run's stages in ``timing`` (wall-clock seconds in the run's own process): reading the
+#: training set and splitting it (``prepare``; a process reads a dataset once, so its first
+#: run pays), the test set, the fit, the features computed during the run (taken out of the
+#: stage that computed them; 0 when read from the feature cache), the evaluation
+#: (predictions, metrics, bootstrap), the sim-to-real step, writing the model and the
+#: predictions, and the whole run
+PHASES = ("prepare_s", "test_set_s", "fit_s", "features_s", "evaluate_s", "sim2real_s",
+          "write_s", "total_s")
+
+
+def _check_timing(timing: Any, where: str) -> None:
+    """``timing``: a mapping of the known phases to non-negative seconds."""
+    if timing is None:
+        return
+    if not isinstance(timing, dict):
+        raise UserError(f"{where}: timing must be a mapping, got {type(timing).__name__}; {FIX}")
+    for name, value in timing.items():
+        if name not in PHASES:
+            raise UserError(f"{where}: timing.{name} is not one of {list(PHASES)}; {FIX}")
+        if not is_number(value) or value < 0:
+            raise UserError(f"{where}: timing.{name} must be seconds >= 0, got {value!r}; "
+                            f"{FIX}")
 
 
 def _check_sim2real(s2r: Any, where: str) -> None:

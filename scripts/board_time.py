@@ -2,11 +2,18 @@
 
     python scripts/board_time.py docs/results/benchmark/runs.csv
 
-Per model, per task and per split: the training seconds each record states (for the feature
-models their feature extraction included, where the run computed the features rather than
-reading them from the feature cache) and the inference seconds (test windows over the
-inference rate), summed over the runs, with each one's share. The records time each run in
-its own process, so on a board run two at a time the sum is about twice the wall time.
+Per model, per task and per split: the training seconds each record states and the inference
+seconds (test windows over the inference rate), summed over the runs, with each one's share.
+For a model on cached features, both add the features' measured cost per window whether the
+run computed them or read them from the feature cache (what a user training that model alone
+would pay), so these sums count one split's features once per model and run.
+
+Where the board's wall time went is the other table, from the records' ``timing`` (each stage's
+wall-clock seconds in its run's own process: ``brsbench.models.record.PHASES``, in runs.csv as
+``wall_*``; records written before it have none): reading and splitting the dataset, the test
+set, the fit (less the features computed during the run), the features, the evaluation, the
+sim-to-real step, writing, per model. On a board run two streams at a time the runs' sum is
+about twice the board's wall time.
 """
 
 from __future__ import annotations
@@ -27,6 +34,34 @@ def breakdown(runs: pd.DataFrame, by: str) -> pd.DataFrame:
     out["runs"] = r.groupby(by).size()
     out["share"] = out.total_s / out.total_s.sum()
     return out.sort_values("total_s", ascending=False)
+
+
+#: the wall-time stages shown (``wall_<phase>`` in runs.csv), with their columns' names
+STAGES = (("prepare_s", "load + split"), ("test_set_s", "test set"), ("fit_s", "fit"),
+          ("features_s", "features"), ("evaluate_s", "evaluate"), ("sim2real_s", "sim2real"),
+          ("write_s", "write"))
+
+
+def wall_breakdown(runs: pd.DataFrame) -> pd.DataFrame | None:
+    """Minutes of wall time per model and stage, from the runs that carry ``wall_*`` columns
+    (None when none does): each stage less the features computed within it, which are
+    ``features``; ``other`` what the stages leave out of ``total``."""
+    cols = [f"wall_{p}" for p, _ in STAGES] + ["wall_total_s"]
+    if not all(c in runs for c in cols):
+        return None
+    r = runs.dropna(subset=cols)
+    if r.empty:
+        return None
+    t = pd.DataFrame({"model": r.model, "load + split": r.wall_prepare_s,
+                      "test set": r.wall_test_set_s, "fit": r.wall_fit_s,
+                      "features": r.wall_features_s, "evaluate": r.wall_evaluate_s,
+                      "sim2real": r.wall_sim2real_s, "write": r.wall_write_s,
+                      "total": r.wall_total_s})
+    named = [name for _, name in STAGES]
+    t["other"] = (t.total - t[named].sum(axis=1)).clip(lower=0.0)
+    out = t.groupby("model").sum() / 60.0
+    out["runs"] = r.groupby("model").size()
+    return out.sort_values("total", ascending=False)
 
 
 def main(argv=None) -> int:
@@ -53,6 +88,20 @@ def main(argv=None) -> int:
         for name, row in t.iterrows():
             print(f"| {name} | {row.runs:.0f} | {row.train_s / 60:.1f} | {row.infer_s / 60:.1f} "
                   f"| {100 * row.share:.0f} % |")
+    wall = wall_breakdown(runs)
+    if wall is None:
+        print("\nno wall-clock stages in these runs (records written before `timing`)")
+        return 0
+    names = [name for _, name in STAGES] + ["other", "total"]
+    print(f"\nwall time by stage, {wall.runs.sum():.0f} runs with `timing`, minutes summed "
+          f"over the runs ({wall.total.sum():.1f} in all):\n")
+    print("| model | runs | " + " | ".join(names) + " |\n|---|---|" + "---|" * len(names))
+    for name, row in wall.iterrows():
+        print(f"| {name} | {row.runs:.0f} | " + " | ".join(f"{row[c]:.1f}" for c in names)
+              + " |")
+    sums = wall[names].sum()
+    print("| all | " + f"{wall.runs.sum():.0f} | " + " | ".join(f"{sums[c]:.1f}" for c in names)
+          + " |")
     return 0
 
 

@@ -33,3 +33,28 @@ def test_the_breakdown_sums_training_and_inference_per_model(tmp_path, capsys):
     pd.DataFrame({"model": ["a"]}).to_csv(tmp_path / "other.csv", index=False)
     assert _script().main([str(tmp_path / "other.csv")]) == 2  # a CSV without the columns
     assert "no column 'task'" in capsys.readouterr().err
+
+
+def test_the_wall_table_splits_each_model_s_runs_by_stage(tmp_path, capsys):
+    base = {"task": ["detect"] * 3, "split": ["iid"] * 3, "model": ["a", "a", "b"],
+            "train_seconds": [10.0] * 3, "n_test": [100] * 3,
+            "inference_windows_per_second": [10.0] * 3}
+    wall = {"wall_prepare_s": [6.0, 0.0, 0.0], "wall_test_set_s": [0.0] * 3,
+            "wall_fit_s": [30.0, 30.0, 120.0], "wall_features_s": [60.0, 0.0, 0.0],
+            "wall_evaluate_s": [6.0, 6.0, 12.0], "wall_sim2real_s": [0.0] * 3,
+            "wall_write_s": [0.0] * 3, "wall_total_s": [108.0, 36.0, 138.0]}
+    runs = pd.DataFrame({**base, **wall})
+    t = _script().wall_breakdown(runs)
+    assert list(t.index) == ["a", "b"]  # 2.4 min against 2.3
+    assert t.loc["a", "features"] == pytest.approx(1.0) and t.loc["a", "fit"] == 1.0
+    assert t.loc["b", "other"] == pytest.approx(0.1) and t.loc["a", "runs"] == 2
+    runs.to_csv(tmp_path / "runs.csv", index=False)
+    assert _script().main([str(tmp_path / "runs.csv")]) == 0
+    out = capsys.readouterr().out
+    assert "wall time by stage, 3 runs" in out
+    assert "| a | 2 | 0.1 | 0.0 | 1.0 | 1.0 | 0.2 | 0.0 | 0.0 | 0.1 | 2.4 |" in out
+    # runs written before the records timed their stages: said, not invented
+    pd.DataFrame({**base, **{k: [None] * 3 for k in wall}}).to_csv(tmp_path / "old.csv",
+                                                                  index=False)
+    assert _script().main([str(tmp_path / "old.csv")]) == 0
+    assert "no wall-clock stages" in capsys.readouterr().out

@@ -31,6 +31,43 @@ def test_a_second_run_reads_the_features_and_gives_the_same_results(tiny_dir, tm
     assert len(list(cache.glob("*.npz"))) == 1
 
 
+def test_a_record_times_its_stages_and_the_features_it_computed(tiny_dir, tmp_path,
+                                                                 monkeypatch):
+    import csv
+
+    from brsbench.models.record import PHASES, ResultRecord
+
+    monkeypatch.setattr(benchmark, "_FEATURES", {})
+    cache = str(tmp_path / "cache")
+    a = benchmark.run("logreg", make_logreg(), data_dir=tiny_dir, results_dir=str(tmp_path / "r"),
+                      task="detect", split="iid", seed=0, feature_cache=cache)
+    monkeypatch.setattr(benchmark, "_FEATURES", {})  # a later process: the cache is read
+    b = benchmark.run("logreg", make_logreg(), data_dir=tiny_dir, results_dir=str(tmp_path / "r"),
+                      task="detect", split="iid", seed=1, feature_cache=cache)
+    for t in (a["timing"], b["timing"]):
+        assert set(t) == set(PHASES) and all(v >= 0 for v in t.values())
+        # the stages lie within the run
+        assert sum(v for k, v in t.items() if k != "total_s") <= t["total_s"] + 1e-3
+        assert t["fit_s"] > 0 and t["evaluate_s"] > 0 and t["sim2real_s"] == 0.0
+    assert a["timing"]["features_s"] > 0 and b["timing"]["features_s"] == 0.0
+    # the record still states what a user training logreg alone would pay for its features
+    assert b["train_seconds"] >= b["timing"]["fit_s"]
+    build(str(tmp_path / "r"), plots=False)
+    with open(tmp_path / "r" / "runs.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert float(rows[0]["wall_features_s"]) > 0 and float(rows[1]["wall_features_s"]) == 0
+    # a record's timing is checked on reading, by name
+    for bad, what in (({"fit_s": -1.0}, "timing.fit_s"), ({"lunch_s": 1.0}, "timing.lunch_s"),
+                      ("fast", "timing must be a mapping")):
+        rec = dict(a, timing=bad)
+        try:
+            ResultRecord.from_dict(rec, "r.json")
+        except Exception as err:  # noqa: BLE001 - the message is what is checked
+            assert what in str(err), err
+        else:
+            raise AssertionError(f"timing={bad!r} was accepted")
+
+
 def test_the_key_follows_the_content_and_the_stage(tiny_dir, tmp_path):
     from tinyset import tiny
 
