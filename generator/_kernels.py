@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 from numba import njit, prange
-from numba.extending import intrinsic
+from numba.extending import intrinsic, overload
 
 # ----------------------------------------------------------------------- parameter layout
 P_W = 0  # shaft angular speed w, rad/s
@@ -980,15 +980,21 @@ def _state_ok(st, nd):
 # ----------------------------------------------------------------------- borrowed views
 
 
-@intrinsic
-def _borrowed(typingctx, arr):
+def _borrowed(arr):
     """A view of ``arr`` that holds no reference to its memory (a null owner, as numba's
-    ``carray`` views have), for use while ``arr`` itself stays alive in the same function.
+    ``carray`` views have), for use while ``arr`` itself stays alive in the caller.
 
     Numba counts references across calls between kernels: each RHS call took and dropped one
     on every array argument, two atomic operations apiece, 17 % of the default case's kernel
     time (a perf profile, docs/model.md section 16). On a view with a null owner the counting
-    is a test and a return. Values, order of operations and outputs are unchanged."""
+    is a test and a return. Values, order of operations and outputs are unchanged. In plain
+    Python (``NUMBA_DISABLE_JIT=1``) it is the array itself."""
+    return arr
+
+
+@intrinsic
+def _null_owner_view(typingctx, arr):
+    """``_borrowed``'s compiled form."""
     def codegen(context, builder, sig, args):
         src = context.make_array(sig.args[0])(context, builder, value=args[0])
         dst = context.make_array(sig.return_type)(context, builder)
@@ -996,6 +1002,11 @@ def _borrowed(typingctx, arr):
                                itemsize=src.itemsize, meminfo=None)
         return dst._getvalue()
     return arr(arr), codegen
+
+
+@overload(_borrowed)
+def _borrowed_compiled(arr):
+    return lambda arr: _null_owner_view(arr)
 
 
 # ----------------------------------------------------------------------- Dormand-Prince 5(4)
@@ -1171,7 +1182,8 @@ def _dopri5_body(p, y0, t0, t_first, dt_out, channels, settings, out, counters, 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _dopri5(p, y0, t0, t_first, dt_out, channels, settings, out, counters, own):
     """``_dopri5_body`` for the paper's contact (its own machine code: no branch to the
-    general one's anywhere in its loop); ``own``: an (N_WORK_DOPRI5, n) array for its work."""
+    general one's anywhere in its loop); ``own``: an (N_WORK_DOPRI5, n) array for its work,
+    held by the caller for the whole run (``simulate_from`` makes it; its shape unchecked)."""
     return _dopri5_body(p, y0, t0, t_first, dt_out, channels, settings, out, counters, own,
                         False)
 

@@ -305,6 +305,10 @@ def pack_params(c: SimulateConfig, front: Bearing, rear: Bearing, draws: Mapping
         p[o + K.B_WC] = 2.0 * np.pi * f["fc"] * rolling
         p[o + K.B_TH0] = th0
         # the balls' angles at t = 0, theta_0 + 2 pi j / Z (docs/model.md section 16)
+        if not 0 < brg.n_balls <= K.MAX_BALLS:  # BearingConfig's bound, checked there first
+            raise invalid(f"rotor.{('front', 'rear')[b]}_bearing.n_balls", brg.n_balls,
+                          f"at most {K.MAX_BALLS} (the kernel's table of ball angles)",
+                          "use a bearing with fewer balls")
         ang = th0 + 2.0 * np.pi * np.arange(brg.n_balls) / brg.n_balls
         tab = K.P_BALLS + 2 * K.MAX_BALLS * b
         p[tab:tab + brg.n_balls] = np.cos(ang)

@@ -101,7 +101,7 @@ def test_the_floor_has_the_configured_rms_and_is_drawn_from_the_seed():
         mids.append(_floor(p[K.P_DEF_TR] / 2, p))
     assert np.std(mids) == pytest.approx(2e-6, rel=0.1)
     a, b = _params(seed=1, defect_model=ROUGH), _params(seed=2, defect_model=ROUGH)
-    sl = slice(K.P_DEF_ROUGH, K.N_PARAMS)
+    sl = slice(K.P_DEF_ROUGH, K.P_DEF_ROUGH + 2 * K.N_ROUGH)  # the floor's terms alone
     assert not np.array_equal(a[sl], b[sl])
     assert np.array_equal(a, _params(seed=1, defect_model=ROUGH))
     # the draws of section 14 leave every earlier draw where it was
