@@ -44,7 +44,8 @@ from brsbench.files import atomic_path, write_json_atomic
 from .classical import iter_estimators, needs_frequencies
 # re-exported for the callers that read a dataset through the harness  # noqa: F401
 from .data import (NORMALIZE, NORMALIZE_CHOICE, check_compatible, content_hash,  # noqa: F401
-                   dataset_info, inputs, load, recording_groups, rows_hash, window_keys)
+                   claim_load_seconds, dataset_info, inputs, load, recording_groups, rows_hash,
+                   window_keys)
 from .features import Signal3D
 from . import history as H
 from .persist import model_dir_of
@@ -569,10 +570,12 @@ def execute(spec: RunSpec, estimator: Any) -> ResultRecord:
 class _Clock:
     """Wall-clock seconds per stage of one run (a stage timed twice adds up); the features
     computed within a stage (``_compute_features``, never a cache read) are taken out of it
-    and counted as ``features_s``; ``total_s`` the whole run but the record's own writing."""
+    and counted as ``features_s``, and the datasets read (``data.load``, before the run or in
+    it) as ``load_s``; ``total_s`` the whole run with its reading but its record's writing."""
 
     def __init__(self):
         self.t0, self.phases = time.perf_counter(), {p: 0.0 for p in PHASES}
+        self.before = claim_load_seconds()  # read by the command before the run began
 
     @contextlib.contextmanager
     def __call__(self, phase: str):
@@ -581,11 +584,14 @@ class _Clock:
             yield
         finally:
             features = _FEATURE_SECONDS[0] - f
-            self.phases[phase] += time.perf_counter() - t - features
+            loaded = claim_load_seconds()
+            self.phases[phase] += time.perf_counter() - t - features - loaded
             self.phases["features_s"] += features
+            self.phases["load_s"] += loaded
 
     def done(self) -> dict:
-        self.phases["total_s"] = time.perf_counter() - self.t0
+        self.phases["load_s"] += self.before
+        self.phases["total_s"] = time.perf_counter() - self.t0 + self.before
         return {k: round(max(v, 0.0), 4) for k, v in self.phases.items()}
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import time
 from functools import lru_cache
 
 import numpy as np
@@ -22,15 +23,28 @@ from brsbench.errors import UserError
 from .sim2real import normalize_by_recording
 
 
+#: seconds this process spent reading datasets (``load``) that no run's timing has claimed
+_UNCLAIMED_LOAD_SECONDS = [0.0]
+
+
 @lru_cache(maxsize=4)
 def load(data_dir: str):
     """``(windows, labels, metadata, manifest)`` of a dataset, read once per process, its
     shards verified against the manifest's sizes and sha256s (``brsbench.datasets.read``)."""
+    t0 = time.perf_counter()
     ds, manifest = open_verified(data_dir)
     meta = dataset_meta(ds)
     x, labels = load_windows(ds)
     labels = {k: np.asarray(v) for k, v in labels.to_pydict().items()}
+    _UNCLAIMED_LOAD_SECONDS[0] += time.perf_counter() - t0
     return x, labels, meta, manifest
+
+
+def claim_load_seconds() -> float:
+    """The reading time since the last claim (a run's ``timing.load_s``: the run that first
+    needed a dataset in its process pays for reading it, whoever opened it)."""
+    spent, _UNCLAIMED_LOAD_SECONDS[0] = _UNCLAIMED_LOAD_SECONDS[0], 0.0
+    return spent
 
 
 #: how the harness scales windows before any model sees them: ``none``, or ``recording``

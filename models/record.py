@@ -165,13 +165,13 @@ _OPTIONAL = frozenset(("n_params", "epochs", "best_epoch", "validation_macro_f1"
                        "train_windows_per_second", "feature_seconds_per_window", "note",
                        "model_dir", "model_id", "test_dataset", "sim2real", "scored_from",
                        "timing"))
-#: a run's stages in ``timing`` (wall-clock seconds in the run's own process): reading the
-#: training set and splitting it (``prepare``; a process reads a dataset once, so its first
-#: run pays), the test set, the fit, the features computed during the run (taken out of the
+#: a run's stages in ``timing`` (wall-clock seconds in the run's own process): reading
+#: datasets (a process reads each once, so the first run that needs one pays, even where the
+#: command opened it before the run began), splitting the training set, the test set, the fit, the features computed during the run (taken out of the
 #: stage that computed them; 0 when read from the feature cache), the evaluation
 #: (predictions, metrics, bootstrap), the sim-to-real step, writing the model and the
 #: predictions, and the whole run
-PHASES = ("prepare_s", "test_set_s", "fit_s", "features_s", "evaluate_s", "sim2real_s",
+PHASES = ("load_s", "prepare_s", "test_set_s", "fit_s", "features_s", "evaluate_s", "sim2real_s",
           "write_s", "total_s")
 
 

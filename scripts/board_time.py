@@ -10,9 +10,10 @@ would pay), so these sums count one split's features once per model and run.
 
 Where the board's wall time went is the other table, from the records' ``timing`` (each stage's
 wall-clock seconds in its run's own process: ``brsbench.models.record.PHASES``, in runs.csv as
-``wall_*``; records written before it have none): reading and splitting the dataset, the test
-set, the fit (less the features computed during the run), the features, the evaluation, the
-sim-to-real step, writing, per model. On a board run two streams at a time the runs' sum is
+``wall_*``; records written before it have none): reading the datasets (the first run of a
+process that needs one pays), splitting, the test
+set, the fit, the features computed during the run (taken out of the stage that computed
+them), the evaluation, the sim-to-real step, writing, per model. On a board run two streams at a time the runs' sum is
 about twice the board's wall time.
 """
 
@@ -37,8 +38,8 @@ def breakdown(runs: pd.DataFrame, by: str) -> pd.DataFrame:
 
 
 #: the wall-time stages shown (``wall_<phase>`` in runs.csv), with their columns' names
-STAGES = (("prepare_s", "load + split"), ("test_set_s", "test set"), ("fit_s", "fit"),
-          ("features_s", "features"), ("evaluate_s", "evaluate"), ("sim2real_s", "sim2real"),
+STAGES = (("load_s", "read"), ("prepare_s", "split"), ("test_set_s", "test set"),
+          ("fit_s", "fit"), ("features_s", "features"), ("evaluate_s", "evaluate"), ("sim2real_s", "sim2real"),
           ("write_s", "write"))
 
 
@@ -52,7 +53,7 @@ def wall_breakdown(runs: pd.DataFrame) -> pd.DataFrame | None:
     r = runs.dropna(subset=cols)
     if r.empty:
         return None
-    t = pd.DataFrame({"model": r.model, "load + split": r.wall_prepare_s,
+    t = pd.DataFrame({"model": r.model, "read": r.wall_load_s, "split": r.wall_prepare_s,
                       "test set": r.wall_test_set_s, "fit": r.wall_fit_s,
                       "features": r.wall_features_s, "evaluate": r.wall_evaluate_s,
                       "sim2real": r.wall_sim2real_s, "write": r.wall_write_s,

@@ -39,7 +39,7 @@ def test_the_wall_table_splits_each_model_s_runs_by_stage(tmp_path, capsys):
     base = {"task": ["detect"] * 3, "split": ["iid"] * 3, "model": ["a", "a", "b"],
             "train_seconds": [10.0] * 3, "n_test": [100] * 3,
             "inference_windows_per_second": [10.0] * 3}
-    wall = {"wall_prepare_s": [6.0, 0.0, 0.0], "wall_test_set_s": [0.0] * 3,
+    wall = {"wall_load_s": [6.0, 0.0, 0.0], "wall_prepare_s": [0.0, 0.0, 0.0], "wall_test_set_s": [0.0] * 3,
             "wall_fit_s": [30.0, 30.0, 120.0], "wall_features_s": [60.0, 0.0, 0.0],
             "wall_evaluate_s": [6.0, 6.0, 12.0], "wall_sim2real_s": [0.0] * 3,
             "wall_write_s": [0.0] * 3, "wall_total_s": [108.0, 36.0, 138.0]}
@@ -52,7 +52,7 @@ def test_the_wall_table_splits_each_model_s_runs_by_stage(tmp_path, capsys):
     assert _script().main([str(tmp_path / "runs.csv")]) == 0
     out = capsys.readouterr().out
     assert "wall time by stage, 3 runs" in out
-    assert "| a | 2 | 0.1 | 0.0 | 1.0 | 1.0 | 0.2 | 0.0 | 0.0 | 0.1 | 2.4 |" in out
+    assert "| a | 2 | 0.1 | 0.0 | 0.0 | 1.0 | 1.0 | 0.2 | 0.0 | 0.0 | 0.1 | 2.4 |" in out
     # runs written before the records timed their stages: said, not invented
     pd.DataFrame({**base, **{k: [None] * 3 for k in wall}}).to_csv(tmp_path / "old.csv",
                                                                   index=False)
