@@ -114,7 +114,8 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
     source training, ``self_training_rounds`` rounds of: label the target windows whose
     largest probability is at least ``self_training_threshold`` by the model's prediction,
     class-balanced (``select_pseudo_labels``, at most ``self_training_max_per_class`` a
-    class), then train ``self_training_epochs`` epochs on the source and those windows). For
+    class), then train ``self_training_epochs`` epochs on the source and those windows, a
+    round kept only where its best epoch beats the synthetic validation so far). For
     ``dann`` and ``coral`` each step runs one batch of source and target windows together
     (batch norm sees both, as in the Transfer-Learning-Library's DANN). The epoch (and a
     self-training round's epoch) is still chosen on the synthetic validation set alone;
@@ -354,7 +355,7 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
                 adapt.remove()
                 adapt = None
             if method == "self_training" and Xg is not None:
-                seen += self._self_train(net, Xt, yt, Xg, run)
+                seen += self._self_train(net, Xt, yt, Xg, run, got["best"])
             self.train_seconds_ = time.perf_counter() - t0
             self.train_windows_per_second_ = seen / max(self.train_seconds_, 1e-9)
             self.epochs_run_ = len(self.history_)
@@ -437,15 +438,16 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
             if (patience is not None and bad >= patience) or (
                     self.max_steps is not None and steps >= self.max_steps):
                 break
-        return {"best_state": best_state, "seen": seen}
+        return {"best_state": best_state, "seen": seen, "best": best}
 
-    def _self_train(self, net, Xt, yt, Xg, run: "_Run") -> int:
+    def _self_train(self, net, Xt, yt, Xg, run: "_Run", best: float) -> int:
         """Self-training's rounds after the source training: pseudo-label ``Xg`` by the
         network's own confident predictions (``select_pseudo_labels``), then train
-        ``self_training_epochs`` epochs on the source windows and those, keeping the epoch of
-        the best synthetic validation score (the round's own epochs; no target label is
-        read anywhere). Records each round in ``self_training_`` and its rows and classes in
-        ``pseudo_labels_``; returns the windows seen."""
+        ``self_training_epochs`` epochs on the source windows and those, and keep the round's
+        best epoch only where it beats ``best``, the best synthetic validation score so far
+        (the source training's, then each kept round's); else the network stays as it was.
+        No target label is read anywhere. Records each round in ``self_training_`` (with
+        ``kept``) and its rows and classes in ``pseudo_labels_``; returns the windows seen."""
         self.self_training_, self.pseudo_labels_ = [], []
         seen = 0
         for r in range(self.self_training_rounds):
@@ -461,11 +463,22 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
             Xc = torch.cat([Xt, Xg[torch.from_numpy(rows)]])
             yc = torch.cat([yt, torch.from_numpy(labels)])
             opt = torch.optim.Adam(net.parameters(), lr=self.lr, weight_decay=self.weight_decay)
+            before = (copy.deepcopy(net.state_dict()), getattr(self, "best_epoch_", None),
+                      getattr(self, "val_macro_f1_", None))
             got = self._epochs(net, opt, None, Xc, yc, self.self_training_epochs, None, run,
                                tag={"round": r})
             seen += got["seen"]
-            if got["best_state"] is not None:
+            # without validation windows the score is a training loss, on another set each
+            # round: no comparison, every round kept
+            kept = got["best_state"] is not None and (not run.has_val
+                                                      or got["best"] > best + 1e-6)
+            self.self_training_[-1].update(kept=bool(kept), validation=float(got["best"]))
+            if kept:
+                best = got["best"]
                 net.load_state_dict(got["best_state"])
+            else:  # a round that does not beat the validation so far is undone
+                net.load_state_dict(before[0])
+                self.best_epoch_, self.val_macro_f1_ = before[1], before[2]
         return seen
 
     def _net_proba(self, net, Xs: torch.Tensor) -> np.ndarray:

@@ -5,7 +5,7 @@
 # is at least the threshold are labelled by the model's own prediction (each predicted class
 # capped at the count of the least represented one), and it trains a few epochs more on the
 # synthetic windows and those. No real label is read; each round's epoch is chosen on the
-# synthetic validation set.
+# synthetic validation set, and a round is kept only where it beats the validation so far.
 defaults:
   - wdcnn
   - _self_

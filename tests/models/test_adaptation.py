@@ -223,3 +223,31 @@ def test_a_model_saved_before_adaptation_existed_loads_as_it_was():
     back = TorchClassifier.from_state(desc, state)
     assert back._method() == "adabn" and "target_windows" in back.brsbench_inputs
     np.testing.assert_array_equal(back.predict_proba(T), est.predict_proba(T))
+
+
+def test_a_self_training_round_is_kept_only_where_it_beats_the_validation_so_far(monkeypatch):
+    """A round whose best epoch scores below the synthetic validation the network already has
+    is undone (the network, its best epoch and score as before); a better one is kept."""
+    X, y, T = _arrays(n=32, n_target=24)
+    common = dict(KW, epochs=2, batch_size=16, input_scale="window", adaptation="self_training",
+                  self_training_rounds=1, self_training_epochs=1, self_training_threshold=0.5)
+    source = TorchClassifier(**{**common, "adaptation": "none"}).fit(X, y, X[::4], y[::4])
+    real_epochs = TorchClassifier._epochs
+
+    def rounds_score(value):
+        def epochs(self, net, opt, sched, Xt, yt, n, patience, run, adapt=None, tag=None):
+            got = real_epochs(self, net, opt, sched, Xt, yt, n, patience, run, adapt, tag)
+            if tag is not None:  # a self-training round: its score as asked
+                got["best"] = value
+            return got
+        return epochs
+
+    monkeypatch.setattr(TorchClassifier, "_epochs", rounds_score(-np.inf))
+    worse = TorchClassifier(**common).fit(X, y, X[::4], y[::4], X_target=T)
+    assert worse.self_training_[0]["kept"] is False
+    assert worse.best_epoch_ == source.best_epoch_
+    np.testing.assert_array_equal(worse.predict_proba(T), source.predict_proba(T))
+    monkeypatch.setattr(TorchClassifier, "_epochs", rounds_score(np.inf))
+    better = TorchClassifier(**common).fit(X, y, X[::4], y[::4], X_target=T)
+    assert better.self_training_[0]["kept"] is True
+    assert not np.array_equal(better.predict_proba(T), source.predict_proba(T))
