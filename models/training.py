@@ -9,6 +9,7 @@ as ``X_val``/``y_val``, which the harness passes to any estimator whose ``fit`` 
 from __future__ import annotations
 
 import copy
+import math
 import time
 from dataclasses import dataclass
 from typing import Any, Callable
@@ -472,7 +473,9 @@ class TorchClassifier(ClassifierMixin, BaseEstimator):
             # round: no comparison, every round kept
             kept = got["best_state"] is not None and (not run.has_val
                                                       or got["best"] > best + 1e-6)
-            self.self_training_[-1].update(kept=bool(kept), validation=float(got["best"]))
+            score = float(got["best"])
+            self.self_training_[-1].update(kept=bool(kept),
+                                           validation=score if math.isfinite(score) else None)
             if kept:
                 best = got["best"]
                 net.load_state_dict(got["best_state"])
