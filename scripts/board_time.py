@@ -53,10 +53,7 @@ def wall_breakdown(runs: pd.DataFrame) -> pd.DataFrame | None:
     r = runs.dropna(subset=cols)
     if r.empty:
         return None
-    t = pd.DataFrame({"model": r.model, "read": r.wall_load_s, "split": r.wall_prepare_s,
-                      "test set": r.wall_test_set_s, "fit": r.wall_fit_s,
-                      "features": r.wall_features_s, "evaluate": r.wall_evaluate_s,
-                      "sim2real": r.wall_sim2real_s, "write": r.wall_write_s,
+    t = pd.DataFrame({"model": r.model, **{name: r[f"wall_{p}"] for p, name in STAGES},
                       "total": r.wall_total_s})
     named = [name for _, name in STAGES]
     t["other"] = (t.total - t[named].sum(axis=1)).clip(lower=0.0)

@@ -51,7 +51,8 @@ def test_kernel_output_agrees_with_the_reference_to_round_off(ref, name):
     signals = simulate(**CASES[name]).signals
     assert signals.dtype == ref[f"{name}_signals"].dtype
     assert _share_of_peak(signals, ref[f"{name}_signals"]) <= ROUND_OFF
-    # it did change: a round-off bound that the reference itself passes proves nothing
+    # the reference is 1ea5dcb's, not this kernel's: one remade by the arithmetic it checks
+    # would pass any bound, so a record equal to it bit for bit means it was remade
     assert not np.array_equal(raw, ref[f"{name}_raw"])
 
 
