@@ -322,7 +322,8 @@ def compare(baseline: dict, current: dict) -> list[dict]:
 def generators_line(baseline: dict, current: dict) -> str:
     """Which generator wrote each side (the manifests' ``generator_version``): a kernel change
     moves signals, so a comparison across versions says so before its table."""
-    vb, vc = (s.get("dataset", {}).get("generator_version") for s in (baseline, current))
+    vb, vc = ((s.get("dataset") if isinstance(s.get("dataset"), dict) else {}).get(
+        "generator_version", "unknown") for s in (baseline, current))
     if vb == vc:
         return f"both written by brsbench {vb}"
     return (f"written by different generators: baseline brsbench {vb}, current brsbench {vc} "

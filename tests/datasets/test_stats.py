@@ -53,6 +53,8 @@ def test_a_comparison_names_the_generators_of_both_sides():
     assert generators_line(a, a) == "both written by brsbench 0.2.0"
     line = generators_line(a, b)
     assert "different generators" in line and "0.2.0" in line and "0.3.0" in line
+    # a summary that does not say (or says it in a shape it should not): named, not a crash
+    assert "brsbench unknown" in generators_line({"dataset": None}, b)
 
 
 def test_a_slight_physics_change_is_flagged(tmp_path, capsys):
