@@ -39,12 +39,11 @@ history: $(STAMP)
 
 # the `benchmark` preset's board as published in docs/results/benchmark: 216,000 windows
 # (3.3 GiB, about 2 minutes to generate), then every model on every split at seed 0 and seeds
-# 1-2 on iid (scripts/run_benchmark_board.sh: 109 minutes on 2 cores; its header says what is
-# subsampled)
+# 1-2 on iid (scripts/run_benchmark_board.py: one longest-first queue on two workers; its
+# docstring says what is subsampled)
 board-benchmark: $(STAMP)
 	$(VENV)/bin/brsbench-generate dataset=benchmark out_dir=data/benchmark progress=false
-	BENCH=$(VENV)/bin/brsbench-bench LEADERBOARD=$(VENV)/bin/brsbench-leaderboard \
-	    scripts/run_benchmark_board.sh data/benchmark results/benchmark
+	$(VENV)/bin/python scripts/run_benchmark_board.py data/benchmark results/benchmark
 
 test: $(STAMP)
 	$(VENV)/bin/pytest

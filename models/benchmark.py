@@ -26,6 +26,7 @@ import json
 import os
 import subprocess
 import time
+import types
 import uuid
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -833,8 +834,10 @@ def machine() -> dict:
 
 
 def _torch_settings(estimator, n_threads: int | None) -> dict | None:
-    """With torch loaded (a torch model, the project's or an outside one): fix its thread
-    count, on which its results depend, and say so. None when torch is not in use."""
+    """With torch loaded: fix its thread count (on which a torch model's results depend) and,
+    where the estimator is a torch model (the project's or an outside one: ``uses_torch``),
+    say so. None for a model that does not use torch, even in a process where an earlier run
+    loaded it (a board's worker runs both kinds)."""
     import sys
 
     if "torch" not in sys.modules:
@@ -845,10 +848,36 @@ def _torch_settings(estimator, n_threads: int | None) -> dict | None:
 
     if n_threads is not None:
         torch.set_num_threads(n_threads)
+    if not uses_torch(estimator):
+        return None
     return {"version": torch.__version__, "threads": torch.get_num_threads(),
             # TorchClassifier trains with torch.use_deterministic_algorithms(True)
             "deterministic_algorithms": isinstance(estimator, TorchClassifier),
             "device": getattr(estimator, "device", None)}
+
+
+def _from_torch(value) -> bool:
+    name = value.__name__ if isinstance(value, types.ModuleType) else getattr(
+        value, "__module__", None)
+    return isinstance(name, str) and (name == "torch" or name.startswith("torch."))
+
+
+def uses_torch(estimator) -> bool:
+    """Whether a model is built on torch: a :class:`TorchClassifier` among its steps, or a step
+    of a class (or a base class) defined in a module that imports torch or something of it."""
+    import sys
+
+    from .training import TorchClassifier
+
+    for est in iter_estimators(estimator):
+        if isinstance(est, TorchClassifier):
+            return True
+        for cls in type(est).__mro__:
+            mod = sys.modules.get(cls.__module__)
+            if mod is not None and (_from_torch(mod) or any(
+                    _from_torch(v) for v in list(vars(mod).values()))):
+                return True
+    return False
 
 
 def save_predictions(path: str, labels: dict, y: np.ndarray, proba: np.ndarray,

@@ -82,11 +82,16 @@ def outside(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("model", list(CONFIGS))
 def test_an_outside_model_runs_through_brsbench_bench(model, outside, tiny_dir):
+    import torch  # noqa: F401 (loaded, as in a board's worker after a torch model's run)
+
     results = outside / "results"
     bench_main(["--config-dir", str(outside / "conf"), f"data_dir={tiny_dir}", f"model={model}",
                 f"results_dir={results}", "task=detect", "split=iid"])
     rec = json.loads((results / "detect" / "iid" / model / "seed0.json").read_text())
     assert rec["model"] == model and 0.0 <= rec["metrics"]["macro_f1"] <= 1.0
+    # torch's settings are recorded for a model built on torch (the user's network, or a
+    # class from a module that imports torch), never for one that is not, wherever it ran
+    assert (rec["torch"] is None) == (model in ("extra_trees", "plain_lr"))
     if model == "loud":
         import mymodels_outside
         import numpy as np
