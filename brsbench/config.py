@@ -554,9 +554,10 @@ class ImportConfig:
     ``brsbench.datasets.cwru``; ``cwru_sensor`` picks the accelerometer) or ``files``
     (anyone's recordings, listed in the CSV ``table``: one row per recording with ``path``,
     ``variable`` (a .mat or .npz key, a .csv or .parquet column), ``sample_rate_hz``, ``rpm``,
-    ``bearing``, ``condition`` (healthy, ball, inner_race, outer_race), ``defect_mm`` and
-    optionally ``scale`` (to m/s^2, e.g. 9.80665 for g), ``recording`` (an integer id) and
-    ``load_hp``). A relative ``path`` is taken under ``src_dir`` when it is given, else under
+    ``bearing``, ``condition`` (healthy, ball, inner_race, outer_race, or unknown with an
+    empty ``defect_mm``: a recording no task scores, which ``brsbench-predict`` classifies),
+    ``defect_mm`` and optionally ``scale`` (to m/s^2, e.g. 9.80665 for g), ``recording`` (an
+    integer id) and ``load_hp``). A relative ``path`` is taken under ``src_dir`` when it is given, else under
     the table's own folder; ``src_dir`` is required for ``cwru`` only. Each recording is
     resampled to ``sample_rate_hz`` through the simulator's anti-aliasing path, cut into
     ``window``-sample windows, and stored under the channel ``channel``.

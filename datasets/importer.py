@@ -7,8 +7,11 @@ simulation would use (``acc_yh4``, the drive-end housing's vertical acceleration
 CWRU drive-end sensor; ``acc_yh2``, the fan-end housing's, for the fan-end one), in m/s^2,
 with the generated schema's labels. Each recording is one
 group (``sim_id``), so no split cuts a recording. Four label columns are added: ``recording``
-(its number), ``condition`` (healthy, ball, inner_race, outer_race), ``load_hp`` (-1 when
-unknown) and ``source_file``. Labels a recording does not know (clearance, slip, SNR) are NaN.
+(its number), ``condition`` (healthy, ball, inner_race, outer_race, or ``unknown``: a
+recording of the machine whose state is to be found, which no task scores and every model can
+be applied to), ``load_hp`` (-1 when unknown) and ``source_file``. Labels a recording does not
+know (clearance, slip, SNR; the width of an unknown one's defect) are NaN, and an unknown
+recording's ``defect`` is null.
 The manifest lists every source (its labels, its file and the file's sha256); the dataset
 hash is taken of them and of the import's settings, so two imports that differ in any label
 or setting differ in hash.
@@ -53,7 +56,10 @@ from .recording import Source, check_file, float32_checked, read_signal
 from .card import skeleton
 from .writer import Rows, ShardFile, check_target, commit_all
 
-CONDITIONS = ("healthy", "ball", "inner_race", "outer_race")
+CONDITIONS = ("healthy", "ball", "inner_race", "outer_race", "unknown")
+#: the condition of a recording whose state is not known (the one a user wants diagnosed): its
+#: ``defect`` is null and its ``defect_mm`` NaN, and no task trains or scores on it
+UNKNOWN = "unknown"
 #: the conditions of the ball tasks (detect and size a ball defect); race faults are kept out
 BALL_CONDITIONS = ("healthy", "ball")
 #: the label columns an imported dataset adds, with their types
@@ -236,9 +242,21 @@ def table_sources(cfg: ImportConfig) -> list[Source]:
             variable=text("variable"),
             sample_rate_hz=num("sample_rate_hz", RATE_RANGE), rpm=num("rpm", SPEED_RANGE),
             bearing=text("bearing"), condition=text("condition"),
-            defect_mm=num("defect_mm", DEFECT_RANGE), load_hp=num("load_hp", LOAD_RANGE, -1),
+            defect_mm=_width(row, where, num), load_hp=num("load_hp", LOAD_RANGE, -1),
             scale=num("scale", SCALE_RANGE, 1.0)))
     return out
+
+
+def _width(row: dict, where: str, num) -> float:
+    """A table row's ``defect_mm``: NaN for a recording of unknown condition (left empty), a
+    width in range for any other."""
+    if row.get("condition") != UNKNOWN:
+        return num("defect_mm", DEFECT_RANGE)
+    if row.get("defect_mm", ""):
+        raise UserError(f"{where}: condition unknown with defect_mm {row['defect_mm']}; leave "
+                        "defect_mm empty for a recording whose state is not known, or give "
+                        "its condition")
+    return math.nan
 
 
 # --------------------------------------------------------------------------- checks
@@ -262,14 +280,20 @@ def _check(cfg: ImportConfig, sources: list[Source]) -> None:
         LOAD_RANGE.check(f"{where}: load_hp", s.load_hp)
         RATE_RANGE.check(f"{where}: sample_rate_hz", s.sample_rate_hz)
         SPEED_RANGE.check(f"{where}: rpm", s.rpm)
-        DEFECT_RANGE.check(f"{where}: defect_mm", s.defect_mm)
+        if s.condition == UNKNOWN:
+            if not math.isnan(s.defect_mm):
+                raise UserError(f"{where}: condition unknown with defect_mm "
+                                f"{s.defect_mm:g}; an unknown recording's width is not known "
+                                "(NaN), or give its condition")
+        else:
+            DEFECT_RANGE.check(f"{where}: defect_mm", s.defect_mm)
         SCALE_RANGE.check(f"{where}: scale", s.scale)
         if not s.variable:
             raise UserError(f"{where}: the variable is empty; name the file's variable")
         if s.condition not in CONDITIONS:
             raise UserError(f"{where}: condition {s.condition!r} is not one of "
                             f"{list(CONDITIONS)}; label it so")
-        if (s.condition == "healthy") != (s.defect_mm == 0):
+        if s.condition != UNKNOWN and (s.condition == "healthy") != (s.defect_mm == 0):
             raise UserError(f"{where}: condition {s.condition} with defect_mm "
                             f"{s.defect_mm:g}; a healthy recording has defect_mm 0 and a "
                             "faulty one a width above 0")
@@ -286,7 +310,7 @@ def _check(cfg: ImportConfig, sources: list[Source]) -> None:
                 raise UserError(f"{where}: {place}_bearing {other.name!r} is not the "
                                 f"defective bearing {b.name!r}, which sits at the "
                                 f"{place}; name one bearing there")
-        if s.defect_mm >= b.ball_mm:
+        if s.defect_mm >= b.ball_mm:  # False for an unknown recording's NaN
             raise UserError(f"{where}: defect_mm must be below the ball diameter of the "
                             f"{b.name} ({b.ball_mm:g} mm), got {s.defect_mm:g}; give the "
                             "width in mm (inches x 25.4), or name the recording's bearing")
@@ -318,10 +342,16 @@ def _check_duplicates(sources: list[Source], hashes: list[dict]) -> None:
             raise UserError(f"{both}, variable {s.variable!r}: one recording listed twice "
                             "would sit in two groups; list it once")
         for key in _RECORDING_LABELS:
-            if getattr(o, key) != getattr(s, key):
+            if not _same(getattr(o, key), getattr(s, key)):
                 raise UserError(f"{both}, labelled {key}={getattr(o, key)!r} and "
                                 f"{key}={getattr(s, key)!r}: one recording has one {key}; "
                                 "fix the table")
+
+
+def _same(a: Any, b: Any) -> bool:
+    """Equal labels, NaN equal to NaN (two variables of one unknown recording)."""
+    nan = isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b)
+    return nan or a == b
 
 
 # --------------------------------------------------------------------------- rows
@@ -334,7 +364,8 @@ def _labels(cfg: ImportConfig, sim_id: int, s: Source, sizes: list[float]) -> di
     names = {p: get_bearing(getattr(s, f"{p}_bearing")).name if getattr(s, f"{p}_bearing")
              else (b.name if p == s.defect_bearing else "") for p in ("front", "rear")}
     return label_row(
-        sim_id=sim_id, seed=0, defect=s.condition != "healthy", defect_mm=s.defect_mm,
+        sim_id=sim_id, seed=0, defect=None if s.condition == UNKNOWN else
+        s.condition != "healthy", defect_mm=s.defect_mm,
         size_class=sizes.index(s.defect_mm) if s.condition in BALL_CONDITIONS else -1,
         speed_rpm=s.rpm, speed_actual_rpm=s.rpm, slip_pct=math.nan, clearance_um=math.nan,
         snr_db=math.nan, sample_rate_hz=cfg.sample_rate_hz,
@@ -360,6 +391,8 @@ def _source_record(s: Source, base: str, sha256: str, size: int) -> dict:
     for key, default in _LATER_FIELDS.items():
         if rec[key] == default:
             del rec[key]
+    if math.isnan(rec["defect_mm"]):  # an unknown recording's width: null in the JSON
+        rec["defect_mm"] = None
     rec["file"] = os.path.relpath(rec.pop("path"), base)
     rec["bearing_geometry"] = dataclasses.asdict(get_bearing(s.bearing))
     rec.update(sha256=sha256, bytes=size)
@@ -409,6 +442,10 @@ def import_recordings(config: Any = None, *, command: str | None = None,
             "name": name, "dataset_hash": h, "channels": [cfg.channel], "window": cfg.window,
             "class_names": class_names(sizes), "class_sizes_mm": sizes, "real": True,
             "source": cfg.source, "extra_labels": [list(e) for e in EXTRA],
+            # a recording of unknown condition has a null defect (an import without one keeps
+            # the required column, and its bytes)
+            **({"nullable_labels": ["defect"]} if any(s.condition == UNKNOWN for s in sources)
+               else {}),
             "config": {**content, "sample_rate_hz": cfg.sample_rate_hz,
                        "channels": [cfg.channel], "window": cfg.window}}
     schema = build_schema([cfg.channel], cfg.window, meta)
@@ -473,11 +510,16 @@ def _card(manifest: dict, sources: list[Source], signals: list[np.ndarray],
              "| recording | condition | defect_mm | load_hp | rpm | native Hz | windows | sha256 |",
              "|---|---|---|---|---|---|---|---|"]
     for s, x, src in zip(sources, signals, manifest["sources"]):
-        table.append(f"| {s.recording} | {s.condition} | {s.defect_mm:g} | "
+        width = "-" if math.isnan(s.defect_mm) else f"{s.defect_mm:g}"
+        table.append(f"| {s.recording} | {s.condition} | {width} | "
                      f"{s.load_hp if s.load_hp >= 0 else '-'} | {s.rpm:g} | "
                      f"{s.sample_rate_hz:g} | {x.size // cfg.window} | `{src['sha256'][:16]}` |")
     table += ["", "Labels a recording does not know (clearance_um, slip_pct, snr_db) are NaN; "
               "size_class is -1 for race faults, which the ball tasks leave out."]
+    if any(s.condition == UNKNOWN for s in sources):
+        table += ["", "A recording of condition `unknown` is one whose state is to be found: "
+                  "its `defect` is null and its `defect_mm` NaN; no task trains on it or "
+                  "scores it, and `brsbench-predict` gives its classes."]
     meaning = {"recording": "the recording's id", "condition": f"one of {', '.join(CONDITIONS)}",
                "load_hp": "motor load, hp (-1: unknown)",
                "source_file": "the recording's file name"}

@@ -81,15 +81,18 @@ def class_names(defect_sizes_mm: Sequence[float] | None) -> list[str]:
 LOCATION_COLUMN = "defect_location"
 #: every value of that column, a healthy row's first
 LOCATIONS = ("none", "ball", "inner", "outer")
+#: the location of an imported recording whose condition is ``unknown``: not a class of any
+#: task, so every task leaves its rows out
+UNKNOWN_LOCATION = "unknown"
 #: an imported recording's ``condition`` as a location
 CONDITION_LOCATIONS = {"healthy": "none", "ball": "ball", "inner_race": "inner",
-                       "outer_race": "outer"}
+                       "outer_race": "outer", "unknown": UNKNOWN_LOCATION}
 
 
 def defect_locations(labels: Mapping[str, Any]) -> np.ndarray:
     """Where each row's defect is, one of :data:`LOCATIONS` (a string array), from whatever
     the dataset holds: its ``defect_location`` column; an imported dataset's ``condition``
-    (``inner_race`` -> ``inner``...); else (every dataset written before the column, or
+    (``inner_race`` -> ``inner``...; ``unknown`` -> :data:`UNKNOWN_LOCATION`); else (every dataset written before the column, or
     sweeping the ball alone) ``ball`` where ``defect`` is true and ``none`` where it is false.
     The one reading of a row's location, for every reader (tasks, statistics, card)."""
     if LOCATION_COLUMN in labels:
@@ -119,9 +122,12 @@ def extra_labels(meta: dict[str, Any]) -> list[tuple[str, pa.DataType]]:
 def build_schema(channels: Sequence[str], window: int, meta: dict[str, Any] | None = None
                  ) -> pa.Schema:
     """The schema: a signal column per channel, the fixed labels, then the extra labels the
-    metadata lists (``extra_labels``)."""
+    metadata lists (``extra_labels``). Every column is required, but the labels the metadata
+    lists as ``nullable_labels`` (``defect``, in an import holding a recording of unknown
+    condition; no other dataset has the key, so their schemas are as before)."""
+    nullable = set((meta or {}).get("nullable_labels") or ())
     fields = [pa.field(c, pa.list_(pa.float32(), window), nullable=False) for c in channels]
-    fields += [pa.field(name, typ, nullable=False) for name, typ, _ in LABELS]
+    fields += [pa.field(name, typ, nullable=name in nullable) for name, typ, _ in LABELS]
     fields += [pa.field(name, typ, nullable=False) for name, typ in extra_labels(meta or {})]
     schema = pa.schema(fields)
     if meta is not None:

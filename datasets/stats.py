@@ -119,9 +119,20 @@ class _Group:
         self.lines = None
 
 
+#: the one NaN of every group key: a label a dataset does not know (an imported recording's
+#: clearance and SNR, an unknown one's width) is one value, so its windows pool as any others
+#: (NaN != NaN would make each window a group of its own)
+_NAN = math.nan
+
+
+def _order(values: tuple) -> tuple:
+    """A group key's sort key: NaN after every number."""
+    return tuple((1, 0.0) if v is _NAN else (0, v) for v in values)
+
+
 def _accumulate(groups: dict, table, channels: list[str], rate: float, by: tuple) -> None:
     labels = {k: table.column(k).to_numpy() for k in (*by, "sim_id", "fs_hz", "fc_hz", "fb_hz")}
-    keys = list(zip(*(labels[k].tolist() for k in by)))
+    keys = list(zip(*([_NAN if v != v else v for v in labels[k].tolist()] for k in by)))
     x = windows_array(table, channels)
     for lo in range(0, len(x), 1024):  # blocks keep the float64 temporaries small
         blk = x[lo:lo + 1024]
@@ -207,7 +218,7 @@ def summarize_shards(loc: S.Location, manifest: dict, n_threads: int | None = No
     freqs = np.fft.rfftfreq(window, 1.0 / rate)
     df = float(freqs[1])
     out = []
-    for values in sorted(groups):
+    for values in sorted(groups, key=_order):
         g = groups[values]
         mean = g.sums / g.n
         std = np.sqrt(np.maximum(g.sq / g.n - mean ** 2, 0.0))

@@ -38,6 +38,8 @@ def _column_tensor(col: pa.ChunkedArray) -> Any:
     if pa.types.is_string(arr.type):
         return arr.to_pylist()
     if pa.types.is_boolean(arr.type):
+        if arr.null_count:  # an imported recording of unknown condition: its defect is null
+            return arr.to_pylist()
         return torch.from_numpy(arr.to_numpy(zero_copy_only=False))
     return _tensor(arr.to_numpy(zero_copy_only=True))
 

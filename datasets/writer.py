@@ -96,7 +96,9 @@ class Rows:
                     for b, pw, c in zip(self.blocks, self.per_window, counts)])
             else:
                 per_block = [b[name] for b in self.blocks]
-                dtype = object if pa.types.is_string(typ) else typ.to_pandas_dtype()
+                # a None is a null (an imported recording of unknown condition's defect)
+                dtype = (object if pa.types.is_string(typ) or None in per_block
+                         else typ.to_pandas_dtype())
                 vals = np.repeat(np.array(per_block, dtype=dtype), counts)
             cols.append(pa.array(vals, type=typ))
         return pa.Table.from_arrays(cols, schema=schema)

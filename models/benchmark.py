@@ -763,7 +763,8 @@ def real_test_set(test_dir: str, task: str, meta: dict, normalize: str,
     ``task`` poses, as a test set for a model trained on a dataset with metadata ``meta``: its
     rate, window and channels must match; the ball tasks leave race faults out (counted), and
     for ``size`` its defect widths must be among the training classes (a window of another
-    width is left out and counted); ``diagnose`` takes every window. ``train``: the training
+    width is left out and counted); ``diagnose`` takes every window of a known condition (an
+    ``unknown`` recording is left out and counted, as by every task). ``train``: the training
     dataset's ``(path, manifest)``, which may share no source file and no content with it."""
     xr, lr, meta_r, manifest_r = load(test_dir)
     check_real_test_set(test_dir, meta_r, manifest_r, train)
@@ -775,6 +776,12 @@ def real_test_set(test_dir: str, task: str, meta: dict, normalize: str,
     y = class_of(task, lr, meta.get("class_sizes_mm"))
     keep = y >= 0
     rows = np.flatnonzero(keep)
+    if not len(rows):
+        conds = sorted(set(np.asarray(lr.get("condition", [])).astype(str).tolist()))
+        raise invalid("split.test_dir", test_dir, f"recordings that task={task} can score",
+                      f"its recordings' conditions are {conds}, none a class of {task} (an "
+                      "'unknown' one has no label to score); test on labelled recordings, "
+                      "or apply a saved model to these with brsbench-predict")
     channels = [list(meta_r["channels"]).index(c) for c in meta["channels"]]
     x = inputs(test_dir, normalize)[rows][:, channels]
     return TestSet(x=x, labels={k: v[rows] for k, v in lr.items()}, y=y[rows],

@@ -22,7 +22,7 @@ from typing import Mapping, Sequence
 import numpy as np
 from sklearn.metrics import accuracy_score, confusion_matrix, f1_score, roc_auc_score
 
-from brsbench.datasets.schema import LOCATIONS, defect_locations
+from brsbench.datasets.schema import LOCATIONS, UNKNOWN_LOCATION, defect_locations
 from brsbench.errors import UserError
 
 TASKS = ("detect", "size", "diagnose")
@@ -41,8 +41,8 @@ def targets(task: str, labels: Mapping[str, np.ndarray], meta: Mapping
     """``(y, class_names, class_sizes_mm)`` of every row for ``task``; ``y`` is -1 on a row the
     task leaves out (a race defect, for detect and size)."""
     if task == "detect":
-        y = np.asarray(labels["defect"]).astype(np.int64)
-        return np.where(ball_rows(labels), y, -1), ["healthy", "defective"], None
+        return np.where(ball_rows(labels), defect_flags(labels), -1), ["healthy",
+                                                                      "defective"], None
     if task == "size":
         names = list(meta.get("class_names") or [])
         if not names:
@@ -68,9 +68,26 @@ def targets(task: str, labels: Mapping[str, np.ndarray], meta: Mapping
 def diagnose_classes(labels: Mapping[str, np.ndarray]) -> np.ndarray:
     """Each row's class of the diagnose task (index into :data:`DIAGNOSE_CLASSES`), from its
     location (``defect_locations``: the column, an import's condition, or the rule for a
-    dataset without the column)."""
+    dataset without the column); -1 for an imported recording of unknown condition."""
     where = defect_locations(labels)
-    return np.array([_DIAGNOSE_INDEX[w] for w in where.tolist()], dtype=np.int64)
+    return np.array([_DIAGNOSE_INDEX.get(w, -1) for w in where.tolist()], dtype=np.int64)
+
+
+def defect_flags(labels: Mapping[str, np.ndarray]) -> np.ndarray:
+    """The ``defect`` column as 0/1, a null one (an imported recording of unknown condition,
+    which no task keeps: ``ball_rows``, ``diagnose_classes``) as 0."""
+    d = np.asarray(labels["defect"])
+    if d.dtype == object:
+        null = np.array([v is None for v in d.tolist()])
+        where = defect_locations(labels)
+        bad = null & (where != UNKNOWN_LOCATION)
+        if bad.any():
+            raise UserError(f"label defect is null on {int(bad.sum())} row(s) of condition "
+                            f"{sorted(set(where[bad].tolist()))}; only a recording of unknown "
+                            "condition may lack it: re-import the recordings with "
+                            "brsbench-import")
+        d = np.where(null, False, d).astype(bool)
+    return d.astype(np.int64)
 
 
 def balanced_accuracy(y: np.ndarray, pred: np.ndarray) -> float:
@@ -86,9 +103,10 @@ def ball_rows(labels: Mapping[str, np.ndarray]) -> np.ndarray:
 
 
 def task_rows(task: str, labels: Mapping[str, np.ndarray]) -> np.ndarray:
-    """The rows ``task`` is posed on: every row for diagnose, the ball rows for the others."""
+    """The rows ``task`` is posed on: every row of a known condition for diagnose, the ball
+    rows for the others (an imported recording of unknown condition is in neither)."""
     if task == "diagnose":
-        return np.ones(len(labels["sim_id"]), dtype=bool)
+        return diagnose_classes(labels) >= 0
     return ball_rows(labels)
 
 
@@ -101,7 +119,7 @@ def class_of(task: str, labels: Mapping[str, np.ndarray],
         return diagnose_classes(labels)
     ok = ball_rows(labels)
     if task == "detect":
-        y = np.asarray(labels["defect"]).astype(np.int64)
+        y = defect_flags(labels)
     else:
         sizes = np.asarray(class_sizes_mm or [], dtype=np.float64)
         match = np.abs(np.asarray(labels["defect_mm"], np.float64)[:, None] - sizes[None, :]) \

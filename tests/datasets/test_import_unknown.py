@@ -1,0 +1,177 @@
+"""A recording of unknown condition: imported beside labelled ones (``condition=unknown``, an
+empty ``defect_mm``), kept out of every task's training and scoring, and given its classes by
+``brsbench-predict`` like any other."""
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+from brsbench.datasets.importer import import_recordings
+from brsbench.datasets import load_windows
+from brsbench.datasets.read import read_manifest
+from brsbench.models import benchmark
+from brsbench.models.classical import make_logreg
+from brsbench.models.persist import predict_dataset
+from brsbench.models.tasks import class_of, targets, task_rows
+from tinyset import rig
+
+FS = 12000.0
+
+
+def _recordings(tmp_path, rows):
+    """Noise files at 12 kHz, one per row (``(recording, condition, defect_mm)``), and the
+    table listing them."""
+    rng = np.random.default_rng(3)
+    table = []
+    for rec, cond, width in rows:
+        level = 1.0 if cond == "healthy" else 3.0  # a louder recording for a fault
+        np.savez(tmp_path / f"r{rec}.npz", acc=level * rng.standard_normal(int(FS * 1.0)))
+        table.append(dict(recording=rec, path=f"r{rec}.npz", variable="acc",
+                          sample_rate_hz=FS, rpm=1800, bearing="6205", condition=cond,
+                          defect_mm=width))
+    pd.DataFrame(table).to_csv(tmp_path / "table.csv", index=False)
+    return dict(source="files", table=str(tmp_path / "table.csv"), channel="acc_y4",
+                sample_rate_hz=FS, window=2048, progress=False)
+
+
+MIXED = [(1, "healthy", 0.0), (2, "ball", 0.3), (3, "unknown", None), (4, "unknown", None)]
+
+
+def test_unknown_recordings_import_with_null_labels(tmp_path):
+    out = tmp_path / "mine"
+    rep = import_recordings(**_recordings(tmp_path, MIXED), out_dir=str(out))
+    assert rep.recordings == 4
+    _, lab = load_windows(str(out))
+    t = lab.to_pandas()
+    unk = t[t.condition == "unknown"]
+    assert len(unk) == 10 and set(unk.recording) == {3, 4}
+    assert unk.defect.isna().all() and unk.defect_mm.isna().all()
+    assert (unk.size_class == -1).all()
+    known = t[t.condition != "unknown"]
+    assert known.defect.notna().all() and list(known.defect.unique()) == [False, True]
+    _, man = read_manifest(str(out))
+    assert [s["defect_mm"] for s in man["sources"]] == [0.0, 0.3, None, None]
+    assert "NaN" not in (out / "manifest.json").read_text()  # strict JSON
+    meta = benchmark.load(str(out))[2]
+    assert meta["class_sizes_mm"] == [0.0, 0.3]  # the classes are the labelled ones'
+    assert meta["nullable_labels"] == ["defect"]  # the one label that may be null
+    card = (out / "README.md").read_text()
+    assert "| 3 | unknown | - |" in card and "condition `unknown`" in card
+    # the tasks pose none of its rows: no class, no training row, no test row
+    labels = {k: np.asarray(v) for k, v in lab.to_pydict().items()}
+    meta = {"class_names": ["healthy", "0.3mm"], "class_sizes_mm": [0.0, 0.3]}
+    is_unknown = labels["condition"] == "unknown"
+    for task in ("detect", "size"):
+        y, _, _ = targets(task, labels, meta)
+        assert (y[is_unknown] == -1).all() and (y[~is_unknown] >= 0).all()
+        assert not task_rows(task, labels)[is_unknown].any()
+    assert (class_of("diagnose", labels, None)[is_unknown] == -1).all()
+    assert not task_rows("diagnose", labels)[is_unknown].any()
+    assert task_rows("diagnose", labels)[~is_unknown].all()
+    # two variables of one unknown file are not two labels of one recording (NaN == NaN)
+    np.savez(tmp_path / "two.npz", a=np.ones(5000), b=np.ones(5000))
+    pd.DataFrame([dict(recording=k, path="two.npz", variable=v, sample_rate_hz=FS, rpm=1800,
+                       bearing="6205", condition="unknown", defect_mm=None)
+                  for k, v in ((1, "a"), (2, "b"))]).to_csv(tmp_path / "two.csv", index=False)
+    import_recordings(source="files", table=str(tmp_path / "two.csv"), sample_rate_hz=FS,
+                      out_dir=str(tmp_path / "two"), progress=False)
+
+
+@pytest.mark.parametrize("width, match", [
+    (0.3, r"condition unknown with defect_mm 0.3; leave defect_mm empty"),
+    (0.0, r"condition unknown with defect_mm 0.0; leave defect_mm empty"),
+])
+def test_an_unknown_recording_with_a_width_is_refused(width, match, tmp_path):
+    with pytest.raises(ValueError, match=match):
+        import_recordings(**_recordings(tmp_path, [(1, "unknown", width)]),
+                          out_dir=str(tmp_path / "out"))
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_labelled_recording_still_needs_its_width(tmp_path):
+    with pytest.raises(ValueError, match=r"defect_mm is empty"):
+        import_recordings(**_recordings(tmp_path, [(1, "ball", None)]),
+                          out_dir=str(tmp_path / "out"))
+    with pytest.raises(ValueError, match=r"condition 'spall' is not one of .*'unknown'"):
+        import_recordings(**_recordings(tmp_path, [(1, "spall", 0.3)]),
+                          out_dir=str(tmp_path / "out"))
+
+
+def test_predict_gives_unknown_recordings_their_classes_and_scores_only_the_known(tmp_path):
+    synth = rig(tmp_path / "synth", duration_s=0.5, replicates=2)
+    results = tmp_path / "results"
+    benchmark.run("logreg", make_logreg(sample_rate_hz=FS), data_dir=synth,
+                  results_dir=str(results), task="detect", split="iid", seed=0,
+                  save_model=True)
+    model = benchmark.result_path(str(results), "detect", "iid", "logreg", 0)
+    mine = tmp_path / "mine"
+    import_recordings(**_recordings(tmp_path, MIXED), out_dir=str(mine))
+    cols, summary = predict_dataset(model, str(mine))
+    by = {r["recording"]: r for r in summary["recordings"]}
+    assert by[3]["true"] is None and by[4]["true"] is None
+    assert by[1]["true"] == "healthy" and by[2]["true"] == "defective"
+    assert by[3]["vote"] in ("healthy", "defective") and by[3]["windows"] == 5
+    assert summary["windows"] == 20 and summary["windows_scored"] == 10  # the known ones
+    # the per-window table keeps the null defect of an unknown window
+    unk = np.asarray(cols["condition"]) == "unknown"
+    assert all(v is None for v in np.asarray(cols["defect"])[unk])
+    assert all(math.isnan(v) for v in np.asarray(cols["defect_mm"])[unk])
+    # the CLI writes that table as Parquet, nulls and all
+    from brsbench.cli.predict import main as predict_main
+
+    predict_main([f"model={model}", f"data_dir={mine}", f"out_dir={tmp_path / 'pred'}"])
+    t = pq.read_table(tmp_path / "pred" / "predictions.parquet").to_pandas()
+    assert t.defect[t.condition == "unknown"].isna().all() and len(t) == 20
+    s = json.loads((tmp_path / "pred" / "summary.json").read_text())
+    assert s["windows_scored"] == 10
+    # a sim-to-real test on recordings of which none is labelled is refused, naming why
+    only = tmp_path / "only"
+    (tmp_path / "other").mkdir()
+    import_recordings(**_recordings(tmp_path / "other", [(7, "unknown", None)]),
+                      out_dir=str(only))
+    with pytest.raises(ValueError, match=r"split.test_dir.*\['unknown'\].*brsbench-predict"):
+        benchmark.run("logreg", make_logreg(sample_rate_hz=FS), data_dir=synth,
+                      results_dir=str(results), task="detect", split="sim2real", seed=0,
+                      split_kwargs={"test_dir": str(only)})
+
+
+def test_the_torch_loader_hands_a_null_defect_out_as_none(tmp_path):
+    from brsbench.datasets.torch import ShardedWindows
+
+    out = tmp_path / "mine"
+    import_recordings(**_recordings(tmp_path, MIXED), out_dir=str(out))
+    items = list(ShardedWindows(str(out), labels=("defect", "condition")))
+    assert len(items) == 20
+    by = {}
+    for _, lab in items:
+        by.setdefault(lab["condition"], set()).add(lab["defect"] if lab["defect"] is None
+                                                   else bool(lab["defect"]))
+    assert by == {"healthy": {False}, "ball": {True}, "unknown": {None}}
+
+
+def test_a_null_defect_on_a_labelled_row_is_refused():
+    labels = {"sim_id": np.array([0, 1]), "condition": np.array(["ball", "unknown"]),
+              "defect": np.array([None, None], dtype=object),
+              "defect_mm": np.array([0.3, np.nan])}
+    with pytest.raises(ValueError, match=r"defect is null on 1 row\(s\) of condition \['ball'\]"):
+        class_of("detect", labels, None)
+    labels["condition"] = np.array(["unknown", "unknown"])
+    assert list(class_of("detect", labels, None)) == [-1, -1]
+
+
+def test_statistics_pool_an_import_s_windows_by_condition(tmp_path):
+    """A label an import does not know is NaN (clearance and SNR always, an unknown
+    recording's width): its windows pool into one group per condition, not one per window."""
+    from brsbench.datasets.stats import summarize
+
+    out = tmp_path / "mine"
+    import_recordings(**_recordings(tmp_path, MIXED), out_dir=str(out))
+    groups = summarize(str(out))["groups"]
+    assert [(g["key"], g["windows"]) for g in groups] == [
+        ("speed_rpm=1800 defect_mm=0 clearance_um=nan snr_db=nan", 5),
+        ("speed_rpm=1800 defect_mm=0.3 clearance_um=nan snr_db=nan", 5),
+        ("speed_rpm=1800 defect_mm=nan clearance_um=nan snr_db=nan", 10)]
