@@ -531,7 +531,7 @@ def build(results_dir: str, plots: bool = True) -> tuple[str, list[dict], list[s
 RUN_FIELDS = ("task", "split", "model", "seed", "macro_f1", "macro_f1_lo", "macro_f1_hi",
               "accuracy", "auroc", "mae_mm", "n_train", "n_train_of", "n_val", "n_val_of",
               "n_test", "n_test_simulations", "train_seconds", "inference_windows_per_second",
-              "torch_threads", "split_seed", "test_rows_hash", "content_hash", "git_commit",
+              "epochs", "torch_threads", "split_seed", "test_rows_hash", "content_hash", "git_commit",
               "cpu") + tuple(f"wall_{p}" for p in PHASES)
 
 
@@ -549,6 +549,7 @@ def run_row(r: dict) -> dict:
             "n_test": r.get("n_test"), "n_test_simulations": r.get("n_test_simulations"),
             "train_seconds": r.get("train_seconds"),
             "inference_windows_per_second": r.get("inference_windows_per_second"),
+            "epochs": r.get("epochs"),  # a torch model's epochs run (empty for others)
             "torch_threads": torch_.get("threads"), "split_seed": r.get("split_seed"),
             "test_rows_hash": r.get("test_rows_hash"),
             "content_hash": r["dataset"].get("content_hash"), "git_commit": r.get("git_commit"),

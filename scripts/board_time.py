@@ -8,13 +8,15 @@ For a model on cached features, both add the features' measured cost per window 
 run computed them or read them from the feature cache (what a user training that model alone
 would pay), so these sums count one split's features once per model and run.
 
-Where the board's wall time went is the other table, from the records' ``timing`` (each stage's
+Where the board's wall time went is the second table, from the records' ``timing`` (each stage's
 wall-clock seconds in its run's own process: ``brsbench.models.record.PHASES``, in runs.csv as
 ``wall_*``; records written before it have none): reading the datasets (the first run of a
 process that needs one pays), splitting, the test
 set, the fit, the features computed during the run (taken out of the stage that computed
 them), the evaluation, the sim-to-real step, writing, per model. On a board run two streams at a time the runs' sum is
-about twice the board's wall time.
+about twice the board's wall time. The third: the epochs of the models that train in them
+(``epochs`` in runs.csv), their fit minutes and seconds per epoch (its validation pass
+included).
 """
 
 from __future__ import annotations
@@ -62,6 +64,40 @@ def wall_breakdown(runs: pd.DataFrame) -> pd.DataFrame | None:
     return out.sort_values("total", ascending=False)
 
 
+def epoch_breakdown(runs: pd.DataFrame) -> pd.DataFrame | None:
+    """Per model that trains in epochs (``epochs`` in runs.csv, a torch model's): its runs,
+    epochs run, fit minutes (wall where recorded, else the training seconds) and seconds per
+    epoch; None when no run has epochs."""
+    if "epochs" not in runs:
+        return None
+    r = runs[runs.epochs.notna() & (runs.epochs > 0)]
+    if r.empty:
+        return None
+    fit = r["wall_fit_s"] if "wall_fit_s" in r else pd.Series(float("nan"), index=r.index)
+    fit = fit.where(fit.notna(), r.train_seconds)
+    t = pd.DataFrame({"model": r.model, "epochs": r.epochs, "fit": fit,
+                      "windows": r.n_train * r.epochs})
+    out = t.groupby("model").sum()
+    out["runs"] = t.groupby("model").size()
+    out["s_per_epoch"] = out.fit / out.epochs
+    out["windows_per_s"] = out.windows / out.fit
+    out["fit"] = out.fit / 60.0
+    return out.sort_values("fit", ascending=False)
+
+
+def _print_wall(wall: pd.DataFrame) -> None:
+    names = [name for _, name in STAGES] + ["other", "total"]
+    print(f"\nwall time by stage, {wall.runs.sum():.0f} runs with `timing`, minutes summed "
+          f"over the runs ({wall.total.sum():.1f} in all):\n")
+    print("| model | runs | " + " | ".join(names) + " |\n|---|---|" + "---|" * len(names))
+    for name, row in wall.iterrows():
+        print(f"| {name} | {row.runs:.0f} | " + " | ".join(f"{row[c]:.1f}" for c in names)
+              + " |")
+    sums = wall[names].sum()
+    print("| all | " + f"{wall.runs.sum():.0f} | " + " | ".join(f"{sums[c]:.1f}" for c in names)
+          + " |")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("runs_csv")
@@ -89,17 +125,17 @@ def main(argv=None) -> int:
     wall = wall_breakdown(runs)
     if wall is None:
         print("\nno wall-clock stages in these runs (records written before `timing`)")
-        return 0
-    names = [name for _, name in STAGES] + ["other", "total"]
-    print(f"\nwall time by stage, {wall.runs.sum():.0f} runs with `timing`, minutes summed "
-          f"over the runs ({wall.total.sum():.1f} in all):\n")
-    print("| model | runs | " + " | ".join(names) + " |\n|---|---|" + "---|" * len(names))
-    for name, row in wall.iterrows():
-        print(f"| {name} | {row.runs:.0f} | " + " | ".join(f"{row[c]:.1f}" for c in names)
-              + " |")
-    sums = wall[names].sum()
-    print("| all | " + f"{wall.runs.sum():.0f} | " + " | ".join(f"{sums[c]:.1f}" for c in names)
-          + " |")
+    else:
+        _print_wall(wall)
+    epochs = epoch_breakdown(runs)
+    if epochs is not None:
+        print(f"\nepochs of the models that train in them ({epochs.epochs.sum():.0f} epochs, "
+              f"{epochs.fit.sum():.1f} min of fitting):\n")
+        print("| model | runs | epochs | fit, min | s per epoch | training windows/s |\n"
+              "|---|---|---|---|---|---|")
+        for name, row in epochs.iterrows():
+            print(f"| {name} | {row.runs:.0f} | {row.epochs:.0f} | {row.fit:.1f} | "
+                  f"{row.s_per_epoch:.1f} | {row.windows_per_s:,.0f} |")
     return 0
 
 

@@ -58,3 +58,24 @@ def test_the_wall_table_splits_each_model_s_runs_by_stage(tmp_path, capsys):
                                                                   index=False)
     assert _script().main([str(tmp_path / "old.csv")]) == 0
     assert "no wall-clock stages" in capsys.readouterr().out
+
+
+def test_the_epoch_table_gives_each_torch_model_s_seconds_per_epoch(tmp_path, capsys):
+    runs = pd.DataFrame({"task": ["detect"] * 4, "split": ["iid"] * 4,
+                         "model": ["net", "net", "forest", "big"],
+                         "train_seconds": [50.0, 70.0, 30.0, 400.0], "n_test": [100] * 4,
+                         "inference_windows_per_second": [10.0] * 4,
+                         "n_train": [1000, 1000, 5000, 1000], "epochs": [10, 20, None, 40],
+                         "wall_fit_s": [40.0, 80.0, 30.0, None]})
+    t = _script().epoch_breakdown(runs)
+    assert list(t.index) == ["big", "net"]  # no epochs, no row; largest fit first
+    # wall fit where recorded (40 + 80 s over 30 epochs), else the training seconds
+    assert t.loc["net", "s_per_epoch"] == pytest.approx(4.0)
+    assert t.loc["net", "windows_per_s"] == pytest.approx(30000 / 120.0)
+    assert t.loc["big", "s_per_epoch"] == pytest.approx(10.0) and t.loc["net", "runs"] == 2
+    assert _script().epoch_breakdown(runs.drop(columns="epochs")) is None
+    runs.to_csv(tmp_path / "runs.csv", index=False)
+    assert _script().main([str(tmp_path / "runs.csv")]) == 0
+    out = capsys.readouterr().out
+    assert "epochs of the models that train in them (70 epochs" in out
+    assert "| net | 2 | 30 | 2.0 | 4.0 | 250 |" in out
