@@ -92,8 +92,9 @@ CONDITION_LOCATIONS = {"healthy": "none", "ball": "ball", "inner_race": "inner",
 def defect_locations(labels: Mapping[str, Any]) -> np.ndarray:
     """Where each row's defect is, one of :data:`LOCATIONS` (a string array), from whatever
     the dataset holds: its ``defect_location`` column; an imported dataset's ``condition``
-    (``inner_race`` -> ``inner``...; ``unknown`` -> :data:`UNKNOWN_LOCATION`); else (every dataset written before the column, or
-    sweeping the ball alone) ``ball`` where ``defect`` is true and ``none`` where it is false.
+    (``inner_race`` -> ``inner``...; ``unknown`` -> :data:`UNKNOWN_LOCATION`); else (every
+    dataset written before the column, or sweeping the ball alone) ``ball`` where ``defect``
+    is true and ``none`` where it is false.
     The one reading of a row's location, for every reader (tasks, statistics, card)."""
     if LOCATION_COLUMN in labels:
         return np.asarray(labels[LOCATION_COLUMN]).astype(str)

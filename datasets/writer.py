@@ -97,7 +97,7 @@ class Rows:
             else:
                 per_block = [b[name] for b in self.blocks]
                 # a None is a null (an imported recording of unknown condition's defect)
-                dtype = (object if pa.types.is_string(typ) or None in per_block
+                dtype = (object if pa.types.is_string(typ) or any(v is None for v in per_block)
                          else typ.to_pandas_dtype())
                 vals = np.repeat(np.array(per_block, dtype=dtype), counts)
             cols.append(pa.array(vals, type=typ))

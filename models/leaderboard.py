@@ -531,8 +531,8 @@ def build(results_dir: str, plots: bool = True) -> tuple[str, list[dict], list[s
 RUN_FIELDS = ("task", "split", "model", "seed", "macro_f1", "macro_f1_lo", "macro_f1_hi",
               "accuracy", "auroc", "mae_mm", "n_train", "n_train_of", "n_val", "n_val_of",
               "n_test", "n_test_simulations", "train_seconds", "inference_windows_per_second",
-              "epochs", "torch_threads", "split_seed", "test_rows_hash", "content_hash", "git_commit",
-              "cpu") + tuple(f"wall_{p}" for p in PHASES)
+              "epochs", "torch_threads", "split_seed", "test_rows_hash", "content_hash",
+              "git_commit", "cpu") + tuple(f"wall_{p}" for p in PHASES)
 
 
 def run_row(r: dict) -> dict:

@@ -13,8 +13,8 @@ wall-clock seconds in its run's own process: ``brsbench.models.record.PHASES``, 
 ``wall_*``; records written before it have none): reading the datasets (the first run of a
 process that needs one pays), splitting, the test
 set, the fit, the features computed during the run (taken out of the stage that computed
-them), the evaluation, the sim-to-real step, writing, per model. On a board run two streams at a time the runs' sum is
-about twice the board's wall time. The third: the epochs of the models that train in them
+them), the evaluation, the sim-to-real step, writing, per model. On a board run on two
+workers the runs' sum is about twice the board's wall time. The third: the epochs of the models that train in them
 (``epochs`` in runs.csv), their fit minutes and seconds per epoch (its validation pass
 included).
 """
