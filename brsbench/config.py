@@ -480,14 +480,19 @@ class NoiseConfig:
 
 @dataclass
 class RandomizeConfig:
-    """One key of every simulation drawn uniformly in ``[low, high]`` from the simulation's own
-    seed stream (domain randomisation): ``key`` is a numeric key of the case, such as
+    """One key of every simulation drawn in ``[low, high]`` from the simulation's own seed
+    stream (domain randomisation): ``key`` is a numeric key of the case, such as
     ``rotor.rear_housing.freq_y_hz``, ``sensor.freq_hz[0]`` or ``measurement.gain_db``, and is
-    written as the label column named by the key with ``_`` for ``.`` and ``[i]``."""
+    written as the label column named by the key with ``_`` for ``.`` and ``[i]``. ``scale``:
+    ``linear`` draws it uniformly, ``log`` log-uniformly (its logarithm uniform; ``low`` > 0),
+    the draw for a positive quantity known to within a factor rather than a difference: each
+    factor of the range as likely as any other."""
 
     key: str = "???"
     low: Optional[float] = _num(None)  # both required: an entry without one is refused
     high: Optional[float] = _num(None)
+    scale: str = _choice("linear", ("linear", "uniform in [low, high]"),
+                         ("log", "log-uniform in [low, high], low > 0"))
 
 
 @dataclass

@@ -151,7 +151,17 @@ def _rig_coordinates(labels: Mapping[str, np.ndarray], first: np.ndarray,
             raise UserError(f"split.validation=rig_shift: column {r['column']!r} holds values "
                             "that are not finite; regenerate the dataset, or pass "
                             "split.validation=random")
-        u[:, k] = (col - r["low"]) / (r["high"] - r["low"]) if r["high"] > r["low"] else 0.5
+        if not r["high"] > r["low"]:
+            u[:, k] = 0.5
+        elif r.get("scale") == "log":  # drawn log-uniformly: its place in the log range
+            if not (r["low"] > 0 and (col > 0).all()):
+                raise UserError(f"split.validation=rig_shift: {r['key']} is drawn "
+                                "log-uniformly, but its range or column holds a value <= 0; "
+                                "the dataset is damaged: regenerate it, or pass "
+                                "split.validation=random")
+            u[:, k] = np.log(col / r["low"]) / np.log(r["high"] / r["low"])
+        else:
+            u[:, k] = (col - r["low"]) / (r["high"] - r["low"])
     return u
 
 

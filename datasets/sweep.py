@@ -146,6 +146,7 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
     combos = list(itertools.product(*(axes[k] for k in grid_keys)))
     points = []
     ranges = randomize_ranges(cfg)
+    scales = [r.scale for r in cfg.randomize]
     for drawn in draws:
         for combo, location in _located(combos, grid_keys, drawn, locations):
             values = {**dict(zip(grid_keys, combo)), **drawn}
@@ -158,8 +159,8 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
                 if cfg.randomize:  # the simulation's own stream, apart from the one above
                     rz = np.random.default_rng(np.random.SeedSequence([cfg.seed, sim_id, 2]))
                     u = rz.random(len(ranges))
-                    randomized = tuple((key, float(lo + x * (hi - lo)))
-                                       for (key, lo, hi), x in zip(ranges, u))
+                    randomized = tuple((key, draw_value(lo, hi, x, scale))
+                                       for (key, lo, hi), x, scale in zip(ranges, u, scales))
                 speed = float(values["speed_rpm"])
                 points.append(SimPoint(
                     sim_id=sim_id, speed_rpm=speed, defect_mm=float(values["defect_mm"]),
@@ -252,6 +253,18 @@ def check_randomize(cfg: GenerateConfig) -> None:
         if r.high < r.low:
             raise UserError(f"{where} must have low <= high, got [{r.low:g}, {r.high:g}]; "
                             "swap them")
+        if r.scale == "log" and not r.low > 0.0:
+            raise invalid(f"{where}.low", r.low, "> 0 with scale: log",
+                          f"a log-uniform draw needs a positive range; give {r.key} a low "
+                          "above 0, or scale: linear")
+
+
+def draw_value(lo: float, hi: float, u: float, scale: str = "linear") -> float:
+    """The value at ``u`` in [0, 1) of a randomised range: ``lo + u (hi - lo)``, or with
+    ``scale="log"`` ``lo (hi / lo)^u`` (log-uniform)."""
+    if scale == "log":
+        return float(lo * (hi / lo) ** u)
+    return float(lo + u * (hi - lo))
 
 
 def randomize_ranges(cfg: GenerateConfig) -> list[tuple[str, float, float]]:

@@ -98,6 +98,9 @@ def content_config(cfg: GenerateConfig) -> dict:
                 break
         if mine is not None and mine[name] == base[name]:
             del mine[name]
+    for entry in d.get("randomize") or []:  # a uniform draw, as before scale existed
+        if entry.get("scale") == "linear":
+            del entry["scale"]
     return d
 
 
@@ -175,8 +178,9 @@ def _metadata(cfg: GenerateConfig, h: str) -> dict:
                         "slip_pct": cfg.noise.slip_pct,
                         "on": bool(cfg.noise.speed_fluctuation_pct or cfg.noise.slip_pct
                                    or cfg.randomize)},
-            "randomized": [{"key": key, "column": label_column(key), "low": lo, "high": hi}
-                           for key, lo, hi in randomize_ranges(cfg)],
+            "randomized": [{"key": key, "column": label_column(key), "low": lo, "high": hi,
+                            **({"scale": r.scale} if r.scale != "linear" else {})}
+                           for (key, lo, hi), r in zip(randomize_ranges(cfg), cfg.randomize)],
             "extra_labels": [[c, typ] for c, typ in extra_label_types(cfg)],
             "config": content_config(cfg)}
 

@@ -559,11 +559,26 @@ def execute(spec: RunSpec, estimator: Any) -> ResultRecord:
     ``n_threads`` when given (torch's results depend on it). ``save_model`` stores the fitted
     model beside the record (``brsbench.models.persist``), with the run's id in both. The
     record's ``timing`` holds each stage's wall-clock seconds (``record.PHASES``)."""
+    adapts = "target_windows" in declared_inputs(estimator)
+    if adapts and not Sim2RealStep.applies(spec):
+        raise invalid("split", spec.split, "sim2real for model " + repr(spec.model_name),
+                      "it adapts to a real target's unlabelled windows, which only "
+                      "split=sim2real split.test_dir=<an import> gives; a split of one "
+                      "dataset would train it as its source model under its name. Use "
+                      "split=sim2real, or the model without adaptation (e.g. model=wdcnn)")
     clock = _Clock()
     with clock("prepare_s"):
         data = prepare(spec)
     with clock("test_set_s"):
         test = build_test_set(spec, data)
+    if adapts and (test.target is None or len(test.target) < 2):
+        part = spec.split_kwargs.get("target_part", "test")
+        raise invalid("split.target_part", part, "a part that holds at least 2 windows for "
+                      f"model {spec.model_name!r}",
+                      f"it holds {0 if test.target is None else len(test.target)}: an adapter "
+                      "needs two or more windows to adapt to (it would train as its source "
+                      "model). Import more of the recordings, or adapt to another import "
+                      "with split.target_part=dir split.target_dir=<it>")
     torch_settings = _torch_settings(estimator, spec.n_threads)
     strategy = strategy_for(estimator, spec)
     with clock("fit_s"):

@@ -12,15 +12,20 @@
 # records (README "The CWRU rig" says which real statistics the ranges were checked against):
 # - housing and mount frequencies over the whole band a 12 kHz record holds (0.5-6 kHz):
 #   where a machine's structural resonances sit is unknown to its user;
-# - damping ratios of lightly damped steel structures and magnetic mounts (1-10 %);
+# - damping ratios from welded steel (0.5-1 %) through bolted joints (1-2 %) to magnetic
+#   mounts (up to 10 %), log-uniform over 0.5-10 % (scale: log): a damping ratio is known
+#   to within a factor, not a difference, so each factor of the range is as likely as any
+#   other (a uniform draw put 80 % of the rigs above 2.4 %);
 # - the floor's roughness 0.5-5 um RMS over 10-100 um (EDM surfaces: Ra 1-6 um, craters of
 #   tens of um; docs/model.md section 14);
 # - the pass jitter 0.5-2 % (random slip of 1-2 %, Randall and Antoni 2011);
-# - the share of passes that find the race 0.05-0.6: a point of the ball lies in the
-#   contact track (the ellipse's major half-axis a either side of the rolling great circle)
-#   for a share (a + L/2)/(Dw/2) of spin-axis directions, 0.11-0.19 on this rotor's 6205 (a =
-#   0.34-0.40 mm at its ball loads of about 30 N), and the wander need not visit directions
-#   evenly (docs/model.md section 14);
+# - the share of passes that find the race 0.05-1, log-uniform: a point of the ball lies in
+#   the contact track (the ellipse's major half-axis a either side of the rolling great
+#   circle) for a share (a + L/2)/(Dw/2) of spin-axis directions, 0.11-0.19 on this rotor's
+#   6205 (a = 0.34-0.40 mm at its ball loads of about 30 N), near the range's geometric
+#   centre (0.22); the wander need not visit directions evenly, and a steady spin axis that
+#   holds the defect on the rolling circle meets the race on every pass (1: eq. 1's own
+#   assumption) (docs/model.md section 14);
 # - the roll-off's corner between a quarter and a half of the sampling rate, order 2-8 (an
 #   accelerometer's usable band and a DAQ's anti-alias filter; CWRU documents neither);
 # - background, shaft and line tones and gain as before (levels of a running induction motor
@@ -79,15 +84,15 @@ randomize:
   - {key: rotor.front_housing.freq_y_hz, low: 500.0, high: 6000.0}
   - {key: rotor.rear_housing.freq_x_hz, low: 500.0, high: 6000.0}
   - {key: rotor.rear_housing.freq_y_hz, low: 500.0, high: 6000.0}
-  - {key: rotor.rear_housing.zeta_x, low: 0.01, high: 0.1}
-  - {key: rotor.rear_housing.zeta_y, low: 0.01, high: 0.1}
+  - {key: rotor.rear_housing.zeta_x, low: 0.005, high: 0.1, scale: log}
+  - {key: rotor.rear_housing.zeta_y, low: 0.005, high: 0.1, scale: log}
   - {key: "sensor.freq_hz[0]", low: 500.0, high: 6000.0}
   - {key: "sensor.freq_hz[1]", low: 500.0, high: 6000.0}
-  - {key: "sensor.zeta[0]", low: 0.01, high: 0.1}
-  - {key: "sensor.zeta[1]", low: 0.01, high: 0.1}
+  - {key: "sensor.zeta[0]", low: 0.005, high: 0.1, scale: log}
+  - {key: "sensor.zeta[1]", low: 0.005, high: 0.1, scale: log}
   - {key: "sensor.gain[0]", low: 0.2, high: 1.5}
   - {key: "sensor.gain[1]", low: 0.2, high: 1.5}
-  - {key: defect_model.contact_share, low: 0.05, high: 0.6}
+  - {key: defect_model.contact_share, low: 0.05, high: 1.0, scale: log}
   - {key: defect_model.roughness_um, low: 0.5, high: 5.0}
   - {key: defect_model.roughness_corr_um, low: 10.0, high: 100.0}
   - {key: defect_model.jitter_pct, low: 0.5, high: 2.0}

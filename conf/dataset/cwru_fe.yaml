@@ -10,7 +10,7 @@
 # one), the other housing keeps the schema's 5 %. Ball defects only, healthy and CWRU's three
 # fan-end widths (0.007, 0.014, 0.021 in; there is no 0.028 in fan-end file), so that the
 # size task's classes are the real ones. The labels' lines are the 6203's (8 balls: 2BSF
-# 3.987 fr, FTF 0.382 fr, as CWRU lists them). The contact share's range (0.05-0.6) is the
+# 3.987 fr, FTF 0.382 fr, as CWRU lists them). The contact share's range (0.05-1, log-uniform) is the
 # drive-end preset's; the 6203's smaller balls under the fan end's lighter load give a
 # narrower contact track, inside it.
 # 400 simulations of 1.7 s (100 draws x healthy and 3 ball widths): 4,000 windows.
@@ -31,15 +31,15 @@ randomize:
   - {key: rotor.front_housing.freq_y_hz, low: 500.0, high: 6000.0}
   - {key: rotor.rear_housing.freq_x_hz, low: 500.0, high: 6000.0}
   - {key: rotor.rear_housing.freq_y_hz, low: 500.0, high: 6000.0}
-  - {key: rotor.front_housing.zeta_x, low: 0.01, high: 0.1}
-  - {key: rotor.front_housing.zeta_y, low: 0.01, high: 0.1}
+  - {key: rotor.front_housing.zeta_x, low: 0.005, high: 0.1, scale: log}
+  - {key: rotor.front_housing.zeta_y, low: 0.005, high: 0.1, scale: log}
   - {key: "sensor.freq_hz[0]", low: 500.0, high: 6000.0}
   - {key: "sensor.freq_hz[1]", low: 500.0, high: 6000.0}
-  - {key: "sensor.zeta[0]", low: 0.01, high: 0.1}
-  - {key: "sensor.zeta[1]", low: 0.01, high: 0.1}
+  - {key: "sensor.zeta[0]", low: 0.005, high: 0.1, scale: log}
+  - {key: "sensor.zeta[1]", low: 0.005, high: 0.1, scale: log}
   - {key: "sensor.gain[0]", low: 0.2, high: 1.5}
   - {key: "sensor.gain[1]", low: 0.2, high: 1.5}
-  - {key: defect_model.contact_share, low: 0.05, high: 0.6}
+  - {key: defect_model.contact_share, low: 0.05, high: 1.0, scale: log}
   - {key: defect_model.roughness_um, low: 0.5, high: 5.0}
   - {key: defect_model.roughness_corr_um, low: 10.0, high: 100.0}
   - {key: defect_model.jitter_pct, low: 0.5, high: 2.0}

@@ -24,15 +24,15 @@ randomize:
   - {key: rotor.front_housing.freq_y_hz, low: 500.0, high: 6000.0}
   - {key: rotor.rear_housing.freq_x_hz, low: 500.0, high: 6000.0}
   - {key: rotor.rear_housing.freq_y_hz, low: 500.0, high: 6000.0}
-  - {key: rotor.rear_housing.zeta_x, low: 0.01, high: 0.1}
-  - {key: rotor.rear_housing.zeta_y, low: 0.01, high: 0.1}
+  - {key: rotor.rear_housing.zeta_x, low: 0.005, high: 0.1, scale: log}
+  - {key: rotor.rear_housing.zeta_y, low: 0.005, high: 0.1, scale: log}
   - {key: "sensor.freq_hz[0]", low: 500.0, high: 6000.0}
   - {key: "sensor.freq_hz[1]", low: 500.0, high: 6000.0}
-  - {key: "sensor.zeta[0]", low: 0.01, high: 0.1}
-  - {key: "sensor.zeta[1]", low: 0.01, high: 0.1}
+  - {key: "sensor.zeta[0]", low: 0.005, high: 0.1, scale: log}
+  - {key: "sensor.zeta[1]", low: 0.005, high: 0.1, scale: log}
   - {key: "sensor.gain[0]", low: 0.2, high: 1.5}
   - {key: "sensor.gain[1]", low: 0.2, high: 1.5}
-  - {key: defect_model.contact_share, low: 0.05, high: 0.6}
+  - {key: defect_model.contact_share, low: 0.05, high: 1.0, scale: log}
   - {key: defect_model.roughness_um, low: 0.5, high: 5.0}
   - {key: defect_model.roughness_corr_um, low: 10.0, high: 100.0}
   - {key: defect_model.jitter_pct, low: 0.5, high: 2.0}

@@ -120,3 +120,47 @@ def test_randomize_width_scales_every_range_about_its_centre_clipped_to_its_key(
             assert half[key][0] <= value <= half[key][1]
     with pytest.raises(ValueError, match="randomize_width"):
         to_generate_config(base, randomize_width=-1.0)
+
+
+def test_scale_log_draws_log_uniformly_and_linear_keeps_every_hash():
+    """``scale: log``: each factor of the range as likely as any other (the draws' logs are
+    uniform over the log range, their median the range's geometric centre); the default,
+    written or not, gives the points, the dataset hash and the metadata of before."""
+    from scipy import stats
+
+    from brsbench.datasets.sweep import build_points
+    from brsbench.datasets.write import _metadata, dataset_hash, to_generate_config
+
+    zeta = dict(key="rotor.rear_housing.zeta_y", low=0.005, high=0.1)
+    sweep = dict(BASE["sweep"], replicates=400, snr_db=[float("inf")])
+    lin = to_generate_config(dict(BASE, sweep=sweep, randomize=[zeta], out_dir="x"))
+    log = to_generate_config(dict(BASE, sweep=sweep, randomize=[dict(zeta, scale="log")],
+                                  out_dir="x"))
+    said = to_generate_config(dict(BASE, sweep=sweep, randomize=[dict(zeta, scale="linear")],
+                                   out_dir="x"))
+    v = np.array([p.randomized[0][1] for p in build_points(log)])
+    assert len(v) == 800 and v.min() >= 0.005 and v.max() <= 0.1
+    u = np.log(v / 0.005) / np.log(0.1 / 0.005)
+    assert stats.kstest(u, "uniform").pvalue > 0.01
+    assert np.median(v) == pytest.approx(np.sqrt(0.005 * 0.1), rel=0.15)
+    w = np.array([p.randomized[0][1] for p in build_points(lin)])
+    assert stats.kstest((w - 0.005) / 0.095, "uniform").pvalue > 0.01
+    assert np.median(w) > 2 * np.median(v)  # the uniform draw sits high in such a range
+    # the same stream: the log draw is the uniform one mapped through the log range
+    assert np.allclose(np.log(v / 0.005) / np.log(20.0), (w - 0.005) / 0.095)
+    assert build_points(said) == build_points(lin) and dataset_hash(said) == dataset_hash(lin)
+    assert dataset_hash(log) != dataset_hash(lin)
+    assert "scale" not in _metadata(lin, "h")["randomized"][0]
+    assert _metadata(log, "h")["randomized"][0]["scale"] == "log"
+
+
+@pytest.mark.parametrize("entry, words", [
+    (dict(key="measurement.gain_db", low=-3.0, high=3.0, scale="log"),
+     "randomize[0].low must be > 0 with scale: log, got -3.0"),
+    (dict(key="measurement.gain_db", low=1.0, high=3.0, scale="ln"),
+     "scale must be one of"),
+])
+def test_a_bad_scale_is_refused_by_its_key(entry, words, tmp_path):
+    with pytest.raises(ValueError, match=words.replace("[", r"\[").replace("]", r"\]")):
+        write_dataset(out_dir=str(tmp_path / "x"), **{**BASE, "randomize": [entry]})
+    assert not (tmp_path / "x").exists()

@@ -194,3 +194,19 @@ def test_rig_shift_refuses_rigs_that_do_not_vary_or_are_not_labelled():
     nan = dict(lab, **{rig[0]["column"]: np.r_[np.nan, lab[rig[0]["column"]][1:]]})
     with pytest.raises(ValueError, match="not finite"):
         make_split(nan, "sim2real", 0, validation="rig_shift", rig=rig)
+
+
+def test_rig_shift_places_a_log_drawn_key_in_its_log_range():
+    """A key drawn log-uniformly (``scale: log`` in the metadata) is placed by its logarithm:
+    the range's geometric centre is its middle, as the draw made it; a damaged entry (a range
+    or value <= 0) is refused by its key."""
+    from brsbench.datasets.splits import _rig_coordinates
+
+    rig = [dict(key="sensor.zeta[0]", column="z", low=0.005, high=0.1, scale="log"),
+           dict(key="measurement.gain_db", column="g", low=-3.0, high=3.0)]
+    lab = {"z": np.array([0.005, np.sqrt(0.005 * 0.1), 0.1]), "g": np.array([-3.0, 0.0, 3.0])}
+    u = _rig_coordinates(lab, np.arange(3), rig)
+    assert np.allclose(u, [[0.0, 0.0], [0.5, 0.5], [1.0, 1.0]])
+    lab["z"][0] = -0.01
+    with pytest.raises(ValueError, match=r"sensor.zeta\[0\] is drawn log-uniformly.*<= 0"):
+        _rig_coordinates(lab, np.arange(3), rig)

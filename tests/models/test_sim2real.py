@@ -96,11 +96,12 @@ def test_a_model_declaring_target_windows_gets_them_and_never_their_labels(synth
     target = np.asarray(call["X_target"])
     assert len(target) == rec["n_test"] == 16 and np.abs(target - 123.0).max() < 0.01
     assert np.abs(call["X"] - 123.0).min() > 1.0  # the training windows stay synthetic
-    # a split of one dataset has no other domain: the same model gets no target windows
+    # a split of one dataset has no other domain: the model is refused, not trained blind
     TakesTargetWindows.seen.clear()
-    benchmark.run("adapts", TakesTargetWindows(), data_dir=synth,
-                  results_dir=str(tmp_path / "s"), task="detect", split="iid", seed=0)
-    assert TakesTargetWindows.seen[0]["X_target"] is None
+    with pytest.raises(UserError, match="split must be sim2real for model 'adapts'"):
+        benchmark.run("adapts", TakesTargetWindows(), data_dir=synth,
+                      results_dir=str(tmp_path / "s"), task="detect", split="iid", seed=0)
+    assert TakesTargetWindows.seen == [] and not os.path.exists(tmp_path / "s")
 
 
 def test_an_undeclared_input_name_is_refused(synth, tmp_path):
@@ -419,6 +420,31 @@ def test_target_part_first_half_adapts_on_the_first_half_and_scores_the_second(s
                         seed=0, split_kwargs={"test_dir": real})
     assert len(SpyTorch.calls[0]["X_target"]) == rec["n_test"] == 16
     assert rec["sim2real"]["target_part"] == "test"
+
+
+def test_an_adapter_is_refused_where_it_has_nothing_to_adapt_to(synth, tmp_path):
+    """An adapter on a split of one dataset, or on a target part of under two windows, would
+    train as its source model under its own name: refused by the key, before anything is
+    written."""
+    with pytest.raises(UserError, match=r"split must be sim2real for model 'dann', got 'iid'"
+                                        r".*model=wdcnn"):
+        benchmark.run("dann", SpyTorch(**ADAPT, adaptation="dann"), data_dir=synth,
+                      results_dir=str(tmp_path / "r"), task="detect", split="iid", seed=0)
+    # one window per recording: their first halves hold none
+    real = _indexed_recordings(tmp_path, n_windows=1)
+    SpyTorch.calls.clear()
+    with pytest.raises(UserError, match=r"split.target_part must be a part that holds at "
+                                        r"least 2 windows for model 'coral', got 'first_half'"
+                                        r"; it holds 0"):
+        benchmark.run("coral", SpyTorch(**ADAPT, adaptation="coral"), data_dir=synth,
+                      results_dir=str(tmp_path / "r"), task="detect", split="sim2real",
+                      seed=0, split_kwargs={"test_dir": real, "target_part": "first_half"})
+    assert SpyTorch.calls == [] and not os.path.exists(tmp_path / "r")
+    # a model that does not adapt runs there as before
+    rec = benchmark.run("lr", make_logreg(), data_dir=synth, results_dir=str(tmp_path / "r"),
+                        task="detect", split="sim2real", seed=0,
+                        split_kwargs={"test_dir": real, "target_part": "first_half"})
+    assert rec["n_test"] == 2
 
 
 def test_target_part_is_checked_by_its_key(synth, tmp_path):
