@@ -218,6 +218,12 @@ class RotorConfig:
                                   ("rear", "the bearing at node 4"))
     series: str = _choice("harris", ("harris", "the consistent series combination (default)"),
                           ("paper_eq3", "the paper's eq. 3 as printed"))
+    # the RMS spread of the test bearing's (defect_bearing's) ball diameters about their mean,
+    # um (docs/model.md section 17); 0: equal balls, the paper's model
+    ball_size_um: float = field(default=0.0, metadata={
+        "range": Range(0.0, 10.0, unit="um",
+                       fix="ISO 3290 ball grades spread by about 0.05-1 um; 0 turns it off"),
+        OPTIONAL: True})
     # rigid housings (false: the paper's model) or a housing mass per bearing in the state
     flexible_housings: bool = field(default=False, metadata={OPTIONAL: True})
     front_housing: HousingConfig = field(default_factory=HousingConfig,

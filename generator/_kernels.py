@@ -85,7 +85,11 @@ N_ROUGH = 4
 # at P_BALLS + 2 MAX_BALLS b + j and the sine MAX_BALLS further, j < Z
 P_BALLS = P_DEF_ROUGH + 2 * N_ROUGH
 MAX_BALLS = 100  # BearingConfig.n_balls's upper bound
-N_PARAMS = P_BALLS + 4 * MAX_BALLS
+# the test bearing's ball sizes (section 17): 1.0 when its balls' diameters differ, and ball
+# j's diameter less the set's mean (m) at P_BALL_E + j, j < Z (the defective bearing's)
+P_BALL_VAR = P_BALLS + 4 * MAX_BALLS
+P_BALL_E = P_BALL_VAR + 1
+N_PARAMS = P_BALL_E + MAX_BALLS
 
 PROFILE_PAPER = 0.0
 PROFILE_EDGE = 1.0
@@ -476,10 +480,19 @@ def bearing_force(x, y, t, p, b, uf):
     """Hertz force ``(fx, fy)`` (N) of bearing b (0 front, 1 rear) on its journal at (x, y).
 
     ``delta_j = x cos(theta_j) + y sin(theta_j) - u - u_f,j`` and ``Q_j = k_n delta_j^1.5`` for
-    ``delta_j > 0``; ``uf`` is the defect's excitation, applied to ball 0 of the bearing.
+    ``delta_j > 0``; ``uf`` is the defect's excitation, applied to ball 0 of the bearing. The
+    test bearing's balls of unequal sizes (section 17) add each ball's excess ``e_j``.
     """
     sw, cw = cage_sincos(p, b, t)
+    if sized_balls(p, b):
+        return contact_at(x, y, cw, sw, p, b, uf, 0, 0.0, 0.0)
     return contact(x, y, cw, sw, p, b, uf)
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def sized_balls(p, b):
+    """Whether bearing b is the test bearing and its balls' sizes differ (section 17)."""
+    return p[P_BALL_VAR] != 0.0 and b == int(p[P_DEF_BRG])
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -520,12 +533,15 @@ def contact(x, y, cw, sw, p, b, uf):
 def contact_at(x, y, cw, sw, p, b, uf, jd, a, beta):
     """``contact`` with the defect on ball ``jd`` (-1: none), as ``defect_contact`` gives it:
     with ``beta`` > 0 (the rough profile) that ball's excitation is
-    ``rough_depth(a, beta sqrt(delta))`` at its approach delta, else ``uf`` (section 14)."""
+    ``rough_depth(a, beta sqrt(delta))`` at its approach delta, else ``uf`` (section 14). Each
+    ball's approach gains its size excess ``e_j`` (section 17; zeros when the balls are equal,
+    which leave every sum as it was)."""
     o = P_BRG + b * BLOCK
     z = int(p[o + B_Z])
     kn = p[o + B_KN]
     u = p[o + B_U]
     tab = P_BALLS + 2 * MAX_BALLS * b
+    sized = sized_balls(p, b)
     xr = x * cw + y * sw
     yr = y * cw - x * sw
     fx = 0.0
@@ -534,6 +550,8 @@ def contact_at(x, y, cw, sw, p, b, uf, jd, a, beta):
         c0 = p[tab + j]
         s0 = p[tab + MAX_BALLS + j]
         d = xr * c0 + yr * s0 - u
+        if sized:
+            d += p[P_BALL_E + j]
         if j == jd:
             if beta > 0.0:
                 if d > 0.0:  # an unloaded ball stays out of contact whatever the pit
@@ -555,6 +573,7 @@ def bearing_stiffness(x, y, t, p, b, uf):
     kn = p[o + B_KN]
     u = p[o + B_U]
     tab = P_BALLS + 2 * MAX_BALLS * b
+    sized = sized_balls(p, b)
     sw, cw = cage_sincos(p, b, t)
     kxx = 0.0
     kxy = 0.0
@@ -565,6 +584,8 @@ def bearing_stiffness(x, y, t, p, b, uf):
         c = cw * c0 - sw * s0
         s = sw * c0 + cw * s0
         d = x * c + y * s - u
+        if sized:
+            d += p[P_BALL_E + j]
         if j == 0:
             d -= uf
         if d > 0.0:
@@ -605,9 +626,10 @@ def _rhs_general(t, st, p, dst, brgs, unbalance, modes):
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def general_defect(p):
-    """A race defect or the rough profile (section 14): the contact loop of
-    ``contact_at``, in ``_rhs_general``."""
-    return p[P_DEF_LOC] != LOC_BALL or p[P_DEF_PROFILE] == PROFILE_ROUGH
+    """A race defect, the rough profile (section 14) or balls of unequal sizes (section 17):
+    the contact loop of ``contact_at``, in ``_rhs_general``."""
+    return (p[P_DEF_LOC] != LOC_BALL or p[P_DEF_PROFILE] == PROFILE_ROUGH
+            or p[P_BALL_VAR] != 0.0)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")

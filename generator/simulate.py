@@ -238,6 +238,15 @@ def defect_draws(seed: int, corr_m: float, arc_per_a: float) -> dict[str, Any]:
     return {"inner_angle0": angle, "key": key, "terms": np.stack([k, psi], axis=1)}
 
 
+def ball_sizes(seed: int, n_balls: int, rms_um: float) -> np.ndarray:
+    """Each ball's diameter less the set's mean (m), from child 5 of ``SeedSequence(seed)``:
+    normal deviations, their mean removed and scaled to an RMS of exactly ``rms_um``
+    (docs/model.md section 17)."""
+    x = seed_stream(seed, 5).standard_normal(n_balls)
+    x -= x.mean()
+    return x * (rms_um * 1e-6 / math.sqrt(np.mean(x * x)))
+
+
 def _pack_defect_location(p: np.ndarray, c: SimulateConfig, defective: Bearing,
                           brg_offset: int) -> None:
     """The race window and the rough profile's constants (docs/model.md section 14)."""
@@ -316,6 +325,10 @@ def pack_params(c: SimulateConfig, front: Bearing, rear: Bearing, draws: Mapping
     dbrg = 0 if r.defect_bearing == "front" else 1
     defective = front if dbrg == 0 else rear
     p[K.P_DEF_BRG] = dbrg
+    if r.ball_size_um > 0.0 and defective.n_balls > 1:  # the test bearing's unequal balls
+        p[K.P_BALL_VAR] = 1.0
+        p[K.P_BALL_E:K.P_BALL_E + defective.n_balls] = ball_sizes(c.seed, defective.n_balls,
+                                                                  r.ball_size_um)
     if c.defect_mm > 0:
         p[K.P_DEF_ON] = 1.0
         p[K.P_DEF_R] = 0.5 * defective.ball_m

@@ -26,7 +26,7 @@ from scipy.optimize import fsolve
 from brsbench.generator.geometry import (ball_stiffness, characteristic_frequencies,
                                          get_bearing, half_width_per_root_approach,
                                          raceway_radius_m)
-from brsbench.generator.simulate import defect_draws
+from brsbench.generator.simulate import ball_sizes, defect_draws
 
 
 class Oracle:
@@ -65,6 +65,10 @@ class Oracle:
                                       wc=2 * math.pi * f["fc"], th0=th0))
         self.defect_b = 0 if r.defect_bearing == "front" else 1
         db = get_bearing(r.front_bearing if self.defect_b == 0 else r.rear_bearing)
+        # section 17: the test bearing's balls' diameters less their mean, added to each
+        # ball's approach
+        self.sizes = (ball_sizes(seed, db.n_balls, r.ball_size_um) if r.ball_size_um > 0
+                      else np.zeros(db.n_balls))
         self.has_defect = defect_mm > 0
         self.dw = db.ball_m
         self.theta_r = 2 * math.asin(defect_mm / db.ball_mm) if self.has_defect else 0.0
@@ -228,6 +232,8 @@ class Oracle:
         j = np.arange(p["z"])
         th = p["th0"] + 2 * math.pi * j / p["z"] + p["wc"] * t
         d = x * np.cos(th) + y * np.sin(th) - self.u
+        if b == self.defect_b:
+            d = d + self.sizes
         if b == self.defect_b and (self.location != "ball" or self.rough):
             d = self.excite(d, th, t)
         else:

@@ -26,6 +26,9 @@
 #   centre (0.22); the wander need not visit directions evenly, and a steady spin axis that
 #   holds the defect on the rolling circle meets the race on every pass (1: eq. 1's own
 #   assumption) (docs/model.md section 14);
+# - the test bearing's balls' sizes spread by 0.05-0.5 um RMS, log-uniform: lots of ISO
+#   3290-1 grades G3 to G40 (lot diameter variation 0.13-2 um, an RMS of a twelfth's root
+#   of it; docs/model.md section 17);
 # - the roll-off's corner between a quarter and a half of the sampling rate, order 2-8 (an
 #   accelerometer's usable band and a DAQ's anti-alias filter; CWRU documents neither);
 # - background, shaft and line tones and gain as before (levels of a running induction motor
@@ -92,6 +95,7 @@ randomize:
   - {key: "sensor.zeta[1]", low: 0.005, high: 0.1, scale: log}
   - {key: "sensor.gain[0]", low: 0.2, high: 1.5}
   - {key: "sensor.gain[1]", low: 0.2, high: 1.5}
+  - {key: rotor.ball_size_um, low: 0.05, high: 0.5, scale: log}
   - {key: defect_model.contact_share, low: 0.05, high: 1.0, scale: log}
   - {key: defect_model.roughness_um, low: 0.5, high: 5.0}
   - {key: defect_model.roughness_corr_um, low: 10.0, high: 100.0}

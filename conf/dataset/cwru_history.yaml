@@ -32,6 +32,7 @@ randomize:
   - {key: "sensor.zeta[1]", low: 0.005, high: 0.1, scale: log}
   - {key: "sensor.gain[0]", low: 0.2, high: 1.5}
   - {key: "sensor.gain[1]", low: 0.2, high: 1.5}
+  - {key: rotor.ball_size_um, low: 0.05, high: 0.5, scale: log}
   - {key: defect_model.contact_share, low: 0.05, high: 1.0, scale: log}
   - {key: defect_model.roughness_um, low: 0.5, high: 5.0}
   - {key: defect_model.roughness_corr_um, low: 10.0, high: 100.0}

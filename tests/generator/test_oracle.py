@@ -11,12 +11,12 @@ CHANNELS = ["disp_y4", "disp_x2", "vel_y4", "vel_x4", "acc_y4", "acc_x4", "acc_y
 TIGHT = dict(rtol=1e-10, atol_disp_m=1e-16, atol_vel_m_s=1e-13)
 
 
-def _oracle_channels(sim, case, settle, **rotor):
+def _oracle_channels(sim, case, settle, seed=3, **rotor):
     p = sim.params
     from brsbench.config import RotorConfig
 
     o = Oracle(**case, theta0_front=p["theta0_front"], theta0_rear=p["theta0_rear"],
-               phi0=p["phi0"], rotor=RotorConfig(**rotor))
+               phi0=p["phi0"], rotor=RotorConfig(**rotor), seed=seed)
     t = settle + np.arange(sim.signals.shape[1]) / FS
     s = o.solve(t)
     a = np.array([o.accel(ti, s[:, i]) for i, ti in enumerate(t)]).T
@@ -33,6 +33,10 @@ def _oracle_channels(sim, case, settle, **rotor):
     (dict(speed_rpm=6000.0, defect_mm=0.3, clearance_um=3.0),
      dict(defect_bearing="front", series="paper_eq3")),
     (dict(speed_rpm=20000.0, defect_mm=0.0, clearance_um=0.0), {}),
+    # section 17: the test bearing's balls of unequal sizes, with and without eq. 1's defect
+    (dict(speed_rpm=4000.0, defect_mm=0.6, clearance_um=1.0), dict(ball_size_um=0.5)),
+    (dict(speed_rpm=6000.0, defect_mm=0.0, clearance_um=3.0),
+     dict(ball_size_um=1.0, defect_bearing="front")),
 ])
 def test_kernels_agree_with_scipy(case, rotor):
     settle = 0.004
