@@ -11,6 +11,7 @@ from hydra import compose, initialize_config_module
 from hydra.utils import instantiate
 
 from brsbench.config import register_configs
+from brsbench.errors import UserError
 from brsbench.models.benchmark import run
 from brsbench.models.cnn import ResNet1D, WDCNN, n_parameters
 from brsbench.models.training import TorchClassifier
@@ -43,6 +44,14 @@ def test_model_trains_and_predicts_on_tiny(model, task, tiny_dir, located_dir, t
     est = instantiate(cfg.model.estimator, seed=0, sample_rate_hz=25600.0)
     if isinstance(est, TorchClassifier):
         est.max_steps, est.epochs, est.batch_size = 3, 2, 4
+    if "target_windows" in getattr(est, "brsbench_inputs", ()):
+        # an adapter has no target on a split of one dataset: refused, not trained blind (its
+        # runs on split=sim2real: tests/models/test_sim2real.py, test_adaptation.py)
+        with pytest.raises(UserError, match=f"split must be sim2real for model '{model}'"):
+            run(model, est, data_dir=data, results_dir=str(tmp_path), task=task,
+                split="iid", seed=0)
+        assert not (tmp_path / task).exists()
+        return
     rec = run(model, est, data_dir=data, results_dir=str(tmp_path), task=task, split="iid",
               seed=0)
     m = rec["metrics"]
