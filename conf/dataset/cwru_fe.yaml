@@ -10,8 +10,8 @@
 # one), the other housing keeps the schema's 5 %. Ball defects only, healthy and CWRU's three
 # fan-end widths (0.007, 0.014, 0.021 in; there is no 0.028 in fan-end file), so that the
 # size task's classes are the real ones. The labels' lines are the 6203's (8 balls: 2BSF
-# 3.987 fr, FTF 0.382 fr, as CWRU lists them). The contact share's range (0.05-1, log-uniform) is the
-# drive-end preset's; the 6203's smaller balls under the fan end's lighter load give a
+# 3.987 fr, FTF 0.382 fr, as CWRU lists them). The contact share's range (0.05-1, log-uniform) is
+# the drive-end preset's; the 6203's smaller balls under the fan end's lighter load give a
 # narrower contact track, inside it.
 # 400 simulations of 1.7 s (100 draws x healthy and 3 ball widths): 4,000 windows.
 defaults:

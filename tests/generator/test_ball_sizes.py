@@ -20,7 +20,7 @@ def test_the_sizes_have_zero_mean_the_configured_rms_and_come_from_the_seed():
     assert np.sqrt(np.mean(e ** 2)) == pytest.approx(0.4e-6, rel=1e-12)
     assert np.array_equal(e, ball_sizes(3, 9, 0.4))
     assert not np.allclose(e, ball_sizes(4, 9, 0.4))
-    assert np.allclose(ball_sizes(3, 9, 0.8), 2 * e)  # the pattern is the seed's, the scale the key's
+    assert np.allclose(ball_sizes(3, 9, 0.8), 2 * e)  # seed: the pattern; key: its scale
 
 
 def test_the_sizes_sit_in_the_test_bearings_table_and_nowhere_else():
