@@ -15,7 +15,7 @@
 # - damping ratios from welded steel (0.5-1 %) through bolted joints (1-2 %) to magnetic
 #   mounts (up to 10 %), log-uniform over 0.5-10 % (scale: log): a damping ratio is known
 #   to within a factor, not a difference, so each factor of the range is as likely as any
-#   other (a uniform draw put 80 % of the rigs above 2.4 %);
+#   other (the uniform draw over 1-10 % it replaces put 84 % of the rigs above 2.4 %);
 # - the floor's roughness 0.5-5 um RMS over 10-100 um (EDM surfaces: Ra 1-6 um, craters of
 #   tens of um; docs/model.md section 14);
 # - the pass jitter 0.5-2 % (random slip of 1-2 %, Randall and Antoni 2011);
