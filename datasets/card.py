@@ -129,7 +129,8 @@ def render(manifest: dict, counts, summary: dict | None = None) -> str:
         columns.append((LOCATION_COLUMN, "string", "where the defect is: none (healthy), ball, "
                         "inner or outer (race)"))
     columns += [(label_column(r["key"]), "double", f"`{r['key']}` of this simulation, drawn "
-                 f"uniformly in [{r['low']:g}, {r['high']:g}]") for r in cfg.get("randomize", [])]
+                 f"{'log-uniformly' if r.get('scale') == 'log' else 'uniformly'} in "
+                 f"[{r['low']:g}, {r['high']:g}]") for r in cfg.get("randomize", [])]
     return skeleton(manifest, f"brsbench dataset `{manifest['name']}`",
                     ["vibration", "bearing", "fault-diagnosis", "synthetic", "brsbench"],
                     intro, made, sections, columns,

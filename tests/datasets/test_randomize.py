@@ -164,3 +164,15 @@ def test_a_bad_scale_is_refused_by_its_key(entry, words, tmp_path):
     with pytest.raises(ValueError, match=words.replace("[", r"\[").replace("]", r"\]")):
         write_dataset(out_dir=str(tmp_path / "x"), **{**BASE, "randomize": [entry]})
     assert not (tmp_path / "x").exists()
+
+
+def test_the_card_says_how_each_key_was_drawn(tmp_path):
+    entries = [dict(key="sensor.zeta[0]", low=0.01, high=0.1, scale="log"),
+               dict(key="measurement.gain_db", low=-3.0, high=3.0)]
+    sweep = dict(BASE["sweep"], replicates=1, snr_db=[float("inf")])
+    out = tmp_path / "card"
+    assert write_dataset(out_dir=str(out), **{**BASE, "sweep": sweep, "randomize": entries,
+                                              "shard": dict(count=1)}).complete
+    card = (out / "README.md").read_text()
+    assert "`sensor.zeta[0]` of this simulation, drawn log-uniformly in [0.01, 0.1]" in card
+    assert "`measurement.gain_db` of this simulation, drawn uniformly in [-3, 3]" in card
