@@ -12,6 +12,7 @@ from brsbench.config import SimulateConfig, load
 from brsbench.generator import _kernels as K
 from brsbench.generator import simulate
 from brsbench.generator.simulate import ball_sizes, prepare
+from refinement import assert_refinement_within_one_percent
 
 
 def test_the_sizes_have_zero_mean_the_configured_rms_and_come_from_the_seed():
@@ -96,9 +97,4 @@ def test_refinement_moves_rms_and_the_cage_line_by_under_one_percent(location, m
         return s["acc_y4"].astype(float).std(), _line(d, s.sample_rate_hz,
                                                       s.frequencies["fc"])[2][1]
 
-    rms, amp = measure()
-    for refined in (dict(rtol=5e-9, atol_disp_m=5e-13, atol_vel_m_s=5e-10),
-                    dict(method="rk4", substeps=4)):
-        r2, a2 = measure(**refined)
-        assert r2 == pytest.approx(rms, rel=0.01), refined
-        assert a2 == pytest.approx(amp, rel=0.01), refined
+    assert_refinement_within_one_percent(measure)

@@ -11,6 +11,7 @@ from brsbench.config import SimulateConfig, load
 from brsbench.generator import _kernels as K
 from brsbench.generator import simulate
 from brsbench.generator.simulate import prepare
+from refinement import assert_refinement_within_one_percent
 
 KW = dict(speed_rpm=4000.0, defect_mm=0.4, duration_s=0.2, settle_s=0.05)
 
@@ -76,11 +77,10 @@ def test_edge_impacts_integrate_as_accurately_as_eq1():
     def rms(**integrator):
         s = simulate(**KW, defect_model=dict(profile="edge", exit_fraction=0.2),
                      integrator=integrator, channels=["acc_y4"])
-        return s.signals[0].astype(float).std()
+        return (s.signals[0].astype(float).std(),)
 
-    base = rms(rtol=1e-8, atol_disp_m=1e-12, atol_vel_m_s=1e-9)
-    assert rms(rtol=5e-9, atol_disp_m=5e-13, atol_vel_m_s=5e-10) == pytest.approx(base, rel=0.01)
-    assert rms(method="rk4", substeps=4) == pytest.approx(base, rel=0.01)
+    assert_refinement_within_one_percent(
+        rms, base=dict(rtol=1e-8, atol_disp_m=1e-12, atol_vel_m_s=1e-9))
 
 
 @pytest.mark.parametrize("share", [0.1, 0.5, 0.8])

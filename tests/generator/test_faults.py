@@ -18,6 +18,7 @@ from brsbench.generator.geometry import (ball_stiffness, contact_curvatures,
                                          contact_half_width, get_bearing,
                                          half_width_per_root_approach)
 from brsbench.generator.simulate import prepare
+from refinement import assert_refinement_within_one_percent
 
 ROUGH = dict(profile="rough", roughness_um=0.5, jitter_pct=2.0)
 
@@ -246,12 +247,7 @@ def test_refinement_moves_rms_and_the_line_by_under_one_percent(location, model,
         freqs, env = envelope_spectrum(x, s.sample_rate_hz, ENVELOPE_BAND_HZ)
         return x.std(), peak_near(freqs, env, s.frequencies[line], search_bins=2)[1]
 
-    rms, amp = measure()
-    for refined in (dict(rtol=5e-9, atol_disp_m=5e-13, atol_vel_m_s=5e-10),
-                    dict(method="rk4", substeps=4)):
-        r2, a2 = measure(**refined)
-        assert r2 == pytest.approx(rms, rel=0.01), refined
-        assert a2 == pytest.approx(amp, rel=0.01), refined
+    assert_refinement_within_one_percent(measure)
 
 
 def test_a_race_pit_wider_than_half_the_ball_spacing_is_refused():
