@@ -313,7 +313,9 @@ class MeasurementConfig:
     A background noise of power spectral density ``~ 1/f^background_alpha`` between
     ``background_low_hz`` and ``background_high_hz`` (null: Nyquist) at ``background_rms``;
     ``shaft_harmonics`` tones at ``h fs`` of RMS ``shaft_tone_rms / h``; ``line_harmonics`` tones
-    at ``h line_hz`` of RMS ``line_tone_rms / h``; tones at ``tones_hz`` of RMS ``tones_rms``;
+    at ``h line_hz`` of RMS ``line_tone_rms / h``; tones at ``tones_hz`` of RMS ``tones_rms``,
+    each amplitude-modulated at twice the supply frequency when ``tones_sidebands`` > 0 (its
+    sideband pairs at ``+- 2 k line_hz``, pair k at ``tones_sideband_ratio^k`` of the tone);
     then the sensor's gain error ``gain_db``; then the acquisition's roll-off, an
     ``rolloff_order``-th order Butterworth magnitude above ``rolloff_hz`` (null: none). Random
     phases and the background come from the simulation's seed.
@@ -331,6 +333,14 @@ class MeasurementConfig:
     line_tone_rms: float = _num(0.0, 0.0, 1e6, unit="m/s^2", fix=_CHAIN_FIX)
     tones_hz: List[float] = _num([], 0.0, 1e7, lo_open=True, unit="Hz", fix=_CHAIN_FIX)
     tones_rms: List[float] = _num([], 0.0, 1e6, unit="m/s^2", fix=_CHAIN_FIX)
+    # an electrical machine's tones come modulated at twice the supply frequency (the
+    # magnetic force goes with the flux squared): pairs of sidebands at +- 2 k line_hz around
+    # each of tones_hz, pair k at tones_sideband_ratio^k of its tone (docs/model.md section
+    # 13). Added after datasets were written: left out of a dataset's content while at default
+    tones_sidebands: int = field(default=0, metadata={
+        "range": Range(0, 20, integer=True, fix=_CHAIN_FIX), OPTIONAL: True})
+    tones_sideband_ratio: float = field(default=0.5, metadata={
+        "range": Range(0.0, 1.0, fix=_CHAIN_FIX), OPTIONAL: True})
     gain_db: float = _num(0.0, -40.0, 40.0, unit="dB", fix=_CHAIN_FIX)
     # the acquisition's roll-off (the accelerometer's and the DAQ's anti-alias response above
     # the usable band): the magnitude of an n-th order Butterworth low-pass at rolloff_hz;
@@ -492,13 +502,16 @@ class RandomizeConfig:
     written as the label column named by the key with ``_`` for ``.`` and ``[i]``. ``scale``:
     ``linear`` draws it uniformly, ``log`` log-uniformly (its logarithm uniform; ``low`` > 0),
     the draw for a positive quantity known to within a factor rather than a difference: each
-    factor of the range as likely as any other."""
+    factor of the range as likely as any other. ``group``: entries of one group share one draw
+    (each takes the same quantile of its own range): keys set by one physical cause, such as
+    the damping ratios of one rig's modes (docs/model.md section 18); null: drawn alone."""
 
     key: str = "???"
     low: Optional[float] = _num(None)  # both required: an entry without one is refused
     high: Optional[float] = _num(None)
     scale: str = _choice("linear", ("linear", "uniform in [low, high]"),
                          ("log", "log-uniform in [low, high], low > 0"))
+    group: Optional[str] = None
 
 
 @dataclass

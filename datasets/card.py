@@ -130,7 +130,9 @@ def render(manifest: dict, counts, summary: dict | None = None) -> str:
                         "inner or outer (race)"))
     columns += [(label_column(r["key"]), "double", f"`{r['key']}` of this simulation, drawn "
                  f"{'log-uniformly' if r.get('scale') == 'log' else 'uniformly'} in "
-                 f"[{r['low']:g}, {r['high']:g}]") for r in cfg.get("randomize", [])]
+                 f"[{r['low']:g}, {r['high']:g}]"
+                 + (f", at the same quantile as the other keys of group `{r['group']}`"
+                    if r.get("group") else "")) for r in cfg.get("randomize", [])]
     return skeleton(manifest, f"brsbench dataset `{manifest['name']}`",
                     ["vibration", "bearing", "fault-diagnosis", "synthetic", "brsbench"],
                     intro, made, sections, columns,

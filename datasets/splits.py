@@ -165,6 +165,18 @@ def _rig_coordinates(labels: Mapping[str, np.ndarray], first: np.ndarray,
     return u
 
 
+def _merged_groups(u: np.ndarray, rig: list[dict]) -> tuple[np.ndarray, list[str]]:
+    """The rig coordinates with each ``group`` of keys drawn together as one (their mean:
+    one draw, one quantile of each range), so that a group counts as one direction of the
+    rig space, not one per key; and each coordinate's name (a key, or ``group <name>``)."""
+    cols: dict[str, list[int]] = {}  # a coordinate's name -> its keys' columns, in order
+    for k, r in enumerate(rig):
+        name = str(r["key"]) if r.get("group") is None else f"group {r['group']}"
+        cols.setdefault(name, []).append(k)
+    names = list(cols)
+    return np.stack([u[:, cols[n]].mean(axis=1) for n in names], axis=1), names
+
+
 def _top(score: np.ndarray, count: int, tie: np.ndarray) -> np.ndarray:
     """The indices of the ``count`` largest scores (ties broken by ``tie``)."""
     return np.lexsort((tie, -score))[:count]
@@ -188,10 +200,11 @@ def rig_shift_region(labels: Mapping[str, np.ndarray], first: np.ndarray, rig: l
     them had. The seed fixes the corner, so every model and seed validates on the same rigs.
     Where one cut would leave a stratum (``strata``: a class) out of validation or training
     (a small dataset), each stratum's own cap is taken instead, and the description says so."""
+    u, names = _merged_groups(_rig_coordinates(labels, first, rig), rig)
     rng = np.random.default_rng([seed, 0x816])
-    corner = np.where(rng.random(len(rig)) < 0.5, -1.0, 1.0)
+    corner = np.where(rng.random(len(names)) < 0.5, -1.0, 1.0)
     tie = rng.random(len(first))
-    s = (_rig_coordinates(labels, first, rig) - 0.5) @ corner / len(rig)
+    s = (u - 0.5) @ corner / len(names)
     if np.ptp(s) == 0.0:
         raise UserError("split.validation=rig_shift: every simulation has the same rig (the "
                         "randomised rig keys do not vary; randomize_width=0?); randomise them, "
@@ -199,8 +212,8 @@ def rig_shift_region(labels: Mapping[str, np.ndarray], first: np.ndarray, rig: l
     n = len(s)
     held = np.zeros(n, bool)
     held[_top(s, int(np.clip(round(fraction * n), 1, n - 1)), tie)] = True
-    ends = ", ".join(f"{r['key']} {'high' if w > 0 else 'low'}" for r, w in zip(rig, corner))
-    where = f"rigs toward the corner ({ends}) of the {len(rig)} randomised rig keys"
+    ends = ", ".join(f"{name} {'high' if w > 0 else 'low'}" for name, w in zip(names, corner))
+    where = f"rigs toward the corner ({ends}) of the {len(names)} randomised rig keys"
     strata = np.zeros(n) if strata is None else np.asarray(strata)
     every = set(np.unique(strata))
     if set(strata[held]) == every and set(strata[~held]) == every:

@@ -147,6 +147,7 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
     points = []
     ranges = randomize_ranges(cfg)
     scales = [r.scale for r in cfg.randomize]
+    tied = group_leaders(cfg)
     for drawn in draws:
         for combo, location in _located(combos, grid_keys, drawn, locations):
             values = {**dict(zip(grid_keys, combo)), **drawn}
@@ -158,7 +159,7 @@ def build_points(cfg: GenerateConfig) -> list[SimPoint]:
                 randomized = ()
                 if cfg.randomize:  # the simulation's own stream, apart from the one above
                     rz = np.random.default_rng(np.random.SeedSequence([cfg.seed, sim_id, 2]))
-                    u = rz.random(len(ranges))
+                    u = rz.random(len(ranges))[tied]  # a group's keys share its first's draw
                     randomized = tuple((key, draw_value(lo, hi, x, scale))
                                        for (key, lo, hi), x, scale in zip(ranges, u, scales))
                 speed = float(values["speed_rpm"])
@@ -253,10 +254,24 @@ def check_randomize(cfg: GenerateConfig) -> None:
         if r.high < r.low:
             raise UserError(f"{where} must have low <= high, got [{r.low:g}, {r.high:g}]; "
                             "swap them")
+        if r.group is not None and not (isinstance(r.group, str)
+                                        and re.fullmatch(r"[A-Za-z0-9_]+", r.group)):
+            raise invalid(f"{where}.group", r.group, "a name of letters, digits and _",
+                          "give the entries drawn together one name, e.g. group: damping; "
+                          "or leave group out to draw the key alone")
         if r.scale == "log" and not r.low > 0.0:
             raise invalid(f"{where}.low", r.low, "> 0 with scale: log",
                           f"a log-uniform draw needs a positive range; give {r.key} a low "
                           "above 0, or scale: linear")
+
+
+def group_leaders(cfg: GenerateConfig) -> np.ndarray:
+    """Per ``randomize`` entry, the index of the entry whose draw it takes: the first entry of
+    its ``group``, or its own (drawn alone). Entries of one group take one quantile of their
+    own ranges; the other entries' draws are the ones they would have without groups."""
+    first: dict[str, int] = {}
+    return np.array([i if r.group is None else first.setdefault(r.group, i)
+                     for i, r in enumerate(cfg.randomize)], dtype=np.intp)
 
 
 def draw_value(lo: float, hi: float, u: float, scale: str = "linear") -> float:

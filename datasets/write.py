@@ -98,9 +98,11 @@ def content_config(cfg: GenerateConfig) -> dict:
                 break
         if mine is not None and mine[name] == base[name]:
             del mine[name]
-    for entry in d.get("randomize") or []:  # a uniform draw, as before scale existed
-        if entry.get("scale") == "linear":
+    for entry in d.get("randomize") or []:  # a uniform draw alone, as before scale and
+        if entry.get("scale") == "linear":  # group existed
             del entry["scale"]
+        if entry.get("group") is None:
+            entry.pop("group", None)
     return d
 
 
@@ -179,7 +181,8 @@ def _metadata(cfg: GenerateConfig, h: str) -> dict:
                         "on": bool(cfg.noise.speed_fluctuation_pct or cfg.noise.slip_pct
                                    or cfg.randomize)},
             "randomized": [{"key": key, "column": label_column(key), "low": lo, "high": hi,
-                            **({"scale": r.scale} if r.scale != "linear" else {})}
+                            **({"scale": r.scale} if r.scale != "linear" else {}),
+                            **({"group": r.group} if r.group is not None else {})}
                            for (key, lo, hi), r in zip(randomize_ranges(cfg), cfg.randomize)],
             "extra_labels": [[c, typ] for c, typ in extra_label_types(cfg)],
             "config": content_config(cfg)}

@@ -79,6 +79,22 @@ def tone_list(shaft_hz: float, m: MeasurementConfig) -> list[tuple[float, float]
     return [(f, a) for f, a in tones if a > 0]
 
 
+def sideband_list(m: MeasurementConfig) -> list[tuple[float, float, int, int]]:
+    """The sidebands of the modulated ``tones_hz`` (docs/model.md section 13) as ``(frequency
+    Hz, RMS m/s^2, tone index, signed order k)``: pair ``k = 1..tones_sidebands`` of tone
+    ``i`` at ``tones_hz[i] +- 2 k line_hz`` with RMS ``tones_rms[i] tones_sideband_ratio^k``;
+    empty when ``tones_sidebands`` is 0 (a lower sideband at or below 0 Hz is left out)."""
+    out = []
+    for i, (f, a) in enumerate(zip(m.tones_hz, m.tones_rms)):
+        for k in range(1, m.tones_sidebands + 1):
+            level = a * m.tones_sideband_ratio ** k
+            for sign in (-1, 1):
+                fk = f + sign * 2.0 * k * m.line_hz
+                if level > 0 and fk > 0:
+                    out.append((fk, level, i, sign * k))
+    return out
+
+
 def apply_chain(signals: np.ndarray, accel: list[bool], fs: float, shaft_hz: float,
                 m: MeasurementConfig, seed: int) -> np.ndarray:
     """The record ``signals`` (channels x samples) as the sensor gives it: each acceleration
@@ -92,6 +108,7 @@ def apply_chain(signals: np.ndarray, accel: list[bool], fs: float, shaft_hz: flo
     t = np.arange(n) / fs
     rng = seed_stream(seed, 3)
     tones = tone_list(shaft_hz, m)
+    sidebands = sideband_list(m)
     gain = 10.0 ** (m.gain_db / 20.0)
     for c in range(x.shape[0]):
         if not accel[c]:
@@ -102,6 +119,16 @@ def apply_chain(signals: np.ndarray, accel: list[bool], fs: float, shaft_hz: flo
         for (f, a), ph in zip(tones, phases):
             if f < fs / 2.0:  # a tone above Nyquist is not in the record
                 x[c] += np.sqrt(2.0) * a * np.cos(2.0 * np.pi * f * t + ph)
+        if sidebands:  # drawn after the background, so that it is the same with or without
+            # tone i times (1 + 2 sum_k r^k cos(2 pi 2 k line_hz t + psi_ik)): sideband -+k
+            # has the tone's phase -+ psi_ik
+            sounding = [i for i, a in enumerate(m.tones_rms) if a > 0]  # last in ``tones``
+            fixed = dict(zip(sounding, phases[len(tones) - len(sounding):]))
+            psi = rng.uniform(0.0, 2.0 * np.pi, (len(m.tones_hz), m.tones_sidebands))
+            for f, a, i, k in sidebands:
+                if f < fs / 2.0:
+                    ph = fixed[i] + np.sign(k) * psi[i, abs(k) - 1]
+                    x[c] += np.sqrt(2.0) * a * np.cos(2.0 * np.pi * f * t + ph)
         x[c] = apply_rolloff(x[c] * gain, fs, m)
     return x.astype(signals.dtype, copy=False)
 

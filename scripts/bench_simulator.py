@@ -51,6 +51,8 @@ HOUSED = dict(DEFAULT, channels=["acc_x4", "acc_y4", "acc_yh4"],
 # a rough outer-race defect likewise: cases the previous kernel cannot run, timed beside it
 ROUGH = dict(HOUSED, defect_model=dict(profile="rough", contact_share=0.6))
 OUTER = dict(HOUSED, defect_location="outer", defect_model=dict(profile="rough"))
+# and with balls of unequal sizes (section 17), which puts the test bearing on the general loop
+SIZED = dict(OUTER, rotor=dict(flexible_housings=True, ball_size_um=0.3))
 
 
 def _median_time(fn, repeats, clock=time.perf_counter):
@@ -100,7 +102,8 @@ def against_previous(rev: str, repeats: int):
     numba.set_num_threads(1)
     kernels = {"new": simulate, f"{rev}": prev.simulate}
     cases = {"default": DEFAULT, "housing": HOUSED}
-    only_new = {"rough ball, housing": ROUGH, "rough outer race, housing": OUTER}
+    only_new = {"rough ball, housing": ROUGH, "rough outer race, housing": OUTER,
+                "rough outer race, unequal balls, housing": SIZED}
     for fn in kernels.values():  # compile or load the caches
         for case in cases.values():
             fn(**case, duration_s=0.01)
@@ -142,7 +145,7 @@ def against_previous(rev: str, repeats: int):
                  "channel's peak"))
     for c, case in only_new.items():
         ratios = [b / a for a, b in zip(times["new", c], times[rev, "housing"])]
-        print(f"    {c} (section 14): {rec / statistics.median(times['new', c]):.1f} recorded s "
+        print(f"    {c} (sections 14, 17): {rec / statistics.median(times['new', c]):.1f} recorded s "
               f"per CPU-s, {statistics.median(ratios):.2f}x the speed of {rev}'s housing case "
               "in the same run")
         sim = simulate(**case)

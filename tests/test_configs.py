@@ -181,7 +181,16 @@ def test_every_dataset_preset_composes_and_validates(preset):
         assert {p.defect_location for p in points} == {"none", "ball", "inner", "outer"}
         assert all(r.low <= 1000.0 and r.high == cfg.sample_rate_hz / 2 for r in resonances)
         assert {"defect_model.roughness_um", "defect_model.jitter_pct",
-                "measurement.rolloff_hz"} <= keys
+                "measurement.rolloff_hz", "measurement.tones_sideband_ratio"} <= keys
+        assert cfg.measurement.tones_sidebands == 3
+    if preset in ("cwru", "cwru_small", "cwru_fe", "cwru_fe_small", "cwru_history"):
+        # every mode's damping of the rig drawn as one (docs/model.md section 18)
+        damping = {r.key for r in cfg.randomize if r.group == "damping"}
+        assert damping == {f"rotor.{h}_housing.zeta_{d}" for h in ("front", "rear")
+                           for d in "xy"} | {"sensor.zeta[0]", "sensor.zeta[1]"}
+        assert all(r.scale == "log" and (r.low, r.high) == (0.005, 0.1)
+                   for r in cfg.randomize if r.group == "damping")
+        assert {r.group for r in cfg.randomize} == {None, "damping"}
     if preset in ("cwru_fe", "cwru_fe_small"):  # the fan-end conditions (282-293)
         assert cfg.channels == ["acc_yh2"] and cfg.sensor.channel == "acc_yh2"
         assert cfg.rotor.defect_bearing == "front" and cfg.rotor.front_bearing == "6203"
@@ -189,10 +198,9 @@ def test_every_dataset_preset_composes_and_validates(preset):
         assert {0.0, 0.1778, 0.3556, 0.5334} == {p.defect_mm for p in points}
         assert {p.defect_location for p in points} == {"none", "ball"}
         assert all(1720.0 <= p.speed_rpm <= 1800.0 for p in points)
-        keys = {r.key for r in cfg.randomize}  # the sensor's housing's damping is drawn
+        keys = {r.key for r in cfg.randomize}
         assert {"rotor.front_housing.zeta_y", "sensor.freq_hz[0]",
-                "measurement.rolloff_hz"} <= keys
-        assert not any(k.startswith("rotor.rear_housing.zeta") for k in keys)
+                "measurement.rolloff_hz", "measurement.tones_sideband_ratio"} <= keys
     if preset == "paper":
         assert {0.15, 0.3, 0.6} <= {p.defect_mm for p in points}
         assert {4000.0, 6000.0} <= {p.speed_rpm for p in points}

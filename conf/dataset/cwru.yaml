@@ -15,7 +15,10 @@
 # - damping ratios from welded steel (0.5-1 %) through bolted joints (1-2 %) to magnetic
 #   mounts (up to 10 %), log-uniform over 0.5-10 % (scale: log): a damping ratio is known
 #   to within a factor, not a difference, so each factor of the range is as likely as any
-#   other (the uniform draw over 1-10 % it replaces put 84 % of the rigs above 2.4 %);
+#   other (the uniform draw over 1-10 % it replaces put 84 % of the rigs above 2.4 %); and
+#   drawn as one (group: damping) for the housings' and the mount's modes: a built-up
+#   structure's damping is its joints', and one rig's joints are of one make, so its modes
+#   are damped alike (docs/model.md section 18);
 # - the floor's roughness 0.5-5 um RMS over 10-100 um (EDM surfaces: Ra 1-6 um, craters of
 #   tens of um; docs/model.md section 14);
 # - the pass jitter 0.5-2 % (random slip of 1-2 %, Randall and Antoni 2011);
@@ -33,7 +36,11 @@
 #   accelerometer's usable band and a DAQ's anti-alias filter; CWRU documents neither);
 # - background, shaft and line tones and gain as before (levels of a running induction motor
 #   rig); one more tone anywhere in 2-6 kHz up to 1 m/s^2 (a machine's tones, from its
-#   electrical and mechanical sources, are as strong as its background or stronger).
+#   electrical and mechanical sources, are as strong as its background or stronger),
+#   amplitude-modulated at twice the line frequency (an electrical machine's tones come from
+#   magnetic forces that go with the flux squared): three sideband pairs 120 Hz apart, pair k
+#   at r^k of the tone, r drawn over 0-1 (from a pure tone to a comb of equal lines; docs/
+#   model.md section 13).
 # 1,300 simulations of 1.7 s (100 draws x healthy, 4 ball, 4 inner, 4 outer): 13,000 windows.
 defaults:
   - override /rotor: cwru
@@ -80,6 +87,8 @@ measurement:
   line_tone_rms: 0.03
   tones_hz: [4000.0]
   tones_rms: [0.05]
+  tones_sidebands: 3
+  tones_sideband_ratio: 0.5
   rolloff_hz: 4500.0
   rolloff_order: 4
 randomize:
@@ -87,12 +96,14 @@ randomize:
   - {key: rotor.front_housing.freq_y_hz, low: 500.0, high: 6000.0}
   - {key: rotor.rear_housing.freq_x_hz, low: 500.0, high: 6000.0}
   - {key: rotor.rear_housing.freq_y_hz, low: 500.0, high: 6000.0}
-  - {key: rotor.rear_housing.zeta_x, low: 0.005, high: 0.1, scale: log}
-  - {key: rotor.rear_housing.zeta_y, low: 0.005, high: 0.1, scale: log}
+  - {key: rotor.front_housing.zeta_x, low: 0.005, high: 0.1, scale: log, group: damping}
+  - {key: rotor.front_housing.zeta_y, low: 0.005, high: 0.1, scale: log, group: damping}
+  - {key: rotor.rear_housing.zeta_x, low: 0.005, high: 0.1, scale: log, group: damping}
+  - {key: rotor.rear_housing.zeta_y, low: 0.005, high: 0.1, scale: log, group: damping}
   - {key: "sensor.freq_hz[0]", low: 500.0, high: 6000.0}
   - {key: "sensor.freq_hz[1]", low: 500.0, high: 6000.0}
-  - {key: "sensor.zeta[0]", low: 0.005, high: 0.1, scale: log}
-  - {key: "sensor.zeta[1]", low: 0.005, high: 0.1, scale: log}
+  - {key: "sensor.zeta[0]", low: 0.005, high: 0.1, scale: log, group: damping}
+  - {key: "sensor.zeta[1]", low: 0.005, high: 0.1, scale: log, group: damping}
   - {key: "sensor.gain[0]", low: 0.2, high: 1.5}
   - {key: "sensor.gain[1]", low: 0.2, high: 1.5}
   - {key: rotor.ball_size_um, low: 0.05, high: 0.5, scale: log}
@@ -106,6 +117,7 @@ randomize:
   - {key: measurement.line_tone_rms, low: 0.0, high: 0.1}
   - {key: "measurement.tones_hz[0]", low: 2000.0, high: 6000.0}
   - {key: "measurement.tones_rms[0]", low: 0.0, high: 1.0}
+  - {key: measurement.tones_sideband_ratio, low: 0.0, high: 1.0}
   - {key: measurement.gain_db, low: -3.0, high: 3.0}
   - {key: measurement.rolloff_hz, low: 3000.0, high: 6000.0}
 shard:

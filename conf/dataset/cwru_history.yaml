@@ -24,12 +24,14 @@ randomize:
   - {key: rotor.front_housing.freq_y_hz, low: 500.0, high: 6000.0}
   - {key: rotor.rear_housing.freq_x_hz, low: 500.0, high: 6000.0}
   - {key: rotor.rear_housing.freq_y_hz, low: 500.0, high: 6000.0}
-  - {key: rotor.rear_housing.zeta_x, low: 0.005, high: 0.1, scale: log}
-  - {key: rotor.rear_housing.zeta_y, low: 0.005, high: 0.1, scale: log}
+  - {key: rotor.front_housing.zeta_x, low: 0.005, high: 0.1, scale: log, group: damping}
+  - {key: rotor.front_housing.zeta_y, low: 0.005, high: 0.1, scale: log, group: damping}
+  - {key: rotor.rear_housing.zeta_x, low: 0.005, high: 0.1, scale: log, group: damping}
+  - {key: rotor.rear_housing.zeta_y, low: 0.005, high: 0.1, scale: log, group: damping}
   - {key: "sensor.freq_hz[0]", low: 500.0, high: 6000.0}
   - {key: "sensor.freq_hz[1]", low: 500.0, high: 6000.0}
-  - {key: "sensor.zeta[0]", low: 0.005, high: 0.1, scale: log}
-  - {key: "sensor.zeta[1]", low: 0.005, high: 0.1, scale: log}
+  - {key: "sensor.zeta[0]", low: 0.005, high: 0.1, scale: log, group: damping}
+  - {key: "sensor.zeta[1]", low: 0.005, high: 0.1, scale: log, group: damping}
   - {key: "sensor.gain[0]", low: 0.2, high: 1.5}
   - {key: "sensor.gain[1]", low: 0.2, high: 1.5}
   - {key: rotor.ball_size_um, low: 0.05, high: 0.5, scale: log}

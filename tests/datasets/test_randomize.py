@@ -176,3 +176,62 @@ def test_the_card_says_how_each_key_was_drawn(tmp_path):
     card = (out / "README.md").read_text()
     assert "`sensor.zeta[0]` of this simulation, drawn log-uniformly in [0.01, 0.1]" in card
     assert "`measurement.gain_db` of this simulation, drawn uniformly in [-3, 3]" in card
+
+
+def test_a_group_draws_its_keys_together_and_leaves_the_others_and_every_hash_alone():
+    """``group``: one draw for the group's keys (each at the same quantile of its own range,
+    by its own scale); the keys outside any group draw what they drew before; without a group
+    the points, the hash and the metadata are as before; the rig-shift cap counts a group as
+    one direction of the rig space."""
+    from brsbench.datasets.splits import rig_shift_region
+    from brsbench.datasets.sweep import build_points
+    from brsbench.datasets.write import _metadata, dataset_hash, to_generate_config
+
+    entries = [dict(key="rotor.rear_housing.zeta_y", low=0.005, high=0.1, scale="log"),
+               dict(key="measurement.gain_db", low=-3.0, high=3.0),
+               dict(key="sensor.zeta[0]", low=0.01, high=0.2, scale="log"),
+               dict(key="rotor.rear_housing.zeta_x", low=0.02, high=0.04)]
+    sweep = dict(BASE["sweep"], replicates=50, snr_db=[float("inf")])
+    alone = to_generate_config(dict(BASE, sweep=sweep, randomize=entries, out_dir="x"))
+    grouped = [dict(e, group="damping") if "zeta" in e["key"] else e for e in entries]
+    tied = to_generate_config(dict(BASE, sweep=sweep, randomize=grouped, out_dir="x"))
+    none = to_generate_config(dict(BASE, sweep=sweep, out_dir="x",
+                                   randomize=[dict(e, group=None) for e in entries]))
+    a, t = build_points(alone), build_points(tied)
+    va = np.array([[v for _, v in p.randomized] for p in a])
+    vt = np.array([[v for _, v in p.randomized] for p in t])
+    q = np.stack([np.log(vt[:, 0] / 0.005) / np.log(20.0), np.log(vt[:, 2] / 0.01) / np.log(20.0),
+                  (vt[:, 3] - 0.02) / 0.02], axis=1)
+    np.testing.assert_allclose(q, q[:, :1].repeat(3, axis=1), atol=1e-12)  # one quantile
+    np.testing.assert_array_equal(vt[:, :2], va[:, :2])  # the first member and the loner
+    assert not np.allclose(va[:, 2], vt[:, 2])  # were drawn alone before
+    assert len(np.unique(vt[:, 0])) == len(t)  # and still one draw per simulation
+    assert build_points(none) == a and dataset_hash(none) == dataset_hash(alone)
+    assert dataset_hash(tied) != dataset_hash(alone)
+    assert all("group" not in r for r in _metadata(alone, "h")["randomized"])
+    meta = _metadata(tied, "h")["randomized"]
+    assert [r.get("group") for r in meta] == ["damping", None, "damping", "damping"]
+    labels = {r["column"]: vt[:, k] for k, r in enumerate(meta)}
+    held, where = rig_shift_region(labels, np.arange(len(t)), meta, seed=0, fraction=0.2)
+    assert "of the 2 randomised rig keys" in where and "group damping" in where
+    assert held.sum() == 20
+
+
+@pytest.mark.parametrize("group", ["", "two words", "a.b"])
+def test_a_bad_group_name_is_refused_by_its_key(group, tmp_path):
+    entry = dict(key="measurement.gain_db", low=-3.0, high=3.0, group=group)
+    with pytest.raises(ValueError, match=r"randomize\[0\]\.group"):
+        write_dataset(out_dir=str(tmp_path / "x"), **{**BASE, "randomize": [entry]})
+    assert not (tmp_path / "x").exists()
+
+
+def test_the_card_says_which_keys_were_drawn_together(tmp_path):
+    entries = [dict(key="sensor.zeta[0]", low=0.01, high=0.1, scale="log", group="damping"),
+               dict(key="rotor.rear_housing.zeta_y", low=0.01, high=0.1, group="damping")]
+    sweep = dict(BASE["sweep"], replicates=1, snr_db=[float("inf")])
+    out = tmp_path / "card"
+    assert write_dataset(out_dir=str(out), **{**BASE, "sweep": sweep, "randomize": entries,
+                                              "shard": dict(count=1)}).complete
+    card = (out / "README.md").read_text()
+    assert ("drawn log-uniformly in [0.01, 0.1], at the same quantile as the other keys of "
+            "group `damping`") in card

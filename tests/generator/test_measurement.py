@@ -5,7 +5,9 @@ import pytest
 
 from brsbench.config import MeasurementConfig
 from brsbench.generator import simulate
-from brsbench.generator.measurement import apply_chain, background, rolloff_gain, tone_list
+from brsbench.analysis.spectra import envelope_spectrum, line_prominence
+from brsbench.generator.measurement import (apply_chain, background, rolloff_gain, sideband_list,
+                                            tone_list)
 
 FS = 12_000.0
 N = 24_000
@@ -51,6 +53,43 @@ def test_tones_are_where_and_as_strong_as_configured():
     assert at[90.0] == pytest.approx(0.1, rel=1e-3)
     assert at[120.0] == pytest.approx(0.1, rel=1e-3)
     assert at[4144.0] == pytest.approx(0.1, rel=1e-3)
+
+
+def test_modulated_tones_carry_their_sidebands_at_twice_the_line_frequency():
+    # docs/model.md section 13: tone i times (1 + 2 sum_k r^k cos(2 pi 2 k line_hz t + psi)):
+    # sideband pairs at +- 2 k line_hz with RMS r^k of the tone, an envelope line at 2 line_hz
+    base = dict(line_hz=60.0, tones_hz=[4144.0, 0.5, 2500.0], tones_rms=[0.4, 0.0, 0.2],
+                background_rms=0.3)
+    m = MeasurementConfig(**base, tones_sidebands=2, tones_sideband_ratio=0.5)
+    got = sideband_list(m)
+    np.testing.assert_allclose(
+        [(f, a) for f, a, _, _ in got],
+        [(4024.0, 0.2), (4264.0, 0.2), (3904.0, 0.1), (4384.0, 0.1),
+         (2380.0, 0.1), (2620.0, 0.1), (2260.0, 0.05), (2740.0, 0.05)], rtol=1e-12)
+    assert sideband_list(MeasurementConfig(**base)) == []  # off by default
+    # a lower sideband at or below 0 Hz is left out, not folded
+    low = sideband_list(MeasurementConfig(line_hz=60.0, tones_hz=[150.0], tones_rms=[1.0],
+                                          tones_sidebands=2))
+    assert [f for f, *_ in low] == pytest.approx([30.0, 270.0, 390.0])
+    zero = np.zeros((1, N), np.float32)
+    x = apply_chain(zero, [True], FS, 30.0, m, seed=3)[0].astype(float)
+    plain = apply_chain(zero, [True], FS, 30.0, MeasurementConfig(**base), seed=3)[0]
+    f = np.fft.rfftfreq(N, 1 / FS)
+    amp = np.abs(np.fft.rfft(x)) * 2 / N / np.sqrt(2)
+    for fk, a, _, _ in got:
+        assert amp[np.argmin(abs(f - fk))] == pytest.approx(a, abs=6e-3)  # the background's bin
+    assert amp[np.argmin(abs(f - 4144.0))] == pytest.approx(0.4, abs=6e-3)
+    # the background and the tones are the ones without sidebands: only the sidebands added
+    side = x - plain
+    sa = np.abs(np.fft.rfft(side)) * 2 / N / np.sqrt(2)
+    assert sa[np.argmin(abs(f - 4144.0))] < 1e-4
+    assert np.sqrt(np.mean(side ** 2)) == pytest.approx(
+        np.sqrt(sum(a * a for _, a, _, _ in got)), rel=2e-2)
+    # amplitude modulation, not phase: the envelope holds a line at 2 line_hz, far over its
+    # floor, that the pure tone does not
+    fe, env = envelope_spectrum(x, FS, (2000.0, 6000.0))
+    fp, envp = envelope_spectrum(plain.astype(float), FS, (2000.0, 6000.0))
+    assert line_prominence(fe, env, 120.0) > 30 * line_prominence(fp, envp, 120.0)
 
 
 def test_gain_scales_acceleration_channels_only_and_draws_follow_the_seed():
