@@ -174,7 +174,10 @@ def _merged_groups(u: np.ndarray, rig: list[dict]) -> tuple[np.ndarray, list[str
         name = str(r["key"]) if r.get("group") is None else f"group {r['group']}"
         cols.setdefault(name, []).append(k)
     names = list(cols)
-    return np.stack([u[:, cols[n]].mean(axis=1) for n in names], axis=1), names
+    # a key of zero width (low = high) sits at 1/2 whatever the draw: leave it out of its
+    # group's mean unless the whole group is such
+    wide = [[k for k in cols[n] if rig[k]["high"] > rig[k]["low"]] or cols[n] for n in names]
+    return np.stack([u[:, c].mean(axis=1) for c in wide], axis=1), names
 
 
 def _top(score: np.ndarray, count: int, tie: np.ndarray) -> np.ndarray:
@@ -188,9 +191,10 @@ def rig_shift_region(labels: Mapping[str, np.ndarray], first: np.ndarray, rig: l
     """Per simulation, whether its rig lies in the held-out cap of the rig space, and what
     the cap is.
 
-    Each rig key is scaled to ``u`` in [0, 1] over its randomised range; a corner of that cube
-    is drawn from the split's seed (each key's end, low or high: ``w`` = -1 or +1), and a rig's
-    reach toward it is ``s = mean_k w_k (u_k - 1/2)``. The cap is the ``fraction`` of the
+    Each rig key is scaled to ``u`` in [0, 1] over its randomised range (the keys of one
+    ``group``, drawn together, as one coordinate: ``_merged_groups``); a corner of that cube
+    is drawn from the split's seed (each coordinate's end, low or high: ``w`` = -1 or +1),
+    and a rig's reach toward it is ``s = mean_k w_k (u_k - 1/2)``. The cap is the ``fraction`` of the
     simulations of largest reach (ties broken by a seeded draw): no training rig leans as far
     toward that corner, all its keys taken together, as any validation rig does. It is a
     joint shift, not an extrapolation in any one key (each key of a validation rig stays in
@@ -213,7 +217,10 @@ def rig_shift_region(labels: Mapping[str, np.ndarray], first: np.ndarray, rig: l
     held = np.zeros(n, bool)
     held[_top(s, int(np.clip(round(fraction * n), 1, n - 1)), tie)] = True
     ends = ", ".join(f"{name} {'high' if w > 0 else 'low'}" for name, w in zip(names, corner))
-    where = f"rigs toward the corner ({ends}) of the {len(names)} randomised rig keys"
+    where = (f"rigs toward the corner ({ends}) of the {len(names)} randomised rig keys"
+             if len(names) == len(rig) else
+             f"rigs toward the corner ({ends}) of the {len(names)} directions of the rig space "
+             f"({len(rig)} randomised rig keys, each group as one)")
     strata = np.zeros(n) if strata is None else np.asarray(strata)
     every = set(np.unique(strata))
     if set(strata[held]) == every and set(strata[~held]) == every:

@@ -238,6 +238,7 @@ def check_randomize(cfg: GenerateConfig) -> None:
     """Every ``randomize`` entry names a real-valued key of the case once, with
     ``low <= high`` both in that key's range."""
     seen = set()
+    kinds: dict[str, tuple[int, bool]] = {}  # a group -> its first entry, and whether a fault's
     for i, r in enumerate(cfg.randomize):
         where = f"randomize[{i}]"
         rng, _, _ = _field(cfg, r.key, where)
@@ -259,6 +260,15 @@ def check_randomize(cfg: GenerateConfig) -> None:
             raise invalid(f"{where}.group", r.group, "a name of letters, digits and _",
                           "give the entries drawn together one name, e.g. group: damping; "
                           "or leave group out to draw the key alone")
+        if r.group is not None:  # the fault's keys are not the rig's: one draw cannot be both
+            fault = r.key.startswith("defect_model.")
+            first, first_fault = kinds.setdefault(r.group, (i, fault))
+            if fault != first_fault:
+                raise UserError(
+                    f"{where}.group = {r.group!r} joins {r.key} to "
+                    f"randomize[{first}].key = {cfg.randomize[first].key}: a group holds either "
+                    "the defect's keys (defect_model.*) or the rig's, since a split's rig shift "
+                    "reads the rig's alone; give the defect's keys a group of their own")
         if r.scale == "log" and not r.low > 0.0:
             raise invalid(f"{where}.low", r.low, "> 0 with scale: log",
                           f"a log-uniform draw needs a positive range; give {r.key} a low "

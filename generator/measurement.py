@@ -21,8 +21,8 @@ OFF = MeasurementConfig()
 def seed_stream(seed: int, child: int) -> np.random.Generator:
     """Child ``child`` of ``SeedSequence(seed)``: 0 start angles, 1 white noise, 2 the spin
     axis's wander, 3 the measurement chain, 4 the rough defect and the inner-race defect's
-    start angle (children are fixed by their index, so adding one
-    never moves the others)."""
+    start angle, 5 the balls' sizes, 6 the phases of the tones' sidebands (children are fixed
+    by their index, so adding one never moves the others)."""
     return np.random.default_rng(np.random.SeedSequence(seed).spawn(child + 1)[child])
 
 
@@ -109,6 +109,9 @@ def apply_chain(signals: np.ndarray, accel: list[bool], fs: float, shaft_hz: flo
     rng = seed_stream(seed, 3)
     tones = tone_list(shaft_hz, m)
     sidebands = sideband_list(m)
+    # the sidebands' phases from their own stream: every channel's background and tones are
+    # then the same with or without them
+    rng_sb = seed_stream(seed, 6) if sidebands else None
     gain = 10.0 ** (m.gain_db / 20.0)
     for c in range(x.shape[0]):
         if not accel[c]:
@@ -119,12 +122,12 @@ def apply_chain(signals: np.ndarray, accel: list[bool], fs: float, shaft_hz: flo
         for (f, a), ph in zip(tones, phases):
             if f < fs / 2.0:  # a tone above Nyquist is not in the record
                 x[c] += np.sqrt(2.0) * a * np.cos(2.0 * np.pi * f * t + ph)
-        if sidebands:  # drawn after the background, so that it is the same with or without
+        if sidebands:
             # tone i times (1 + 2 sum_k r^k cos(2 pi 2 k line_hz t + psi_ik)): sideband -+k
             # has the tone's phase -+ psi_ik
             sounding = [i for i, a in enumerate(m.tones_rms) if a > 0]  # last in ``tones``
             fixed = dict(zip(sounding, phases[len(tones) - len(sounding):]))
-            psi = rng.uniform(0.0, 2.0 * np.pi, (len(m.tones_hz), m.tones_sidebands))
+            psi = rng_sb.uniform(0.0, 2.0 * np.pi, (len(m.tones_hz), m.tones_sidebands))
             for f, a, i, k in sidebands:
                 if f < fs / 2.0:
                     ph = fixed[i] + np.sign(k) * psi[i, abs(k) - 1]

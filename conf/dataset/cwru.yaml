@@ -39,8 +39,8 @@
 #   electrical and mechanical sources, are as strong as its background or stronger),
 #   amplitude-modulated at twice the line frequency (an electrical machine's tones come from
 #   magnetic forces that go with the flux squared): three sideband pairs 120 Hz apart, pair k
-#   at r^k of the tone, r drawn over 0-1 (from a pure tone to a comb of equal lines; docs/
-#   model.md section 13).
+#   at r^k of the tone, r drawn over 0-0.34 (from a pure tone to the deepest modulation whose
+#   factor, a square's, never goes negative: 2 (r + r^2 + r^3) <= 1; docs/model.md section 13).
 # 1,300 simulations of 1.7 s (100 draws x healthy, 4 ball, 4 inner, 4 outer): 13,000 windows.
 defaults:
   - override /rotor: cwru
@@ -88,7 +88,7 @@ measurement:
   tones_hz: [4000.0]
   tones_rms: [0.05]
   tones_sidebands: 3
-  tones_sideband_ratio: 0.5
+  tones_sideband_ratio: 0.2
   rolloff_hz: 4500.0
   rolloff_order: 4
 randomize:
@@ -117,7 +117,7 @@ randomize:
   - {key: measurement.line_tone_rms, low: 0.0, high: 0.1}
   - {key: "measurement.tones_hz[0]", low: 2000.0, high: 6000.0}
   - {key: "measurement.tones_rms[0]", low: 0.0, high: 1.0}
-  - {key: measurement.tones_sideband_ratio, low: 0.0, high: 1.0}
+  - {key: measurement.tones_sideband_ratio, low: 0.0, high: 0.34}
   - {key: measurement.gain_db, low: -3.0, high: 3.0}
   - {key: measurement.rolloff_hz, low: 3000.0, high: 6000.0}
 shard:

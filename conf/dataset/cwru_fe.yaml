@@ -52,6 +52,6 @@ randomize:
   - {key: measurement.line_tone_rms, low: 0.0, high: 0.1}
   - {key: "measurement.tones_hz[0]", low: 2000.0, high: 6000.0}
   - {key: "measurement.tones_rms[0]", low: 0.0, high: 1.0}
-  - {key: measurement.tones_sideband_ratio, low: 0.0, high: 1.0}
+  - {key: measurement.tones_sideband_ratio, low: 0.0, high: 0.34}
   - {key: measurement.gain_db, low: -3.0, high: 3.0}
   - {key: measurement.rolloff_hz, low: 3000.0, high: 6000.0}

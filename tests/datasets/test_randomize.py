@@ -213,8 +213,13 @@ def test_a_group_draws_its_keys_together_and_leaves_the_others_and_every_hash_al
     assert [r.get("group") for r in meta] == ["damping", None, "damping", "damping"]
     labels = {r["column"]: vt[:, k] for k, r in enumerate(meta)}
     held, where = rig_shift_region(labels, np.arange(len(t)), meta, seed=0, fraction=0.2)
-    assert "of the 2 randomised rig keys" in where and "group damping" in where
-    assert held.sum() == 20
+    assert "of the 2 directions of the rig space (4 randomised rig keys" in where
+    assert "group damping" in where and held.sum() == 20
+    # a member of zero width does not pull its group's coordinate toward the middle
+    flat = [dict(r, low=0.03, high=0.03) if r["key"].endswith("zeta_x") else r for r in meta]
+    flat_labels = dict(labels, rotor_rear_housing_zeta_x=np.full(len(t), 0.03))
+    assert (rig_shift_region(flat_labels, np.arange(len(t)), flat, seed=0, fraction=0.2)[0]
+            == held).all()
 
 
 @pytest.mark.parametrize("group", ["", "two words", "a.b"])
@@ -222,6 +227,16 @@ def test_a_bad_group_name_is_refused_by_its_key(group, tmp_path):
     entry = dict(key="measurement.gain_db", low=-3.0, high=3.0, group=group)
     with pytest.raises(ValueError, match=r"randomize\[0\]\.group"):
         write_dataset(out_dir=str(tmp_path / "x"), **{**BASE, "randomize": [entry]})
+    assert not (tmp_path / "x").exists()
+
+
+def test_a_group_of_the_defect_and_the_rig_is_refused(tmp_path):
+    entries = [dict(key="sensor.zeta[0]", low=0.01, high=0.1, group="g"),
+               dict(key="defect_model.roughness_um", low=0.5, high=5.0, group="g")]
+    with pytest.raises(ValueError, match=r"randomize\[1\]\.group = 'g' joins "
+                       r"defect_model.roughness_um to randomize\[0\]\.key = sensor.zeta\[0\]"
+                       r".*a group of their own"):
+        write_dataset(out_dir=str(tmp_path / "x"), **{**BASE, "randomize": entries})
     assert not (tmp_path / "x").exists()
 
 

@@ -92,6 +92,41 @@ def test_modulated_tones_carry_their_sidebands_at_twice_the_line_frequency():
     assert line_prominence(fe, env, 120.0) > 30 * line_prominence(fp, envp, 120.0)
 
 
+def test_sidebands_keep_their_tones_phase_on_every_channel_beside_shaft_and_line_tones():
+    """Each pair's phases are its own tone's -+ psi (an amplitude modulation), with shaft and
+    line tones before the fixed ones in the list and a silent tone among them; and every
+    acceleration channel, not only the first, is its unmodulated record plus sidebands."""
+    base = dict(shaft_harmonics=3, shaft_tone_rms=0.2, line_hz=60.0, line_harmonics=2,
+                line_tone_rms=0.1, tones_hz=[4150.0, 3000.0, 2500.0],
+                tones_rms=[0.4, 0.0, 0.3], background_rms=0.05)
+    m = MeasurementConfig(**base, tones_sidebands=2, tones_sideband_ratio=0.4)
+    n = int(FS)  # 1 s: every line on an integer-Hz bin
+    zero = np.zeros((3, n), np.float32)
+    accel = [True, False, True]
+    x = apply_chain(zero, accel, FS, 30.0, m, seed=11).astype(float)
+    plain = apply_chain(zero, accel, FS, 30.0, MeasurementConfig(**base), seed=11)
+    side = x - plain
+    assert not side[1].any()
+    for c in (0, 2):
+        spec = np.fft.rfft(x[c])
+        for f0 in (4150, 2500):  # bin = Hz
+            for k in (1, 2):
+                lo, hi = spec[f0 - 120 * k], spec[f0 + 120 * k]
+                # (phi - psi) + (phi + psi) = 2 phi, modulo 2 pi
+                d = np.angle(lo * hi / spec[f0] ** 2)
+                assert abs(d) < 0.05, (c, f0, k, d)  # the background moves it a little
+                assert np.abs(lo) / np.abs(spec[f0]) == pytest.approx(0.4 ** k, rel=3e-2)
+        # only the sidebands differ: nothing at the tones, the shaft and line lines, or the
+        # background's bins between them
+        sspec = np.abs(np.fft.rfft(side[c])) * 2 / n / np.sqrt(2)
+        lines = sorted(int(round(f)) for f, *_ in sideband_list(m))
+        rest = np.delete(sspec, lines)
+        assert rest.max() < 1e-6 * sspec[lines].max()
+    # the two channels draw their own sideband phases
+    s0, s2 = np.fft.rfft(side[0]), np.fft.rfft(side[2])
+    assert abs(np.angle(s0[4030] / s2[4030])) > 1e-3
+
+
 def test_gain_scales_acceleration_channels_only_and_draws_follow_the_seed():
     rng = np.random.default_rng(1)
     sig = rng.standard_normal((2, 4096)).astype(np.float32)
