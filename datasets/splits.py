@@ -194,8 +194,8 @@ def rig_shift_region(labels: Mapping[str, np.ndarray], first: np.ndarray, rig: l
     Each rig key is scaled to ``u`` in [0, 1] over its randomised range (the keys of one
     ``group``, drawn together, as one coordinate: ``_merged_groups``); a corner of that cube
     is drawn from the split's seed (each coordinate's end, low or high: ``w`` = -1 or +1),
-    and a rig's reach toward it is ``s = mean_k w_k (u_k - 1/2)``. The cap is the ``fraction`` of the
-    simulations of largest reach (ties broken by a seeded draw): no training rig leans as far
+    and a rig's reach toward it is ``s = mean_k w_k (u_k - 1/2)``. The cap is the
+    ``fraction`` of the simulations of largest reach (ties broken by a seeded draw): no training rig leans as far
     toward that corner, all its keys taken together, as any validation rig does. It is a
     joint shift, not an extrapolation in any one key (each key of a validation rig stays in
     the range the training rigs cover; on ``cwru`` the validation rigs sit about a tenth of
