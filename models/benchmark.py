@@ -499,11 +499,40 @@ class Sim2RealStep:
                 from sklearn.metrics import roc_auc_score
                 v["auroc"] = float(roc_auc_score(y_val, full_val[:, 1]))
         counts = np.bincount(data.y[data.train], minlength=n)
+        shares = counts / counts.sum()
         if _balanced_weights(strategy):  # its posteriors assume every class equally likely
             counts = (counts > 0).astype(float)
         priors = counts / counts.sum()
-        return {"validation": v,
-                "corrected": corrections(test.y, ev.full, full_val, y_val, priors)}
+        out = {"validation": v,
+               "corrected": corrections(test.y, ev.full, full_val, y_val, priors)}
+        if len(data.val):  # the controls under the same corrections, to beat them there too
+            out["controls_corrected"] = Sim2RealStep.corrected_controls(
+                data, test, val, strategy, priors, shares)
+        return out
+
+    @staticmethod
+    def corrected_controls(data: Prepared, test: "TestSet", val: "TestSet",
+                           strategy: FitStrategy, priors: np.ndarray,
+                           shares: np.ndarray) -> dict:
+        """The RMS and kurtosis controls, and the placebo where the model has one, under each
+        correction of ``corrections``: each control's own validation probabilities (on the
+        same rig-shift windows) set its offsets, as the model's set the model's. The controls
+        are fitted on the training windows as in ``_sim2real_record``; their posteriors assume
+        the training class shares, the placebo's the model's."""
+        n = len(data.class_names)
+        out = {}
+        fitted = fit_controls(data.x[data.train], data.y[data.train])
+        f_val, f_test = control_features(val.x), control_features(test.x)
+        for name, rule in fitted.items():
+            pv = full_proba(control_proba(rule, f_val[name]), rule.classes_, n)
+            pt = full_proba(control_proba(rule, f_test[name]), rule.classes_, n)
+            out[name] = corrections(test.y, pt, pv, val.y, shares)
+        placebo_test = strategy.placebo(test)
+        if placebo_test is not None:
+            pv = full_proba(strategy.placebo(val), strategy.classes_, n)
+            pt = full_proba(placebo_test, strategy.classes_, n)
+            out["placebo"] = corrections(test.y, pt, pv, val.y, priors)
+        return out
 
     @staticmethod
     def one_class(spec: RunSpec, data: Prepared, test: "TestSet", bg: dict) -> dict:

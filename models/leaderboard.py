@@ -19,6 +19,7 @@ import numpy as np
 from brsbench.errors import UserError
 
 from .record import PHASES, ResultRecord
+from .sim2real import MARGIN
 from .tasks import PRIMARY, bootstrap_metrics
 
 METRICS = {"detect": ("accuracy", "macro_f1", "auroc"), "size": ("accuracy", "macro_f1", "mae_mm"),
@@ -113,6 +114,23 @@ def _mean_std(values):
     if v.size == 0:
         return math.nan, math.nan
     return float(v.mean()), float(v.std(ddof=1)) if v.size > 1 else math.nan  # one seed: no spread
+
+
+def _beats_corrected(s2r: list[dict], c: str) -> bool | None:
+    """Whether the model under correction ``c`` beats every control under ``c`` by the margin
+    in every seed (the one-class controls of a history as they are); None where a record
+    lacks what it takes (a record before the controls were corrected, or a correction with no
+    score)."""
+    verdicts = []
+    for x in s2r:
+        model = x.get("corrected", {}).get(c, {}).get("balanced_accuracy")
+        ctl = [by.get(c, {}).get("balanced_accuracy")
+               for by in x.get("controls_corrected", {}).values()]
+        ctl += [x["controls"][k]["balanced_accuracy"] for k in ONE_CLASS if k in x["controls"]]
+        if model is None or not x.get("controls_corrected") or any(v is None for v in ctl):
+            return None
+        verdicts.append(model > max(ctl) + x.get("margin", MARGIN))
+    return all(verdicts) if verdicts else None
 
 
 def aggregate(records: list[dict]) -> list[dict]:
@@ -242,6 +260,13 @@ def _sim2real_row(row: dict, rs: list[dict]) -> None:
     for c in CORRECTIONS:
         row[f"corrected_{c}"], _ = _mean_std(
             x.get("corrected", {}).get(c, {}).get("balanced_accuracy") for x in s2r)
+        # the controls under the same correction, and whether the corrected model beats them
+        # (with the one-class controls of a history, which read no simulation, as they are)
+        for name in CONTROLS:
+            row[f"control_{name}_{c}"], _ = _mean_std(
+                x.get("controls_corrected", {}).get(name, {}).get(c, {}).get("balanced_accuracy")
+                for x in s2r)
+        row[f"beats_controls_{c}"] = _beats_corrected(s2r, c)
     # which real windows a model that adapts saw, one for every seed (_check_one_target)
     row["target_part"] = target_of(rs[0])[0]
     target = s2r[0].get("target")
@@ -473,12 +498,16 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
              "(no real label read): val offsets, per-class offsets of the log-probabilities "
              "chosen on the validation windows (with two classes, the threshold); EM prior, "
              "the target's class priors re-estimated from its unlabelled windows (Saerens et "
-             "al. 2002). " + target_phrase(rs),
+             "al. 2002). Beats its controls, corrected alike: the corrected model against the "
+             "RMS and kurtosis controls and its placebo under the same correction (each's "
+             "own validation windows set its offsets), by the same margin. "
+             + target_phrase(rs),
              "",
              "| rank | model | balanced accuracy | 95 % interval | AUROC | RMS control | "
              "kurtosis control | placebo | beats its controls | recording votes, balanced | "
-             "validation | corrected: val offsets | corrected: EM prior | seeds |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "validation | corrected: val offsets | corrected: EM prior | beats its controls, "
+             "corrected alike (val offsets / EM prior) | seeds |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rs:
         mark = " (pick)" if r is chosen else ""
         lines.append(
@@ -491,9 +520,17 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
             f"{format_mean_std(r.get('validation_balanced_accuracy', math.nan), None, 2)} | "
             + " | ".join(format_mean_std(r.get(f"corrected_{c}", math.nan), None, 2)
                          for c in CORRECTIONS)
+            + " | " + " / ".join(_verdict(r.get(f"beats_controls_{c}")) for c in CORRECTIONS)
             + f" | {r['seeds']} |")
     summary = pick_summary(rs)
     return lines + _one_class_rows(rs, task) + ([""] + [summary] if summary else []) + [""]
+
+
+def _verdict(v) -> str:
+    """yes / no, or - where a board's records do not say (NaN: before the corrected
+    controls)."""
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else (
+        "yes" if v else "no")
 
 
 def _one_class_rows(rs: list[dict], task: str) -> list[str]:

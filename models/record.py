@@ -221,6 +221,17 @@ def _check_sim2real(s2r: Any, where: str) -> None:
                                 f"{s2r[group]!r}; {FIX}")
             for name, part in s2r[group].items():
                 score(f"{group}.{name}", part)
+    if "controls_corrected" in s2r:  # per control, per correction
+        part = s2r["controls_corrected"]
+        if not isinstance(part, dict):
+            raise UserError(f"{where}: sim2real.controls_corrected must be a mapping, got "
+                            f"{part!r}; {FIX}")
+        for name, by in part.items():
+            if not isinstance(by, dict):
+                raise UserError(f"{where}: sim2real.controls_corrected.{name} must be a "
+                                f"mapping, got {by!r}; {FIX}")
+            for c, sc in by.items():
+                score(f"controls_corrected.{name}.{c}", sc)
     if "validation" in s2r:
         score("validation", s2r["validation"])
     # what an adapting model saw: the part, and another import's identity for ``dir``

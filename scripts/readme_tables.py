@@ -120,7 +120,33 @@ def choice(name: str) -> str:
     out.append("")
     for t in tasks:
         out.append(f"- {t}: " + pick_summary([r for r in rows if r["task"] == t]))
+    for t in tasks:
+        line = corrected_controls_line([by[(m, t)] for m in models if (m, t) in by], t)
+        if line:
+            out.append(line)
     return "\n".join(out)
+
+
+def corrected_controls_line(rows: list[dict], task: str) -> str:
+    """Per task, the controls under each correction and the models whose corrected score
+    beats every control corrected alike (empty where the board's records predate them)."""
+    from brsbench.models.leaderboard import CORRECTIONS
+
+    names = {"val_offsets": "val offsets", "em_prior": "EM prior"}
+    parts = []
+    for c in CORRECTIONS:
+        ctl = [(label, next((r[f"control_{k}_{c}"] for r in rows
+                             if isinstance(r.get(f"control_{k}_{c}"), float)
+                             and not math.isnan(r[f"control_{k}_{c}"])), None))
+               for k, label in (("rms", "RMS"), ("kurtosis", "kurtosis"))]
+        if any(v is None for _, v in ctl):
+            return ""
+        winners = [f"{r['model']} {r[f'corrected_{c}']:.2f}" for r in rows
+                   if r.get(f"beats_controls_{c}") is True]
+        parts.append(f"under {names[c]} the RMS control reads {ctl[0][1]:.2f}, the kurtosis "
+                     f"control {ctl[1][1]:.2f}; beating every control corrected alike (its "
+                     f"placebo too): {', '.join(winners) or 'none'}")
+    return f"- {task}, the controls corrected alike: " + "; ".join(parts) + "."
 
 
 TABLES = {"small": lambda: board("small"),

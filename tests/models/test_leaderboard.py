@@ -3,11 +3,15 @@
 import csv
 import json
 import math
+import sys
+from pathlib import Path
 
 import pytest
 
 from brsbench.errors import UserError
 from brsbench.models.leaderboard import MixedDatasetsError, build, summary_matrix
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _write(root, model, seed, acc, task="detect", split="iid", dataset_hash="abc"):
@@ -59,7 +63,7 @@ def test_empty_results_dir_says_what_to_run(tmp_path):
         build(str(tmp_path))
 
 
-def _write_s2r(root, model, seed, bacc, controls, beats, val=None):
+def _write_s2r(root, model, seed, bacc, controls, beats, val=None, corrected_controls=None):
     _write(root, model, seed, 0.9, split="sim2real")
     path = root / "detect" / "sim2real" / model / f"seed{seed}.json"
     rec = json.loads(path.read_text())
@@ -74,7 +78,48 @@ def _write_s2r(root, model, seed, bacc, controls, beats, val=None):
             validation={"scheme": "rig_shift", "windows": 40, "balanced_accuracy": val},
             corrected={"val_offsets": {"balanced_accuracy": bacc + 0.02},
                        "em_prior": {"balanced_accuracy": bacc - 0.01}})
+    if corrected_controls is not None:  # {control: (val offsets, EM prior)}
+        rec["sim2real"]["controls_corrected"] = {
+            k: {"val_offsets": {"balanced_accuracy": v}, "em_prior": {"balanced_accuracy": e}}
+            for k, (v, e) in corrected_controls.items()}
     path.write_text(json.dumps(rec))
+
+
+def test_the_board_says_whether_a_corrected_model_beats_its_controls_corrected_alike(tmp_path):
+    """Under each correction the model meets the controls under the same correction (the
+    largest of them plus the margin, in every seed); a record without them says nothing."""
+    _write(tmp_path, "a", 0, 0.8)
+    ctl = {"rms": 0.5, "kurtosis": 0.6, "placebo": 0.55}
+    # a: corrected 0.94 / 0.91 against corrected controls of at most 0.85 / 0.90
+    _write_s2r(tmp_path, "a", 0, 0.92, ctl, True, val=0.8,
+               corrected_controls={"rms": (0.85, 0.6), "kurtosis": (0.7, 0.90),
+                                   "placebo": (0.6, 0.5)})
+    _write_s2r(tmp_path, "a", 1, 0.92, ctl, True, val=0.8,
+               corrected_controls={"rms": (0.80, 0.6), "kurtosis": (0.7, 0.80),
+                                   "placebo": (0.6, 0.5)})
+    _write_s2r(tmp_path, "b", 0, 0.70, ctl, False, val=0.9)  # before the corrected controls
+    md, rows, _ = build(str(tmp_path), plots=False)
+    a = next(r for r in rows if r["model"] == "a" and r["split"] == "sim2real")
+    b = next(r for r in rows if r["model"] == "b" and r["split"] == "sim2real")
+    assert a["control_rms_val_offsets"] == pytest.approx(0.825)
+    assert a["control_kurtosis_em_prior"] == pytest.approx(0.85)
+    assert a["beats_controls_val_offsets"] is True  # 0.94 > 0.85 + 0.05 in both seeds
+    assert a["beats_controls_em_prior"] is False  # 0.91 is not above 0.90 + 0.05 in seed 0
+    assert b["beats_controls_val_offsets"] is None and b["beats_controls_em_prior"] is None
+    assert "| 0.80 | 0.94 | 0.91 | yes / no | 2 |" in md
+    assert "| 0.90 | 0.72 | 0.69 | - / - | 1 |" in md
+    # written and read back through leaderboard.csv: the README's line says the same
+    from brsbench.models.leaderboard import read_board
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import readme_tables
+
+    back = [r for r in read_board(str(tmp_path / "leaderboard.csv")) if r["split"] == "sim2real"]
+    line = readme_tables.corrected_controls_line(back, "detect")
+    assert line == ("- detect, the controls corrected alike: under val offsets the RMS control "
+                    "reads 0.82, the kurtosis control 0.70; beating every control corrected "
+                    "alike (its placebo too): a 0.94; under EM prior the RMS control reads "
+                    "0.60, the kurtosis control 0.85; beating every control corrected alike "
+                    "(its placebo too): none.")
 
 
 def test_the_sim2real_column_ranks_by_real_balanced_accuracy_and_names_its_controls(tmp_path):
@@ -90,7 +135,7 @@ def test_the_sim2real_column_ranks_by_real_balanced_accuracy_and_names_its_contr
     assert math.isnan(b["control_placebo"]) and not b["beats_controls"]
     assert "## detect / sim2real: trained on synthetic, tested on `cwru`" in md
     assert ("| 1 | a | 0.910 ± 0.014 | - | 0.960 ± 0.014 | 0.500 | 0.600 | 0.550 | yes | 1.00 "
-            "| - | - | - | 2 |") in md  # no saved predictions here: no interval; records
+            "| - | - | - | - / - | 2 |") in md  # no saved predictions here: no interval; records
     # from before the validation score: no pick
     assert "| 2 | b | 0.700 | - | 0.750 | 0.750 | 0.600 | - | **no** |" in md
     assert "0.70 (not above its controls)" in md  # the summary matrix says so too
@@ -110,7 +155,7 @@ def test_the_board_names_the_pick_by_validation_and_its_real_gap(tmp_path):
     assert a["corrected_val_offsets"] == pytest.approx(0.93)
     assert a["corrected_em_prior"] == pytest.approx(0.90)
     assert "| 2 | b (pick) | 0.700 |" in md and "| 1 | a |" in md
-    assert "| 0.82 | 0.93 | 0.90 | 2 |" in md
+    assert "| 0.82 | 0.93 | 0.90 | - / - | 2 |" in md
     assert ("The rule's pick (the highest rig_shift validation balanced accuracy, 0.90; no real "
             "label read): **b**, real 0.70; the real best is a at 0.91 (0.21 above the pick)."
             ) in md
@@ -168,7 +213,10 @@ def test_intervals_and_paired_comparisons_from_saved_predictions(tmp_path, tiny_
 
 @pytest.mark.parametrize("part, value", [("validation", "high"),
                                           ("corrected", {"em_prior": {"balanced_accuracy": "x"}}),
-                                          ("controls", [0.5])])
+                                          ("controls", [0.5]),
+                                          ("controls_corrected", {"rms": [0.5]}),
+                                          ("controls_corrected",
+                                           {"rms": {"val_offsets": {"balanced_accuracy": "x"}}})])
 def test_a_damaged_sim2real_part_is_refused_by_name(tmp_path, part, value):
     _write_s2r(tmp_path, "a", 0, 0.9, {"rms": 0.5}, True, val=0.8)
     path = tmp_path / "detect" / "sim2real" / "a" / "seed0.json"

@@ -303,6 +303,30 @@ def test_rig_shift_validation_and_corrections_reach_the_record(tmp_path):
     assert set(s2r["corrected"]) == {"val_offsets", "em_prior"}
     for c in s2r["corrected"].values():
         assert 0.0 <= c["balanced_accuracy"] <= 1.0
+    # the controls under the same corrections: the RMS and kurtosis thresholds, and the
+    # placebo (rf reads the lines), each moved by its own validation windows' offsets
+    cc = s2r["controls_corrected"]
+    assert set(cc) == {"rms", "kurtosis", "placebo"}
+    for name, by in cc.items():
+        assert set(by) == {"val_offsets", "em_prior"}
+        assert 0.0 <= by["val_offsets"]["balanced_accuracy"] <= 1.0
+        assert 0.0 <= by["val_offsets"]["validation_balanced_accuracy"] <= 1.0
+    # the offsets are the control's, fitted on the same rig-shift windows: recomputed here
+    from brsbench.models.sim2real import (apply_offsets, control_features, control_proba,
+                                          fit_controls, fit_offsets)
+    from brsbench.models.tasks import balanced_accuracy
+
+    data = benchmark.prepare(benchmark.RunSpec(
+        model_name="rf", data_dir=synth, results_dir=str(tmp_path / "r"), task="detect",
+        split="sim2real", seed=0, split_kwargs={"test_dir": real, "fractions": (0.8, 0.2, 0.0),
+                                                "validation": "rig_shift"}))
+    assert len(data.val) == rec["n_val"]
+    rule = fit_controls(data.x[data.train], data.y[data.train])["rms"]
+    pv = control_proba(rule, control_features(data.x[data.val])["rms"])
+    b = fit_offsets(pv, data.y[data.val])
+    assert cc["rms"]["val_offsets"]["offsets"] == pytest.approx(list(b))
+    assert cc["rms"]["val_offsets"]["validation_balanced_accuracy"] == pytest.approx(
+        balanced_accuracy(data.y[data.val], apply_offsets(pv, b).argmax(axis=1)))
 
 
 class SpyTorch(TorchClassifier):
