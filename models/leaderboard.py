@@ -117,19 +117,22 @@ def _mean_std(values):
 
 
 def _beats_corrected(s2r: list[dict], c: str) -> bool | None:
-    """Whether the model under correction ``c`` beats every control under ``c`` by the margin
-    in every seed (the one-class controls of a history as they are); None where a record
-    lacks what it takes (a record before the controls were corrected, or a correction with no
-    score)."""
+    """Whether the model under correction ``c`` beats every control by the margin in every
+    seed, each control read at the better of its two scores, as it stands and under ``c``
+    (a correction that lowers a control must not make it easier to beat; the one-class
+    controls of a history as they are); None where a record lacks what it takes (a record
+    before the controls were corrected, or a correction with no score)."""
     verdicts = []
     for x in s2r:
         model = x.get("corrected", {}).get(c, {}).get("balanced_accuracy")
-        ctl = [by.get(c, {}).get("balanced_accuracy")
-               for by in x.get("controls_corrected", {}).values()]
-        ctl += [x["controls"][k]["balanced_accuracy"] for k in ONE_CLASS if k in x["controls"]]
-        if model is None or not x.get("controls_corrected") or any(v is None for v in ctl):
+        corrected = x.get("controls_corrected") or {}
+        ctl = [(by.get(c, {}).get("balanced_accuracy"),
+                x["controls"].get(k, {}).get("balanced_accuracy")) for k, by in corrected.items()]
+        if model is None or not corrected or any(None in pair for pair in ctl):
             return None
-        verdicts.append(model > max(ctl) + x.get("margin", MARGIN))
+        best = [max(pair) for pair in ctl]
+        best += [x["controls"][k]["balanced_accuracy"] for k in ONE_CLASS if k in x["controls"]]
+        verdicts.append(model > max(best) + x.get("margin", MARGIN))
     return all(verdicts) if verdicts else None
 
 
@@ -499,8 +502,9 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
              "chosen on the validation windows (with two classes, the threshold); EM prior, "
              "the target's class priors re-estimated from its unlabelled windows (Saerens et "
              "al. 2002). Beats its controls, corrected alike: the corrected model against the "
-             "RMS and kurtosis controls and its placebo under the same correction (each's "
-             "own validation windows set its offsets), by the same margin. "
+             "RMS and kurtosis controls and its placebo, each at the better of its score as "
+             "it stands and under the same correction (each's own validation windows set its "
+             "offsets), by the same margin. "
              + target_phrase(rs),
              "",
              "| rank | model | balanced accuracy | 95 % interval | AUROC | RMS control | "

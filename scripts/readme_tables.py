@@ -144,8 +144,8 @@ def corrected_controls_line(rows: list[dict], task: str) -> str:
         winners = [f"{r['model']} {r[f'corrected_{c}']:.2f}" for r in rows
                    if r.get(f"beats_controls_{c}") is True]
         parts.append(f"under {names[c]} the RMS control reads {ctl[0][1]:.2f}, the kurtosis "
-                     f"control {ctl[1][1]:.2f}; beating every control corrected alike (its "
-                     f"placebo too): {', '.join(winners) or 'none'}")
+                     f"control {ctl[1][1]:.2f}; beating every control at the better of its two "
+                     f"readings (its placebo too): {', '.join(winners) or 'none'}")
     return f"- {task}, the controls corrected alike: " + "; ".join(parts) + "."
 
 

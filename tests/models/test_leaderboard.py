@@ -116,10 +116,18 @@ def test_the_board_says_whether_a_corrected_model_beats_its_controls_corrected_a
     back = [r for r in read_board(str(tmp_path / "leaderboard.csv")) if r["split"] == "sim2real"]
     line = readme_tables.corrected_controls_line(back, "detect")
     assert line == ("- detect, the controls corrected alike: under val offsets the RMS control "
-                    "reads 0.82, the kurtosis control 0.70; beating every control corrected "
-                    "alike (its placebo too): a 0.94; under EM prior the RMS control reads "
-                    "0.60, the kurtosis control 0.85; beating every control corrected alike "
-                    "(its placebo too): none.")
+                    "reads 0.82, the kurtosis control 0.70; beating every control at the better "
+                    "of its two readings (its placebo too): a 0.94; under EM prior the RMS "
+                    "control reads 0.60, the kurtosis control 0.85; beating every control at the "
+                    "better of its two readings (its placebo too): none.")
+    # a correction that lowers a control does not make it easier to beat: c's corrected 0.80
+    # is above the corrected kurtosis control (0.40) but not above it as it stands (0.78)
+    _write_s2r(tmp_path, "c", 0, 0.78, {"rms": 0.5, "kurtosis": 0.78}, False, val=0.7,
+               corrected_controls={"rms": (0.5, 0.5), "kurtosis": (0.40, 0.40)})
+    md, rows, _ = build(str(tmp_path), plots=False)
+    c = next(r for r in rows if r["model"] == "c" and r["split"] == "sim2real")
+    assert c["corrected_val_offsets"] == pytest.approx(0.80)
+    assert c["beats_controls_val_offsets"] is False
 
 
 def test_the_sim2real_column_ranks_by_real_balanced_accuracy_and_names_its_controls(tmp_path):
