@@ -23,6 +23,8 @@ on; ``validation='random'`` draws it as ``iid`` does.
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 from typing import Mapping
 
@@ -132,8 +134,35 @@ def rig_space(randomized: list[dict] | None) -> list[dict]:
     """The randomised keys of a dataset (its metadata's ``randomized``: ``{key, column, low,
     high}`` each) that describe the machine: housings, mounts, the sensor's path, the
     measurement chain, the bearing where drawn; not the defect's own parameters
-    (``defect_model.*``), which are the fault, not the rig."""
-    return [r for r in (randomized or []) if not str(r["key"]).startswith(NOT_RIG)]
+    (``defect_model.*``), which are the fault, not the rig. The metadata is a file someone
+    else may have made: an entry that is not ``{key: str, column: str, low: number, high:
+    number}`` (with ``scale`` linear or log and ``group`` a name, where given) is refused by
+    its index, before any split is made."""
+    if randomized is None:
+        return []
+    if not isinstance(randomized, list):
+        raise _bad_randomized("", randomized, "a list of entries")
+    for i, r in enumerate(randomized):
+        if not isinstance(r, dict):
+            raise _bad_randomized(f"[{i}]", r, "a mapping {key, column, low, high}")
+        for name in ("key", "column"):
+            if not isinstance(r.get(name), str) or not r[name]:
+                raise _bad_randomized(f"[{i}].{name}", r.get(name), "a non-empty string")
+        for name in ("low", "high"):
+            v = r.get(name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise _bad_randomized(f"[{i}].{name}", v, "a finite number")
+        if r.get("scale", "linear") not in ("linear", "log"):
+            raise _bad_randomized(f"[{i}].scale", r.get("scale"), "linear or log")
+        if r.get("group") is not None and not isinstance(r["group"], str):
+            raise _bad_randomized(f"[{i}].group", r.get("group"), "a name")
+    return [r for r in randomized if not r["key"].startswith(NOT_RIG)]
+
+
+def _bad_randomized(where: str, value, want: str) -> UserError:
+    return UserError(f"the dataset's metadata randomized{where} = {value!r} is not {want}; the "
+                     "dataset is damaged or was not written by brsbench-generate: regenerate "
+                     "it, or pass split.validation=random")
 
 
 def _rig_coordinates(labels: Mapping[str, np.ndarray], first: np.ndarray,

@@ -164,8 +164,10 @@ def prepare(spec: RunSpec) -> Prepared:
     Sim2RealStep.check(spec)
     _, labels, meta, manifest = load(spec.data_dir)
     kwargs = {k: v for k, v in spec.split_kwargs.items() if k not in Sim2RealStep.KEYS}
-    sp = make_split(labels, spec.split, spec.split_seed, rig=rig_space(meta.get("randomized")),
-                    **kwargs)
+    # the rig space is read (and the metadata's entries checked) only where it is used
+    rig = (rig_space(meta.get("randomized")) if kwargs.get("validation") == "rig_shift"
+           else None)
+    sp = make_split(labels, spec.split, spec.split_seed, rig=rig, **kwargs)
     y, class_names, sizes = targets(spec.task, labels, meta)
     # the rows the task poses (the ball tasks leave race defects out), in every part
     posed = y >= 0

@@ -210,3 +210,31 @@ def test_rig_shift_places_a_log_drawn_key_in_its_log_range():
     lab["z"][0] = -0.01
     with pytest.raises(ValueError, match=r"sensor.zeta\[0\] is drawn log-uniformly.*<= 0"):
         _rig_coordinates(lab, np.arange(3), rig)
+
+
+@pytest.mark.parametrize("randomized, where", [
+    ({"key": "a"}, "randomized = "),
+    ([["sensor.zeta[0]", 0.0, 1.0]], r"randomized\[0\] = "),
+    ([{"key": 3, "column": "c", "low": 0.0, "high": 1.0}], r"randomized\[0\]\.key = 3"),
+    ([{"key": "sensor.zeta[0]", "column": "c", "low": "0.01", "high": 0.1}],
+     r"randomized\[0\]\.low = '0\.01' is not a finite number"),
+    ([{"key": "sensor.zeta[0]", "column": "c", "low": 0.01, "high": float("nan")}],
+     r"randomized\[0\]\.high = nan"),
+    ([{"key": "sensor.zeta[0]", "column": "c", "low": 0.01, "high": 0.1, "scale": "ln"}],
+     r"randomized\[0\]\.scale = 'ln' is not linear or log"),
+    ([{"key": "sensor.zeta[0]", "column": "c", "low": 0.01, "high": 0.1, "group": 5}],
+     r"randomized\[0\]\.group = 5"),
+])
+def test_hostile_randomized_metadata_is_refused_by_its_index(randomized, where):
+    """A dataset's metadata is read from a file someone else may have made: an entry the rig
+    space cannot use is refused naming it, never a TypeError deep in the split."""
+    from brsbench.datasets.splits import rig_space
+    from brsbench.errors import UserError
+
+    with pytest.raises(UserError, match=where + r".*regenerate it, or pass "
+                       r"split\.validation=random"):
+        rig_space(randomized)
+    good = [{"key": "sensor.zeta[0]", "column": "sensor_zeta_0", "low": 0.01, "high": 0.1,
+             "scale": "log", "group": "damping"},
+            {"key": "defect_model.jitter_pct", "column": "j", "low": 0.5, "high": 2}]
+    assert rig_space(good) == good[:1] and rig_space(None) == []
