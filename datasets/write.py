@@ -98,6 +98,9 @@ def content_config(cfg: GenerateConfig) -> dict:
                 break
         if mine is not None and mine[name] == base[name]:
             del mine[name]
+    m = d.get("measurement") or {}
+    if not m.get("tones_sidebands"):  # a ratio of no sideband changes no row
+        m.pop("tones_sideband_ratio", None)
     for entry in d.get("randomize") or []:  # a uniform draw alone, as before scale and
         if entry.get("scale") == "linear":  # group existed
             del entry["scale"]

@@ -250,3 +250,16 @@ def test_the_card_says_which_keys_were_drawn_together(tmp_path):
     card = (out / "README.md").read_text()
     assert ("drawn log-uniformly in [0.01, 0.1], at the same quantile as the other keys of "
             "group `damping`") in card
+
+
+def test_a_sideband_ratio_without_sidebands_changes_neither_rows_nor_hash():
+    from brsbench.datasets.write import dataset_hash, to_generate_config
+
+    base = dict(BASE, out_dir="x", randomize=[])
+    m = dict(background_rms=0.2, tones_hz=[3000.0], tones_rms=[0.3])
+    plain = to_generate_config(dict(base, measurement=m))
+    ratio = to_generate_config(dict(base, measurement=dict(m, tones_sideband_ratio=0.3)))
+    sides = to_generate_config(dict(base, measurement=dict(m, tones_sidebands=2)))
+    assert dataset_hash(ratio) == dataset_hash(plain) != dataset_hash(sides)
+    assert dataset_hash(to_generate_config(dict(base, measurement=dict(
+        m, tones_sidebands=2, tones_sideband_ratio=0.3)))) != dataset_hash(sides)
