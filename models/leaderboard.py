@@ -240,6 +240,7 @@ def _sim2real_row(row: dict, rs: list[dict]) -> None:
     the model beats its controls at every seed."""
     s2r = [r["sim2real"] for r in rs]
     row["test_dataset"] = rs[0]["test_dataset"]["name"]
+    row["test_dataset_hash"] = rs[0]["test_dataset"].get("dataset_hash")
     # the test set's recordings by class, as the interval's width depends on the fewest
     counts: dict = defaultdict(int)
     for rec in s2r[0].get("per_recording", {}).get("recordings", []):
@@ -680,3 +681,46 @@ def write_runs(records: list[dict], path: str) -> None:
         w = csv.DictWriter(f, fieldnames=RUN_FIELDS)
         w.writeheader()
         w.writerows(rows)
+
+
+def across_draws(boards: list[list[dict]], task: str) -> tuple[list[dict], str]:
+    """The sim-to-real rows of one ``task`` on several boards, one per draw of the
+    simulations (the same preset generated with other dataset seeds, tested on the same real
+    set): per model present on every board, its real balanced accuracy per draw and their
+    mean, on how many draws it beats its controls, and its rig-shift validation score per
+    draw and their mean; and the pick across the draws, the model of the highest mean
+    validation (ties by name), which reads no real label. A board of another real set is
+    refused: the draws must be scored on the same windows."""
+    per = [{r["model"]: r for r in b if r["split"] == "sim2real" and r["task"] == task}
+           for b in boards]
+    def said(key):  # a board read back from its CSV has NaN where a row had nothing (a
+        # board written before the real set's hash was in it: its name and recordings)
+        return {r.get(key) for b in per for r in b.values() if isinstance(r.get(key), str)}
+
+    for key in ("test_dataset", "test_recordings", "test_dataset_hash"):
+        if len(said(key)) > 1:
+            raise UserError(f"the boards were scored on different real sets ({key}: "
+                            f"{'; '.join(sorted(said(key)))}); draws compare on one: give "
+                            "boards tested on the same split.test_dir")
+    models = sorted(set.intersection(*(set(b) for b in per))) if per else []
+    rows = []
+    for m in models:
+        real = [float(b[m]["real_balanced_accuracy"]) for b in per]
+        val = [float(b[m].get("validation_balanced_accuracy", math.nan)) for b in per]
+        beats = [b[m]["beats_controls"] is True for b in per]
+        rows.append({"model": m, "real": real, "real_mean": float(np.mean(real)),
+                     "beats_per": beats, "beats": sum(beats),
+                     "validation": val, "validation_mean": float(np.mean(val))})
+    live = [r for r in rows if math.isfinite(r["validation_mean"])]
+    if not live:
+        return rows, ""
+    pick = min(live, key=lambda r: (-r["validation_mean"], r["model"]))
+    best = max(rows, key=lambda r: (r["real_mean"], r["model"]))
+    gap = best["real_mean"] - pick["real_mean"]
+    return rows, (f"The pick across the {len(per)} draws (the highest mean rig-shift validation, "
+                  f"{pick['validation_mean']:.2f}; no real label read): **{pick['model']}**, "
+                  f"real {' / '.join(f'{v:.2f}' for v in pick['real'])} (mean "
+                  f"{pick['real_mean']:.2f}), beating its controls on {pick['beats']} of "
+                  f"{len(per)}" + (" — the best real mean." if gap <= 0 else
+                                   f"; the best real mean is {best['model']}'s, "
+                                   f"{best['real_mean']:.2f} ({gap:.2f} above)."))

@@ -233,3 +233,55 @@ def test_a_damaged_sim2real_part_is_refused_by_name(tmp_path, part, value):
     path.write_text(json.dumps(rec))
     with pytest.raises(UserError, match=f"seed0.json: sim2real.{part}"):
         build(str(tmp_path), plots=False)
+
+
+def test_across_draws_picks_by_mean_validation_and_refuses_another_real_set():
+    """A board per draw of the simulations: per model its real score per draw, on how many it
+    beats its controls, and the pick by mean validation (no real label read); a model
+    missing from a board is left out; boards of two real sets are refused."""
+    from brsbench.models.leaderboard import across_draws
+
+    def row(model, real, val, beats, test="cwru_fe_real"):
+        return {"split": "sim2real", "task": "detect", "model": model, "test_dataset": test,
+                "test_recordings": "12 defective, 1 healthy", "real_balanced_accuracy": real,
+                "validation_balanced_accuracy": val, "beats_controls": beats}
+
+    boards = [[row("a", 0.97, 0.60, True), row("b", 0.90, 0.70, True), row("c", 0.5, 0.9, False)],
+              [row("a", 0.30, 0.50, False), row("b", 0.92, 0.66, True)],
+              [row("a", 0.99, 0.70, True), row("b", 0.88, 0.68, False)]]
+    rows, pick = across_draws(boards, "detect")
+    assert [r["model"] for r in rows] == ["a", "b"]  # c is on one board only
+    b = rows[1]
+    assert b["real"] == [0.90, 0.92, 0.88] and b["beats"] == 2
+    assert b["validation_mean"] == pytest.approx(0.68)
+    assert pick == ("The pick across the 3 draws (the highest mean rig-shift validation, 0.68; "
+                    "no real label read): **b**, real 0.90 / 0.92 / 0.88 (mean 0.90), beating "
+                    "its controls on 2 of 3 — the best real mean.")
+    boards[2][0] = row("a", 0.99, 0.97, True)  # a now validates best on average, b is better
+    _, pick = across_draws(boards, "detect")
+    assert "**a**, real 0.97 / 0.30 / 0.99 (mean 0.75)" in pick
+    assert "the best real mean is b's, 0.90 (0.15 above)" in pick
+    boards[1] = [row("a", 0.3, 0.5, False, test="other"), row("b", 0.9, 0.6, True, "other")]
+    with pytest.raises(UserError, match="different real sets"):
+        across_draws(boards, "detect")
+
+
+def test_the_draws_script_prints_each_task_and_its_pick(tmp_path, capsys):
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import draws_board
+
+    for d, (a, b) in enumerate([(0.92, 0.70), (0.50, 0.80)]):
+        root = tmp_path / f"draw{d}"
+        _write(root, "a", 0, 0.8)
+        _write_s2r(root, "a", 0, a, {"rms": 0.5, "kurtosis": 0.6}, a > 0.7, val=0.8)
+        _write_s2r(root, "b", 0, b, {"rms": 0.5, "kurtosis": 0.6}, b > 0.7, val=0.7)
+        build(str(root), plots=False)
+    out = tmp_path / "draws.md"
+    assert draws_board.main([str(tmp_path / "draw0"), str(tmp_path / "draw1" /
+                                                         "leaderboard.csv"),
+                             "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("## detect") and text.strip() == out.read_text().strip()
+    assert "| a | 0.92 * | 0.50 | 0.71 | 1 of 2 | 0.80 / 0.80 | 0.80 |" in text
+    assert "**a**, real 0.92 / 0.50 (mean 0.71)" in text and "b's, 0.75 (0.04 above)" in text
+    assert draws_board.main([str(tmp_path / "nowhere")]) == 2

@@ -1,0 +1,69 @@
+"""The sim-to-real board across draws of the simulations, and a pick that holds across them.
+
+    python scripts/draws_board.py results/sim2real_cwru_fe results/fe_draw1 results/fe_draw2 \\
+        [--task detect] [--out docs/results/draws/fan_end.md]
+
+Each argument is a board (a results folder with the ``leaderboard.csv`` that
+``brsbench-leaderboard`` writes, or that file) of the same preset generated with another
+dataset seed (``brsbench-generate dataset=cwru_fe seed=1``) and tested on the same real set.
+Per task, for the models on every board: the real balanced accuracy per draw (a star where
+the model beats its controls) and its mean, the rig-shift validation per draw and its mean;
+under it the pick across the draws, the highest mean validation, which reads no real label
+(``brsbench.models.leaderboard.across_draws``). A board's score is one draw's: a model that
+holds on every draw is one a user can trust more than one that won a single board.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from brsbench.errors import UserError
+from brsbench.models.leaderboard import across_draws, read_board
+
+
+def table(boards: list[list[dict]], task: str) -> list[str]:
+    rows, pick = across_draws(boards, task)
+    n = len(boards)
+    out = ["| model | " + " | ".join(f"draw {k}" for k in range(n)) + " | mean | beats its "
+           "controls | validation per draw | mean validation |",
+           "|---|" + "---|" * (n + 4)]
+    for r in sorted(rows, key=lambda r: (-r["validation_mean"], r["model"])):
+        cells = [f"{v:.2f}" + (" *" if b else "") for v, b in zip(r["real"], r["beats_per"])]
+        out.append(f"| {r['model']} | " + " | ".join(cells) + f" | {r['real_mean']:.2f} | "
+                   f"{r['beats']} of {n} | " + " / ".join(f"{v:.2f}" for v in r["validation"])
+                   + f" | {r['validation_mean']:.2f} |")
+    return out + ([""] + [pick] if pick else [])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("boards", nargs="+", help="results folders (or leaderboard.csv files), "
+                    "the first the board of dataset seed 0")
+    ap.add_argument("--task", action="append", help="detect, size or diagnose (default: every "
+                    "task on every board)")
+    ap.add_argument("--out", help="write the tables here (markdown) as well")
+    args = ap.parse_args(argv)
+    try:
+        boards = [read_board(b if b.endswith(".csv") else os.path.join(b, "leaderboard.csv"))
+                  for b in args.boards]
+        tasks = args.task or [t for t in ("detect", "size", "diagnose")
+                              if all(any(r["task"] == t and r["split"] == "sim2real"
+                                         for r in b) for b in boards)]
+        lines = []
+        for t in tasks:
+            lines += [f"## {t}", "", *table(boards, t), ""]
+    except (UserError, OSError) as e:
+        print(e, file=sys.stderr)
+        return 2
+    text = "\n".join(lines)
+    print(text)
+    if args.out:
+        with open(args.out, "w") as f:
+            f.write(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
