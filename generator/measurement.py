@@ -112,6 +112,7 @@ def apply_chain(signals: np.ndarray, accel: list[bool], fs: float, shaft_hz: flo
     # the sidebands' phases from their own stream: every channel's background and tones are
     # then the same with or without them
     rng_sb = seed_stream(seed, 6) if sidebands else None
+    sounding = [i for i, a in enumerate(m.tones_rms) if a > 0]  # the last tones of ``tones``
     gain = 10.0 ** (m.gain_db / 20.0)
     for c in range(x.shape[0]):
         if not accel[c]:
@@ -125,7 +126,6 @@ def apply_chain(signals: np.ndarray, accel: list[bool], fs: float, shaft_hz: flo
         if sidebands:
             # tone i times (1 + 2 sum_k r^k cos(2 pi 2 k line_hz t + psi_ik)): sideband -+k
             # has the tone's phase -+ psi_ik
-            sounding = [i for i, a in enumerate(m.tones_rms) if a > 0]  # last in ``tones``
             fixed = dict(zip(sounding, phases[len(tones) - len(sounding):]))
             psi = rng_sb.uniform(0.0, 2.0 * np.pi, (len(m.tones_hz), m.tones_sidebands))
             for f, a, i, k in sidebands:

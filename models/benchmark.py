@@ -463,11 +463,15 @@ class Sim2RealStep:
         record.test_dataset = dataset_info(spec.split_kwargs["test_dir"])
         bg = H.background_of(data.manifest)
         one_class = Sim2RealStep.one_class(spec, data, test, bg) if bg else None
+        # the controls are fitted, and the placebo and the controls' features computed, once:
+        # as they stand here and under the corrections in ``decisions``
+        fitted = fit_controls(data.x[data.train], data.y[data.train])
+        feats, placebo = control_features(test.x), strategy.placebo(test)
         record.sim2real = _sim2real_record(
-            spec.task, data.x[data.train], data.y[data.train], test, ev.proba,
-            strategy.placebo(test), strategy.classes_, data.class_names,
-            {k: v for k, v in (one_class or {}).items() if k != "note"})
-        record.sim2real.update(Sim2RealStep.decisions(spec, data, test, strategy, ev))
+            spec.task, fitted, feats, test, ev.proba, placebo, strategy.classes_,
+            data.class_names, {k: v for k, v in (one_class or {}).items() if k != "note"})
+        record.sim2real.update(Sim2RealStep.decisions(spec, data, test, strategy, ev,
+                                                      fitted, feats, placebo))
         # what an adapting model saw of the real set (its windows, never their labels)
         record.sim2real.update(target_part=test.target_part,
                                n_target=int(len(test.target)))
@@ -482,11 +486,13 @@ class Sim2RealStep:
 
     @staticmethod
     def decisions(spec: RunSpec, data: Prepared, test: "TestSet", strategy: FitStrategy,
-                  ev: Evaluation) -> dict:
+                  ev: Evaluation, fitted: dict, feats: dict, placebo: np.ndarray | None
+                  ) -> dict:
         """The model's score on its validation windows (``validation``: the rig-shift ones by
         default, what a user without real labels can read) and the real score under each
         correction of ``brsbench.models.sim2real.corrections`` (``corrected``), none of which
-        reads a real label."""
+        reads a real label; and the controls (``fitted``, on the test windows' ``feats``) and
+        the ``placebo`` under the same corrections (``controls_corrected``)."""
         n = len(data.class_names)
         v = {"scheme": spec.split_kwargs.get("validation", "random"),
              "windows": int(len(data.val)), "balanced_accuracy": None}
@@ -509,27 +515,26 @@ class Sim2RealStep:
                "corrected": corrections(test.y, ev.full, full_val, y_val, priors)}
         if len(data.val):  # the controls under the same corrections, to beat them there too
             out["controls_corrected"] = Sim2RealStep.corrected_controls(
-                data, test, val, strategy, priors, shares)
+                data, test, val, strategy, priors, shares, fitted, feats, placebo)
         return out
 
     @staticmethod
     def corrected_controls(data: Prepared, test: "TestSet", val: "TestSet",
-                           strategy: FitStrategy, priors: np.ndarray,
-                           shares: np.ndarray) -> dict:
-        """The RMS and kurtosis controls, and the placebo where the model has one, under each
+                           strategy: FitStrategy, priors: np.ndarray, shares: np.ndarray,
+                           fitted: dict, f_test: dict, placebo_test: np.ndarray | None
+                           ) -> dict:
+        """The RMS and kurtosis controls (``fitted`` on the training windows, read on the test
+        windows' features ``f_test``), and the placebo where the model has one, under each
         correction of ``corrections``: each control's own validation probabilities (on the
-        same rig-shift windows) set its offsets, as the model's set the model's. The controls
-        are fitted on the training windows as in ``_sim2real_record``; their posteriors assume
-        the training class shares, the placebo's the model's."""
+        same rig-shift windows) set its offsets, as the model's set the model's. The controls'
+        posteriors assume the training class shares, the placebo's the model's."""
         n = len(data.class_names)
         out = {}
-        fitted = fit_controls(data.x[data.train], data.y[data.train])
-        f_val, f_test = control_features(val.x), control_features(test.x)
+        f_val = control_features(val.x)
         for name, rule in fitted.items():
             pv = full_proba(control_proba(rule, f_val[name]), rule.classes_, n)
             pt = full_proba(control_proba(rule, f_test[name]), rule.classes_, n)
             out[name] = corrections(test.y, pt, pv, val.y, shares)
-        placebo_test = strategy.placebo(test)
         if placebo_test is not None:
             pv = full_proba(strategy.placebo(val), strategy.classes_, n)
             pt = full_proba(placebo_test, strategy.classes_, n)
@@ -1052,9 +1057,11 @@ def _subsample(ids: np.ndarray, limit: int | None, seed) -> tuple[np.ndarray, di
     return np.sort(ids[keep]), {"of": int(len(ids)), "kept": int(limit)}
 
 
-def _sim2real_record(task, x_train, y_train, test: TestSet, proba, placebo, classes,
+def _sim2real_record(task, fitted: dict, feats: dict, test: TestSet, proba, placebo, classes,
                      class_names, one_class: dict | None = None) -> dict:
-    """The controls, the placebo and the per-recording figures of a sim-to-real result."""
+    """The controls (``fitted``: ``fit_controls`` of the training windows, read on the test
+    windows' ``control_features``), the placebo and the per-recording figures of a
+    sim-to-real result."""
     from sklearn.metrics import roc_auc_score
 
     n = len(class_names)
@@ -1068,8 +1075,6 @@ def _sim2real_record(task, x_train, y_train, test: TestSet, proba, placebo, clas
         return out, pred
 
     controls = {}
-    fitted = fit_controls(x_train, y_train)
-    feats = control_features(test.x)
     for name, rule in fitted.items():
         controls[name], _ = scores(control_proba(rule, feats[name]), rule.classes_)
     if placebo is not None:

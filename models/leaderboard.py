@@ -683,6 +683,10 @@ def write_runs(records: list[dict], path: str) -> None:
         w.writerows(rows)
 
 
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
 def across_draws(boards: list[list[dict]], task: str) -> tuple[list[dict], str]:
     """The sim-to-real rows of one ``task`` on several boards, one per draw of the
     simulations (the same preset generated with other dataset seeds, tested on the same real
@@ -691,8 +695,9 @@ def across_draws(boards: list[list[dict]], task: str) -> tuple[list[dict], str]:
     draw and their mean; and the pick across the draws, the model of the highest mean
     validation (ties by name), which reads no real label. A board of another real set is
     refused: the draws must be scored on the same windows."""
-    per = [{r["model"]: r for r in b if r["split"] == "sim2real" and r["task"] == task}
-           for b in boards]
+    per = [{r.get("model"): r for r in b
+            if r.get("split") == "sim2real" and r.get("task") == task} for b in boards]
+
     def said(key):  # a board read back from its CSV has NaN where a row had nothing (a
         # board written before the real set's hash was in it: its name and recordings)
         return {r.get(key) for b in per for r in b.values() if isinstance(r.get(key), str)}
@@ -703,6 +708,16 @@ def across_draws(boards: list[list[dict]], task: str) -> tuple[list[dict], str]:
                             f"{'; '.join(sorted(said(key)))}); draws compare on one: give "
                             "boards tested on the same split.test_dir")
     models = sorted(set.intersection(*(set(b) for b in per))) if per else []
+    for k, b in enumerate(per):  # a board is a file someone may hand over: numbers or refused
+        for m in models:
+            real = b[m].get("real_balanced_accuracy")
+            val = b[m].get("validation_balanced_accuracy")
+            if not isinstance(m, str) or not _finite(real) or not (
+                    val is None or isinstance(val, float) and math.isnan(val) or _finite(val)):
+                raise UserError(f"board {k} (draw {k}): the {task} row of model {m!r} holds "
+                                f"real_balanced_accuracy {real!r}, validation_balanced_accuracy "
+                                f"{val!r}; a board's scores are numbers: rebuild it with "
+                                "brsbench-leaderboard")
     rows = []
     for m in models:
         real = [float(b[m]["real_balanced_accuracy"]) for b in per]

@@ -16,11 +16,22 @@ holds on every draw is one a user can trust more than one that won a single boar
 from __future__ import annotations
 
 import argparse
+import csv
 import os
 import sys
 
 from brsbench.errors import UserError
 from brsbench.models.leaderboard import across_draws, read_board
+
+
+def _read(path: str) -> list[dict]:
+    """A board's rows, or a refusal naming the file (missing, not text, not a CSV)."""
+    path = path if path.endswith(".csv") else os.path.join(path, "leaderboard.csv")
+    try:
+        return read_board(path)
+    except (OSError, UnicodeDecodeError, csv.Error) as e:
+        raise UserError(f"{path}: cannot be read as a leaderboard.csv ({type(e).__name__}: "
+                        f"{e}); give the folder brsbench-leaderboard wrote") from None
 
 
 def table(boards: list[list[dict]], task: str) -> list[str]:
@@ -46,15 +57,14 @@ def main(argv=None) -> int:
     ap.add_argument("--out", help="write the tables here (markdown) as well")
     args = ap.parse_args(argv)
     try:
-        boards = [read_board(b if b.endswith(".csv") else os.path.join(b, "leaderboard.csv"))
-                  for b in args.boards]
+        boards = [_read(b) for b in args.boards]
         tasks = args.task or [t for t in ("detect", "size", "diagnose")
                               if all(any(r["task"] == t and r["split"] == "sim2real"
                                          for r in b) for b in boards)]
         lines = []
         for t in tasks:
             lines += [f"## {t}", "", *table(boards, t), ""]
-    except (UserError, OSError) as e:
+    except UserError as e:
         print(e, file=sys.stderr)
         return 2
     text = "\n".join(lines)

@@ -13,15 +13,15 @@ label column, and their median between each pair of ``--edges``.
 from __future__ import annotations
 
 import argparse
-import json
-import os
+import sys
 
 import numpy as np
-import pyarrow.dataset as pads
 from scipy.stats import spearmanr
 
 from brsbench.analysis.spectra import time_statistics
+from brsbench.datasets.read import dataset_meta, load_windows, open_dataset
 from brsbench.datasets.sweep import label_column
+from brsbench.errors import UserError
 
 
 def main(argv=None) -> int:
@@ -30,16 +30,26 @@ def main(argv=None) -> int:
     ap.add_argument("--key", required=True, help="a randomised key, e.g. sensor.zeta[0]")
     ap.add_argument("--edges", type=float, nargs="*", default=[])
     args = ap.parse_args(argv)
-    with open(os.path.join(args.data_dir, "manifest.json")) as f:
-        channel = json.load(f)["config"]["channels"][0]
-    column = label_column(args.key)
-    table = pads.dataset(os.path.join(args.data_dir, "data")).to_table(
-        columns=["sim_id", channel, column]).to_pandas()
+    try:  # the dataset's shards verified against its manifest, as every reader does
+        ds = open_dataset(args.data_dir)
+        meta = dataset_meta(ds)
+        column = label_column(args.key)
+        drawn = [r["key"] for r in meta.get("randomized") or []]
+        if args.key not in drawn:
+            raise UserError(f"--key {args.key} is not randomised in {args.data_dir}; its "
+                            f"randomised keys: {', '.join(drawn) or 'none'}")
+        x, labels = load_windows(ds, meta["channels"][:1])
+    except (UserError, OSError) as e:
+        print(e, file=sys.stderr)
+        return 2
+    sims = labels.column("sim_id").to_numpy()
+    values = labels.column(column).to_numpy()
+    kurt_w = time_statistics(x[:, 0, :])["kurtosis"]
     kurt, value = [], []
-    for _, rows in table.groupby("sim_id"):
-        windows = np.stack(rows[channel].to_numpy()).astype(np.float64)
-        kurt.append(float(np.median(time_statistics(windows)["kurtosis"])))
-        value.append(float(rows[column].iloc[0]))
+    for sim in np.unique(sims):
+        sel = sims == sim
+        kurt.append(float(np.median(kurt_w[sel])))
+        value.append(float(values[sel][0]))
     kurt, value = np.array(kurt), np.array(value)
     p5, p50, p95 = np.percentile(kurt, [5, 50, 95])
     print(f"{len(kurt)} simulations: median window kurtosis {p50:.1f}, central 90 % "

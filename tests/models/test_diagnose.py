@@ -17,6 +17,7 @@ from brsbench.datasets.splits import make_split
 from brsbench.errors import UserError
 from brsbench.models import benchmark
 from brsbench.models.benchmark import _sim2real_record
+from brsbench.models.sim2real import control_features, fit_controls
 from brsbench.models.classical import make_logreg
 from brsbench.models.data import load
 from brsbench.models.leaderboard import build
@@ -310,15 +311,16 @@ def test_the_controls_hold_for_four_classes():
     x_train, y_train = _levels([0.01, 0.1, 1.0, 10.0])
     onehot = np.eye(4)
     same = _test_set(*_levels([0.01, 0.1, 1.0, 10.0], seed=1))
-    rec = _sim2real_record("diagnose", x_train, y_train, same, onehot[same.y], None,
-                           np.arange(4), DIAGNOSE_CLASSES)
+    fitted = fit_controls(x_train, y_train)
+    rec = _sim2real_record("diagnose", fitted, control_features(same.x), same, onehot[same.y],
+                           None, np.arange(4), DIAGNOSE_CLASSES)
     assert rec["controls"]["rms"]["balanced_accuracy"] == 1.0
     assert rec["model"]["balanced_accuracy"] == 1.0 and not rec["beats_controls"]
     assert "auroc" not in rec["controls"]["rms"]
     reversed_ = _test_set(*_levels([10.0, 1.0, 0.1, 0.01], seed=2))
     placebo = np.tile(onehot[0], (len(reversed_.y), 1))  # always healthy: chance, 0.25
-    rec = _sim2real_record("diagnose", x_train, y_train, reversed_, onehot[reversed_.y],
-                           placebo, np.arange(4), DIAGNOSE_CLASSES)
+    rec = _sim2real_record("diagnose", fitted, control_features(reversed_.x), reversed_,
+                           onehot[reversed_.y], placebo, np.arange(4), DIAGNOSE_CLASSES)
     assert rec["controls"]["rms"]["balanced_accuracy"] == 0.0
     assert rec["controls"]["placebo"]["balanced_accuracy"] == 0.25
     assert rec["controls"]["kurtosis"]["balanced_accuracy"] < 0.95  # Gaussian in every class
@@ -327,8 +329,9 @@ def test_the_controls_hold_for_four_classes():
     assert len(votes["recordings"]) == 12 and votes["vote_balanced_accuracy"] == 1.0
     assert {r["vote"] for r in votes["recordings"]} == set(DIAGNOSE_CLASSES)
     # a placebo that scores as well as the model: not above its controls
-    rec = _sim2real_record("diagnose", x_train, y_train, reversed_, onehot[reversed_.y],
-                           onehot[reversed_.y], np.arange(4), DIAGNOSE_CLASSES)
+    rec = _sim2real_record("diagnose", fitted, control_features(reversed_.x), reversed_,
+                           onehot[reversed_.y], onehot[reversed_.y], np.arange(4),
+                           DIAGNOSE_CLASSES)
     assert not rec["beats_controls"]
 
 

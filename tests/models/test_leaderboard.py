@@ -285,3 +285,18 @@ def test_the_draws_script_prints_each_task_and_its_pick(tmp_path, capsys):
     assert "| a | 0.92 * | 0.50 | 0.71 | 1 of 2 | 0.80 / 0.80 | 0.80 |" in text
     assert "**a**, real 0.92 / 0.50 (mean 0.71)" in text and "b's, 0.75 (0.04 above)" in text
     assert draws_board.main([str(tmp_path / "nowhere")]) == 2
+    # a damaged board is refused by name, never a traceback
+    (tmp_path / "bin.csv").write_bytes(b"\xff\xfe\x00garbage")
+    assert draws_board.main([str(tmp_path / "draw0"), str(tmp_path / "bin.csv")]) == 2
+    assert "bin.csv: cannot be read as a leaderboard.csv" in capsys.readouterr().err
+    with open(tmp_path / "draw1" / "leaderboard.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    for r in rows:
+        if r["split"] == "sim2real":
+            r["real_balanced_accuracy"] = "high"
+    with open(tmp_path / "bad.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    assert draws_board.main([str(tmp_path / "draw0"), str(tmp_path / "bad.csv")]) == 2
+    assert "holds real_balanced_accuracy 'high'" in capsys.readouterr().err
