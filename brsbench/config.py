@@ -311,7 +311,9 @@ class MeasurementConfig:
     (docs/model.md section 13); off at its defaults. Levels are RMS in m/s^2.
 
     A background noise of power spectral density ``~ 1/f^background_alpha`` between
-    ``background_low_hz`` and ``background_high_hz`` (null: Nyquist) at ``background_rms``;
+    ``background_low_hz`` and ``background_high_hz`` (null: Nyquist) at ``background_rms``,
+    ``background_structure_share`` of its power a broadband force on the recorded housing
+    seen through that housing's mode and the sensor path, the rest added at the output;
     ``shaft_harmonics`` tones at ``h fs`` of RMS ``shaft_tone_rms / h``; ``line_harmonics`` tones
     at ``h line_hz`` of RMS ``line_tone_rms / h``; tones at ``tones_hz`` of RMS ``tones_rms``,
     each amplitude-modulated at twice the supply frequency when ``tones_sidebands`` > 0 (its
@@ -326,6 +328,12 @@ class MeasurementConfig:
     background_low_hz: float = _num(10.0, 0.0, 1e7, unit="Hz", fix=_CHAIN_FIX)
     background_high_hz: Optional[float] = _num(None, 0.0, 1e7, lo_open=True, unit="Hz",
                                                fix=_CHAIN_FIX)
+    # the share of the background's power that is a broadband force on the recorded housing,
+    # read through the housing's own mode and the sensor path; the rest is added at the
+    # output as before (docs/model.md section 13). Added after datasets were written: left
+    # out of a dataset's content while at its default
+    background_structure_share: float = field(default=0.0, metadata={
+        "range": Range(0.0, 1.0, fix=_CHAIN_FIX), OPTIONAL: True})
     shaft_harmonics: int = _int(0, 0, 100, fix=_CHAIN_FIX)
     shaft_tone_rms: float = _num(0.0, 0.0, 1e6, unit="m/s^2", fix=_CHAIN_FIX)
     line_hz: float = _num(60.0, 1.0, 1e4, unit="Hz", fix=_CHAIN_FIX)

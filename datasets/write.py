@@ -89,6 +89,8 @@ def content_config(cfg: GenerateConfig) -> dict:
     for k in _RUN_KEYS:
         d.pop(k)
     default = dataclasses.asdict(_DEFAULT)
+    if not d["measurement"]["background_rms"]:  # a path of no background changes no row
+        d["measurement"]["background_structure_share"] = 0.0
     for key in _OPTIONAL_KEYS:
         *parents, name = key.split(".")
         mine, base = d, default

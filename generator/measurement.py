@@ -10,9 +10,11 @@ levels are the config's (a dataset draws them per simulation with ``randomize``)
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+
 import numpy as np
 
-from brsbench.config import MeasurementConfig, SensorConfig
+from brsbench.config import HousingConfig, MeasurementConfig, SensorConfig
 
 #: the chain at its defaults: adds nothing, changes nothing
 OFF = MeasurementConfig()
@@ -54,16 +56,28 @@ def apply_rolloff(x: np.ndarray, fs: float, m: MeasurementConfig) -> np.ndarray:
     return np.fft.irfft(np.fft.rfft(x) * rolloff_gain(np.fft.rfftfreq(n, 1.0 / fs), m), n=n)
 
 
-def background(n: int, fs: float, m: MeasurementConfig, rng: np.random.Generator) -> np.ndarray:
+def background(n: int, fs: float, m: MeasurementConfig, rng: np.random.Generator,
+               path: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
     """Gaussian noise of ``n`` samples whose power spectral density is ``~ f^-alpha`` between
     ``background_low_hz`` and ``background_high_hz`` (null: Nyquist) and zero elsewhere,
-    scaled to RMS ``background_rms`` exactly."""
+    scaled to RMS ``background_rms`` exactly. With ``path`` (the frequency response, of ``f``
+    in Hz, of :func:`structure_path`) and ``s = background_structure_share`` > 0, the power
+    spectrum is ``(1 - s)`` that shape and ``s`` the shape times ``|path|^2``, each of unit
+    power (docs/model.md section 13): the law of the sum of two independent noises, from the
+    same draws as the path-free background."""
     spec = np.fft.rfft(rng.standard_normal(n))
     f = np.fft.rfftfreq(n, 1.0 / fs)
     high = fs / 2.0 if m.background_high_hz is None else min(m.background_high_hz, fs / 2.0)
     band = (f >= m.background_low_hz) & (f <= high) & (f > 0)
     shape = np.zeros_like(f)
     shape[band] = f[band] ** (-0.5 * m.background_alpha)  # amplitude ~ sqrt(PSD)
+    s = m.background_structure_share
+    if path is not None and s > 0:
+        direct = shape * shape
+        through = direct * np.abs(path(f)) ** 2
+        pd, pt = direct.sum(), through.sum()
+        if pd > 0 and pt > 0:
+            shape = np.sqrt((1.0 - s) * direct / pd + s * through / pt)
     x = np.fft.irfft(spec * shape, n)
     rms = np.sqrt(np.mean(x * x))
     return x * (m.background_rms / rms) if rms > 0 else x
@@ -96,11 +110,14 @@ def sideband_list(m: MeasurementConfig) -> list[tuple[float, float, int, int]]:
 
 
 def apply_chain(signals: np.ndarray, accel: list[bool], fs: float, shaft_hz: float,
-                m: MeasurementConfig, seed: int) -> np.ndarray:
+                m: MeasurementConfig, seed: int,
+                paths: Sequence[Callable[[np.ndarray], np.ndarray] | None] | None = None
+                ) -> np.ndarray:
     """The record ``signals`` (channels x samples) as the sensor gives it: each acceleration
     channel (``accel[c]``) plus its own background and tones (independent draws per channel),
     times ``10^(gain_db / 20)``. Other channels are returned unchanged; so is everything when
-    the chain is off."""
+    the chain is off. ``paths[c]``: channel ``c``'s structural path (:func:`structure_path`)
+    for ``background_structure_share``, None for none."""
     if is_off(m) or not any(accel):
         return signals
     x = np.array(signals, dtype=np.float64)
@@ -119,7 +136,7 @@ def apply_chain(signals: np.ndarray, accel: list[bool], fs: float, shaft_hz: flo
             continue
         phases = rng.uniform(0.0, 2.0 * np.pi, len(tones))
         if m.background_rms > 0:
-            x[c] += background(n, fs, m, rng)
+            x[c] += background(n, fs, m, rng, None if paths is None else paths[c])
         for (f, a), ph in zip(tones, phases):
             if f < fs / 2.0:  # a tone above Nyquist is not in the record
                 x[c] += np.sqrt(2.0) * a * np.cos(2.0 * np.pi * f * t + ph)
@@ -145,3 +162,30 @@ def sensor_response(f_hz: np.ndarray, sensor: SensorConfig) -> np.ndarray:
         wk = 2.0 * np.pi * f
         h += g * wk * wk / (wk * wk - w * w + 2j * z * wk * w)
     return h
+
+
+def housing_accelerance(f_hz: np.ndarray, freq_hz: float, zeta: float) -> np.ndarray:
+    """A housing mode's acceleration per unit force, in units of its mass's inverse
+    (docs/model.md section 13): ``-w^2 / (w_h^2 - w^2 + 2 i zeta w_h w)``, rising as
+    ``(f / f_h)^2`` below the mode, ``1 / (2 zeta)`` at it, 1 (the mass line) above."""
+    w = 2.0 * np.pi * np.asarray(f_hz, dtype=np.float64)
+    wh = 2.0 * np.pi * freq_hz
+    return -w * w / (wh * wh - w * w + 2j * zeta * wh * w)
+
+
+def structure_path(channel: str, housing: HousingConfig, sensor: SensorConfig
+                   ) -> Callable[[np.ndarray], np.ndarray]:
+    """The structural path of ``background_structure_share`` to the housing channel ``channel``
+    (``acc_yh4``: y of the housing at node 4): a broadband force on the housing read through
+    the housing's own mode in the channel's direction (uncoupled from the rotor), and through
+    the sensor path (section 11) when ``channel`` is the sensor's."""
+    axis = channel.split("_")[1][0]
+    freq, zeta = ((housing.freq_x_hz, housing.zeta_x) if axis == "x"
+                  else (housing.freq_y_hz, housing.zeta_y))
+    mount = sensor if sensor.channel == channel else None
+
+    def path(f_hz: np.ndarray) -> np.ndarray:
+        h = housing_accelerance(f_hz, freq, zeta)
+        return h * sensor_response(f_hz, mount) if mount is not None else h
+
+    return path

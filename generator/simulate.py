@@ -26,7 +26,7 @@ from brsbench.errors import SimulationError, UserError, invalid
 from . import _kernels as K
 from .geometry import (Bearing, ball_stiffness, characteristic_frequencies, defect_span,
                        get_bearing, half_width_per_root_approach, raceway_radius_m)
-from .measurement import apply_chain, seed_stream
+from .measurement import apply_chain, seed_stream, structure_path
 
 CHANNEL_RE = re.compile(r"^(disp|vel|acc)_([xy])(h?)([1-5])$")
 _KINDS = {"disp": K.CH_DISP, "vel": K.CH_VEL, "acc": K.CH_ACC}
@@ -181,6 +181,22 @@ def _validate_options(c: SimulateConfig) -> None:
         raise invalid("measurement.tones_rms", list(m.tones_rms),
                       f"one level per tone ({len(m.tones_hz)} in measurement.tones_hz)",
                       "give measurement.tones_hz and measurement.tones_rms the same length")
+    if m.background_structure_share > 0 and m.background_rms > 0:
+        for name in c.channels:
+            mt = CHANNEL_RE.match(str(name))
+            if mt is None:  # not a channel: refused by name where the channels are read
+                continue
+            kind, _, housing, _ = mt.groups()
+            if kind == "acc" and not housing:  # (a housing's on rigid housings: refused)
+                raise invalid("measurement.background_structure_share",
+                              m.background_structure_share,
+                              "0 where a channel is not on a housing (the path is a "
+                              "housing's mode) "
+                              f"(channel {name} is a rotor node's)",
+                              "record the housings' channels (acc_yh2, acc_yh4) with "
+                              "rotor.flexible_housings=true, or set "
+                              "measurement.background_structure_share=0 (docs/model.md "
+                              "section 13)")
     if m.background_high_hz is not None and m.background_high_hz <= m.background_low_hz:
         raise invalid("measurement.background_high_hz", m.background_high_hz,
                       f"above measurement.background_low_hz ({m.background_low_hz:g} Hz)",
@@ -560,7 +576,13 @@ def _finish(prep: Case, raw: np.ndarray, names: tuple, counters: np.ndarray) -> 
     _, _, _, n_out, edge_before = _timing(c)
     sig = _decimate(raw, c.oversample, n_out, edge_before).astype(np.float32)
     accel = [code != K.CH_DISP and code != K.CH_VEL for code in prep.channel_codes()[1][:, 0]]
-    sig = apply_chain(sig, accel, c.sample_rate_hz, c.speed_rpm / 60.0, c.measurement, c.seed)
+    paths = None
+    if c.measurement.background_structure_share > 0:  # housing channels (validated)
+        paths = [structure_path(name, c.rotor.front_housing if name.endswith("2")
+                                else c.rotor.rear_housing, c.sensor) if is_acc else None
+                 for name, is_acc in zip(names, accel)]
+    sig = apply_chain(sig, accel, c.sample_rate_hz, c.speed_rpm / 60.0, c.measurement, c.seed,
+                      paths)
     sig = add_noise(sig, c.snr_db, c.seed)
     params = {"speed_rpm": float(c.speed_rpm), "defect_mm": float(c.defect_mm),
               "clearance_um": float(c.clearance_um), "snr_db": float(c.snr_db),

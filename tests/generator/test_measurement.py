@@ -6,8 +6,9 @@ import pytest
 from brsbench.config import MeasurementConfig
 from brsbench.generator import simulate
 from brsbench.analysis.spectra import envelope_spectrum, line_prominence
-from brsbench.generator.measurement import (apply_chain, background, rolloff_gain, sideband_list,
-                                            tone_list)
+from brsbench.generator.measurement import (apply_chain, background, housing_accelerance,
+                                            rolloff_gain, sensor_response, sideband_list,
+                                            structure_path, tone_list)
 
 FS = 12_000.0
 N = 24_000
@@ -152,6 +153,85 @@ def test_simulate_applies_the_chain_to_acceleration_channels():
     assert np.sqrt(np.mean(extra.astype(float) ** 2)) == pytest.approx(1.0, rel=1e-3)
 
 
+def test_a_housing_mode_accelerance_is_its_closed_form():
+    # -w^2 / (w_h^2 - w^2 + 2 i zeta w_h w): (f / f_h)^2 far below, 1 / (2 zeta) at, 1 above
+    h = housing_accelerance(np.array([10.0, 3000.0, 3e6]), 3000.0, 0.02)
+    assert abs(h[0]) == pytest.approx((10.0 / 3000.0) ** 2, rel=1e-4)
+    assert abs(h[1]) == pytest.approx(1 / 0.04, rel=1e-12)
+    assert abs(h[2]) == pytest.approx(1.0, rel=1e-5)
+
+
+@pytest.mark.parametrize("share", [1.0, 0.3])
+def test_a_structural_background_is_the_same_draw_shaped_by_the_path_then_scaled(share):
+    """docs/model.md section 13: background_structure_share s gives the background the power
+    spectrum (1 - s) P / |P| + s P |path|^2 / |P path^2| from the same draws; bin by bin the
+    record is the path-free one times the square root of that over P, and one constant."""
+    from brsbench.config import HousingConfig, SensorConfig
+    m = MeasurementConfig(background_rms=0.5, background_alpha=1.0, background_low_hz=20.0,
+                          background_structure_share=share)
+    sensor = SensorConfig(channel="acc_yh4", direct=1.0, freq_hz=[2500.0, 4200.0],
+                          zeta=[0.02, 0.05], gain=[0.7, 0.3])
+    path = structure_path("acc_yh4", HousingConfig(freq_x_hz=5000.0, freq_y_hz=1800.0,
+                                                   zeta_y=0.03), sensor)
+    plain = background(N, FS, m, np.random.default_rng(4))  # no path: as before
+    assert np.array_equal(plain, background(N, FS, MeasurementConfig(
+        background_rms=0.5, background_alpha=1.0, background_low_hz=20.0),
+        np.random.default_rng(4)))
+    shaped = background(N, FS, m, np.random.default_rng(4), path)
+    assert np.sqrt(np.mean(shaped ** 2)) == pytest.approx(0.5, rel=1e-12)
+    f = np.fft.rfftfreq(N, 1 / FS)
+    band = f >= 20.0
+    ratio = np.fft.rfft(shaped)[band] / np.fft.rfft(plain)[band]
+    # y: the housing's y mode, then the mount
+    h2 = np.abs(housing_accelerance(f[band], 1800.0, 0.03) * sensor_response(f[band], sensor)) ** 2
+    p = f[band] ** -1.0
+    want = np.sqrt((1 - share) / p.sum() + share * h2 / (p * h2).sum())
+    c = ratio / want
+    np.testing.assert_allclose(c, c[0], rtol=1e-8)  # real: the path's magnitude
+    # a channel that is not the sensor's gets the housing's mode alone
+    other = structure_path("acc_xh4", HousingConfig(freq_x_hz=5000.0), sensor)
+    np.testing.assert_allclose(other(f[band]), housing_accelerance(f[band], 5000.0, 0.05))
+
+
+def test_simulate_sends_the_background_through_the_recorded_housing_and_its_mount():
+    rotor = dict(flexible_housings=True, rear_housing=dict(freq_y_hz=2000.0, zeta_y=0.02),
+                 front_housing=dict(freq_y_hz=4500.0))
+    sensor = dict(channel="acc_yh4", direct=1.0, freq_hz=[3500.0], zeta=[0.03], gain=[0.5])
+    kw = dict(duration_s=0.2, settle_s=0.05, channels=["acc_yh4", "acc_yh2"], rotor=rotor,
+              sensor=sensor, seed=5)
+    m = dict(background_rms=20.0, background_alpha=0.5, background_low_hz=20.0)
+    clean = simulate(**kw)
+    out = simulate(**kw, measurement=m)
+    through = simulate(**kw, measurement=dict(m, background_structure_share=1.0))
+    f = np.fft.rfftfreq(clean.signals.shape[1], 1 / 25600.0)
+    band = (f > 100.0) & (f < 10000.0)
+    from brsbench.config import HousingConfig, SensorConfig
+    for ch, housing in (("acc_yh4", HousingConfig(freq_y_hz=2000.0, zeta_y=0.02)),
+                        ("acc_yh2", HousingConfig(freq_y_hz=4500.0))):
+        a = np.fft.rfft((out[ch] - clean[ch]).astype(float))[band]
+        b = np.fft.rfft((through[ch] - clean[ch]).astype(float))[band]
+        want = np.abs(structure_path(ch, housing, SensorConfig(**sensor))(f[band]))
+        c = b / a / want
+        strong = np.abs(a) > 0.1 * np.median(np.abs(a))  # float32 records
+        np.testing.assert_allclose(np.abs(c[strong]), np.median(np.abs(c[strong])), rtol=2e-2)
+        rms = np.sqrt(np.mean((through[ch] - clean[ch]).astype(float) ** 2))
+        assert rms == pytest.approx(20.0, rel=1e-3)
+
+
+def test_a_structural_share_at_its_default_or_without_a_background_moves_no_hash():
+    from brsbench.datasets.write import dataset_hash, to_generate_config
+    base = dict(name="h", sweep=dict(speed_rpm=[1800.0], defect_mm=[0.0]))
+    plain = dataset_hash(to_generate_config(base))
+    assert dataset_hash(to_generate_config(dict(base, measurement=dict(
+        background_structure_share=0.0)))) == plain
+    assert dataset_hash(to_generate_config(dict(base, measurement=dict(
+        background_structure_share=0.5)))) == plain  # no background: no row changes
+    on = dict(background_rms=0.5)
+    assert dataset_hash(to_generate_config(dict(base, measurement=dict(
+        on, background_structure_share=0.5)))) != dataset_hash(to_generate_config(dict(
+            base, measurement=on)))
+
+
 @pytest.mark.parametrize("order", [1, 4, 8])
 def test_the_rolloff_is_the_butterworth_magnitude_on_acceleration_channels_only(order):
     """Every frequency bin of the channel is scaled by 1 / sqrt(1 + (f / fc)^(2n)): -3 dB at
@@ -215,6 +295,16 @@ FLEX = dict(flexible_housings=True)
     (dict(measurement=dict(background_low_hz=500.0, background_high_hz=100.0)),
      "measurement.background_high_hz", "low < high"),
     (dict(measurement=dict(rolloff_hz=0.0)), "measurement.rolloff_hz", "Hz"),
+    (dict(measurement=dict(background_structure_share=1.5)),
+     "measurement.background_structure_share", "[0, 1]"),
+    (dict(measurement=dict(background_rms=0.5, background_structure_share=0.5)),
+     "measurement.background_structure_share", "acc_x4 is a rotor node"),
+    (dict(channels=["acc_yh4", "acc_y2"], rotor=FLEX,
+          measurement=dict(background_rms=0.5, background_structure_share=1.0)),
+     "measurement.background_structure_share", "acc_y2 is a rotor node"),
+    (dict(channels=["acc_yh4"], measurement=dict(background_rms=0.5,
+                                                 background_structure_share=1.0)),
+     "channels[0]", "flexible_housings=true"),
     (dict(measurement=dict(rolloff_hz=5000.0, rolloff_order=0)), "measurement.rolloff_order",
      "[1, 16]"),
 ])
