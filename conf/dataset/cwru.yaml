@@ -40,7 +40,12 @@
 #   amplitude-modulated at twice the line frequency (an electrical machine's tones come from
 #   magnetic forces that go with the flux squared): three sideband pairs 120 Hz apart, pair k
 #   at r^k of the tone, r drawn over 0-0.34 (from a pure tone to the deepest modulation whose
-#   factor, a square's, never goes negative: 2 (r + r^2 + r^3) <= 1; docs/model.md section 13).
+#   factor, a square's, never goes negative: 2 (r + r^2 + r^3) <= 1; docs/model.md section 13);
+# - the share of the background's power that comes through the structure, 0-1: a running
+#   machine's broadband vibration is mostly forces inside it that reach the sensor through the
+#   housing's mode and the mount as a defect's do, the rest (the floor's motion, the
+#   electronics) arrives as it is, and which part dominates on a given machine its user does
+#   not know (docs/model.md section 13).
 # 1,300 simulations of 1.7 s (100 draws x healthy, 4 ball, 4 inner, 4 outer): 13,000 windows.
 defaults:
   - override /rotor: cwru
@@ -120,5 +125,6 @@ randomize:
   - {key: measurement.tones_sideband_ratio, low: 0.0, high: 0.34}
   - {key: measurement.gain_db, low: -3.0, high: 3.0}
   - {key: measurement.rolloff_hz, low: 3000.0, high: 6000.0}
+  - {key: measurement.background_structure_share, low: 0.0, high: 1.0}
 shard:
   count: 8

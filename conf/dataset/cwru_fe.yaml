@@ -55,3 +55,4 @@ randomize:
   - {key: measurement.tones_sideband_ratio, low: 0.0, high: 0.34}
   - {key: measurement.gain_db, low: -3.0, high: 3.0}
   - {key: measurement.rolloff_hz, low: 3000.0, high: 6000.0}
+  - {key: measurement.background_structure_share, low: 0.0, high: 1.0}
