@@ -181,6 +181,12 @@ def _validate_options(c: SimulateConfig) -> None:
         raise invalid("measurement.tones_rms", list(m.tones_rms),
                       f"one level per tone ({len(m.tones_hz)} in measurement.tones_hz)",
                       "give measurement.tones_hz and measurement.tones_rms the same length")
+    if m.tones_sidebands and not m.tones_hz:
+        raise invalid("measurement.tones_sidebands", m.tones_sidebands,
+                      "0 without measurement.tones_hz (the sidebands modulate those tones; "
+                      "the shaft and line tones are not modulated)",
+                      "list the machine's tones in measurement.tones_hz and tones_rms, or set "
+                      "measurement.tones_sidebands=0 (docs/model.md section 13)")
     if m.background_structure_share > 0 and m.background_rms > 0:
         for name in c.channels:
             mt = CHANNEL_RE.match(str(name))

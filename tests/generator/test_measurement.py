@@ -295,6 +295,8 @@ FLEX = dict(flexible_housings=True)
     (dict(measurement=dict(background_low_hz=500.0, background_high_hz=100.0)),
      "measurement.background_high_hz", "low < high"),
     (dict(measurement=dict(rolloff_hz=0.0)), "measurement.rolloff_hz", "Hz"),
+    (dict(measurement=dict(tones_sidebands=2)), "measurement.tones_sidebands",
+     "without measurement.tones_hz"),
     (dict(measurement=dict(background_structure_share=1.5)),
      "measurement.background_structure_share", "[0, 1]"),
     (dict(measurement=dict(background_rms=0.5, background_structure_share=0.5)),
