@@ -196,9 +196,8 @@ def _validate_options(c: SimulateConfig) -> None:
             if kind == "acc" and not housing:  # (a housing's on rigid housings: refused)
                 raise invalid("measurement.background_structure_share",
                               m.background_structure_share,
-                              "0 where a channel is not on a housing (the path is a "
-                              "housing's mode) "
-                              f"(channel {name} is a rotor node's)",
+                              f"0 while a rotor node's acceleration is recorded (channel "
+                              f"{name}; the structural path is a housing's mode)",
                               "record the housings' channels (acc_yh2, acc_yh4) with "
                               "rotor.flexible_housings=true, or set "
                               "measurement.background_structure_share=0 (docs/model.md "
@@ -583,12 +582,12 @@ def _finish(prep: Case, raw: np.ndarray, names: tuple, counters: np.ndarray) -> 
     sig = _decimate(raw, c.oversample, n_out, edge_before).astype(np.float32)
     accel = [code != K.CH_DISP and code != K.CH_VEL for code in prep.channel_codes()[1][:, 0]]
     paths = None
-    if c.measurement.background_structure_share > 0:  # housing channels (validated)
+    m = c.measurement
+    if m.background_structure_share > 0 and m.background_rms > 0:  # housings (validated)
         paths = [structure_path(name, c.rotor.front_housing if name.endswith("2")
                                 else c.rotor.rear_housing, c.sensor) if is_acc else None
                  for name, is_acc in zip(names, accel)]
-    sig = apply_chain(sig, accel, c.sample_rate_hz, c.speed_rpm / 60.0, c.measurement, c.seed,
-                      paths)
+    sig = apply_chain(sig, accel, c.sample_rate_hz, c.speed_rpm / 60.0, m, c.seed, paths)
     sig = add_noise(sig, c.snr_db, c.seed)
     params = {"speed_rpm": float(c.speed_rpm), "defect_mm": float(c.defect_mm),
               "clearance_um": float(c.clearance_um), "snr_db": float(c.snr_db),
