@@ -26,7 +26,7 @@ import brsbench
 from brsbench.config import OPTIONAL, GenerateConfig, RecordingConfig, SystemConfig, load
 from brsbench.errors import DatasetExistsError, SimulationError, UserError  # noqa: F401
 from brsbench.generator import get_bearing, resolve_config
-from brsbench.generator.simulate import add_noise, simulate_batch, unit_noise
+from brsbench.generator.simulate import CHANNEL_RE, add_noise, simulate_batch, unit_noise
 
 from . import history
 from . import shards as S
@@ -89,8 +89,9 @@ def content_config(cfg: GenerateConfig) -> dict:
     for k in _RUN_KEYS:
         d.pop(k)
     default = dataclasses.asdict(_DEFAULT)
-    if not d["measurement"]["background_rms"]:  # a path of no background changes no row
-        d["measurement"]["background_structure_share"] = 0.0
+    drawn = {r["key"] for r in d.get("randomize") or []}
+    if not d["measurement"]["background_rms"] and "measurement.background_rms" not in drawn:
+        d["measurement"]["background_structure_share"] = 0.0  # no background: no row moves
     for key in _OPTIONAL_KEYS:
         *parents, name = key.split(".")
         mine, base = d, default
@@ -156,6 +157,7 @@ def _checked(config: Any = None, **overrides: Any
     points = build_points(cfg)
     snrs = snr_levels(cfg)
     resolve_config(**simulate_kwargs(cfg), speed_rpm=points[0].speed_actual_rpm)
+    _check_structure_share(cfg)
     n_samples = int(round(cfg.duration_s * cfg.sample_rate_hz))
     if cfg.window > n_samples:
         raise UserError(f"window must be an integer in [16, {n_samples}] (the samples of one "
@@ -173,6 +175,36 @@ def _checked(config: Any = None, **overrides: Any
         raise UserError(f"shard.count={sh.count} exceeds the {len(points)} simulations of the "
                         f"sweep: some shards would be empty; use shard.count<={len(points)}")
     return cfg, points, snrs, bg
+
+
+def _check_structure_share(cfg: GenerateConfig) -> None:
+    """What the first point's check cannot see: a structural share or a background drawn
+    per simulation (``randomize``) with a rotor node's acceleration recorded, which some
+    simulation would refuse mid-run (docs/model.md section 13)."""
+    entries = {r.key: (i, r) for i, r in enumerate(cfg.randomize)}
+    m = cfg.measurement
+
+    def may_be_positive(key: str, base: float) -> tuple[bool, str]:
+        if key in entries:
+            i, r = entries[key]
+            return max(r.low, r.high) > 0, (f"randomize[{i}] ({key}, drawn over "
+                                            f"[{r.low:g}, {r.high:g}])")
+        return base > 0, f"{key}={base:g}"
+
+    share, share_where = may_be_positive("measurement.background_structure_share",
+                                         m.background_structure_share)
+    level, _ = may_be_positive("measurement.background_rms", m.background_rms)
+    if not (share and level):
+        return
+    for name in cfg.channels:
+        mt = CHANNEL_RE.match(str(name))
+        if mt and mt.group(1) == "acc" and not mt.group(3):
+            raise UserError(
+                f"{share_where} sends the background through a housing's mode, and channel "
+                f"{name} is a rotor node's acceleration, which has no housing; record the "
+                "housings' channels (acc_xh2, acc_yh2, acc_xh4, acc_yh4) with "
+                "rotor.flexible_housings=true, or drop the structural share (its randomize "
+                "entry, or measurement.background_structure_share=0; docs/model.md section 13)")
 
 
 def _metadata(cfg: GenerateConfig, h: str) -> dict:

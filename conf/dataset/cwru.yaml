@@ -43,8 +43,8 @@
 #   factor, a square's, never goes negative: 2 (r + r^2 + r^3) <= 1; docs/model.md section 13);
 # - the share of the background's power that comes through the structure, 0-1: a running
 #   machine's broadband vibration is mostly forces inside it that reach the sensor through the
-#   housing's mode and the mount as a defect's do, the rest (the floor's motion, the
-#   electronics) arrives as it is, and which part dominates on a given machine its user does
+#   housing's mode and the mount as a defect's do, the rest (electrical noise, other paths)
+#   is taken to arrive as it is, and which part dominates on a given machine its user does
 #   not know (docs/model.md section 13).
 # 1,300 simulations of 1.7 s (100 draws x healthy, 4 ball, 4 inner, 4 outer): 13,000 windows.
 defaults:

@@ -232,7 +232,38 @@ def test_a_structural_share_at_its_default_or_without_a_background_moves_no_hash
             base, measurement=on)))
 
 
+def test_a_structural_share_with_a_drawn_background_is_in_the_hash():
+    # a background drawn per simulation is a background: the share moves its rows
+    from brsbench.datasets.write import dataset_hash, to_generate_config
+    base = dict(name="h", sweep=dict(speed_rpm=[1800.0], defect_mm=[0.0]),
+                randomize=[dict(key="measurement.background_rms", low=0.2, high=1.0)])
+    assert dataset_hash(to_generate_config(dict(base, measurement=dict(
+        background_structure_share=0.7)))) != dataset_hash(to_generate_config(base))
+
+
+def test_a_drawn_structural_share_with_a_rotor_node_recorded_is_refused_before_the_run(
+        tmp_path):
+    """The first point's check resolves the base config; a share drawn per simulation
+    would be refused mid-run by some simulation, after the target was prepared."""
+    from brsbench.datasets.write import validate
+    cfg = dict(name="h", out_dir=str(tmp_path / "d"), duration_s=0.1, settle_s=0.05,
+               sample_rate_hz=12000.0, window=256, channels=["acc_yh4", "acc_y4"],
+               rotor=dict(flexible_housings=True),
+               sweep=dict(speed_rpm=[1800.0], defect_mm=[0.0], n_draws=2),
+               measurement=dict(background_rms=0.5), shard=dict(count=1),
+               randomize=[dict(key="measurement.background_structure_share", low=0.0,
+                               high=1.0)])
+    with pytest.raises(ValueError) as info:
+        validate(cfg)
+    msg = str(info.value)
+    assert "randomize[0] (measurement.background_structure_share" in msg
+    assert "acc_y4" in msg and "drop the structural share" in msg, msg
+    validate(dict(cfg, channels=["acc_yh4", "disp_y4"]))  # a housing and a displacement: fine
+    assert not (tmp_path / "d").exists()  # a check writes nothing
+
+
 @pytest.mark.parametrize("order", [1, 4, 8])
+
 def test_the_rolloff_is_the_butterworth_magnitude_on_acceleration_channels_only(order):
     """Every frequency bin of the channel is scaled by 1 / sqrt(1 + (f / fc)^(2n)): -3 dB at
     the corner, -6n dB per octave above it, nothing below it to within its own shape."""
