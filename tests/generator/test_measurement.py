@@ -159,6 +159,12 @@ def test_a_housing_mode_accelerance_is_its_closed_form():
     assert abs(h[0]) == pytest.approx((10.0 / 3000.0) ** 2, rel=1e-4)
     assert abs(h[1]) == pytest.approx(1 / 0.04, rel=1e-12)
     assert abs(h[2]) == pytest.approx(1.0, rel=1e-5)
+    # the same as the ratio of polynomials s^2 / (s^2 + 2 zeta w_h s + w_h^2), s = i w
+    from scipy.signal import freqs
+    f = np.geomspace(5.0, 12000.0, 400)
+    wh = 2 * np.pi * 3000.0
+    _, ref = freqs([1.0, 0.0, 0.0], [1.0, 2 * 0.02 * wh, wh * wh], worN=2 * np.pi * f)
+    np.testing.assert_allclose(housing_accelerance(f, 3000.0, 0.02), ref, rtol=1e-10)
 
 
 @pytest.mark.parametrize("share", [1.0, 0.3])
