@@ -138,6 +138,14 @@ def rig_space(randomized: list[dict] | None) -> list[dict]:
     else may have made: an entry that is not ``{key: str, column: str, low: number, high:
     number}`` (with ``scale`` linear or log and ``group`` a name, where given) is refused by
     its index, before any split is made."""
+    return [r for r in checked_randomized(randomized) if not r["key"].startswith(NOT_RIG)]
+
+
+def checked_randomized(randomized) -> list[dict]:
+    """A dataset's metadata ``randomized`` as a list of ``{key: str, column: str, low: number,
+    high: number}`` entries (``scale`` linear or log, ``group`` a name, where given), or a
+    refusal naming the first entry that is not: the metadata is a file someone else may have
+    made."""
     if randomized is None:
         return []
     if not isinstance(randomized, list):
@@ -156,7 +164,7 @@ def rig_space(randomized: list[dict] | None) -> list[dict]:
             raise _bad_randomized(f"[{i}].scale", r.get("scale"), "linear or log")
         if r.get("group") is not None and not isinstance(r["group"], str):
             raise _bad_randomized(f"[{i}].group", r.get("group"), "a name")
-    return [r for r in randomized if not r["key"].startswith(NOT_RIG)]
+    return randomized
 
 
 def _bad_randomized(where: str, value, want: str) -> UserError:

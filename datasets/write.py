@@ -26,7 +26,7 @@ import brsbench
 from brsbench.config import OPTIONAL, GenerateConfig, RecordingConfig, SystemConfig, load
 from brsbench.errors import DatasetExistsError, SimulationError, UserError  # noqa: F401
 from brsbench.generator import get_bearing, resolve_config
-from brsbench.generator.simulate import CHANNEL_RE, add_noise, simulate_batch, unit_noise
+from brsbench.generator.simulate import add_noise, prepare_batch, simulate_batch, unit_noise
 
 from . import history
 from . import shards as S
@@ -157,7 +157,6 @@ def _checked(config: Any = None, **overrides: Any
     points = build_points(cfg)
     snrs = snr_levels(cfg)
     resolve_config(**simulate_kwargs(cfg), speed_rpm=points[0].speed_actual_rpm)
-    _check_structure_share(cfg)
     n_samples = int(round(cfg.duration_s * cfg.sample_rate_hz))
     if cfg.window > n_samples:
         raise UserError(f"window must be an integer in [16, {n_samples}] (the samples of one "
@@ -177,34 +176,24 @@ def _checked(config: Any = None, **overrides: Any
     return cfg, points, snrs, bg
 
 
-def _check_structure_share(cfg: GenerateConfig) -> None:
-    """What the first point's check cannot see: a structural share or a background drawn
-    per simulation (``randomize``) with a rotor node's acceleration recorded, which some
-    simulation would refuse mid-run (docs/model.md section 13)."""
-    entries = {r.key: (i, r) for i, r in enumerate(cfg.randomize)}
-    m = cfg.measurement
+def _case(cfg: GenerateConfig, p: SimPoint) -> dict:
+    """The simulator's per-case keys of the sweep point ``p``, its drawn keys included."""
+    return dict(speed_rpm=p.speed_actual_rpm, defect_mm=p.defect_mm,
+                clearance_um=p.clearance_um, seed=p.seed, slip_pct=p.slip_pct, **p.case(),
+                **randomized_case(cfg, p))
 
-    def may_be_positive(key: str, base: float) -> tuple[bool, str]:
-        if key in entries:
-            i, r = entries[key]
-            return max(r.low, r.high) > 0, (f"randomize[{i}] ({key}, drawn over "
-                                            f"[{r.low:g}, {r.high:g}])")
-        return base > 0, f"{key}={base:g}"
 
-    share, share_where = may_be_positive("measurement.background_structure_share",
-                                         m.background_structure_share)
-    level, _ = may_be_positive("measurement.background_rms", m.background_rms)
-    if not (share and level):
-        return
-    for name in cfg.channels:
-        mt = CHANNEL_RE.match(str(name))
-        if mt and mt.group(1) == "acc" and not mt.group(3):
-            raise UserError(
-                f"{share_where} sends the background through a housing's mode, and channel "
-                f"{name} is a rotor node's acceleration, which has no housing; record the "
-                "housings' channels (acc_xh2, acc_yh2, acc_xh4, acc_yh4) with "
-                "rotor.flexible_housings=true, or drop the structural share (its randomize "
-                "entry, or measurement.background_structure_share=0; docs/model.md section 13)")
+def check_cases(cfg: GenerateConfig, points: Sequence[SimPoint]) -> None:
+    """Every point the run will simulate, validated by the simulator as the run would (a key
+    drawn by ``randomize`` may break a rule of several keys that the first point's check did
+    not meet), before anything is written or retired: a refusal names the point by its
+    seed (``simulation[seed=1234].measurement.background_structure_share must be ...``).
+    In chunks, so that a sweep of any size holds one chunk's prepared cases at a time."""
+    kwargs = simulate_kwargs(cfg)
+    for start in range(0, len(points), 1024):
+        chunk = points[start:start + 1024]
+        prepare_batch([_case(cfg, p) for p in chunk],
+                      names=[f"simulation[seed={p.seed}]" for p in chunk], **kwargs)
 
 
 def _metadata(cfg: GenerateConfig, h: str) -> dict:
@@ -402,9 +391,7 @@ def _write_shards(cfg: GenerateConfig, loc: S.Location, indices: Sequence[int],
             for start in range(0, len(mine), cfg.batch_size):
                 batch = mine[start:start + cfg.batch_size]
                 t0 = time.perf_counter()
-                cases = [dict(speed_rpm=p.speed_actual_rpm, defect_mm=p.defect_mm,
-                              clearance_um=p.clearance_um, seed=p.seed, slip_pct=p.slip_pct,
-                              **p.case(), **randomized_case(cfg, p)) for p in batch]
+                cases = [_case(cfg, p) for p in batch]
                 if bg is None:
                     sims = simulate_batch(cases, n_threads=cfg.n_threads, **kwargs)
                 else:
@@ -485,10 +472,11 @@ def write_dataset(config: Any = None, *, command: str | None = None, **overrides
     loc = S.locate(cfg.out_dir)
     h = dataset_hash(cfg, bg.content_hash if bg else None)
     check_target(loc, h, cfg.overwrite, n_shards=cfg.shard.count)
+    indices = range(cfg.shard.count) if cfg.shard.index is None else [cfg.shard.index]
+    check_cases(cfg, [p for i in indices for p in shard_points(points, i, cfg.shard.count)])
     retire_manifest(loc, h)
     schema = build_schema(cfg.channels, cfg.window, {**_metadata(cfg, h), **_background_meta(bg)})
     report = WriteReport(out_dir=loc.uri, dataset_hash=h)
-    indices = range(cfg.shard.count) if cfg.shard.index is None else [cfg.shard.index]
     _write_shards(cfg, loc, indices, points, snrs, schema, h, report, bg)
     report.summary = finalize(cfg, loc, h, command, bg)
     report.complete = report.summary is not None

@@ -200,8 +200,8 @@ def _validate_options(c: SimulateConfig) -> None:
                               f"{name}; the structural path is a housing's mode)",
                               "record the housings' channels (acc_yh2, acc_yh4) with "
                               "rotor.flexible_housings=true, or set "
-                              "measurement.background_structure_share=0 (docs/model.md "
-                              "section 13)")
+                              "measurement.background_structure_share=0 (a dataset: drop its "
+                              "randomize entry too; docs/model.md section 13)")
     if m.background_high_hz is not None and m.background_high_hz <= m.background_low_hz:
         raise invalid("measurement.background_high_hz", m.background_high_hz,
                       f"above measurement.background_low_hz ({m.background_low_hz:g} Hz)",
@@ -560,7 +560,12 @@ def prepare(cfg: SimulateConfig, where: str = "") -> Case:
     front, rear = _validate_rotor(cfg.rotor)
     defective = front if cfg.rotor.defect_bearing == "front" else rear
     _validate_case(cfg, defective, where)
-    _validate_options(cfg)
+    try:
+        _validate_options(cfg)
+    except UserError as err:  # its messages start with the key: name the case before it
+        if not where:
+            raise
+        raise UserError(f"{where}{err}") from None
     draws = case_draws(cfg.seed)
     p = pack_params(cfg, front, rear, draws)
     try:
@@ -651,6 +656,35 @@ def simulate(config: Any = None, **kwargs: Any) -> Simulation:
     return _finish(prep, raw, names, counters)
 
 
+def prepare_batch(cases: Sequence[Mapping[str, Any]], config: Any = None, *,
+                  names: Sequence[str] | None = None, **common: Any
+                  ) -> tuple[SimulateConfig, list[Case]] | None:
+    """Every case of a batch validated and prepared as :func:`simulate_batch` runs it (the
+    shared config, and per case its keys, ranges, bearings and equilibrium), without
+    integrating anything; a refusal names the case (``cases[i].<key>``, or ``names[i]`` in
+    its place). None for no case."""
+    if isinstance(cases, Mapping):
+        raise UserError("cases must be a sequence of mappings, got a single mapping; wrap it "
+                        "in a list")
+    cases = list(cases)
+    if not cases:
+        return None
+    base = _recording(config, common)
+    preps = []
+    for i, case in enumerate(cases):
+        name = f"cases[{i}]" if names is None else names[i]
+        unknown = sorted(set(case) - set(CASE_KEYS))
+        if unknown:
+            raise UserError(f"{name} has key(s) {unknown} that cannot vary within a batch; "
+                            f"per-case keys are {list(CASE_KEYS)}, set the others once")
+        try:
+            cfg = load(SimulateConfig, base, case) if case else base
+        except ValueError as err:
+            raise UserError(f"{name}.{err}") from None
+        preps.append(prepare(cfg, where=f"{name}."))
+    return base, preps
+
+
 def simulate_batch(cases: Sequence[Mapping[str, Any]], config: Any = None, *,
                    n_threads: int | None = None, **common: Any) -> list[Simulation]:
     """Simulate many cases in parallel over cores (numba ``prange``).
@@ -662,24 +696,10 @@ def simulate_batch(cases: Sequence[Mapping[str, Any]], config: Any = None, *,
     """
     import numba
 
-    if isinstance(cases, Mapping):
-        raise UserError("cases must be a sequence of mappings, got a single mapping; wrap it "
-                        "in a list")
-    cases = list(cases)
-    if not cases:
+    prepared = prepare_batch(cases, config, **common)
+    if prepared is None:
         return []
-    base = _recording(config, common)
-    preps = []
-    for i, case in enumerate(cases):
-        unknown = sorted(set(case) - set(CASE_KEYS))
-        if unknown:
-            raise UserError(f"cases[{i}] has key(s) {unknown} that cannot vary within a batch; "
-                            f"per-case keys are {list(CASE_KEYS)}, set the others once")
-        try:
-            cfg = load(SimulateConfig, base, case) if case else base
-        except ValueError as err:
-            raise UserError(f"cases[{i}].{err}") from None
-        preps.append(prepare(cfg, where=f"cases[{i}]."))
+    base, preps = prepared
     names, codes = preps[0].channel_codes()
     for i, p in enumerate(preps):
         if p.y0.shape != preps[0].y0.shape or not np.array_equal(p.channel_codes()[1], codes):

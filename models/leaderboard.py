@@ -721,8 +721,9 @@ def across_draws(boards: list[list[dict]], task: str) -> tuple[list[dict], str]:
     rows = []
     for m in models:
         real = [float(b[m]["real_balanced_accuracy"]) for b in per]
-        val = [float(b[m].get("validation_balanced_accuracy", math.nan)) for b in per]
-        beats = [b[m]["beats_controls"] is True for b in per]
+        val = [math.nan if b[m].get("validation_balanced_accuracy") is None
+               else float(b[m]["validation_balanced_accuracy"]) for b in per]
+        beats = [b[m].get("beats_controls") is True for b in per]
         rows.append({"model": m, "real": real, "real_mean": float(np.mean(real)),
                      "beats_per": beats, "beats": sum(beats),
                      "validation": val, "validation_mean": float(np.mean(val))})

@@ -20,6 +20,7 @@ from scipy.stats import spearmanr
 
 from brsbench.analysis.spectra import time_statistics
 from brsbench.datasets.read import dataset_meta, load_windows, open_dataset
+from brsbench.datasets.splits import checked_randomized
 from brsbench.datasets.sweep import label_column
 from brsbench.errors import UserError
 
@@ -34,7 +35,7 @@ def main(argv=None) -> int:
         ds = open_dataset(args.data_dir)
         meta = dataset_meta(ds)
         column = label_column(args.key)
-        drawn = [r["key"] for r in meta.get("randomized") or []]
+        drawn = [r["key"] for r in checked_randomized(meta.get("randomized"))]
         if args.key not in drawn:
             raise UserError(f"--key {args.key} is not randomised in {args.data_dir}; its "
                             f"randomised keys: {', '.join(drawn) or 'none'}")

@@ -249,23 +249,30 @@ def test_a_structural_share_with_a_drawn_background_is_in_the_hash():
 
 def test_a_drawn_structural_share_with_a_rotor_node_recorded_is_refused_before_the_run(
         tmp_path):
-    """The first point's check resolves the base config; a share drawn per simulation
-    would be refused mid-run by some simulation, after the target was prepared."""
-    from brsbench.datasets.write import validate
-    cfg = dict(name="h", out_dir=str(tmp_path / "d"), duration_s=0.1, settle_s=0.05,
+    """The first point's check resolves the base config; a share drawn per simulation is
+    met by the simulator's own check of every point, before the target is touched: an
+    existing dataset there stays whole, even with overwrite=true."""
+    from brsbench.datasets.read import open_dataset
+    from brsbench.datasets.write import validate, write_dataset
+    out = tmp_path / "d"
+    cfg = dict(name="h", out_dir=str(out), duration_s=0.1, settle_s=0.05,
                sample_rate_hz=12000.0, window=256, channels=["acc_yh4", "acc_y4"],
-               rotor=dict(flexible_housings=True),
+               rotor=dict(flexible_housings=True), progress=False,
                sweep=dict(speed_rpm=[1800.0], defect_mm=[0.0], n_draws=2),
-               measurement=dict(background_rms=0.5), shard=dict(count=1),
-               randomize=[dict(key="measurement.background_structure_share", low=0.0,
-                               high=1.0)])
+               measurement=dict(background_rms=0.5), shard=dict(count=1))
+    write_dataset(cfg)  # a dataset already there, without the share
+    before = sorted(p.name for p in out.rglob("*"))
+    drawn = dict(cfg, overwrite=True, randomize=[dict(
+        key="measurement.background_structure_share", low=0.5, high=1.0)])
+    validate(drawn)  # the base config (share 0) is fine
     with pytest.raises(ValueError) as info:
-        validate(cfg)
+        write_dataset(drawn)
     msg = str(info.value)
-    assert "randomize[0] (measurement.background_structure_share" in msg
-    assert "acc_y4" in msg and "drop the structural share" in msg, msg
-    validate(dict(cfg, channels=["acc_yh4", "disp_y4"]))  # a housing and a displacement: fine
-    assert not (tmp_path / "d").exists()  # a check writes nothing
+    assert "simulation[seed=" in msg and "].measurement.background_structure_share" in msg
+    assert "channel acc_y4" in msg and "drop its randomize entry" in msg, msg
+    assert sorted(p.name for p in out.rglob("*")) == before
+    open_dataset(str(out))  # still whole: every shard verified against its manifest
+    write_dataset(dict(drawn, out_dir=str(tmp_path / "e"), channels=["acc_yh4", "disp_y4"]))
 
 
 @pytest.mark.parametrize("order", [1, 4, 8])

@@ -261,6 +261,11 @@ def test_across_draws_picks_by_mean_validation_and_refuses_another_real_set():
     _, pick = across_draws(boards, "detect")
     assert "**a**, real 0.97 / 0.30 / 0.99 (mean 0.75)" in pick
     assert "the best real mean is b's, 0.90 (0.15 above)" in pick
+    # a board of no validation score (None) or no beats_controls column: read, not a crash
+    bare = [[{k: v for k, v in row("a", 0.9, None, True).items() if k != "beats_controls"}],
+            [row("a", 0.8, 0.6, True)]]
+    rows, pick = across_draws(bare, "detect")
+    assert rows[0]["beats_per"] == [False, True] and pick == ""  # no mean validation
     boards[1] = [row("a", 0.3, 0.5, False, test="other"), row("b", 0.9, 0.6, True, "other")]
     with pytest.raises(UserError, match="different real sets"):
         across_draws(boards, "detect")
