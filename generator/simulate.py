@@ -198,8 +198,8 @@ def _validate_options(c: SimulateConfig) -> None:
                               m.background_structure_share,
                               f"0 while a rotor node's acceleration is recorded (channel "
                               f"{name}; the structural path is a housing's mode)",
-                              "record the housings' channels (acc_yh2, acc_yh4) with "
-                              "rotor.flexible_housings=true, or set "
+                              "record the housings' channels (acc_xh2, acc_yh2, acc_xh4, "
+                              "acc_yh4) with rotor.flexible_housings=true, or set "
                               "measurement.background_structure_share=0 (a dataset: drop its "
                               "randomize entry too; docs/model.md section 13)")
     if m.background_high_hz is not None and m.background_high_hz <= m.background_low_hz:
