@@ -313,7 +313,9 @@ class MeasurementConfig:
     A background noise of power spectral density ``~ 1/f^background_alpha`` between
     ``background_low_hz`` and ``background_high_hz`` (null: Nyquist) at ``background_rms``,
     ``background_structure_share`` of its power a broadband force on the recorded housing
-    seen through that housing's mode and the sensor path, the rest added at the output;
+    seen through that housing's mode and the sensor path, the rest added at the output, its
+    level modulated at the shaft's harmonics by ``background_shaft_modulation`` (depth m_h at
+    h fs);
     ``shaft_harmonics`` tones at ``h fs`` of RMS ``shaft_tone_rms / h``; ``line_harmonics`` tones
     at ``h line_hz`` of RMS ``line_tone_rms / h``; tones at ``tones_hz`` of RMS ``tones_rms``,
     each amplitude-modulated at twice the supply frequency when ``tones_sidebands`` > 0 (its
@@ -333,6 +335,13 @@ class MeasurementConfig:
     # output as before (docs/model.md section 13). Added after datasets were written: left
     # out of a dataset's content while at its default
     background_structure_share: float = field(default=0.0, metadata={
+        "range": Range(0.0, 1.0, fix=_CHAIN_FIX), OPTIONAL: True})
+    # the background's level cyclostationary at the shaft's rate: the background times
+    # 1 + sum_h m_h cos(2 pi h fs t + phi_h), m_h the h-th entry, renormalised to
+    # background_rms (a load that turns with the shaft, an unbalance's at 1x, a misaligned
+    # coupling's at 2x, modulates what the structure carries; docs/model.md section 13).
+    # Added after datasets were written: left out of a dataset's content while at default
+    background_shaft_modulation: List[float] = field(default_factory=list, metadata={
         "range": Range(0.0, 1.0, fix=_CHAIN_FIX), OPTIONAL: True})
     shaft_harmonics: int = _int(0, 0, 100, fix=_CHAIN_FIX)
     shaft_tone_rms: float = _num(0.0, 0.0, 1e6, unit="m/s^2", fix=_CHAIN_FIX)

@@ -103,7 +103,8 @@ def check_config(cfg: GenerateConfig) -> None:
 def linear_chain(m):
     """The measurement chain without its additive parts: the gain and the roll-off."""
     return dataclasses.replace(m, background_rms=0.0, shaft_tone_rms=0.0, line_tone_rms=0.0,
-                               tones_rms=[0.0] * len(m.tones_rms))
+                               tones_rms=[0.0] * len(m.tones_rms),
+                               background_shaft_modulation=[])
 
 
 def load_background(cfg: GenerateConfig) -> Background:

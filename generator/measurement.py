@@ -23,8 +23,9 @@ OFF = MeasurementConfig()
 def seed_stream(seed: int, child: int) -> np.random.Generator:
     """Child ``child`` of ``SeedSequence(seed)``: 0 start angles, 1 white noise, 2 the spin
     axis's wander, 3 the measurement chain, 4 the rough defect and the inner-race defect's
-    start angle, 5 the balls' sizes, 6 the phases of the tones' sidebands (children are fixed
-    by their index, so adding one never moves the others)."""
+    start angle, 5 the balls' sizes, 6 the phases of the tones' sidebands, 7 the phases of
+    the background's shaft modulation (children are fixed by their index, so adding one never
+    moves the others)."""
     return np.random.default_rng(np.random.SeedSequence(seed).spawn(child + 1)[child])
 
 
@@ -83,6 +84,18 @@ def background(n: int, fs: float, m: MeasurementConfig, rng: np.random.Generator
     return x * (m.background_rms / rms) if rms > 0 else x
 
 
+def shaft_modulation(t: np.ndarray, shaft_hz: float, m: MeasurementConfig,
+                     phases: np.ndarray) -> np.ndarray:
+    """The background's level factor at times ``t`` (docs/model.md section 13):
+    ``1 + sum_h m_h cos(2 pi h shaft_hz t + phases[h - 1])``, ``m_h`` the ``h``-th entry of
+    ``background_shaft_modulation`` (never negative: the depths sum to at most 1)."""
+    out = np.ones_like(t)
+    for h, (depth, ph) in enumerate(zip(m.background_shaft_modulation, phases), start=1):
+        if depth > 0:
+            out += depth * np.cos(2.0 * np.pi * h * shaft_hz * t + ph)
+    return out
+
+
 def tone_list(shaft_hz: float, m: MeasurementConfig) -> list[tuple[float, float]]:
     """The chain's tones as ``(frequency Hz, RMS m/s^2)``: shaft harmonic h at ``h fs`` with
     ``shaft_tone_rms / h``, line harmonic h at ``h line_hz`` with ``line_tone_rms / h``, and
@@ -130,13 +143,25 @@ def apply_chain(signals: np.ndarray, accel: list[bool], fs: float, shaft_hz: flo
     # then the same with or without them
     rng_sb = seed_stream(seed, 6) if sidebands else None
     sounding = [i for i, a in enumerate(m.tones_rms) if a > 0]  # the last tones of ``tones``
+    # the shaft modulation's phases, one set for the record (one shaft turns under every
+    # channel), from their own stream: the background's draws do not move
+    modulation = None
+    if m.background_rms > 0 and any(m.background_shaft_modulation):
+        phases_mod = seed_stream(seed, 7).uniform(0.0, 2.0 * np.pi,
+                                                  len(m.background_shaft_modulation))
+        modulation = shaft_modulation(t, shaft_hz, m, phases_mod)
     gain = 10.0 ** (m.gain_db / 20.0)
     for c in range(x.shape[0]):
         if not accel[c]:
             continue
         phases = rng.uniform(0.0, 2.0 * np.pi, len(tones))
         if m.background_rms > 0:
-            x[c] += background(n, fs, m, rng, None if paths is None else paths[c])
+            bg = background(n, fs, m, rng, None if paths is None else paths[c])
+            if modulation is not None:  # the level turns with the shaft, the RMS kept
+                bg = bg * modulation
+                rms = np.sqrt(np.mean(bg * bg))
+                bg = bg * (m.background_rms / rms) if rms > 0 else bg
+            x[c] += bg
         for (f, a), ph in zip(tones, phases):
             if f < fs / 2.0:  # a tone above Nyquist is not in the record
                 x[c] += np.sqrt(2.0) * a * np.cos(2.0 * np.pi * f * t + ph)

@@ -202,6 +202,19 @@ def _validate_options(c: SimulateConfig) -> None:
                               "acc_yh4) with rotor.flexible_housings=true, or set "
                               "measurement.background_structure_share=0 (a dataset: drop its "
                               "randomize entry too; docs/model.md section 13)")
+    mod = list(m.background_shaft_modulation)
+    if mod and sum(mod) > 1.0:
+        raise invalid("measurement.background_shaft_modulation", mod,
+                      f"depths summing to at most 1 (they sum to {sum(mod):.4g}): the factor "
+                      "1 + sum_h m_h cos(2 pi h fs t + phi_h) must not go negative",
+                      "lower the depths (a dataset: the randomize entries' highs too; "
+                      "docs/model.md section 13)")
+    if any(mod) and m.background_rms == 0:
+        raise invalid("measurement.background_shaft_modulation", mod,
+                      "empty (or zeros) without a background (measurement.background_rms=0: "
+                      "the modulation acts on the background alone)",
+                      "set measurement.background_rms, or measurement."
+                      "background_shaft_modulation=[] (docs/model.md section 13)")
     if m.background_high_hz is not None and m.background_high_hz <= m.background_low_hz:
         raise invalid("measurement.background_high_hz", m.background_high_hz,
                       f"above measurement.background_low_hz ({m.background_low_hz:g} Hz)",

@@ -45,7 +45,13 @@
 #   machine's broadband vibration is mostly forces inside it that reach the sensor through the
 #   housing's mode and the mount as a defect's do, the rest (electrical noise, other paths)
 #   is taken to arrive as it is, and which part dominates on a given machine its user does
-#   not know (docs/model.md section 13).
+#   not know (docs/model.md section 13);
+# - the background's level modulated at the shaft's first two harmonics, depths 0-0.5 each:
+#   a rotating machine's vibration is cyclostationary with the shaft's period (a load that
+#   turns with it, an unbalance's once per turn, a misaligned coupling's twice, varies what
+#   the structure carries and the bearings pass on), and how strongly on a given machine its
+#   user does not know: from none to the deepest pair whose factor, 1 + m1 cos + m2 cos,
+#   never goes negative (m1 + m2 <= 1; docs/model.md section 13).
 # 1,300 simulations of 1.7 s (100 draws x healthy, 4 ball, 4 inner, 4 outer): 13,000 windows.
 defaults:
   - override /rotor: cwru
@@ -84,6 +90,7 @@ defect_model:
 measurement:
   background_rms: 0.5
   background_alpha: 1.0
+  background_shaft_modulation: [0.1, 0.1]
   background_low_hz: 20.0
   shaft_harmonics: 4
   shaft_tone_rms: 0.05
@@ -126,5 +133,7 @@ randomize:
   - {key: measurement.gain_db, low: -3.0, high: 3.0}
   - {key: measurement.rolloff_hz, low: 3000.0, high: 6000.0}
   - {key: measurement.background_structure_share, low: 0.0, high: 1.0}
+  - {key: "measurement.background_shaft_modulation[0]", low: 0.0, high: 0.5}
+  - {key: "measurement.background_shaft_modulation[1]", low: 0.0, high: 0.5}
 shard:
   count: 8

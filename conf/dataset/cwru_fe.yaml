@@ -56,3 +56,5 @@ randomize:
   - {key: measurement.gain_db, low: -3.0, high: 3.0}
   - {key: measurement.rolloff_hz, low: 3000.0, high: 6000.0}
   - {key: measurement.background_structure_share, low: 0.0, high: 1.0}
+  - {key: "measurement.background_shaft_modulation[0]", low: 0.0, high: 0.5}
+  - {key: "measurement.background_shaft_modulation[1]", low: 0.0, high: 0.5}

@@ -7,8 +7,8 @@ from brsbench.config import MeasurementConfig
 from brsbench.generator import simulate
 from brsbench.analysis.spectra import envelope_spectrum, line_prominence
 from brsbench.generator.measurement import (apply_chain, background, housing_accelerance,
-                                            rolloff_gain, sensor_response, sideband_list,
-                                            structure_path, tone_list)
+                                            rolloff_gain, sensor_response, shaft_modulation,
+                                            sideband_list, structure_path, tone_list)
 
 FS = 12_000.0
 N = 24_000
@@ -275,6 +275,95 @@ def test_a_drawn_structural_share_with_a_rotor_node_recorded_is_refused_before_t
     write_dataset(dict(drawn, out_dir=str(tmp_path / "e"), channels=["acc_yh4", "disp_y4"]))
 
 
+def _power_line(x, fs, f0):
+    """The squared signal's Fourier coefficient at ``f0`` over its mean, times 2: the depth
+    of the power's modulation at ``f0``."""
+    t = np.arange(x.size) / fs
+    p = x.astype(float) ** 2
+    return 2.0 * abs(np.mean(p * np.exp(-2j * np.pi * f0 * t))) / np.mean(p)
+
+
+@pytest.mark.parametrize("depths", [[0.3], [0.2, 0.3], [0.0, 0.5]])
+def test_a_shaft_modulated_background_swings_by_its_closed_form_and_keeps_its_rms(depths):
+    """docs/model.md section 13: the background times 1 + sum_h m_h cos(2 pi h fs t + phi_h),
+    renormalised to background_rms. Its power, (1 + sum m_h cos)^2, carries at fs the
+    coefficient 2 m_1 + m_1 m_2 and at 2 fs 2 m_2 + m_1^2 / 2, over a mean 1 + sum m_h^2 / 2;
+    the noise's own power lines are of order 1 / sqrt(n / correlation)."""
+    shaft, n = 30.0, 8 * N  # the shaft's lines on exact bins of the 16 s record
+    m = MeasurementConfig(background_rms=0.7, background_alpha=0.0,
+                          background_shaft_modulation=depths)  # white: a short correlation
+    x = apply_chain(np.zeros((1, n)), [True], FS, shaft, m, seed=11)[0]
+    assert np.sqrt(np.mean(x * x)) == pytest.approx(0.7, rel=1e-12)
+    m1, m2 = (depths + [0.0])[:2]
+    mean = 1.0 + (m1 * m1 + m2 * m2) / 2.0
+    assert _power_line(x, FS, shaft) == pytest.approx((2 * m1 + m1 * m2) / mean, abs=0.02)
+    assert _power_line(x, FS, 2 * shaft) == pytest.approx((2 * m2 + m1 * m1 / 2) / mean,
+                                                          abs=0.02)
+    assert _power_line(x, FS, 1.5 * shaft) < 0.02  # between the harmonics: the noise alone
+    # the factor itself: never negative at the bound, its phases the seed's
+    t = np.arange(1000) / FS
+    f = shaft_modulation(t, shaft, MeasurementConfig(background_shaft_modulation=[0.5, 0.5]),
+                         np.array([0.0, np.pi]))
+    np.testing.assert_allclose(f, 1 + 0.5 * np.cos(2 * np.pi * shaft * t)
+                               + 0.5 * np.cos(4 * np.pi * shaft * t + np.pi), atol=1e-12)
+    assert f.min() >= -1e-12
+
+
+def test_the_shaft_modulation_moves_no_other_draw_and_is_one_shaft_for_every_channel():
+    base = MeasurementConfig(background_rms=0.5, shaft_harmonics=2, shaft_tone_rms=0.1,
+                             tones_hz=[3000.0], tones_rms=[0.2], tones_sidebands=1,
+                             tones_sideband_ratio=0.3)
+    zeros = np.zeros((2, N))
+    plain = apply_chain(zeros, [True, True], FS, 29.0, base, seed=5)
+    off = apply_chain(zeros, [True, True], FS, 29.0,
+                      MeasurementConfig(**{**base.__dict__, "background_shaft_modulation":
+                                           [0.0, 0.0]}), seed=5)
+    np.testing.assert_allclose(off, plain, rtol=0, atol=1e-12)
+    mod = apply_chain(zeros, [True, True], FS, 29.0, MeasurementConfig(**{
+        **base.__dict__, "background_shaft_modulation": [0.4]}), seed=5)
+    # the tones are as before; the background is the same draw times the factor, rescaled
+    tones = plain - np.stack([background(N, FS, base, r) for r in _chain_rngs(5, 2, base)])
+    bg = mod - tones
+    t = np.arange(N) / FS
+    w = 2 * np.pi * 29.0 * t
+    coefs = []
+    for c in range(2):
+        # bg = k (1 + a cos w t + b sin w t) plain: a least-squares fit, exact to round-off
+        plain_bg = plain[c] - tones[c]
+        basis = np.stack([plain_bg, plain_bg * np.cos(w), plain_bg * np.sin(w)], 1)
+        k, a, b = np.linalg.lstsq(basis, bg[c], rcond=None)[0]
+        np.testing.assert_allclose(basis @ [k, a, b], bg[c], atol=1e-9)
+        assert np.hypot(a, b) / k == pytest.approx(0.4, rel=1e-6)
+        coefs.append((a / k, b / k))
+    np.testing.assert_allclose(coefs[0], coefs[1], rtol=1e-6)  # one shaft, one phase
+
+
+def _chain_rngs(seed, n_channels, m):
+    """The chain's stream after each channel's tone phases: the draw order of apply_chain."""
+    from brsbench.generator.measurement import seed_stream, tone_list
+    rng = seed_stream(seed, 3)
+    out = []
+    for _ in range(n_channels):
+        rng.uniform(0.0, 2.0 * np.pi, len(tone_list(29.0, m)))
+        state = rng.bit_generator.state
+        copy = np.random.default_rng()
+        copy.bit_generator.state = state
+        out.append(copy)
+        background(N, FS, m, rng)  # advance as the channel's background does
+    return out
+
+
+def test_a_shaft_modulation_at_its_default_moves_no_hash_and_set_it_does():
+    from brsbench.datasets.write import dataset_hash, to_generate_config
+    base = dict(name="h", sweep=dict(speed_rpm=[1800.0], defect_mm=[0.0]),
+                measurement=dict(background_rms=0.5))
+    plain = dataset_hash(to_generate_config(base))
+    assert dataset_hash(to_generate_config(dict(base, measurement=dict(
+        background_rms=0.5, background_shaft_modulation=[])))) == plain
+    assert dataset_hash(to_generate_config(dict(base, measurement=dict(
+        background_rms=0.5, background_shaft_modulation=[0.2])))) != plain
+
+
 @pytest.mark.parametrize("order", [1, 4, 8])
 
 def test_the_rolloff_is_the_butterworth_magnitude_on_acceleration_channels_only(order):
@@ -353,6 +442,12 @@ FLEX = dict(flexible_housings=True)
      "channels[0]", "flexible_housings=true"),
     (dict(measurement=dict(rolloff_hz=5000.0, rolloff_order=0)), "measurement.rolloff_order",
      "[1, 16]"),
+    (dict(measurement=dict(background_rms=0.5, background_shaft_modulation=[0.6, 0.5])),
+     "measurement.background_shaft_modulation", "summing to at most 1"),
+    (dict(measurement=dict(background_rms=0.5, background_shaft_modulation=[1.5])),
+     "measurement.background_shaft_modulation[0]", "[0, 1]"),
+    (dict(measurement=dict(background_shaft_modulation=[0.2])),
+     "measurement.background_shaft_modulation", "without a background"),
 ])
 def test_new_keys_are_validated_with_the_key_the_range_and_the_fix(kwargs, key, words):
     with pytest.raises(ValueError) as info:
