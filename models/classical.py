@@ -176,11 +176,29 @@ class EnvelopeRule(ClassifierMixin, BaseEstimator):
         return out
 
 
-def make_envelope_rule(sample_rate_hz=25600.0, band_hz=ENVELOPE_BAND_HZ, seed=0) -> Pipeline:
-    """The physics rule: the envelope line at fb (over its floor) against learned thresholds."""
+def make_envelope_rule(sample_rate_hz=25600.0, band_hz=ENVELOPE_BAND_HZ, floor="spectrum",
+                       seed=0) -> Pipeline:
+    """The physics rule: the envelope line at fb (over its floor: the spectrum's median, or
+    with ``floor="local"`` its neighbourhood's) against learned thresholds."""
     env = EnvelopeAmplitudes(sample_rate_hz=sample_rate_hz, band_hz=tuple(band_hz),
-                             lines=("fb",))
+                             lines=("fb",), floor=floor)
     return Pipeline([("envelope", env), ("clf", EnvelopeRule())])
+
+
+#: the lines of ``make_envelope_lines``: the shaft, the cage, 2 BSF (a ball), BPFO and BPFI
+ALL_LINES = ("fs", "fc", "fb", "bpfo", "bpfi")
+
+
+def make_envelope_lines(sample_rate_hz=25600.0, band_hz=ENVELOPE_BAND_HZ, C=1.0,
+                        seed=0) -> Pipeline:
+    """Logistic regression on the envelope lines alone, each over its own neighbourhood
+    (``EnvelopeAmplitudes(floor="local")``) at fs, fc, fb, BPFO and BPFI: which line stands
+    out, read where the bearing's geometry puts it, and nothing of the window's level,
+    impulsiveness or spectrum that a machine's structure sets."""
+    env = EnvelopeAmplitudes(sample_rate_hz=sample_rate_hz, band_hz=tuple(band_hz),
+                             lines=ALL_LINES, floor="local")
+    return Pipeline([("envelope", env), ("scale", StandardScaler()),
+                     ("clf", LogisticRegression(C=C, max_iter=2000, random_state=seed))])
 
 
 def needs_frequencies(model) -> tuple[str, ...]:
@@ -200,6 +218,7 @@ def iter_estimators(est):
             yield from iter_estimators(sub)
 
 
-__all__ = ["EnvelopeRule", "best_threshold", "features", "make_envelope_rule", "make_gboost",
+__all__ = ["ALL_LINES", "EnvelopeRule", "best_threshold", "features", "make_envelope_lines",
+           "make_envelope_rule", "make_gboost",
            "make_knn", "make_logreg", "make_majority", "make_random_forest", "make_svm",
            "iter_estimators", "needs_frequencies"]

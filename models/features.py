@@ -13,7 +13,7 @@ import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted
 
-from brsbench.errors import UserError
+from brsbench.errors import UserError, invalid
 from brsbench.analysis.spectra import (ENVELOPE_BAND_HZ, TIME_STATISTICS, band_energies,
                                        envelope_band, envelope_spectrum, time_statistics)
 
@@ -133,22 +133,39 @@ class EnvelopeAmplitudes(Signal3D):
 
     The envelope spectrum is :func:`brsbench.analysis.spectra.envelope_spectrum` (band-passed
     to ``band_hz``, Hilbert envelope, Hann window); for each line (``freqs[:, j]`` Hz) the
-    largest amplitude within one bin is divided by the spectrum's median: ``log10`` of that
-    ratio is the feature (0 = no line).
+    largest amplitude within one bin is divided by a floor: ``log10`` of that ratio is the
+    feature (0 = no line). ``floor="spectrum"``: the whole spectrum's median. ``floor="local"``:
+    the median of the spectrum around the line, the bins 3 to ``context_bins`` away from it (or
+    to 2 % of its frequency, whichever is wider), as
+    :func:`brsbench.analysis.spectra.line_prominence` reads a line: a height over its own
+    neighbourhood, which a rise of the envelope spectrum as a whole (a more impulsive window,
+    whatever its period) does not move.
     """
 
     __metadata_request__fit = {"freqs": True}
     __metadata_request__transform = {"freqs": True}
 
+    FLOORS = ("spectrum", "local")
+
     def __init__(self, sample_rate_hz: float = 25600.0, band_hz: tuple = ENVELOPE_BAND_HZ,
-                 lines: tuple = ("fs", "fc", "fb", "bpfo")):
+                 lines: tuple = ("fs", "fc", "fb", "bpfo"), floor: str = "spectrum",
+                 context_bins: int = 10):
         self.sample_rate_hz = sample_rate_hz
         self.band_hz = band_hz
         self.lines = lines
+        self.floor = floor
+        self.context_bins = context_bins
 
     def fit(self, X, y=None, freqs=None):
         super().fit(X, y)
         envelope_band(self.band_hz, self.sample_rate_hz)  # refused here, not at transform
+        if self.floor not in self.FLOORS:
+            raise invalid("EnvelopeAmplitudes.floor", self.floor, f"one of {list(self.FLOORS)}",
+                          "floor=spectrum (the spectrum's median) or floor=local (the "
+                          "line's neighbourhood)")
+        if not (isinstance(self.context_bins, (int, np.integer)) and self.context_bins >= 4):
+            raise invalid("EnvelopeAmplitudes.context_bins", self.context_bins, "an integer of at least 4",
+                          "the floor is read 3 or more bins from the line: give 4 or more")
         return self
 
     def fit_transform(self, X, y=None, freqs=None):
@@ -179,8 +196,24 @@ class EnvelopeAmplitudes(Signal3D):
             k0 = np.clip(np.round(freqs[:, j] / df).astype(int), 1, n_bins - 2)
             best = np.maximum(np.maximum(spec[rows, :, k0 - 1], spec[rows, :, k0]),
                               spec[rows, :, k0 + 1])
+            if self.floor == "local":
+                floor = self._local_floor(spec, k0, freqs[:, j] / df)
             out[:, :, j] = np.log10(best / floor + 1e-12)
         return out.reshape(len(X), -1)
+
+    def _local_floor(self, spec, k0, f0_bins):
+        """The median of each row's spectrum 3 to ``C`` bins either side of bin ``k0``, ``C``
+        the wider of ``context_bins`` and 2 % of the line's frequency (in bins), bins 1 to
+        the last only: shape ``(n, ch)``."""
+        reach = np.maximum(self.context_bins, np.ceil(0.02 * f0_bins)).astype(int)  # (n,)
+        off = np.arange(-reach.max(), reach.max() + 1)
+        idx = k0[:, None] + off[None, :]  # (n, k)
+        ok = ((np.abs(off)[None, :] >= 3) & (np.abs(off)[None, :] <= reach[:, None])
+              & (idx >= 1) & (idx < spec.shape[-1]))
+        near = np.take_along_axis(spec, np.clip(idx, 0, spec.shape[-1] - 1)[:, None, :],
+                                  axis=-1)  # (n, ch, k)
+        near = np.where(ok[:, None, :], near, np.nan)
+        return np.nanmedian(near, axis=-1) + _EPS
 
     def get_feature_names_out(self, input_features=None):
         check_is_fitted(self, "n_channels_")

@@ -60,7 +60,46 @@ def test_envelope_amplitudes_find_the_modulation():
         env.transform(x, freqs=freqs[:, :1])
 
 
-@pytest.mark.parametrize("est", [TimeStats(), BandEnergies(8), EnvelopeAmplitudes()])
+def test_a_local_floor_is_the_median_of_the_lines_neighbourhood_and_ignores_a_general_rise():
+    """floor="local": the line over the median of the envelope spectrum's bins 3 to 10 away
+    (2 % of the line wider than that, never here), read by hand from the same spectrum; and a
+    window whose envelope spectrum rises as a whole (impulses at random times besides the
+    line's modulation) keeps the line's local height, where over the whole spectrum's median
+    it moves."""
+    from brsbench.analysis.spectra import ENVELOPE_BAND_HZ, envelope_spectrum
+    rng = np.random.default_rng(4)
+    t = np.arange(4096) / FS
+    fb = 437.5
+    noise = rng.standard_normal((2, 4096))
+    mod = (1 + 0.3 * np.cos(2 * np.pi * fb * t)) * noise[0]
+    burst = mod.copy()
+    for k in rng.choice(4096 - 64, 12, replace=False):  # aperiodic impulses
+        burst[k:k + 64] += 8.0 * np.sin(2 * np.pi * 4000 * t[:64]) * np.exp(-t[:64] * 2000)
+    x = np.stack([mod, burst])[:, None, :]
+    freqs = np.array([[fb, 1.37 * fb]] * 2)
+    local = EnvelopeAmplitudes(sample_rate_hz=FS, lines=("fb", "placebo"), floor="local")
+    out = local.fit(x, freqs=freqs).transform(x, freqs=freqs)
+    fe, spec = envelope_spectrum(x, FS, ENVELOPE_BAND_HZ)
+    df = fe[1] - fe[0]
+    for r in range(2):
+        for j, f0 in enumerate(freqs[r]):
+            k = int(round(f0 / df))
+            near = np.r_[spec[r, 0, k - 10:k - 2], spec[r, 0, k + 3:k + 11]]
+            want = np.log10(spec[r, 0, k - 1:k + 2].max() / np.median(near))
+            assert out[r, j] == pytest.approx(want, rel=1e-9)
+    assert out[0, 0] > out[0, 1] + 0.5  # the line stands out of its own neighbourhood
+    glob = EnvelopeAmplitudes(sample_rate_hz=FS, lines=("fb", "placebo"))
+    g = glob.fit(x, freqs=freqs).transform(x, freqs=freqs)
+    # the impulses move the placebo's reading over the whole spectrum more than locally
+    assert abs(out[1, 1] - out[0, 1]) < abs(g[1, 1] - g[0, 1])
+    with pytest.raises(ValueError, match="EnvelopeAmplitudes.floor.*'peak'"):
+        EnvelopeAmplitudes(floor="peak").fit(x, freqs=freqs)
+    with pytest.raises(ValueError, match="EnvelopeAmplitudes.context_bins.*at least 4"):
+        EnvelopeAmplitudes(floor="local", context_bins=2).fit(x, freqs=freqs)
+
+
+@pytest.mark.parametrize("est", [TimeStats(), BandEnergies(8), EnvelopeAmplitudes(),
+                                 EnvelopeAmplitudes(floor="local")])
 def test_3d_contract(est):
     rng = np.random.default_rng(0)
     x = rng.standard_normal((5, 2, 2048)).astype(np.float32)
