@@ -337,7 +337,7 @@ class MeasurementConfig:
     background_structure_share: float = field(default=0.0, metadata={
         "range": Range(0.0, 1.0, fix=_CHAIN_FIX), OPTIONAL: True})
     # the background's level cyclostationary at the shaft's rate: the background times
-    # 1 + sum_h m_h cos(2 pi h fs t + phi_h), m_h the h-th entry, renormalised to
+    # max(0, 1 + sum_h m_h cos(2 pi h fs t + phi_h)), m_h the h-th entry, renormalised to
     # background_rms (a load that turns with the shaft, an unbalance's at 1x, a misaligned
     # coupling's at 2x, modulates what the structure carries; docs/model.md section 13).
     # Added after datasets were written: left out of a dataset's content while at default

@@ -104,6 +104,12 @@ def content_config(cfg: GenerateConfig) -> dict:
     m = d.get("measurement") or {}
     if not m.get("tones_sidebands"):  # a ratio of no sideband changes no row
         m.pop("tones_sideband_ratio", None)
+    drawn_mod = any(k.startswith("measurement.background_shaft_modulation") for k in drawn)
+    if "background_shaft_modulation" in m and not drawn_mod and (
+            not any(m["background_shaft_modulation"]) or cfg.background_dir is not None):
+        # zeros modulate nothing; with background_dir the real windows carry the background
+        # (history.linear_chain drops the simulated one): no row moves
+        del m["background_shaft_modulation"]
     for entry in d.get("randomize") or []:  # a uniform draw alone, as before scale and
         if entry.get("scale") == "linear":  # group existed
             del entry["scale"]

@@ -87,13 +87,15 @@ def background(n: int, fs: float, m: MeasurementConfig, rng: np.random.Generator
 def shaft_modulation(t: np.ndarray, shaft_hz: float, m: MeasurementConfig,
                      phases: np.ndarray) -> np.ndarray:
     """The background's level factor at times ``t`` (docs/model.md section 13):
-    ``1 + sum_h m_h cos(2 pi h shaft_hz t + phases[h - 1])``, ``m_h`` the ``h``-th entry of
-    ``background_shaft_modulation`` (never negative: the depths sum to at most 1)."""
+    ``max(0, 1 + sum_h m_h cos(2 pi h shaft_hz t + phases[h - 1]))``, ``m_h`` the ``h``-th
+    entry of ``background_shaft_modulation``: a level, so never negative (depths summing to
+    at most 1 never reach the floor; deeper ones hold the level at zero over part of a turn,
+    as a load that lifts off passes nothing)."""
     out = np.ones_like(t)
     for h, (depth, ph) in enumerate(zip(m.background_shaft_modulation, phases), start=1):
         if depth > 0:
             out += depth * np.cos(2.0 * np.pi * h * shaft_hz * t + ph)
-    return out
+    return np.maximum(out, 0.0)
 
 
 def tone_list(shaft_hz: float, m: MeasurementConfig) -> list[tuple[float, float]]:

@@ -203,12 +203,6 @@ def _validate_options(c: SimulateConfig) -> None:
                               "measurement.background_structure_share=0 (a dataset: drop its "
                               "randomize entry too; docs/model.md section 13)")
     mod = list(m.background_shaft_modulation)
-    if mod and sum(mod) > 1.0:
-        raise invalid("measurement.background_shaft_modulation", mod,
-                      f"depths summing to at most 1 (they sum to {sum(mod):.4g}): the factor "
-                      "1 + sum_h m_h cos(2 pi h fs t + phi_h) must not go negative",
-                      "lower the depths (a dataset: the randomize entries' highs too; "
-                      "docs/model.md section 13)")
     if any(mod) and m.background_rms == 0:
         raise invalid("measurement.background_shaft_modulation", mod,
                       "empty (or zeros) without a background (measurement.background_rms=0: "

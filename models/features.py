@@ -159,20 +159,29 @@ class EnvelopeAmplitudes(Signal3D):
     def fit(self, X, y=None, freqs=None):
         super().fit(X, y)
         envelope_band(self.band_hz, self.sample_rate_hz)  # refused here, not at transform
-        if self.floor not in self.FLOORS:
+        self._check_floor()
+        return self
+
+    def _check_floor(self) -> None:
+        """``floor`` and ``context_bins`` as fit and transform need them: checked at both, since
+        a loaded model's parameters are someone else's file's."""
+        if not (isinstance(self.floor, str) and self.floor in self.FLOORS):
             raise invalid("EnvelopeAmplitudes.floor", self.floor, f"one of {list(self.FLOORS)}",
                           "floor=spectrum (the spectrum's median) or floor=local (the "
                           "line's neighbourhood)")
-        if not (isinstance(self.context_bins, (int, np.integer)) and self.context_bins >= 4):
-            raise invalid("EnvelopeAmplitudes.context_bins", self.context_bins, "an integer of at least 4",
-                          "the floor is read 3 or more bins from the line: give 4 or more")
-        return self
+        bins = self.context_bins
+        if not (isinstance(bins, (int, np.integer)) and not isinstance(bins, bool)
+                and 4 <= bins <= 1000):
+            raise invalid("EnvelopeAmplitudes.context_bins", bins, "an integer in [4, 1000]",
+                          "the floor is read 3 or more bins from the line: give 4 or more "
+                          "(10 by default)")
 
     def fit_transform(self, X, y=None, freqs=None):
         return self.fit(X, y, freqs).transform(X, freqs)
 
     def transform(self, X, freqs=None):
         X = self._check(X)
+        self._check_floor()
         if freqs is None:
             raise UserError("EnvelopeAmplitudes needs freqs, the rows' characteristic "
                             "frequencies (n_cases, n_lines) in Hz, passed as metadata: "
@@ -182,6 +191,12 @@ class EnvelopeAmplitudes(Signal3D):
         if freqs.shape != (len(X), len(self.lines)):
             raise UserError(f"freqs must have shape ({len(X)}, {len(self.lines)}) for lines "
                             f"{list(self.lines)}, got {freqs.shape}")
+        if not np.isfinite(freqs).all():
+            bad = np.argwhere(~np.isfinite(freqs))[0]
+            raise invalid(f"freqs[{bad[0]}, {bad[1]}] (the {self.lines[bad[1]]} line)",
+                          float(freqs[tuple(bad)]), "a finite frequency in Hz",
+                          "fill the row's characteristic-frequency columns (fs_hz, fc_hz, ...) "
+                          "from its bearing and speed")
         return np.concatenate([self._lines(X[s:s + self._BLOCK], freqs[s:s + self._BLOCK])
                                for s in range(0, max(len(X), 1), self._BLOCK)])
 
@@ -197,20 +212,22 @@ class EnvelopeAmplitudes(Signal3D):
             best = np.maximum(np.maximum(spec[rows, :, k0 - 1], spec[rows, :, k0]),
                               spec[rows, :, k0 + 1])
             if self.floor == "local":
-                floor = self._local_floor(spec, k0, freqs[:, j] / df)
+                floor = self._local_floor(spec, k0)
             out[:, :, j] = np.log10(best / floor + 1e-12)
         return out.reshape(len(X), -1)
 
-    def _local_floor(self, spec, k0, f0_bins):
-        """The median of each row's spectrum 3 to ``C`` bins either side of bin ``k0``, ``C``
-        the wider of ``context_bins`` and 2 % of the line's frequency (in bins), bins 1 to
-        the last only: shape ``(n, ch)``."""
-        reach = np.maximum(self.context_bins, np.ceil(0.02 * f0_bins)).astype(int)  # (n,)
+    def _local_floor(self, spec, k0):
+        """The median of each row's spectrum 3 to ``C`` bins either side of bin ``k0`` (the
+        line's, clipped to the spectrum), ``C`` the wider of ``context_bins`` and 2 % of the
+        line's frequency in bins, bins 1 to the last only: shape ``(n, ch)``."""
+        n_bins = spec.shape[-1]
+        reach = np.minimum(np.maximum(self.context_bins, np.ceil(0.02 * k0)),
+                           n_bins).astype(int)  # (n,)
         off = np.arange(-reach.max(), reach.max() + 1)
         idx = k0[:, None] + off[None, :]  # (n, k)
         ok = ((np.abs(off)[None, :] >= 3) & (np.abs(off)[None, :] <= reach[:, None])
-              & (idx >= 1) & (idx < spec.shape[-1]))
-        near = np.take_along_axis(spec, np.clip(idx, 0, spec.shape[-1] - 1)[:, None, :],
+              & (idx >= 1) & (idx < n_bins))
+        near = np.take_along_axis(spec, np.clip(idx, 0, n_bins - 1)[:, None, :],
                                   axis=-1)  # (n, ch, k)
         near = np.where(ok[:, None, :], near, np.nan)
         return np.nanmedian(near, axis=-1) + _EPS

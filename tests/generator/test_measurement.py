@@ -283,30 +283,54 @@ def _power_line(x, fs, f0):
     return 2.0 * abs(np.mean(p * np.exp(-2j * np.pi * f0 * t))) / np.mean(p)
 
 
-@pytest.mark.parametrize("depths", [[0.3], [0.2, 0.3], [0.0, 0.5]])
-def test_a_shaft_modulated_background_swings_by_its_closed_form_and_keeps_its_rms(depths):
+@pytest.mark.parametrize("depths, seed", [([0.3], 11), ([0.2, 0.3], 11), ([0.2, 0.3], 0),
+                                         ([0.0, 0.5], 2)])
+def test_a_shaft_modulated_background_swings_by_its_closed_form_and_keeps_its_rms(depths, seed):
     """docs/model.md section 13: the background times 1 + sum_h m_h cos(2 pi h fs t + phi_h),
-    renormalised to background_rms. Its power, (1 + sum m_h cos)^2, carries at fs the
-    coefficient 2 m_1 + m_1 m_2 and at 2 fs 2 m_2 + m_1^2 / 2, over a mean 1 + sum m_h^2 / 2;
-    the noise's own power lines are of order 1 / sqrt(n / correlation)."""
+    renormalised to background_rms. Its power, (1 + sum m_h cos)^2, carries at fs the complex
+    amplitude 2 m_1 e^(i phi_1) + m_1 m_2 e^(i (phi_2 - phi_1)) and at 2 fs 2 m_2 e^(i phi_2) +
+    (m_1^2 / 2) e^(2 i phi_1), over a mean 1 + sum m_h^2 / 2, the phases child 7's; a white
+    noise's own power lines are of order 1 / sqrt(n)."""
+    from brsbench.generator.measurement import seed_stream
     shaft, n = 30.0, 8 * N  # the shaft's lines on exact bins of the 16 s record
     m = MeasurementConfig(background_rms=0.7, background_alpha=0.0,
                           background_shaft_modulation=depths)  # white: a short correlation
-    x = apply_chain(np.zeros((1, n)), [True], FS, shaft, m, seed=11)[0]
+    x = apply_chain(np.zeros((1, n)), [True], FS, shaft, m, seed=seed)[0]
     assert np.sqrt(np.mean(x * x)) == pytest.approx(0.7, rel=1e-12)
-    m1, m2 = (depths + [0.0])[:2]
+    phi = seed_stream(seed, 7).uniform(0.0, 2.0 * np.pi, len(depths))
+    (m1, m2), (p1, p2) = (depths + [0.0])[:2], (list(phi) + [0.0])[:2]
     mean = 1.0 + (m1 * m1 + m2 * m2) / 2.0
-    assert _power_line(x, FS, shaft) == pytest.approx((2 * m1 + m1 * m2) / mean, abs=0.02)
-    assert _power_line(x, FS, 2 * shaft) == pytest.approx((2 * m2 + m1 * m1 / 2) / mean,
-                                                          abs=0.02)
+    at_fs = abs(2 * m1 * np.exp(1j * p1) + m1 * m2 * np.exp(1j * (p2 - p1))) / mean
+    at_2fs = abs(2 * m2 * np.exp(1j * p2) + m1 * m1 / 2 * np.exp(2j * p1)) / mean
+    assert _power_line(x, FS, shaft) == pytest.approx(at_fs, abs=0.02)
+    assert _power_line(x, FS, 2 * shaft) == pytest.approx(at_2fs, abs=0.02)
     assert _power_line(x, FS, 1.5 * shaft) < 0.02  # between the harmonics: the noise alone
-    # the factor itself: never negative at the bound, its phases the seed's
+    # the factor itself, its phases given
     t = np.arange(1000) / FS
     f = shaft_modulation(t, shaft, MeasurementConfig(background_shaft_modulation=[0.5, 0.5]),
                          np.array([0.0, np.pi]))
     np.testing.assert_allclose(f, 1 + 0.5 * np.cos(2 * np.pi * shaft * t)
                                + 0.5 * np.cos(4 * np.pi * shaft * t + np.pi), atol=1e-12)
-    assert f.min() >= -1e-12
+    assert f.min() >= 0.0
+
+
+def test_a_modulation_deeper_than_the_steady_level_holds_the_level_at_zero():
+    """Depths summing over 1 (a widened range's draw, say): the level is floored at zero over
+    the part of a turn where the sum goes negative, as a load that lifts off passes nothing;
+    the record keeps its RMS and is zero exactly where the factor is."""
+    t = np.arange(4000) / FS
+    m = MeasurementConfig(background_rms=0.5, background_shaft_modulation=[0.8, 0.6])
+    f = shaft_modulation(t, 30.0, m, np.array([0.0, np.pi]))
+    raw = 1 + 0.8 * np.cos(2 * np.pi * 30.0 * t) - 0.6 * np.cos(4 * np.pi * 30.0 * t)
+    np.testing.assert_allclose(f, np.maximum(raw, 0.0), atol=1e-12)
+    assert (raw < 0).any() and f.min() == 0.0  # 1 - 0.8 - 0.6 at half a turn
+    m = MeasurementConfig(background_rms=0.5, background_shaft_modulation=[1.0, 1.0])
+    x = apply_chain(np.zeros((1, N)), [True], FS, 30.0, m, seed=3)[0]
+    assert np.sqrt(np.mean(x * x)) == pytest.approx(0.5, rel=1e-12)
+    from brsbench.generator.measurement import seed_stream
+    phi = seed_stream(3, 7).uniform(0.0, 2.0 * np.pi, 2)
+    zero = shaft_modulation(np.arange(N) / FS, 30.0, m, phi) == 0.0
+    assert zero.any() and np.all(x[zero] == 0.0) and np.all(x[~zero][:100] != 0.0)
 
 
 def test_the_shaft_modulation_moves_no_other_draw_and_is_one_shaft_for_every_channel():
@@ -353,15 +377,27 @@ def _chain_rngs(seed, n_channels, m):
     return out
 
 
-def test_a_shaft_modulation_at_its_default_moves_no_hash_and_set_it_does():
-    from brsbench.datasets.write import dataset_hash, to_generate_config
+def test_a_shaft_modulation_moves_the_hash_only_where_it_moves_rows():
+    """Empty or zeros: no row moves, no hash moves; set, it does; drawn, it does whatever its
+    base value; with background_dir (the history track, whose real windows carry the
+    background: history.linear_chain drops the simulated one) it moves no row and no hash."""
+    from brsbench.datasets.write import content_config, dataset_hash, to_generate_config
     base = dict(name="h", sweep=dict(speed_rpm=[1800.0], defect_mm=[0.0]),
                 measurement=dict(background_rms=0.5))
+
+    def with_mod(mod, **kw):
+        return dataset_hash(to_generate_config(dict(base, measurement=dict(
+            background_rms=0.5, background_shaft_modulation=mod), **kw)))
     plain = dataset_hash(to_generate_config(base))
-    assert dataset_hash(to_generate_config(dict(base, measurement=dict(
-        background_rms=0.5, background_shaft_modulation=[])))) == plain
-    assert dataset_hash(to_generate_config(dict(base, measurement=dict(
-        background_rms=0.5, background_shaft_modulation=[0.2])))) != plain
+    assert with_mod([]) == plain and with_mod([0.0, 0.0]) == plain
+    assert with_mod([0.2]) != plain
+    drawn = [dict(key="measurement.background_shaft_modulation[0]", low=0.0, high=0.5)]
+    assert with_mod([0.0], randomize=drawn) != dataset_hash(to_generate_config(
+        dict(base, measurement=dict(background_rms=0.5, background_shaft_modulation=[0.0]))))
+    hist = dict(base, background_dir="data/real")
+    content = content_config(to_generate_config(dict(hist, measurement=dict(
+        background_rms=0.5, background_shaft_modulation=[0.1, 0.1]))))
+    assert content == content_config(to_generate_config(hist))
 
 
 @pytest.mark.parametrize("order", [1, 4, 8])
@@ -442,8 +478,6 @@ FLEX = dict(flexible_housings=True)
      "channels[0]", "flexible_housings=true"),
     (dict(measurement=dict(rolloff_hz=5000.0, rolloff_order=0)), "measurement.rolloff_order",
      "[1, 16]"),
-    (dict(measurement=dict(background_rms=0.5, background_shaft_modulation=[0.6, 0.5])),
-     "measurement.background_shaft_modulation", "summing to at most 1"),
     (dict(measurement=dict(background_rms=0.5, background_shaft_modulation=[1.5])),
      "measurement.background_shaft_modulation[0]", "[0, 1]"),
     (dict(measurement=dict(background_shaft_modulation=[0.2])),

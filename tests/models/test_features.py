@@ -94,8 +94,19 @@ def test_a_local_floor_is_the_median_of_the_lines_neighbourhood_and_ignores_a_ge
     assert abs(out[1, 1] - out[0, 1]) < abs(g[1, 1] - g[0, 1])
     with pytest.raises(ValueError, match="EnvelopeAmplitudes.floor.*'peak'"):
         EnvelopeAmplitudes(floor="peak").fit(x, freqs=freqs)
-    with pytest.raises(ValueError, match="EnvelopeAmplitudes.context_bins.*at least 4"):
+    with pytest.raises(ValueError, match=r"EnvelopeAmplitudes.context_bins.*\[4, 1000\]"):
         EnvelopeAmplitudes(floor="local", context_bins=2).fit(x, freqs=freqs)
+    # a loaded model's parameters are someone else's: checked at transform too, before any
+    # allocation they size
+    for key, bad in (("context_bins", 2_000_000), ("context_bins", "abc"), ("floor", "LOCAL")):
+        fitted = clone(local).fit(x, freqs=freqs)
+        setattr(fitted, key, bad)
+        with pytest.raises(ValueError, match=f"EnvelopeAmplitudes.{key}"):
+            fitted.transform(x, freqs=freqs)
+    nan = freqs.copy()
+    nan[1, 0] = np.nan
+    with pytest.raises(ValueError, match=r"freqs\[1, 0\] \(the fb line\).*finite"):
+        local.transform(x, freqs=nan)
 
 
 @pytest.mark.parametrize("est", [TimeStats(), BandEnergies(8), EnvelopeAmplitudes(),
