@@ -691,10 +691,12 @@ def across_draws(boards: list[list[dict]], task: str) -> tuple[list[dict], str]:
     """The sim-to-real rows of one ``task`` on several boards, one per draw of the
     simulations (the same preset generated with other dataset seeds, tested on the same real
     set): per model present on every board, its real balanced accuracy per draw and their
-    mean, on how many draws it beats its controls, and its rig-shift validation score per
-    draw and their mean; and the pick across the draws, the model of the highest mean
-    validation (ties by name), which reads no real label. A board of another real set is
-    refused: the draws must be scored on the same windows."""
+    mean, on how many draws it beats its controls, its rig-shift validation score per draw
+    and their mean, and under each label-free correction (``CORRECTIONS``) its corrected score
+    per draw (NaN where a board has none) and on how many draws it beats its controls
+    corrected alike; and the pick across the draws, the model of the highest mean validation
+    (ties by name), which reads no real label. A board of another real set is refused: the
+    draws must be scored on the same windows."""
     per = [{r.get("model"): r for r in b
             if r.get("split") == "sim2real" and r.get("task") == task} for b in boards]
 
@@ -724,9 +726,15 @@ def across_draws(boards: list[list[dict]], task: str) -> tuple[list[dict], str]:
         val = [math.nan if b[m].get("validation_balanced_accuracy") is None
                else float(b[m]["validation_balanced_accuracy"]) for b in per]
         beats = [b[m].get("beats_controls") is True for b in per]
+        corrected = {c: [float(b[m][f"corrected_{c}"]) if _finite(b[m].get(f"corrected_{c}"))
+                         else math.nan for b in per] for c in CORRECTIONS}
+        beats_corr = {c: [b[m].get(f"beats_controls_{c}") is True for b in per]
+                      for c in CORRECTIONS}
         rows.append({"model": m, "real": real, "real_mean": float(np.mean(real)),
                      "beats_per": beats, "beats": sum(beats),
-                     "validation": val, "validation_mean": float(np.mean(val))})
+                     "validation": val, "validation_mean": float(np.mean(val)),
+                     "corrected": corrected, "beats_corrected_per": beats_corr,
+                     "beats_corrected": {c: sum(v) for c, v in beats_corr.items()}})
     live = [r for r in rows if math.isfinite(r["validation_mean"])]
     if not live:
         return rows, ""

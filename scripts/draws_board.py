@@ -17,11 +17,12 @@ from __future__ import annotations
 
 import argparse
 import csv
+import math
 import os
 import sys
 
 from brsbench.errors import UserError
-from brsbench.models.leaderboard import across_draws, read_board
+from brsbench.models.leaderboard import CORRECTIONS, across_draws, read_board
 
 
 def _read(path: str) -> list[dict]:
@@ -40,12 +41,29 @@ def table(boards: list[list[dict]], task: str) -> list[str]:
     out = ["| model | " + " | ".join(f"draw {k}" for k in range(n)) + " | mean | beats its "
            "controls | validation per draw | mean validation |",
            "|---|" + "---|" * (n + 4)]
-    for r in sorted(rows, key=lambda r: (-r["validation_mean"], r["model"])):
+    ordered = sorted(rows, key=lambda r: (-r["validation_mean"], r["model"]))
+    for r in ordered:
         cells = [f"{v:.2f}" + (" *" if b else "") for v, b in zip(r["real"], r["beats_per"])]
         out.append(f"| {r['model']} | " + " | ".join(cells) + f" | {r['real_mean']:.2f} | "
                    f"{r['beats']} of {n} | " + " / ".join(f"{v:.2f}" for v in r["validation"])
                    + f" | {r['validation_mean']:.2f} |")
-    return out + ([""] + [pick] if pick else [])
+    out += ([""] + [pick] if pick else [])
+    names = {"val_offsets": "val offsets", "em_prior": "EM prior"}
+    if any(math.isfinite(v) for r in rows for c in CORRECTIONS for v in r["corrected"][c]):
+        out += ["", "Corrected without a real label, per draw (a star: it beats its controls "
+                "corrected alike on that draw):", "",
+                "| model | " + " | ".join(f"{names[c]}: " + " / ".join(
+                    f"draw {k}" for k in range(n)) + " | beats" for c in CORRECTIONS) + " |",
+                "|---|" + "---|---|" * len(CORRECTIONS)]
+        for r in ordered:
+            cells = []
+            for c in CORRECTIONS:
+                cells.append(" / ".join("-" if not math.isfinite(v) else f"{v:.2f}"
+                                        + (" *" if b else "") for v, b in
+                                        zip(r["corrected"][c], r["beats_corrected_per"][c])))
+                cells.append(f"{r['beats_corrected'][c]} of {n}")
+            out.append(f"| {r['model']} | " + " | ".join(cells) + " |")
+    return out
 
 
 def main(argv=None) -> int:

@@ -266,6 +266,15 @@ def test_across_draws_picks_by_mean_validation_and_refuses_another_real_set():
             [row("a", 0.8, 0.6, True)]]
     rows, pick = across_draws(bare, "detect")
     assert rows[0]["beats_per"] == [False, True] and pick == ""  # no mean validation
+    # the label-free corrections per draw: read where a board has them, NaN where not
+    boards[0][1].update(corrected_val_offsets=0.95, beats_controls_val_offsets=True,
+                        corrected_em_prior=0.40, beats_controls_em_prior=False)
+    boards[2][1].update(corrected_val_offsets=0.91, beats_controls_val_offsets=True)
+    rows, _ = across_draws(boards, "detect")
+    b = rows[1]
+    assert b["corrected"]["val_offsets"][0] == 0.95 and b["corrected"]["val_offsets"][2] == 0.91
+    assert math.isnan(b["corrected"]["val_offsets"][1])
+    assert b["beats_corrected"] == {"val_offsets": 2, "em_prior": 0}
     boards[1] = [row("a", 0.3, 0.5, False, test="other"), row("b", 0.9, 0.6, True, "other")]
     with pytest.raises(UserError, match="different real sets"):
         across_draws(boards, "detect")
@@ -288,6 +297,10 @@ def test_the_draws_script_prints_each_task_and_its_pick(tmp_path, capsys):
     text = capsys.readouterr().out
     assert text.startswith("## detect") and text.strip() == out.read_text().strip()
     assert "| a | 0.92 * | 0.50 | 0.71 | 1 of 2 | 0.80 / 0.80 | 0.80 |" in text
+    # the corrected readings per draw, from each record's corrections (no control corrected
+    # alike on these boards: no star)
+    assert "Corrected without a real label, per draw" in text
+    assert "| a | 0.94 / 0.52 | 0 of 2 | 0.91 / 0.49 | 0 of 2 |" in text
     assert "**a**, real 0.92 / 0.50 (mean 0.71)" in text and "b's, 0.75 (0.04 above)" in text
     assert draws_board.main([str(tmp_path / "nowhere")]) == 2
     # a damaged board is refused by name, never a traceback
