@@ -153,7 +153,7 @@ TABLES = {"small": lambda: board("small"),
           "benchmark": lambda: board("benchmark", intervals=True),
           "sim2real_cwru": lambda: sim2real("sim2real_cwru"),
           "sim2real_cwru_choice": lambda: choice("sim2real_cwru"),
-          "sim2real_cwru_prev": lambda: sim2real("sim2real_cwru_direct"),
+          "sim2real_cwru_prev": lambda: sim2real("sim2real_cwru_stationary"),
           "sim2real_cwru_fe": lambda: sim2real("sim2real_cwru_fe"),
           "sim2real_cwru_near": lambda: sim2real("sim2real_cwru_near"),
           "history_cwru": lambda: sim2real("history_cwru")}
