@@ -156,6 +156,8 @@ TABLES = {"small": lambda: board("small"),
           "sim2real_cwru_prev": lambda: sim2real("sim2real_cwru_stationary"),
           "sim2real_cwru_fe": lambda: sim2real("sim2real_cwru_fe"),
           "sim2real_cwru_near": lambda: sim2real("sim2real_cwru_near"),
+          "sim2real_cwru_w8192": lambda: sim2real("sim2real_cwru_w8192"),
+          "sim2real_cwru_w8192_choice": lambda: choice("sim2real_cwru_w8192"),
           "history_cwru": lambda: sim2real("history_cwru")}
 
 
