@@ -203,7 +203,8 @@ class EnvelopeAmplitudes(Signal3D):
     def _lines(self, X, freqs):
         fe, spec = envelope_spectrum(X, self.sample_rate_hz, tuple(self.band_hz))
         df = fe[1] - fe[0]
-        floor = np.median(spec[..., 1:], axis=-1) + _EPS  # (n, ch)
+        if self.floor == "spectrum":  # one floor for every line: the spectrum's median
+            floor = np.median(spec[..., 1:], axis=-1) + _EPS  # (n, ch)
         n_bins = spec.shape[-1]
         out = np.empty((len(X), self.n_channels_, len(self.lines)))
         rows = np.arange(len(X))

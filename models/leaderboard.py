@@ -31,6 +31,8 @@ WDCNN_SNRS = (-4, -2, 0, 2, 4, 6, 8, 10)  # the WDCNN noise protocol, dB
 
 #: the label-free corrections of a sim-to-real score (``brsbench.models.sim2real``)
 CORRECTIONS = ("val_offsets", "em_prior")
+#: each correction's name in a table's words
+CORRECTION_NAMES = {"val_offsets": "val offsets", "em_prior": "EM prior"}
 
 
 class MixedDatasetsError(UserError):

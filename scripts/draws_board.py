@@ -22,7 +22,7 @@ import os
 import sys
 
 from brsbench.errors import UserError
-from brsbench.models.leaderboard import CORRECTIONS, across_draws, read_board
+from brsbench.models.leaderboard import CORRECTION_NAMES, CORRECTIONS, across_draws, read_board
 
 
 def _read(path: str) -> list[dict]:
@@ -48,7 +48,7 @@ def table(boards: list[list[dict]], task: str) -> list[str]:
                    f"{r['beats']} of {n} | " + " / ".join(f"{v:.2f}" for v in r["validation"])
                    + f" | {r['validation_mean']:.2f} |")
     out += ([""] + [pick] if pick else [])
-    names = {"val_offsets": "val offsets", "em_prior": "EM prior"}
+    names = CORRECTION_NAMES
     if any(math.isfinite(v) for r in rows for c in CORRECTIONS for v in r["corrected"][c]):
         out += ["", "Corrected without a real label, per draw (a star: it beats its controls "
                 "corrected alike on that draw):", "",

@@ -130,9 +130,8 @@ def choice(name: str) -> str:
 def corrected_controls_line(rows: list[dict], task: str) -> str:
     """Per task, the controls under each correction and the models whose corrected score
     beats every control corrected alike (empty where the board's records predate them)."""
-    from brsbench.models.leaderboard import CORRECTIONS
+    from brsbench.models.leaderboard import CORRECTION_NAMES as names, CORRECTIONS
 
-    names = {"val_offsets": "val offsets", "em_prior": "EM prior"}
     parts = []
     for c in CORRECTIONS:
         ctl = [(label, next((r[f"control_{k}_{c}"] for r in rows
