@@ -80,6 +80,80 @@ def envelope_spectrum(x: np.ndarray, sample_rate_hz: float,
     return amplitude_spectrum(envelope(x, sample_rate_hz, band_hz, order), sample_rate_hz)
 
 
+def prewhiten(x: np.ndarray) -> np.ndarray:
+    """Cepstral pre-whitening along the last axis: the signal with every Fourier coefficient
+    scaled to unit modulus, its phase kept, mean removed (the real cepstrum set to zero but at
+    zero quefrency; Sawalhi & Randall 2011, Borghesani et al. 2013). What a transfer path
+    does to the spectrum's shape (its resonances, its roll-off) is gone; what stays is the
+    timing of events, a defect's pulses among them (docs/model.md section 19)."""
+    x = np.asarray(x, dtype=np.float64)
+    spec = np.fft.rfft(x - x.mean(axis=-1, keepdims=True), axis=-1)
+    mag = np.abs(spec)
+    tiny = 1e-12 * np.max(mag, axis=-1, keepdims=True) + 1e-300
+    spec = np.where(mag > tiny, spec / np.maximum(mag, tiny), 0.0)
+    spec[..., 0] = 0.0
+    return np.fft.irfft(spec, n=x.shape[-1], axis=-1)
+
+
+def kurtogram_bands(sample_rate_hz: float, levels: int = 3) -> np.ndarray:
+    """The bands of the 1/3-binary tree of the fast kurtogram (Antoni 2007), levels 1 to
+    ``levels``: at level k the band from 0 Hz to Nyquist cut into 2^k equal bands, at level
+    k + 0.6 (log2 of 3 * 2^(k - 1)) into 3 * 2^(k - 1). The band of each level that holds 0 Hz
+    is left out: its envelope is the shaft's harmonics and the background's low end, not a
+    resonance's ringing. Returns ``(n_bands, 2)`` edges in Hz, by level, then by frequency
+    (docs/model.md section 19)."""
+    if not (isinstance(levels, (int, np.integer)) and not isinstance(levels, bool)
+            and 1 <= levels <= 6):
+        raise UserError(f"kurtogram levels must be an integer in [1, 6], got {levels!r}")
+    nyq = 0.5 * float(sample_rate_hz)
+    counts = sorted({2 ** k for k in range(1, levels + 1)}
+                    | {3 * 2 ** (k - 1) for k in range(1, levels)})
+    edges = [(i * nyq / c, (i + 1) * nyq / c) for c in counts for i in range(1, c)]
+    return np.asarray(edges, dtype=np.float64)
+
+
+def band_envelopes(x: np.ndarray, sample_rate_hz: float, bands: np.ndarray):
+    """For each band ``(lo, hi)`` of ``bands`` (Hz), the Hilbert envelope of ``x`` filtered to
+    it, along the last axis: the analytic signal of the FFT bins ``lo <= f < hi`` (an ideal
+    band-pass, as the fast kurtogram's filter bank approximates), its modulus. A generator of
+    ``(band_index, envelope)``, one band at a time, so that memory stays that of one
+    envelope."""
+    spec, f = _centred_fft(x, sample_rate_hz)
+    for b, (lo, hi) in enumerate(np.asarray(bands, dtype=np.float64)):
+        k = np.flatnonzero((f >= lo) & (f < hi) & (f > 0))  # contiguous positive bins
+        z = np.zeros_like(spec)
+        if k.size:
+            z[..., k[0]:k[-1] + 1] = 2.0 * spec[..., k[0]:k[-1] + 1]
+        yield b, np.abs(np.fft.ifft(z, axis=-1))
+
+
+def band_envelope(x: np.ndarray, sample_rate_hz: float, lo_hz, hi_hz) -> np.ndarray:
+    """The envelope of :func:`band_envelopes` in one band per row: ``lo_hz`` and ``hi_hz``
+    scalars or arrays of ``x``'s leading shape (each row of ``x`` in its own band)."""
+    spec, f = _centred_fft(x, sample_rate_hz)
+    return _analytic_modulus(spec, f, np.asarray(lo_hz, dtype=np.float64)[..., None],
+                             np.asarray(hi_hz, dtype=np.float64)[..., None])
+
+
+def _centred_fft(x, sample_rate_hz):
+    x = np.asarray(x, dtype=np.float64)
+    x = x - x.mean(axis=-1, keepdims=True)
+    return np.fft.fft(x, axis=-1), np.fft.fftfreq(x.shape[-1], 1.0 / float(sample_rate_hz))
+
+
+def _analytic_modulus(spec, f, lo, hi):
+    keep = ((f >= lo) & (f < hi) & (f > 0)).astype(np.float64) * 2.0
+    return np.abs(np.fft.ifft(spec * keep, axis=-1))
+
+
+def spectral_kurtosis(env: np.ndarray) -> np.ndarray:
+    """Kurtosis of a complex envelope's modulus along the last axis, E|z|^4 / (E|z|^2)^2 - 2:
+    0 for a stationary Gaussian band, large for a band that rings in bursts (Antoni 2006)."""
+    e2 = env * env
+    p2 = np.mean(e2, axis=-1)
+    return np.mean(e2 * e2, axis=-1) / np.maximum(p2 * p2, 1e-300) - 2.0
+
+
 def peak_near(freqs: np.ndarray, amp: np.ndarray, f0: float, search_bins: int = 3
               ) -> tuple[float, float]:
     """The largest line within ``search_bins`` bins of ``f0``: ``(frequency_hz, amplitude)``.

@@ -177,11 +177,13 @@ class EnvelopeRule(ClassifierMixin, BaseEstimator):
 
 
 def make_envelope_rule(sample_rate_hz=25600.0, band_hz=ENVELOPE_BAND_HZ, floor="spectrum",
-                       seed=0) -> Pipeline:
+                       band="fixed", whiten=False, seed=0) -> Pipeline:
     """The physics rule: the envelope line at fb (over its floor: the spectrum's median, or
-    with ``floor="local"`` its neighbourhood's) against learned thresholds."""
+    with ``floor="local"`` its neighbourhood's; in the band ``band_hz``, or with
+    ``band="kurtogram"`` each window's most impulsive band; ``whiten=True``, pre-whitened)
+    against learned thresholds."""
     env = EnvelopeAmplitudes(sample_rate_hz=sample_rate_hz, band_hz=tuple(band_hz),
-                             lines=("fb",), floor=floor)
+                             lines=("fb",), floor=floor, band=band, whiten=whiten)
     return Pipeline([("envelope", env), ("clf", EnvelopeRule())])
 
 
@@ -190,13 +192,15 @@ ALL_LINES = ("fs", "fc", "fb", "bpfo", "bpfi")
 
 
 def make_envelope_lines(sample_rate_hz=25600.0, band_hz=ENVELOPE_BAND_HZ, C=1.0,
-                        seed=0) -> Pipeline:
+                        band="fixed", whiten=False, seed=0) -> Pipeline:
     """Logistic regression on the envelope lines alone, each over its own neighbourhood
     (``EnvelopeAmplitudes(floor="local")``) at fs, fc, fb, BPFO and BPFI: which line stands
     out, read where the bearing's geometry puts it, and nothing of the window's level,
-    impulsiveness or spectrum that a machine's structure sets."""
+    impulsiveness or spectrum that a machine's structure sets. ``band`` is where the
+    envelope is taken (``EnvelopeAmplitudes.band``), ``whiten`` whether each window is
+    pre-whitened first."""
     env = EnvelopeAmplitudes(sample_rate_hz=sample_rate_hz, band_hz=tuple(band_hz),
-                             lines=ALL_LINES, floor="local")
+                             lines=ALL_LINES, floor="local", band=band, whiten=whiten)
     return Pipeline([("envelope", env), ("scale", StandardScaler()),
                      ("clf", LogisticRegression(C=C, max_iter=2000, random_state=seed))])
 

@@ -14,8 +14,12 @@ from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted
 
 from brsbench.errors import UserError, invalid
-from brsbench.analysis.spectra import (ENVELOPE_BAND_HZ, TIME_STATISTICS, band_energies,
-                                       envelope_band, envelope_spectrum, time_statistics)
+from brsbench.analysis.spectra import (ENVELOPE_BAND_HZ, TIME_STATISTICS, amplitude_spectrum,
+                                       band_energies, band_envelope, band_envelopes,
+                                       envelope_band,
+                                       envelope_spectrum, kurtogram_bands, prewhiten,
+                                       spectral_kurtosis,
+                                       time_statistics)
 
 _EPS = 1e-30
 
@@ -140,21 +144,36 @@ class EnvelopeAmplitudes(Signal3D):
     :func:`brsbench.analysis.spectra.line_prominence` reads a line: a height over its own
     neighbourhood, which a rise of the envelope spectrum as a whole (a more impulsive window,
     whatever its period) does not move.
+
+    Where the envelope is taken (docs/model.md section 19): ``band="fixed"``, the band
+    ``band_hz`` for every window; ``band="kurtogram"``, for each window and channel the band
+    of the fast kurtogram's tree (:func:`brsbench.analysis.spectra.kurtogram_bands`, levels 1
+    to ``kurtogram_levels``) whose envelope is most impulsive (largest spectral kurtosis), as
+    a diagnostician picks the resonance a defect rings, wherever a machine puts it.
+    ``band_hz`` is read with ``band="fixed"`` only.
+    ``whiten=True`` pre-whitens each window first (cepstral pre-whitening,
+    :func:`brsbench.analysis.spectra.prewhiten`): the spectrum flattened to unit modulus, so
+    that the machine's transfer path (its resonances) no longer weighs the bands.
     """
 
     __metadata_request__fit = {"freqs": True}
     __metadata_request__transform = {"freqs": True}
 
     FLOORS = ("spectrum", "local")
+    BANDS = ("fixed", "kurtogram")
 
     def __init__(self, sample_rate_hz: float = 25600.0, band_hz: tuple = ENVELOPE_BAND_HZ,
                  lines: tuple = ("fs", "fc", "fb", "bpfo"), floor: str = "spectrum",
-                 context_bins: int = 10):
+                 context_bins: int = 10, band: str = "fixed", kurtogram_levels: int = 3,
+                 whiten: bool = False):
         self.sample_rate_hz = sample_rate_hz
         self.band_hz = band_hz
         self.lines = lines
         self.floor = floor
         self.context_bins = context_bins
+        self.band = band
+        self.kurtogram_levels = kurtogram_levels
+        self.whiten = whiten
 
     def fit(self, X, y=None, freqs=None):
         super().fit(X, y)
@@ -163,8 +182,27 @@ class EnvelopeAmplitudes(Signal3D):
         return self
 
     def _check_floor(self) -> None:
-        """``floor`` and ``context_bins`` as fit and transform need them: checked at both, since
-        a loaded model's parameters are someone else's file's."""
+        """``floor``, ``context_bins``, ``band`` and ``kurtogram_levels`` as fit and transform
+        need them: checked at both, since a loaded model's parameters are someone else's
+        file's."""
+        if not (isinstance(self.band, str) and self.band in self.BANDS):
+            raise invalid("EnvelopeAmplitudes.band", self.band, f"one of {list(self.BANDS)}",
+                          "band=fixed (band_hz for every window) or band=kurtogram (each "
+                          "window's most impulsive band)")
+        if not isinstance(self.whiten, (bool, np.bool_)):
+            raise invalid("EnvelopeAmplitudes.whiten", self.whiten, "true or false",
+                          "whiten=true pre-whitens each window (cepstral pre-whitening)")
+        if self.band != "fixed":
+            lv = self.kurtogram_levels
+            finest = getattr(self, "n_timepoints_", 0) // 2 // (2 ** lv) if (
+                isinstance(lv, (int, np.integer)) and not isinstance(lv, bool)
+                and 1 <= lv <= 6) else -1
+            if finest < 8:
+                raise invalid("EnvelopeAmplitudes.kurtogram_levels", lv,
+                              "an integer in [1, 6] whose finest band holds 8 or more "
+                              f"frequency bins of a {getattr(self, 'n_timepoints_', '?')}-"
+                              "sample window", "kurtogram_levels=3 (the default), or fewer "
+                              "for short windows")
         if not (isinstance(self.floor, str) and self.floor in self.FLOORS):
             raise invalid("EnvelopeAmplitudes.floor", self.floor, f"one of {list(self.FLOORS)}",
                           "floor=spectrum (the spectrum's median) or floor=local (the "
@@ -201,13 +239,30 @@ class EnvelopeAmplitudes(Signal3D):
                                for s in range(0, max(len(X), 1), self._BLOCK)])
 
     def _lines(self, X, freqs):
-        fe, spec = envelope_spectrum(X, self.sample_rate_hz, tuple(self.band_hz))
+        if self.whiten:
+            X = prewhiten(X)
+        if self.band == "fixed":
+            fe, spec = envelope_spectrum(X, self.sample_rate_hz, tuple(self.band_hz))
+            out = self._read(fe, spec, freqs)
+        else:
+            bands = kurtogram_bands(self.sample_rate_hz, self.kurtogram_levels)
+            sk = [spectral_kurtosis(env)  # (n, ch) per band
+                  for _, env in band_envelopes(X, self.sample_rate_hz, bands)]
+            pick = bands[np.argmax(np.stack(sk), axis=0)]  # (n, ch, 2); the first of a tie
+            env = band_envelope(X, self.sample_rate_hz, pick[..., 0], pick[..., 1])
+            fe, spec = amplitude_spectrum(env, self.sample_rate_hz)
+            out = self._read(fe, spec, freqs)
+        return out.reshape(len(X), -1)
+
+    def _read(self, fe, spec, freqs):
+        """Each line's log height over its floor in envelope spectra ``spec`` (n, ch, bins)
+        with bin frequencies ``fe``: ``(n, ch, len(lines))``."""
         df = fe[1] - fe[0]
         if self.floor == "spectrum":  # one floor for every line: the spectrum's median
             floor = np.median(spec[..., 1:], axis=-1) + _EPS  # (n, ch)
         n_bins = spec.shape[-1]
-        out = np.empty((len(X), self.n_channels_, len(self.lines)))
-        rows = np.arange(len(X))
+        out = np.empty((len(spec), spec.shape[1], len(self.lines)))
+        rows = np.arange(len(spec))
         for j in range(len(self.lines)):
             k0 = np.clip(np.round(freqs[:, j] / df).astype(int), 1, n_bins - 2)
             best = np.maximum(np.maximum(spec[rows, :, k0 - 1], spec[rows, :, k0]),
@@ -215,7 +270,7 @@ class EnvelopeAmplitudes(Signal3D):
             if self.floor == "local":
                 floor = self._local_floor(spec, k0)
             out[:, :, j] = np.log10(best / floor + 1e-12)
-        return out.reshape(len(X), -1)
+        return out
 
     def _local_floor(self, spec, k0):
         """The median of each row's spectrum 3 to ``C`` bins either side of bin ``k0`` (the

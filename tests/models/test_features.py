@@ -109,8 +109,129 @@ def test_a_local_floor_is_the_median_of_the_lines_neighbourhood_and_ignores_a_ge
         local.transform(x, freqs=nan)
 
 
+def test_the_kurtograms_tree_and_the_spectral_kurtosis_of_known_signals():
+    """Antoni's 1/3-binary tree: 2, 3, 4, 6, 8 equal bands at levels 1, 1.6, 2, 2.6, 3, less
+    the one of each holding 0 Hz; SK 0 for a Gaussian band, -1 for a tone, large for bursts;
+    and a band's envelope the modulus of its analytic signal (an AM tone's 1 + m cos)."""
+    from brsbench.analysis.spectra import (band_envelope, band_envelopes, kurtogram_bands,
+                                           spectral_kurtosis)
+    fs = 12000.0
+    bands = kurtogram_bands(fs, 3)
+    assert len(bands) == 1 + 2 + 3 + 5 + 7
+    np.testing.assert_allclose(bands[0], [3000.0, 6000.0])
+    np.testing.assert_allclose(bands[1:3], [[2000.0, 4000.0], [4000.0, 6000.0]])
+    np.testing.assert_allclose(bands[-7:, 0], 750.0 * np.arange(1, 8))
+    assert np.all(bands[:, 0] > 0) and np.all(bands[:, 1] <= fs / 2)
+    assert len(kurtogram_bands(fs, 1)) == 1
+    for bad in (0, 7, 2.5, True):
+        with pytest.raises(ValueError, match="kurtogram levels"):
+            kurtogram_bands(fs, bad)
+    n = 1 << 14
+    t = np.arange(n) / fs
+    rng = np.random.default_rng(1)
+    carrier, fm = 3000.0, 93.75  # whole numbers of bins: the analytic signal is exact
+    am = (1 + 0.5 * np.cos(2 * np.pi * fm * t)) * np.cos(2 * np.pi * carrier * t)
+    env = band_envelope(am, fs, 2000.0, 4000.0)
+    np.testing.assert_allclose(env, 1 + 0.5 * np.cos(2 * np.pi * fm * t), atol=1e-9)
+    np.testing.assert_allclose(band_envelope(am, fs, 4000.0, 6000.0), 0.0, atol=1e-9)
+    noise = rng.standard_normal((4, n))
+    sk_noise = [spectral_kurtosis(e) for _, e in band_envelopes(noise, fs, bands)]
+    assert np.all(np.abs(np.stack(sk_noise)) < 0.15)
+    tone = np.cos(2 * np.pi * carrier * t)
+    assert spectral_kurtosis(band_envelope(tone, fs, 2000.0, 4000.0)) == pytest.approx(
+        -1.0, abs=1e-9)
+    bursts = np.zeros(n)
+    for k in range(0, n, 400):
+        bursts[k:k + 40] = np.sin(2 * np.pi * carrier * t[:40]) * np.exp(-t[:40] * 600)
+    assert spectral_kurtosis(band_envelope(bursts, fs, 2000.0, 4000.0)) > 3.0
+
+
+def test_the_kurtogram_band_finds_the_ringing_a_fixed_band_drowns():
+    """Pulses at fb ring at 3.5 kHz under band-limited noise at 0.5-1.5 kHz ten times their
+    level: read in a fixed 0.5-5 kHz band the fb line is lost in the noise's envelope; the
+    kurtogram picks a band about the ringing (the most impulsive) and the line stands out.
+    On the noise alone neither finds a line."""
+    from scipy.signal import butter, sosfilt
+    fs, n = 12000.0, 4096
+    t = np.arange(n) / fs
+    fb = 140.625  # 48 bins of 2.93 Hz
+    rng = np.random.default_rng(3)
+    pulses = np.zeros(n)
+    for k in np.arange(0, n, fs / fb).astype(int):
+        m = min(60, n - k)
+        pulses[k:k + m] += np.sin(2 * np.pi * 3500 * t[:m]) * np.exp(-t[:m] * 800)
+    sos = butter(4, [500, 1500], btype="bandpass", fs=fs, output="sos")
+    noise = sosfilt(sos, rng.standard_normal(n))
+    noise *= 10 * np.std(pulses) / np.std(noise)
+    x = np.stack([pulses + noise, noise])[:, None, :]
+    freqs = np.array([[fb, 1.37 * fb]] * 2)
+    kw = dict(sample_rate_hz=fs, lines=("fb", "placebo"), floor="local", band_hz=(500, 5000))
+    fixed = EnvelopeAmplitudes(**kw).fit(x, freqs=freqs).transform(x, freqs=freqs)
+    sk = EnvelopeAmplitudes(band="kurtogram", **kw).fit(x, freqs=freqs).transform(
+        x, freqs=freqs)
+    assert sk[0, 0] > 1.5 and sk[0, 0] > fixed[0, 0] + 1.0
+    assert sk[0, 0] > sk[0, 1] + 1.0  # the line, not the placebo
+    assert np.all(sk[1] < 1.0) and np.all(fixed[1] < 1.0)
+
+
+def test_prewhitening_flattens_the_spectrum_and_keeps_the_phase():
+    """Every Fourier coefficient at unit modulus but DC (zero), its phase kept; a pulse train
+    through a lightly damped resonance comes back as a train of sharp pulses (its kurtosis
+    rises), and the envelope features take it as an option (refused as a non-boolean)."""
+    from scipy.signal import lfilter
+    from brsbench.analysis.spectra import prewhiten
+    rng = np.random.default_rng(5)
+    n = 4096
+    x = rng.standard_normal((3, n)) + 2.0
+    w = prewhiten(x)
+    X, W = np.fft.rfft(x - x.mean(axis=-1, keepdims=True)), np.fft.rfft(w)
+    np.testing.assert_allclose(np.abs(W[:, 1:]), 1.0, rtol=1e-9)
+    assert np.all(np.abs(W[:, 0]) < 1e-9)
+    np.testing.assert_allclose(np.angle(W[:, 1:-1]), np.angle(X[:, 1:-1]), atol=1e-9)
+    train = np.zeros(n)
+    train[::256] = 1.0
+    r, th = 0.995, 2 * np.pi * 0.2  # a resonance at 0.2 fs, damping about 0.4 %
+    rung = lfilter([1.0], [1.0, -2 * r * np.cos(th), r * r], train) + 0.01 * rng.standard_normal(n)
+
+    def kurt(v):
+        v = v - v.mean()
+        return np.mean(v ** 4) / np.mean(v ** 2) ** 2
+
+    assert kurt(prewhiten(rung)) > 3 * kurt(rung)
+    xx = rng.standard_normal((2, 1, 2048))
+    freqs = np.full((2, 4), 100.0)
+    with pytest.raises(ValueError, match="EnvelopeAmplitudes.whiten"):
+        EnvelopeAmplitudes(whiten="yes").fit(xx, freqs=freqs)
+
+
+def test_the_band_options_are_checked_at_fit_and_transform():
+    """``band`` and ``kurtogram_levels`` refused by key, with the fix, at fit and (a loaded
+    model's parameters are someone else's file's) at transform."""
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal((3, 1, 1024))
+    freqs = np.full((3, 4), 100.0)
+    with pytest.raises(ValueError, match=r"EnvelopeAmplitudes.band.*'fixed', 'kurtogram'"):
+        EnvelopeAmplitudes(band="best").fit(x, freqs=freqs)
+    # 1024 samples: 512 bins, level 6 leaves 8 a band, level 7 is out of range
+    EnvelopeAmplitudes(band="kurtogram", kurtogram_levels=6).fit(x, freqs=freqs)
+    for bad in (7, 0, "3", 2.0):
+        with pytest.raises(ValueError, match="EnvelopeAmplitudes.kurtogram_levels"):
+            EnvelopeAmplitudes(band="kurtogram", kurtogram_levels=bad).fit(x, freqs=freqs)
+    short = rng.standard_normal((3, 1, 256))  # 128 bins: level 5 leaves 4 a band
+    with pytest.raises(ValueError, match=r"kurtogram_levels.*8 or more.*256-sample"):
+        EnvelopeAmplitudes(band="kurtogram", kurtogram_levels=5).fit(short, freqs=freqs)
+    fitted = EnvelopeAmplitudes(band="kurtogram").fit(x, freqs=freqs)
+    for key, bad in (("band", "BEST"), ("kurtogram_levels", 40), ("whiten", "no")):
+        f = clone(fitted).fit(x, freqs=freqs)
+        setattr(f, key, bad)
+        with pytest.raises(ValueError, match=f"EnvelopeAmplitudes.{key}"):
+            f.transform(x, freqs=freqs)
+
+
 @pytest.mark.parametrize("est", [TimeStats(), BandEnergies(8), EnvelopeAmplitudes(),
-                                 EnvelopeAmplitudes(floor="local")])
+                                 EnvelopeAmplitudes(floor="local"),
+                                 EnvelopeAmplitudes(floor="local", band="kurtogram"),
+                                 EnvelopeAmplitudes(whiten=True)])
 def test_3d_contract(est):
     rng = np.random.default_rng(0)
     x = rng.standard_normal((5, 2, 2048)).astype(np.float32)
