@@ -374,7 +374,7 @@ class Sim2RealStep:
     on ``size_shift``)."""
 
     #: the split keys that are the step's, not ``make_split``'s
-    KEYS = ("test_dir", "target_part", "target_dir")
+    KEYS = ("test_dir", "target_part", "target_dir", "history_recordings", "history_fraction")
 
     @staticmethod
     def applies(spec: RunSpec) -> bool:
@@ -388,7 +388,7 @@ class Sim2RealStep:
         part = spec.split_kwargs.get("target_part", "test")
         target_dir = spec.split_kwargs.get("target_dir")
         if not Sim2RealStep.applies(spec):
-            for key in ("target_part", "target_dir"):
+            for key in ("target_part", "target_dir", "history_recordings"):
                 if spec.split_kwargs.get(key) is not None:
                     raise invalid(f"split.{key}", spec.split_kwargs[key],
                                   "set only with split=sim2real",
@@ -438,16 +438,54 @@ class Sim2RealStep:
         return test
 
     @staticmethod
-    def without_history(spec: RunSpec, data: Prepared, test: "TestSet") -> "TestSet":
-        """A training set built on the test set's own healthy history (``background_dir``):
-        the test set less the history windows, never a test window (counted in
-        ``history_dropped`` and ``excluded``)."""
+    def history_of(spec: RunSpec, data: Prepared) -> tuple[dict | None, str | None]:
+        """The target's healthy history and where it is named: ``background`` (the training
+        set stands on it: ``brsbench-generate background_dir=``, its manifest's record), or
+        ``split`` (``split.history_recordings``: the first ``split.history_fraction`` of
+        those recordings of the test set, held out of training and testing alike, read for
+        the one-class controls and the ``history`` correction); ``(None, None)`` without
+        one. Both at once are refused: the training set already names its history."""
         bg = H.background_of(data.manifest)
+        named = spec.split_kwargs.get("history_recordings")
+        if bg is not None and named is not None:
+            raise invalid("split.history_recordings", named,
+                          "unset for a training set built on a healthy history",
+                          f"the training set's manifest names its history (background_dir="
+                          f"{bg['path']}); leave split.history_recordings out")
+        if bg is not None:
+            return bg, "background"
+        if named is None:
+            return None, None
+        test_dir = spec.split_kwargs["test_dir"]
+        _, labels, _, manifest_r = load(test_dir)
+        return H.split_history(test_dir, named, spec.split_kwargs.get("history_fraction", 0.5),
+                               labels, manifest_r, content_hash(manifest_r)), "split"
+
+    @staticmethod
+    def history_set(spec: RunSpec, data: Prepared, bg: dict) -> "TestSet":
+        """The history's windows as a test set of healthy rows (the user's word, no label
+        read), in the test set's dataset, scaled and ordered as its windows are."""
+        test_dir = spec.split_kwargs["test_dir"]
+        _, labels, meta_r, _ = load(test_dir)
+        rows = np.flatnonzero(H.history_mask(bg, labels))
+        channels = real_channels(test_dir, "split.test_dir", data.meta, meta_r)
+        healthy = data.class_names.index("healthy")
+        return TestSet(x=inputs(test_dir, spec.normalize)[rows][:, channels],
+                       labels={k: v[rows] for k, v in labels.items()},
+                       y=np.full(len(rows), healthy, dtype=np.int64), data_dir=test_dir,
+                       rows=rows)
+
+    @staticmethod
+    def without_history(spec: RunSpec, data: Prepared, test: "TestSet") -> "TestSet":
+        """The test set less the target's healthy history (``history_of``): a history window
+        is never a test window (counted in ``history_dropped`` and ``excluded``)."""
+        bg, kind = Sim2RealStep.history_of(spec, data)
         if bg is None:
             return test
         test_dir = spec.split_kwargs["test_dir"]
         _, _, _, manifest_r = load(test_dir)
-        if not H.check_test_history(bg, test_dir, manifest_r, content_hash(manifest_r)):
+        if kind == "background" and not H.check_test_history(bg, test_dir, manifest_r,
+                                                               content_hash(manifest_r)):
             return test
         keep = ~H.history_mask(bg, test.labels)
         dropped = int((~keep).sum())
@@ -461,7 +499,7 @@ class Sim2RealStep:
         if not Sim2RealStep.applies(spec):
             return
         record.test_dataset = dataset_info(spec.split_kwargs["test_dir"])
-        bg = H.background_of(data.manifest)
+        bg, kind = Sim2RealStep.history_of(spec, data)
         one_class = Sim2RealStep.one_class(spec, data, test, bg) if bg else None
         # the controls are fitted, and the placebo and the controls' features computed, once:
         # as they stand here and under the corrections in ``decisions``
@@ -470,8 +508,9 @@ class Sim2RealStep:
         record.sim2real = _sim2real_record(
             spec.task, fitted, feats, test, ev.proba, placebo, strategy.classes_,
             data.class_names, {k: v for k, v in (one_class or {}).items() if k != "note"})
+        hist = Sim2RealStep.history_set(spec, data, bg) if kind == "split" else None
         record.sim2real.update(Sim2RealStep.decisions(spec, data, test, strategy, ev,
-                                                      fitted, feats, placebo))
+                                                      fitted, feats, placebo, hist))
         # what an adapting model saw of the real set (its windows, never their labels)
         record.sim2real.update(target_part=test.target_part,
                                n_target=int(len(test.target)))
@@ -479,6 +518,9 @@ class Sim2RealStep:
             record.sim2real["target"] = test.target.info()
         if bg is not None:
             record.sim2real["history"] = {
+                "named_by": "background_dir" if kind == "background" else
+                "split.history_recordings",
+                "recordings": [r["recording"] for r in bg["recordings"]],
                 "background_dir": bg["path"], "content_hash": bg["content_hash"],
                 "fraction": bg["fraction"], "test_windows_dropped": test.history_dropped,
                 "history_windows": sum(len(r["history_windows"]) for r in bg["recordings"]),
@@ -486,13 +528,15 @@ class Sim2RealStep:
 
     @staticmethod
     def decisions(spec: RunSpec, data: Prepared, test: "TestSet", strategy: FitStrategy,
-                  ev: Evaluation, fitted: dict, feats: dict, placebo: np.ndarray | None
-                  ) -> dict:
+                  ev: Evaluation, fitted: dict, feats: dict, placebo: np.ndarray | None,
+                  hist: "TestSet | None" = None) -> dict:
         """The model's score on its validation windows (``validation``: the rig-shift ones by
         default, what a user without real labels can read) and the real score under each
         correction of ``brsbench.models.sim2real.corrections`` (``corrected``), none of which
         reads a real label; and the controls (``fitted``, on the test windows' ``feats``) and
-        the ``placebo`` under the same corrections (``controls_corrected``)."""
+        the ``placebo`` under the same corrections (``controls_corrected``). ``hist``: the
+        target's healthy history held out of training (``split.history_recordings``), for
+        the ``history`` correction of every one of them."""
         n = len(data.class_names)
         v = {"scheme": spec.split_kwargs.get("validation", "random"),
              "windows": int(len(data.val)), "balanced_accuracy": None}
@@ -511,34 +555,46 @@ class Sim2RealStep:
         if _balanced_weights(strategy):  # its posteriors assume every class equally likely
             counts = (counts > 0).astype(float)
         priors = counts / counts.sum()
+        h = None
+        if hist is not None:
+            ph = full_proba(strategy.predict_proba(hist)[0], strategy.classes_, n)
+            h = (ph, int(hist.y[0]), H.PERCENTILE)
         out = {"validation": v,
-               "corrected": corrections(test.y, ev.full, full_val, y_val, priors)}
+               "corrected": corrections(test.y, ev.full, full_val, y_val, priors, h)}
         if len(data.val):  # the controls under the same corrections, to beat them there too
             out["controls_corrected"] = Sim2RealStep.corrected_controls(
-                data, test, val, strategy, priors, shares, fitted, feats, placebo)
+                data, test, val, strategy, priors, shares, fitted, feats, placebo, hist)
         return out
 
     @staticmethod
     def corrected_controls(data: Prepared, test: "TestSet", val: "TestSet",
                            strategy: FitStrategy, priors: np.ndarray, shares: np.ndarray,
-                           fitted: dict, f_test: dict, placebo_test: np.ndarray | None
-                           ) -> dict:
+                           fitted: dict, f_test: dict, placebo_test: np.ndarray | None,
+                           hist: "TestSet | None" = None) -> dict:
         """The RMS and kurtosis controls (``fitted`` on the training windows, read on the test
         windows' features ``f_test``), and the placebo where the model has one, under each
         correction of ``corrections``: each control's own validation probabilities (on the
-        same rig-shift windows) set its offsets, as the model's set the model's. The controls'
+        same rig-shift windows) set its offsets, as the model's set the model's, and its own
+        probabilities on the history (``hist``) its history threshold. The controls'
         posteriors assume the training class shares, the placebo's the model's."""
         n = len(data.class_names)
         out = {}
         f_val = control_features(val.x)
+        f_hist = control_features(hist.x) if hist is not None else None
+
+        def on_history(proba_of):
+            return None if hist is None else (proba_of(), int(hist.y[0]), H.PERCENTILE)
+
         for name, rule in fitted.items():
             pv = full_proba(control_proba(rule, f_val[name]), rule.classes_, n)
             pt = full_proba(control_proba(rule, f_test[name]), rule.classes_, n)
-            out[name] = corrections(test.y, pt, pv, val.y, shares)
+            out[name] = corrections(test.y, pt, pv, val.y, shares, on_history(
+                lambda: full_proba(control_proba(rule, f_hist[name]), rule.classes_, n)))
         if placebo_test is not None:
             pv = full_proba(strategy.placebo(val), strategy.classes_, n)
             pt = full_proba(placebo_test, strategy.classes_, n)
-            out["placebo"] = corrections(test.y, pt, pv, val.y, priors)
+            out["placebo"] = corrections(test.y, pt, pv, val.y, priors, on_history(
+                lambda: full_proba(strategy.placebo(hist), strategy.classes_, n)))
         return out
 
     @staticmethod

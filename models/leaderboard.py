@@ -29,10 +29,20 @@ CONFUSION_TASKS = ("size", "diagnose")
 WDCNN_SNRS = (-4, -2, 0, 2, 4, 6, 8, 10)  # the WDCNN noise protocol, dB
 
 
-#: the label-free corrections of a sim-to-real score (``brsbench.models.sim2real``)
-CORRECTIONS = ("val_offsets", "em_prior")
+#: the label-free corrections of a sim-to-real score (``brsbench.models.sim2real``); the
+#: last only where the run held out a healthy history (``split.history_recordings``)
+CORRECTIONS = ("val_offsets", "em_prior", "history")
 #: each correction's name in a table's words
-CORRECTION_NAMES = {"val_offsets": "val offsets", "em_prior": "EM prior"}
+CORRECTION_NAMES = {"val_offsets": "val offsets", "em_prior": "EM prior",
+                    "history": "history threshold"}
+
+
+def shown_corrections(rows: list[dict]) -> tuple[str, ...]:
+    """The corrections a table of ``rows`` shows: val offsets and EM prior always (a board
+    that predates them reads "-"), the history threshold where some row has its score."""
+    return tuple(c for c in CORRECTIONS if c != "history" or any(
+        isinstance(r.get(f"corrected_{c}"), float) and math.isfinite(r[f"corrected_{c}"])
+        for r in rows))
 
 
 class MixedDatasetsError(UserError):
@@ -282,8 +292,11 @@ def _sim2real_row(row: dict, rs: list[dict]) -> None:
         row["target_files_shared_with_test"] = target["files_shared_with_test"]
         row["target_same_as_test"] = bool(target.get("same_as_test", False))
     if any("history" in x for x in s2r):
-        row["history_test_windows_dropped"] = next(
-            x["history"] for x in s2r if "history" in x)["test_windows_dropped"]
+        h = next(x["history"] for x in s2r if "history" in x)
+        row["history_test_windows_dropped"] = h["test_windows_dropped"]
+        row["history_named_by"] = h.get("named_by", "background_dir")
+        row["history_recordings"] = " ".join(str(r) for r in h.get("recordings", []))
+        row["history_fraction"] = h.get("fraction")
         for c in ONE_CLASS:
             for key, col in (("balanced_accuracy", f"control_{c}"),
                              ("auroc", f"control_{c}_auroc")):
@@ -488,6 +501,7 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
     its real score under the label-free corrections; the rule's pick marked."""
     rs = [r for r in rows if r["task"] == task and r["split"] == "sim2real"]
     chosen = pick(rs)
+    shown = shown_corrections(rs)
     lines = [f"## {task} / sim2real: trained on synthetic, tested on `{rs[0]['test_dataset']}`",
              "", "Balanced accuracy on the real windows (normalisation: "
              f"{', '.join(sorted({r['normalize'] for r in rs}))}); the controls score the same "
@@ -508,13 +522,16 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
              "RMS and kurtosis controls and its placebo, each at the better of its score as "
              "it stands and under the same correction (each's own validation windows set its "
              "offsets), by the same margin. "
+             + (HISTORY_PHRASE if "history" in shown else "")
              + target_phrase(rs),
              "",
              "| rank | model | balanced accuracy | 95 % interval | AUROC | RMS control | "
              "kurtosis control | placebo | beats its controls | recording votes, balanced | "
-             "validation | corrected: val offsets | corrected: EM prior | beats its controls, "
-             "corrected alike (val offsets / EM prior) | seeds |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "validation | "
+             + " | ".join(f"corrected: {CORRECTION_NAMES[c]}" for c in shown)
+             + " | beats its controls, corrected alike ("
+             + " / ".join(CORRECTION_NAMES[c] for c in shown) + ") | seeds |",
+             "|---|---|---|---|---|---|---|---|---|---|---|" + "---|" * len(shown) + "---|---|"]
     for r in rs:
         mark = " (pick)" if r is chosen else ""
         lines.append(
@@ -526,11 +543,12 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
             f"{format_mean_std(r['vote_balanced_accuracy'], None, 2)} | "
             f"{format_mean_std(r.get('validation_balanced_accuracy', math.nan), None, 2)} | "
             + " | ".join(format_mean_std(r.get(f"corrected_{c}", math.nan), None, 2)
-                         for c in CORRECTIONS)
-            + " | " + " / ".join(_verdict(r.get(f"beats_controls_{c}")) for c in CORRECTIONS)
+                         for c in shown)
+            + " | " + " / ".join(_verdict(r.get(f"beats_controls_{c}")) for c in shown)
             + f" | {r['seeds']} |")
     summary = pick_summary(rs)
-    return lines + _one_class_rows(rs, task) + ([""] + [summary] if summary else []) + [""]
+    return (lines + _one_class_rows(rs, task, len(shown)) + ([""] + [summary] if summary else [])
+            + [""])
 
 
 def _verdict(v) -> str:
@@ -540,7 +558,14 @@ def _verdict(v) -> str:
         "yes" if v else "no")
 
 
-def _one_class_rows(rs: list[dict], task: str) -> list[str]:
+#: what the history threshold is, in a table's words
+HISTORY_PHRASE = ("History threshold: the healthy decision set so that 99 % of the "
+                  "machine's healthy history windows (held out of training and testing) are "
+                  "called healthy, the controls' and the placebo's alike by their own scores "
+                  "on the history. ")
+
+
+def _one_class_rows(rs: list[dict], task: str, n_corrections: int = 2) -> list[str]:
     """The one-class controls of a history-based training set, as control rows under the
     models (one per control: each is fitted on the history alone, the same for every model),
     and a line saying which history windows left the test set; on size and diagnose, that
@@ -548,9 +573,18 @@ def _one_class_rows(rs: list[dict], task: str) -> list[str]:
     hist = [r for r in rs if r.get("history_test_windows_dropped") is not None]
     if not hist:
         return []
-    note = [f"The training set stands on the target's healthy history: its "
-            f"{hist[0]['history_test_windows_dropped']} history windows were dropped from the "
-            "test set."]
+    if hist[0].get("history_named_by") == "split.history_recordings":
+        frac = hist[0].get("history_fraction")
+        note = [f"The healthy history (split.history_recordings: recording(s) "
+                f"{hist[0].get('history_recordings')}, the first "
+                f"{format_mean_std(100 * frac, None, 0) if isinstance(frac, float) else '?'} % "
+                f"of each) was held out of training and testing: its "
+                f"{hist[0]['history_test_windows_dropped']} windows were dropped from the test "
+                "set."]
+    else:
+        note = [f"The training set stands on the target's healthy history: its "
+                f"{hist[0]['history_test_windows_dropped']} history windows were dropped from "
+                "the test set."]
     if task != "detect":
         return ["", *note, "The one-class controls (fitted on the history alone) say healthy "
                 "or not: they answer the detect task only."]
@@ -559,7 +593,8 @@ def _one_class_rows(rs: list[dict], task: str) -> list[str]:
         ba, _ = _mean_std(r.get(f"control_{c}") for r in hist)
         au, _ = _mean_std(r.get(f"control_{c}_auroc") for r in hist)
         rows.append(f"| control | {what} (one-class) | {format_mean_std(ba, None)} | - | "
-                    f"{format_mean_std(au, None)} | - | - | - | - | - | - | - | - | - |")
+                    f"{format_mean_std(au, None)} | - | - | - | - | - | - | "
+                    + "- | " * n_corrections + "- | - |")
     return rows + ["", *note]
 
 

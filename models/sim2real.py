@@ -127,6 +127,12 @@ def placebo_frequencies(freqs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray
 #   are re-weighted by the ratio of the estimated target priors to the training priors until
 #   the priors are the mean of the re-weighted posteriors. It corrects a shift of the class
 #   shares, and moves the decision toward the classes the target holds most of.
+# - ``history`` (a training set on the target's healthy history only): the healthy class's
+#   offset set so that the history's windows, the machine's own healthy ones (never test
+#   windows), are called healthy at the one-class controls' percentile (99 %): the model says
+#   what a fault looks like, the machine's healthy history where its healthy windows sit. With
+#   two classes this is the alarm threshold at the history's 99th percentile of the model's
+#   fault score; the other classes keep their decisions among themselves.
 
 #: the floor of a probability before its logarithm (a model's exact zeros stay finite)
 LOG_FLOOR = 1e-9
@@ -163,6 +169,18 @@ def fit_offsets(proba_val: np.ndarray, y_val: np.ndarray) -> np.ndarray:
     return b
 
 
+def history_offsets(proba_history: np.ndarray, healthy: int, percentile: float) -> np.ndarray:
+    """Offsets ``b`` (zero but the ``healthy`` class's) for ``argmax(log p + b)`` that call
+    ``percentile`` percent of the history windows (``proba_history`` ``(n, K)``, all of them
+    healthy) healthy: ``b[healthy]`` is that percentile of the amounts by which each history
+    window's best other class beats healthy, and a hair more (a tie goes to healthy)."""
+    logp = np.log(np.maximum(np.asarray(proba_history, dtype=np.float64), LOG_FLOOR))
+    flips = np.delete(logp, healthy, axis=1).max(axis=1) - logp[:, healthy]
+    b = np.zeros(logp.shape[1])
+    b[healthy] = float(np.percentile(flips, percentile)) + 1e-9
+    return b
+
+
 def apply_offsets(proba: np.ndarray, offsets: np.ndarray) -> np.ndarray:
     """The probabilities re-weighted by ``exp(offsets)`` and renormalised: their argmax is
     ``argmax(log p + offsets)``."""
@@ -192,14 +210,17 @@ def em_priors(proba: np.ndarray, train_priors: np.ndarray, tol: float = 1e-8,
 
 
 def corrections(y_test: np.ndarray, proba_test: np.ndarray, proba_val: np.ndarray | None,
-                y_val: np.ndarray | None, train_priors: np.ndarray) -> dict:
+                y_val: np.ndarray | None, train_priors: np.ndarray,
+                history: tuple[np.ndarray, int, float] | None = None) -> dict:
     """Each correction's balanced accuracy on the real windows (``y_test``: their labels,
     used only to score), with what it estimated; the probabilities are full (every class of
     the task, in index order). ``val_offsets`` needs the validation predictions of every
     trained class (else its score is None, with a note). ``train_priors``: the class shares
     the model's posteriors assume (uniform for a model trained with balanced class weights).
     EM on hard (0/1) posteriors runs to a corner of the simplex: such a model's prior estimate
-    says little, and its score under it is reported as it falls."""
+    says little, and its score under it is reported as it falls. ``history``: the model's
+    probabilities on the target's healthy history windows, the healthy class's index and the
+    percentile (``history_offsets``); without it, no ``history`` entry."""
     out = {}
     trained = set(np.flatnonzero(np.asarray(train_priors) > 0))
     if proba_val is None or not len(proba_val):
@@ -218,4 +239,14 @@ def corrections(y_test: np.ndarray, proba_test: np.ndarray, proba_val: np.ndarra
     adj, priors, its = em_priors(proba_test, train_priors)
     out["em_prior"] = {"balanced_accuracy": balanced_accuracy(y_test, np.argmax(adj, axis=1)),
                        "priors": [float(v) for v in priors], "iterations": int(its)}
+    if history is not None:
+        proba_h, healthy, pct = history
+        b = history_offsets(proba_h, healthy, pct)
+        out["history"] = {
+            "balanced_accuracy": balanced_accuracy(
+                y_test, np.argmax(apply_offsets(proba_test, b), axis=1)),
+            "offsets": [float(v) for v in b], "percentile": float(pct),
+            "history_windows": int(len(proba_h)),
+            "history_called_healthy": float(np.mean(
+                np.argmax(apply_offsets(proba_h, b), axis=1) == healthy))}
     return out

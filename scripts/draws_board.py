@@ -49,15 +49,17 @@ def table(boards: list[list[dict]], task: str) -> list[str]:
                    + f" | {r['validation_mean']:.2f} |")
     out += ([""] + [pick] if pick else [])
     names = CORRECTION_NAMES
-    if any(math.isfinite(v) for r in rows for c in CORRECTIONS for v in r["corrected"][c]):
+    shown = [c for c in CORRECTIONS  # the history threshold only where a draw has it
+             if c != "history" or any(math.isfinite(v) for r in rows for v in r["corrected"][c])]
+    if any(math.isfinite(v) for r in rows for c in shown for v in r["corrected"][c]):
         out += ["", "Corrected without a real label, per draw (a star: it beats its controls "
                 "corrected alike on that draw):", "",
                 "| model | " + " | ".join(f"{names[c]}: " + " / ".join(
-                    f"draw {k}" for k in range(n)) + " | beats" for c in CORRECTIONS) + " |",
-                "|---|" + "---|---|" * len(CORRECTIONS)]
+                    f"draw {k}" for k in range(n)) + " | beats" for c in shown) + " |",
+                "|---|" + "---|---|" * len(shown)]
         for r in ordered:
             cells = []
-            for c in CORRECTIONS:
+            for c in shown:
                 cells.append(" / ".join("-" if not math.isfinite(v) else f"{v:.2f}"
                                         + (" *" if b else "") for v, b in
                                         zip(r["corrected"][c], r["beats_corrected_per"][c])))

@@ -99,23 +99,24 @@ def choice(name: str) -> str:
     rig-shift validation windows), its real score, and the real score under each label-free
     correction; under the table, the rule's pick per task (the highest validation score) with
     its real score beside the real best."""
-    from brsbench.models.leaderboard import CORRECTIONS, pick_summary
+    from brsbench.models.leaderboard import CORRECTION_NAMES, pick_summary, shown_corrections
 
     rows = [r for r in _rows(name) if r["split"] == "sim2real"]
+    shown = shown_corrections(rows)
     tasks = [t for t in ("detect", "size", "diagnose") if any(r["task"] == t for r in rows)]
     by = {(r["model"], r["task"]): r for r in rows}
     models = sorted({r["model"] for r in rows}, key=lambda m: _order(
         by.get((m, tasks[0]), {}), "validation_balanced_accuracy", m))
-    out = ["| model | " + " | ".join(f"{t}: validation | real | val offsets | EM prior"
-                                     for t in tasks) + " |",
-           "|---|" + "---|" * (4 * len(tasks))]
+    out = ["| model | " + " | ".join(f"{t}: validation | real | " + " | ".join(
+        CORRECTION_NAMES[c] for c in shown) for t in tasks) + " |",
+           "|---|" + "---|" * ((2 + len(shown)) * len(tasks))]
     for m in models:
         cells = []
         for t in tasks:
             x = by.get((m, t), {})
             cells += [format_mean_std(x.get("validation_balanced_accuracy"), None, 2),
                       format_mean_std(x.get("real_balanced_accuracy"), None, 2)]
-            cells += [format_mean_std(x.get(f"corrected_{c}"), None, 2) for c in CORRECTIONS]
+            cells += [format_mean_std(x.get(f"corrected_{c}"), None, 2) for c in shown]
         out.append(f"| {m} | " + " | ".join(cells) + " |")
     out.append("")
     for t in tasks:
@@ -130,10 +131,10 @@ def choice(name: str) -> str:
 def corrected_controls_line(rows: list[dict], task: str) -> str:
     """Per task, the controls under each correction and the models whose corrected score
     beats every control corrected alike (empty where the board's records predate them)."""
-    from brsbench.models.leaderboard import CORRECTION_NAMES as names, CORRECTIONS
+    from brsbench.models.leaderboard import CORRECTION_NAMES as names, shown_corrections
 
     parts = []
-    for c in CORRECTIONS:
+    for c in shown_corrections(rows):
         ctl = [(label, next((r[f"control_{k}_{c}"] for r in rows
                              if isinstance(r.get(f"control_{k}_{c}"), float)
                              and not math.isnan(r[f"control_{k}_{c}"])), None))

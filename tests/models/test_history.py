@@ -1,5 +1,7 @@
-"""split=sim2real on a training set built on the target's healthy history: no history window
-is ever a test window, and the one-class controls are fitted on the history alone."""
+"""split=sim2real on a training set built on the target's healthy history, or with a history
+named on the real set (``split.history_recordings``): no history window is ever a test window,
+the one-class controls are fitted on the history alone, and a named history (held out of
+training) sets each model's ``history`` threshold on its windows alone."""
 
 import numpy as np
 import pytest
@@ -10,6 +12,8 @@ from brsbench.errors import UserError
 from brsbench.models import benchmark
 from brsbench.models import history as H
 from brsbench.models.data import load
+from brsbench.models.leaderboard import build
+from brsbench.models.sim2real import apply_offsets, history_offsets
 from tinyset import real_recordings
 
 RIG = dict(name="hist", duration_s=0.35, settle_s=0.05, sample_rate_hz=12000.0, window=2048,
@@ -213,3 +217,142 @@ def test_a_damaged_background_record_is_refused_by_name(track, key, value):
     with pytest.raises(UserError, match=f"background.{key}"):
         H.background_of(bad)
     assert H.background_of({"name": "plain"}) is None
+
+
+# ---- a history named on the real set (split.history_recordings) -------------------------
+
+@pytest.fixture(scope="module")
+def plain(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("split_hist")
+    real = real_recordings(tmp, LEVELS)
+    out = tmp / "synth"
+    write_dataset(out_dir=str(out), **{**RIG, "name": "plain"})
+    _, labels, _, _ = load(real)
+    healthy = int(np.unique(labels["recording"][labels["condition"] == "healthy"])[0])
+    return dict(tmp=tmp, real=real, synth=str(out), healthy=healthy)
+
+
+def _run_named(plain, tmp_path, model=None, task="detect", **split):
+    return benchmark.run("spy", model or Spy(), data_dir=plain["synth"],
+                         results_dir=str(tmp_path / "r"), task=task, split="sim2real", seed=0,
+                         split_kwargs={"test_dir": plain["real"], "fractions": (0.8, 0.2, 0.0),
+                                       "history_recordings": [plain["healthy"]], **split})
+
+
+def test_a_named_history_is_held_out_of_training_and_testing(plain, tmp_path):
+    Spy.fitted.clear()
+    Spy.asked.clear()
+    Spy.fit_kwargs.clear()
+    rec = _run_named(plain, tmp_path, history_fraction=0.5)
+    x, labels = load(plain["real"])[:2]
+    bg = H.split_history(plain["real"], [plain["healthy"]], 0.5, labels, {}, "c")
+    hist = H.history_mask(bg, labels)
+    assert hist.sum() == 4 and set(labels["window_index"][hist]) == {0, 1, 2, 3}
+    assert (labels["recording"][hist] == plain["healthy"]).all()
+    test = Spy.asked[0]
+    assert len(test) == rec["n_test"] == 4 + 8  # the later healthy half and the ball windows
+    assert rec["n_test_excluded"] == 8 + 4  # the outer race left out, the history dropped
+    assert not _same_rows(test, x[hist])  # no history window is a test window
+    assert not _same_rows(Spy.fit_kwargs[0]["X_target"], x[hist])  # nor adapted to
+    assert not _same_rows(np.concatenate(Spy.fitted), x)  # training saw no real window
+    # the history was asked about once more than validation and test: for its threshold
+    assert any(len(a) == 4 and _same_rows(a, x[hist]) for a in Spy.asked[1:])
+    h = rec["sim2real"]["history"]
+    assert h["named_by"] == "split.history_recordings"
+    assert h["recordings"] == [plain["healthy"]] and h["test_windows_dropped"] == 4
+    corr = rec["sim2real"]["corrected"]["history"]
+    assert corr["history_windows"] == 4 and corr["percentile"] == H.PERCENTILE
+    assert corr["history_called_healthy"] >= 0.75  # 99 % of 4 windows: 3 at least
+    for name in ("rms", "kurtosis"):  # the controls corrected alike, on their own scores
+        assert "history" in rec["sim2real"]["controls_corrected"][name]
+    assert set(H.ONE_CLASS) <= set(rec["sim2real"]["controls"])  # fitted on the history
+
+
+def test_the_history_threshold_reads_no_test_label(plain, tmp_path, monkeypatch):
+    rec = _run_named(plain, tmp_path)
+    real_class_of = benchmark.class_of
+    monkeypatch.setattr(benchmark, "class_of",
+                        lambda *a: np.where(real_class_of(*a) >= 0, 1 - real_class_of(*a), -1))
+    rec2 = _run_named(plain, tmp_path)
+    for r in (rec, rec2):
+        assert r["sim2real"]["history"]["test_windows_dropped"] == 4
+    a, b = (r["sim2real"]["corrected"]["history"] for r in (rec, rec2))
+    assert a["offsets"] == b["offsets"]  # the history's windows alone set it
+    ctl = [r["sim2real"]["controls_corrected"]["kurtosis"]["history"]["offsets"]
+           for r in (rec, rec2)]
+    assert ctl[0] == ctl[1]
+
+
+def test_the_history_offset_is_the_historys_percentile_of_the_fault_score():
+    """Two classes: the alarm threshold on the log-odds at the history's 99th percentile;
+    more: the healthy offset alone moves, the faults keep their order among themselves."""
+    rng = np.random.default_rng(0)
+    p1 = rng.uniform(0.05, 0.95, 500)
+    ph = np.stack([1 - p1, p1], 1)
+    b = history_offsets(ph, 0, 99.0)
+    logodds = np.log(p1) - np.log(1 - p1)
+    assert b[1] == 0 and b[0] == pytest.approx(np.percentile(logodds, 99.0), abs=1e-8)
+    called = np.argmax(apply_offsets(ph, b), axis=1) == 0
+    assert called.mean() == pytest.approx(0.99, abs=0.003)
+    p = rng.dirichlet(np.ones(4), 300)
+    b4 = history_offsets(p, 0, 95.0)
+    assert np.all(b4[1:] == 0)
+    assert np.mean(np.argmax(apply_offsets(p, b4), axis=1) == 0) == pytest.approx(0.95, abs=0.01)
+    faults = np.argmax(p, axis=1) != 0
+    moved = np.argmax(apply_offsets(p, b4), axis=1)
+    keep = moved != 0
+    assert np.array_equal(moved[keep & faults], np.argmax(p, axis=1)[keep & faults])
+
+
+def test_a_history_is_refused_by_its_key(plain, tmp_path):
+    labels = load(plain["real"])[1]
+    present = sorted(set(labels["recording"].tolist()))
+    for named, frac, match in (([999], 0.5, r"split.history_recordings.*recording 999 is not"),
+                               ([], 0.5, r"split.history_recordings.*distinct"),
+                               ([plain["healthy"]] * 2, 0.5, "distinct"),
+                               (["a"], 0.5, "recording numbers"),
+                               ([plain["healthy"]], 0.0, r"split.history_fraction.*\(0, 1\)"),
+                               ([plain["healthy"]], 1.0, r"split.history_fraction"),
+                               ([plain["healthy"]], 0.1, r"history_fraction.*at least 0.125")):
+        with pytest.raises(UserError, match=match):
+            _run_named(plain, tmp_path, history_recordings=named, history_fraction=frac)
+    assert plain["healthy"] in present
+    from brsbench.models.classical import make_majority
+
+    with pytest.raises(UserError, match="split.history_recordings.*set only with "
+                                        "split=sim2real"):
+        benchmark.run("majority", make_majority(), data_dir=plain["synth"],
+                      results_dir=str(tmp_path / "r"),
+                      task="detect", split="iid", seed=0,
+                      split_kwargs={"history_recordings": [plain["healthy"]]})
+
+
+def test_a_training_set_on_a_history_refuses_a_second_one(tmp_path):
+    real = real_recordings(tmp_path, LEVELS)
+    out = tmp_path / "bg"
+    write_dataset(out_dir=str(out), background_dir=real, **RIG)
+    with pytest.raises(UserError, match="split.history_recordings.*names its history"):
+        benchmark.run("spy", Spy(), data_dir=str(out), results_dir=str(tmp_path / "r"),
+                      task="detect", split="sim2real", seed=0,
+                      split_kwargs={"test_dir": real, "fractions": (0.8, 0.2, 0.0),
+                                    "history_recordings": [0]})
+
+
+def test_the_board_shows_the_history_threshold_only_where_a_run_has_it(plain, tmp_path):
+    from brsbench.models.classical import make_envelope_lines
+
+    _run_named(plain, tmp_path / "h", model=make_envelope_lines(sample_rate_hz=12000.0))
+    md, _, _ = build(str(tmp_path / "h" / "r"), plots=False)
+    assert "corrected: history threshold" in md
+    assert "held out of training and testing: its 4 windows" in md
+    assert "(one-class)" in md
+    head = next(line for line in md.splitlines() if line.startswith("| rank | model"))
+    row = next(line for line in md.splitlines() if line.startswith("| 1 |"))
+    one = next(line for line in md.splitlines() if "(one-class)" in line)
+    assert head.count("|") == row.count("|") == one.count("|")
+    benchmark.run("plain", make_envelope_lines(sample_rate_hz=12000.0),
+                  data_dir=plain["synth"], results_dir=str(tmp_path / "p"), task="detect",
+                  split="sim2real", seed=0,
+                  split_kwargs={"test_dir": plain["real"], "fractions": (0.8, 0.2, 0.0)})
+    md, _, _ = build(str(tmp_path / "p"), plots=False)
+    assert "history threshold" not in md and "corrected: EM prior" in md

@@ -274,7 +274,7 @@ def test_across_draws_picks_by_mean_validation_and_refuses_another_real_set():
     b = rows[1]
     assert b["corrected"]["val_offsets"][0] == 0.95 and b["corrected"]["val_offsets"][2] == 0.91
     assert math.isnan(b["corrected"]["val_offsets"][1])
-    assert b["beats_corrected"] == {"val_offsets": 2, "em_prior": 0}
+    assert b["beats_corrected"] == {"val_offsets": 2, "em_prior": 0, "history": 0}
     boards[1] = [row("a", 0.3, 0.5, False, test="other"), row("b", 0.9, 0.6, True, "other")]
     with pytest.raises(UserError, match="different real sets"):
         across_draws(boards, "detect")
