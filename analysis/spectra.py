@@ -82,8 +82,9 @@ def envelope_spectrum(x: np.ndarray, sample_rate_hz: float,
 
 def prewhiten(x: np.ndarray) -> np.ndarray:
     """Cepstral pre-whitening along the last axis: the signal with every Fourier coefficient
-    scaled to unit modulus, its phase kept, mean removed (the real cepstrum set to zero but at
-    zero quefrency; Sawalhi & Randall 2011, Borghesani et al. 2013). What a transfer path
+    scaled to unit modulus, its phase kept, mean removed (zeroing the real cepstrum at every
+    quefrency but zero flattens the modulus to its geometric mean; unit modulus is that up to
+    a scale; Sawalhi & Randall 2011, Borghesani et al. 2013). What a transfer path
     does to the spectrum's shape (its resonances, its roll-off) is gone; what stays is the
     timing of events, a defect's pulses among them (docs/model.md section 19)."""
     x = np.asarray(x, dtype=np.float64)
@@ -114,36 +115,27 @@ def kurtogram_bands(sample_rate_hz: float, levels: int = 3) -> np.ndarray:
 
 def band_envelopes(x: np.ndarray, sample_rate_hz: float, bands: np.ndarray):
     """For each band ``(lo, hi)`` of ``bands`` (Hz), the Hilbert envelope of ``x`` filtered to
-    it, along the last axis: the analytic signal of the FFT bins ``lo <= f < hi`` (an ideal
-    band-pass, as the fast kurtogram's filter bank approximates), its modulus. A generator of
-    ``(band_index, envelope)``, one band at a time, so that memory stays that of one
-    envelope."""
-    spec, f = _centred_fft(x, sample_rate_hz)
+    it, along the last axis, as :func:`envelope` takes it for a fixed band (a 4th-order
+    Butterworth band-pass run both ways over an odd extension of the window, its top cut to
+    98 % of Nyquist, then the analytic signal's modulus): the band-pass first takes away the
+    shaft's tones and the low end, whose step across the window's ends an FFT's wrap would
+    ring in every band as a burst no bearing made. A generator of ``(band_index,
+    envelope)``, one band at a time, so that memory stays that of one envelope."""
     for b, (lo, hi) in enumerate(np.asarray(bands, dtype=np.float64)):
-        k = np.flatnonzero((f >= lo) & (f < hi) & (f > 0))  # contiguous positive bins
-        z = np.zeros_like(spec)
-        if k.size:
-            z[..., k[0]:k[-1] + 1] = 2.0 * spec[..., k[0]:k[-1] + 1]
-        yield b, np.abs(np.fft.ifft(z, axis=-1))
+        yield b, envelope(x, sample_rate_hz, (lo, hi))
 
 
-def band_envelope(x: np.ndarray, sample_rate_hz: float, lo_hz, hi_hz) -> np.ndarray:
-    """The envelope of :func:`band_envelopes` in one band per row: ``lo_hz`` and ``hi_hz``
-    scalars or arrays of ``x``'s leading shape (each row of ``x`` in its own band)."""
-    spec, f = _centred_fft(x, sample_rate_hz)
-    return _analytic_modulus(spec, f, np.asarray(lo_hz, dtype=np.float64)[..., None],
-                             np.asarray(hi_hz, dtype=np.float64)[..., None])
-
-
-def _centred_fft(x, sample_rate_hz):
+def band_envelope(x: np.ndarray, sample_rate_hz: float, bands: np.ndarray,
+                  pick: np.ndarray) -> np.ndarray:
+    """The envelope of :func:`band_envelopes` in one band per row: row ``i`` (of ``x``'s
+    leading shape) in band ``bands[pick[i]]``."""
     x = np.asarray(x, dtype=np.float64)
-    x = x - x.mean(axis=-1, keepdims=True)
-    return np.fft.fft(x, axis=-1), np.fft.fftfreq(x.shape[-1], 1.0 / float(sample_rate_hz))
-
-
-def _analytic_modulus(spec, f, lo, hi):
-    keep = ((f >= lo) & (f < hi) & (f > 0)).astype(np.float64) * 2.0
-    return np.abs(np.fft.ifft(spec * keep, axis=-1))
+    pick = np.asarray(pick)
+    out = np.empty(x.shape)
+    for b in np.unique(pick):
+        sel = pick == b
+        out[sel] = envelope(x[sel], sample_rate_hz, tuple(np.asarray(bands)[b]))
+    return out
 
 
 def spectral_kurtosis(env: np.ndarray) -> np.ndarray:

@@ -388,7 +388,7 @@ class Sim2RealStep:
         part = spec.split_kwargs.get("target_part", "test")
         target_dir = spec.split_kwargs.get("target_dir")
         if not Sim2RealStep.applies(spec):
-            for key in ("target_part", "target_dir", "history_recordings"):
+            for key in ("target_part", "target_dir", "history_recordings", "history_fraction"):
                 if spec.split_kwargs.get(key) is not None:
                     raise invalid(f"split.{key}", spec.split_kwargs[key],
                                   "set only with split=sim2real",
@@ -408,6 +408,12 @@ class Sim2RealStep:
                           "add split.target_part=dir to adapt to it, or leave it out")
         if part == "dir":
             read_manifest(target_dir, "split.target_dir")
+        if (spec.split_kwargs.get("history_fraction") is not None
+                and spec.split_kwargs.get("history_recordings") is None):
+            raise invalid("split.history_fraction", spec.split_kwargs["history_fraction"],
+                          "set only with split.history_recordings",
+                          "name the healthy recordings it takes a share of "
+                          "('split.history_recordings=[97]'), or leave it out")
         if test_dir in (None, "", "???"):
             raise invalid("split.test_dir", test_dir, "the path of a real dataset",
                           "import one with brsbench-import and pass split.test_dir=<its "
@@ -456,10 +462,27 @@ class Sim2RealStep:
             return bg, "background"
         if named is None:
             return None, None
+        if "healthy" not in data.class_names:
+            raise invalid("split.history_recordings", named,
+                          "unset for a task without a healthy class",
+                          f"task={spec.task} on this training set has the classes "
+                          f"{list(data.class_names)}: a healthy history sets the healthy "
+                          "decision, so use a training set with healthy rows, or leave it out")
         test_dir = spec.split_kwargs["test_dir"]
         _, labels, _, manifest_r = load(test_dir)
-        return H.split_history(test_dir, named, spec.split_kwargs.get("history_fraction", 0.5),
-                               labels, manifest_r, content_hash(manifest_r)), "split"
+        frac = spec.split_kwargs.get("history_fraction")
+        bg = H.split_history(test_dir, named, H.HISTORY_FRACTION if frac is None else frac,
+                             labels, manifest_r, content_hash(manifest_r))
+        posed = task_rows(spec.task, labels)
+        for r in bg["recordings"]:
+            if not posed[np.asarray(labels["recording"]).astype(np.int64) == r["recording"]
+                         ].any():
+                raise invalid("split.history_recordings", named,
+                              f"recordings whose windows task={spec.task} poses",
+                              f"task={spec.task} leaves recording {r['recording']} out (a race "
+                              "fault, for the ball tasks): name the machine's healthy "
+                              "recordings")
+        return bg, "split"
 
     @staticmethod
     def history_set(spec: RunSpec, data: Prepared, bg: dict) -> "TestSet":
@@ -521,7 +544,9 @@ class Sim2RealStep:
                 "named_by": "background_dir" if kind == "background" else
                 "split.history_recordings",
                 "recordings": [r["recording"] for r in bg["recordings"]],
-                "background_dir": bg["path"], "content_hash": bg["content_hash"],
+                **({"background_dir": bg["path"]} if kind == "background" else
+                   {"test_dir": bg["path"]}),
+                "content_hash": bg["content_hash"],
                 "fraction": bg["fraction"], "test_windows_dropped": test.history_dropped,
                 "history_windows": sum(len(r["history_windows"]) for r in bg["recordings"]),
                 **({"one_class": one_class["note"]} if "note" in one_class else {})}

@@ -13,7 +13,7 @@ import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted
 
-from brsbench.errors import UserError, invalid
+from brsbench.errors import UserError, invalid, is_number
 from brsbench.analysis.spectra import (ENVELOPE_BAND_HZ, TIME_STATISTICS, amplitude_spectrum,
                                        band_energies, band_envelope, band_envelopes,
                                        envelope_band,
@@ -161,6 +161,8 @@ class EnvelopeAmplitudes(Signal3D):
 
     FLOORS = ("spectrum", "local")
     BANDS = ("fixed", "kurtogram")
+    # a model saved before these options has none of them: it read the fixed band, unwhitened
+    band, kurtogram_levels, whiten = "fixed", 3, False
 
     def __init__(self, sample_rate_hz: float = 25600.0, band_hz: tuple = ENVELOPE_BAND_HZ,
                  lines: tuple = ("fs", "fc", "fb", "bpfo"), floor: str = "spectrum",
@@ -177,7 +179,6 @@ class EnvelopeAmplitudes(Signal3D):
 
     def fit(self, X, y=None, freqs=None):
         super().fit(X, y)
-        envelope_band(self.band_hz, self.sample_rate_hz)  # refused here, not at transform
         self._check_floor()
         return self
 
@@ -185,6 +186,11 @@ class EnvelopeAmplitudes(Signal3D):
         """``floor``, ``context_bins``, ``band`` and ``kurtogram_levels`` as fit and transform
         need them: checked at both, since a loaded model's parameters are someone else's
         file's."""
+        fs = self.sample_rate_hz
+        if not (is_number(fs) and np.isfinite(fs) and 0 < fs <= 1e7):
+            raise invalid("EnvelopeAmplitudes.sample_rate_hz", fs,
+                          "a finite sampling rate in Hz, above 0 and at most 10 MHz",
+                          "give the windows' sample_rate_hz (the dataset's)")
         if not (isinstance(self.band, str) and self.band in self.BANDS):
             raise invalid("EnvelopeAmplitudes.band", self.band, f"one of {list(self.BANDS)}",
                           "band=fixed (band_hz for every window) or band=kurtogram (each "
@@ -192,6 +198,14 @@ class EnvelopeAmplitudes(Signal3D):
         if not isinstance(self.whiten, (bool, np.bool_)):
             raise invalid("EnvelopeAmplitudes.whiten", self.whiten, "true or false",
                           "whiten=true pre-whitens each window (cepstral pre-whitening)")
+        if self.band == "fixed":
+            envelope_band(self.band_hz, fs)  # refused at fit, not at transform's end
+        if self.band == "kurtogram" and self.floor != "local":
+            raise invalid("EnvelopeAmplitudes.floor", self.floor,
+                          "floor=local with band=kurtogram",
+                          "a narrow band's envelope spectrum is empty above its width, so the "
+                          "whole spectrum's median reads the band's width, not the line: read "
+                          "the line over its neighbourhood (floor=local)")
         if self.band != "fixed":
             lv = self.kurtogram_levels
             finest = getattr(self, "n_timepoints_", 0) // 2 // (2 ** lv) if (
@@ -248,8 +262,8 @@ class EnvelopeAmplitudes(Signal3D):
             bands = kurtogram_bands(self.sample_rate_hz, self.kurtogram_levels)
             sk = [spectral_kurtosis(env)  # (n, ch) per band
                   for _, env in band_envelopes(X, self.sample_rate_hz, bands)]
-            pick = bands[np.argmax(np.stack(sk), axis=0)]  # (n, ch, 2); the first of a tie
-            env = band_envelope(X, self.sample_rate_hz, pick[..., 0], pick[..., 1])
+            pick = np.argmax(np.stack(sk), axis=0)  # (n, ch); the first of a tie
+            env = band_envelope(X, self.sample_rate_hz, bands, pick)
             fe, spec = amplitude_spectrum(env, self.sample_rate_hz)
             out = self._read(fe, spec, freqs)
         return out.reshape(len(X), -1)

@@ -24,6 +24,8 @@ from brsbench.errors import invalid, is_number
 
 #: the history's percentile above which a one-class control alarms
 PERCENTILE = 99.0
+#: the share of each named healthy recording taken as history (``split.history_fraction``)
+HISTORY_FRACTION = 0.5
 #: the one-class controls' names in a record's controls, in the board's order
 ONE_CLASS = ("history_rms", "history_kurtosis", "history_iforest")
 #: what a record says for the tasks a one-class control cannot answer

@@ -120,6 +120,34 @@ def _check_one_target(key: tuple, rs: list[dict]) -> None:
             "results directory")
 
 
+def history_of(r: dict) -> tuple | None:
+    """The healthy history a sim-to-real result held out (how it was named, the recordings,
+    the share, the dataset's content), or None."""
+    h = (r.get("sim2real") or {}).get("history")
+    if h is None:
+        return None
+    return (h.get("named_by", "background_dir"), tuple(h.get("recordings") or ()),
+            h.get("fraction"), h.get("content_hash"))
+
+
+def _check_one_history(records: list[dict]) -> None:
+    """The sim-to-real results of one board held out one healthy history, or none: a run
+    without it tested on windows that another tested without (the history's), and the
+    one-class controls and the history threshold of a board speak of one history."""
+    seen = defaultdict(list)
+    for r in records:
+        if r.get("sim2real") is not None:
+            seen[history_of(r)].append(r.get("_path", f"seed {r.get('seed')}"))
+    if len(seen) > 1:
+        desc = "; ".join(("no history" if h is None else f"{h[0]} {list(h[1])} at {h[2]}")
+                         + f": {v[0]}" + (f" (+{len(v) - 1})" if len(v) > 1 else "")
+                         for h, v in seen.items())
+        raise MixedDatasetsError(
+            f"the sim-to-real results hold out {len(seen)} different healthy histories "
+            f"({desc}); keep each split.history_recordings' (and each background_dir's) "
+            "results in their own results directory")
+
+
 def _mean_std(values):
     v = np.array([x for x in values if x is not None and not (isinstance(x, float)
                                                               and math.isnan(x))], float)
@@ -150,6 +178,7 @@ def _beats_corrected(s2r: list[dict], c: str) -> bool | None:
 
 def aggregate(records: list[dict]) -> list[dict]:
     """One row per (task, split, model): mean and std over seeds of every metric, ranked."""
+    _check_one_history(records)
     groups = defaultdict(list)
     for r in records:
         groups[(r["task"], r["split"], r["model"])].append(r)

@@ -11,9 +11,11 @@
 # "dir", every window of another real import, target_dir (the machine's recordings of unknown
 # condition, say), whose labels are never read.
 # history_recordings: the recordings of test_dir that the user knows were healthy (e.g. [97]):
-# the first history_fraction of each (by window index) is the machine's healthy history, held
-# out of training and testing alike, read by the one-class controls and by the "history"
-# correction (each model's healthy decision set so that 99 % of the history is called healthy).
+# the first history_fraction (null: 0.5) of each (by window index) is the machine's healthy
+# history, held out of training and testing alike, read by the one-class controls and by the
+# "history" correction (each model's healthy decision set so that 99 % of the history is
+# called healthy). With target_part=first_half, the first half is taken of what the history
+# leaves; with target_part=dir, the other import is the user's and may hold anything.
 name: sim2real
 test_dir: ???
 fractions: [0.8, 0.2, 0.0]
@@ -21,4 +23,4 @@ validation: rig_shift
 target_part: test
 target_dir: null
 history_recordings: null
-history_fraction: 0.5
+history_fraction: null

@@ -112,7 +112,9 @@ def test_a_local_floor_is_the_median_of_the_lines_neighbourhood_and_ignores_a_ge
 def test_the_kurtograms_tree_and_the_spectral_kurtosis_of_known_signals():
     """Antoni's 1/3-binary tree: 2, 3, 4, 6, 8 equal bands at levels 1, 1.6, 2, 2.6, 3, less
     the one of each holding 0 Hz; SK 0 for a Gaussian band, -1 for a tone, large for bursts;
-    and a band's envelope the modulus of its analytic signal (an AM tone's 1 + m cos)."""
+    a band's envelope the modulus of its analytic signal (an AM tone's 1 + m cos); and a
+    strong low tone, whose step across the window's ends an FFT's wrap would ring in every
+    band, leaves every band of noise near SK 0."""
     from brsbench.analysis.spectra import (band_envelope, band_envelopes, kurtogram_bands,
                                            spectral_kurtosis)
     fs = 12000.0
@@ -131,19 +133,29 @@ def test_the_kurtograms_tree_and_the_spectral_kurtosis_of_known_signals():
     rng = np.random.default_rng(1)
     carrier, fm = 3000.0, 93.75  # whole numbers of bins: the analytic signal is exact
     am = (1 + 0.5 * np.cos(2 * np.pi * fm * t)) * np.cos(2 * np.pi * carrier * t)
-    env = band_envelope(am, fs, 2000.0, 4000.0)
-    np.testing.assert_allclose(env, 1 + 0.5 * np.cos(2 * np.pi * fm * t), atol=1e-9)
-    np.testing.assert_allclose(band_envelope(am, fs, 4000.0, 6000.0), 0.0, atol=1e-9)
+    [env, off] = band_envelope(np.stack([am, am]), fs, np.array([[2000.0, 4000.0],
+                                                                 [4000.0, 6000.0]]), [0, 1])
+    inner = slice(n // 20, -n // 20)  # the filter's run-in at the ends aside
+    np.testing.assert_allclose(env[inner], 1 + 0.5 * np.cos(2 * np.pi * fm * t[inner]),
+                               atol=2e-3)
+    assert np.max(off[inner]) < 0.02  # the band above holds nothing of it
     noise = rng.standard_normal((4, n))
     sk_noise = [spectral_kurtosis(e) for _, e in band_envelopes(noise, fs, bands)]
     assert np.all(np.abs(np.stack(sk_noise)) < 0.15)
+    one = np.array([[2000.0, 4000.0]])
     tone = np.cos(2 * np.pi * carrier * t)
-    assert spectral_kurtosis(band_envelope(tone, fs, 2000.0, 4000.0)) == pytest.approx(
-        -1.0, abs=1e-9)
+    assert spectral_kurtosis(next(band_envelopes(tone, fs, one))[1][inner]) == pytest.approx(
+        -1.0, abs=1e-3)
     bursts = np.zeros(n)
     for k in range(0, n, 400):
         bursts[k:k + 40] = np.sin(2 * np.pi * carrier * t[:40]) * np.exp(-t[:40] * 600)
-    assert spectral_kurtosis(band_envelope(bursts, fs, 2000.0, 4000.0)) > 3.0
+    assert spectral_kurtosis(next(band_envelopes(bursts, fs, one))[1]) > 3.0
+    w = 2048  # a window's worth, with a rotor-mode tone 10 times the noise, at any phase
+    tt = np.arange(w) / fs
+    low = rng.standard_normal((50, w)) + 10 * np.sin(
+        2 * np.pi * 319.0 * tt + rng.uniform(0, 2 * np.pi, (50, 1)))
+    sk_low = np.stack([spectral_kurtosis(e) for _, e in band_envelopes(low, fs, bands)])
+    assert np.median(sk_low.max(axis=0)) < 0.6 and np.all(np.median(sk_low, axis=1) < 0.3)
 
 
 def test_the_kurtogram_band_finds_the_ringing_a_fixed_band_drowns():
@@ -205,27 +217,45 @@ def test_prewhitening_flattens_the_spectrum_and_keeps_the_phase():
 
 
 def test_the_band_options_are_checked_at_fit_and_transform():
-    """``band`` and ``kurtogram_levels`` refused by key, with the fix, at fit and (a loaded
-    model's parameters are someone else's file's) at transform."""
+    """``band``, ``kurtogram_levels``, ``whiten`` and ``sample_rate_hz`` refused by key, with
+    the fix, at fit and (a loaded model's parameters are someone else's file's) at transform;
+    the kurtogram's band only over a line's own neighbourhood (a narrow band's spectrum is
+    empty above its width); ``band_hz`` read, and checked, with the fixed band only; and a
+    model saved before the options (none of their attributes) reads as the fixed band."""
     rng = np.random.default_rng(0)
     x = rng.standard_normal((3, 1, 1024))
     freqs = np.full((3, 4), 100.0)
+    kg = dict(band="kurtogram", floor="local")
     with pytest.raises(ValueError, match=r"EnvelopeAmplitudes.band.*'fixed', 'kurtogram'"):
         EnvelopeAmplitudes(band="best").fit(x, freqs=freqs)
+    with pytest.raises(ValueError, match=r"EnvelopeAmplitudes.floor.*floor=local with "
+                                         r"band=kurtogram"):
+        EnvelopeAmplitudes(band="kurtogram").fit(x, freqs=freqs)
     # 1024 samples: 512 bins, level 6 leaves 8 a band, level 7 is out of range
-    EnvelopeAmplitudes(band="kurtogram", kurtogram_levels=6).fit(x, freqs=freqs)
+    EnvelopeAmplitudes(kurtogram_levels=6, **kg).fit(x, freqs=freqs)
     for bad in (7, 0, "3", 2.0):
         with pytest.raises(ValueError, match="EnvelopeAmplitudes.kurtogram_levels"):
-            EnvelopeAmplitudes(band="kurtogram", kurtogram_levels=bad).fit(x, freqs=freqs)
+            EnvelopeAmplitudes(kurtogram_levels=bad, **kg).fit(x, freqs=freqs)
     short = rng.standard_normal((3, 1, 256))  # 128 bins: level 5 leaves 4 a band
     with pytest.raises(ValueError, match=r"kurtogram_levels.*8 or more.*256-sample"):
-        EnvelopeAmplitudes(band="kurtogram", kurtogram_levels=5).fit(short, freqs=freqs)
-    fitted = EnvelopeAmplitudes(band="kurtogram").fit(x, freqs=freqs)
-    for key, bad in (("band", "BEST"), ("kurtogram_levels", 40), ("whiten", "no")):
+        EnvelopeAmplitudes(kurtogram_levels=5, **kg).fit(short, freqs=freqs)
+    EnvelopeAmplitudes(band_hz=(1e6, 2e6), **kg).fit(x, freqs=freqs)  # not read: not checked
+    with pytest.raises(ValueError, match="above the Nyquist"):
+        EnvelopeAmplitudes(band_hz=(1e6, 2e6)).fit(x, freqs=freqs)
+    fitted = EnvelopeAmplitudes(**kg).fit(x, freqs=freqs)
+    for key, bad in (("band", "BEST"), ("kurtogram_levels", 40), ("whiten", "no"),
+                     ("sample_rate_hz", 0), ("sample_rate_hz", "abc"),
+                     ("sample_rate_hz", float("nan")), ("sample_rate_hz", -12000.0),
+                     ("sample_rate_hz", 1e300), ("floor", "spectrum")):
         f = clone(fitted).fit(x, freqs=freqs)
         setattr(f, key, bad)
         with pytest.raises(ValueError, match=f"EnvelopeAmplitudes.{key}"):
             f.transform(x, freqs=freqs)
+    old = EnvelopeAmplitudes(floor="local").fit(x, freqs=freqs)
+    want = old.transform(x, freqs=freqs)
+    for key in ("band", "kurtogram_levels", "whiten"):  # as a model saved before them
+        del old.__dict__[key]
+    np.testing.assert_array_equal(old.transform(x, freqs=freqs), want)
 
 
 @pytest.mark.parametrize("est", [TimeStats(), BandEnergies(8), EnvelopeAmplitudes(),

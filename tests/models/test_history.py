@@ -356,3 +356,46 @@ def test_the_board_shows_the_history_threshold_only_where_a_run_has_it(plain, tm
                   split_kwargs={"test_dir": plain["real"], "fractions": (0.8, 0.2, 0.0)})
     md, _, _ = build(str(tmp_path / "p"), plots=False)
     assert "history threshold" not in md and "corrected: EM prior" in md
+
+
+def test_a_history_the_task_cannot_use_is_refused_before_training(plain, tmp_path):
+    """A named recording the task leaves out (a race fault, for detect), a task without a
+    healthy class, and a history fraction without recordings: each refused by its key before
+    anything is trained or written."""
+    labels = load(plain["real"])[1]
+    race = int(np.unique(labels["recording"][labels["condition"] == "outer_race"])[0])
+    Spy.fitted.clear()
+    with pytest.raises(UserError, match=r"split.history_recordings.*task=detect leaves "
+                                        rf"recording {race} out"):
+        _run_named(plain, tmp_path, history_recordings=[race])
+    with pytest.raises(UserError, match=r"split.history_fraction.*set only with "
+                                        r"split.history_recordings"):
+        benchmark.run("spy", Spy(), data_dir=plain["synth"], results_dir=str(tmp_path / "f"),
+                      task="detect", split="sim2real", seed=0,
+                      split_kwargs={"test_dir": plain["real"], "fractions": (0.8, 0.2, 0.0),
+                                    "history_fraction": 0.3})
+    sized = tmp_path / "sized"
+    write_dataset(out_dir=str(sized), **{**RIG, "name": "sized", "sweep": dict(
+        RIG["sweep"], defect_mm=[0.3, 0.5])})
+    Spy.fitted.clear()
+    with pytest.raises(UserError, match=r"split.history_recordings.*without a healthy class"):
+        benchmark.run("spy", Spy(), data_dir=str(sized), results_dir=str(tmp_path / "s"),
+                      task="size", split="sim2real", seed=0,
+                      split_kwargs={"test_dir": plain["real"], "fractions": (0.8, 0.2, 0.0),
+                                    "history_recordings": [plain["healthy"]]})
+    assert not (tmp_path / "s").exists() or not list((tmp_path / "s").rglob("seed*.json"))
+
+
+def test_a_board_of_two_histories_is_refused(plain, tmp_path):
+    """Runs that held out the history and runs that did not were scored on different
+    windows: one board refuses them, naming both."""
+    from brsbench.models.classical import make_envelope_lines
+    from brsbench.models.leaderboard import MixedDatasetsError
+
+    _run_named(plain, tmp_path, model=make_envelope_lines(sample_rate_hz=12000.0))
+    benchmark.run("plain", make_envelope_lines(sample_rate_hz=12000.0),
+                  data_dir=plain["synth"], results_dir=str(tmp_path / "r"), task="detect",
+                  split="sim2real", seed=0,
+                  split_kwargs={"test_dir": plain["real"], "fractions": (0.8, 0.2, 0.0)})
+    with pytest.raises(MixedDatasetsError, match=r"2 different healthy histories.*no history"):
+        build(str(tmp_path / "r"), plots=False)
