@@ -760,7 +760,7 @@ def run(model_name: str, estimator: Any, **spec: Any) -> dict:
 
 _FEATURES: dict = {}
 #: bump when a feature transformer's output changes: the disk cache keys on it
-FEATURES_VERSION = 1
+FEATURES_VERSION = 2  # 2: the kurtogram band filtered as the fixed band is (6d47500)
 
 
 def _features(data_dir: str, step, normalize: str = "none", cache_dir: str | None = None):
