@@ -158,7 +158,9 @@ TABLES = {"small": lambda: board("small"),
           "sim2real_cwru_near": lambda: sim2real("sim2real_cwru_near"),
           "sim2real_cwru_w8192": lambda: sim2real("sim2real_cwru_w8192"),
           "sim2real_cwru_w8192_choice": lambda: choice("sim2real_cwru_w8192"),
-          "history_cwru": lambda: sim2real("history_cwru")}
+          "history_cwru": lambda: sim2real("history_cwru"),
+          "sim2real_cwru_history": lambda: sim2real("sim2real_cwru_history"),
+          "sim2real_cwru_history_choice": lambda: choice("sim2real_cwru_history")}
 
 
 def render(text: str) -> str:
