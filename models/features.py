@@ -183,9 +183,9 @@ class EnvelopeAmplitudes(Signal3D):
         return self
 
     def _check_floor(self) -> None:
-        """``floor``, ``context_bins``, ``band`` and ``kurtogram_levels`` as fit and transform
-        need them: checked at both, since a loaded model's parameters are someone else's
-        file's."""
+        """``sample_rate_hz``, ``band``, ``whiten``, ``band_hz`` (the fixed band's),
+        ``kurtogram_levels``, ``floor`` and ``context_bins`` as fit and transform need them:
+        checked at both, since a loaded model's parameters are someone else's file's."""
         fs = self.sample_rate_hz
         if not (is_number(fs) and np.isfinite(fs) and 0 < fs <= 1e7):
             raise invalid("EnvelopeAmplitudes.sample_rate_hz", fs,

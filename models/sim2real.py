@@ -127,7 +127,8 @@ def placebo_frequencies(freqs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray
 #   are re-weighted by the ratio of the estimated target priors to the training priors until
 #   the priors are the mean of the re-weighted posteriors. It corrects a shift of the class
 #   shares, and moves the decision toward the classes the target holds most of.
-# - ``history`` (a training set on the target's healthy history only): the healthy class's
+# - ``history`` (only where a run holds out the target's healthy history, named on the real
+#   set by ``split.history_recordings``, never trained on): the healthy class's
 #   offset set so that the history's windows, the machine's own healthy ones (never test
 #   windows), are called healthy at the one-class controls' percentile (99 %): the model says
 #   what a fault looks like, the machine's healthy history where its healthy windows sit. With
