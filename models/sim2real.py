@@ -116,7 +116,7 @@ def placebo_frequencies(freqs: Mapping[str, np.ndarray]) -> dict[str, np.ndarray
 # A model's ranking of windows carries across machines more often than its decision does
 # (AUROC high, balanced accuracy at chance: every real window's score shifted to one side of
 # the synthetic threshold). Two corrections, each reading no real label, are reported beside
-# every sim-to-real score:
+# every sim-to-real score, and a third where the machine's healthy history is named:
 #
 # - ``val_offsets``: per-class offsets added to the log-probabilities, chosen to maximise the
 #   balanced accuracy on the rig-shift validation set (synthetic rigs no training simulation
