@@ -669,13 +669,19 @@ class PredictConfig:
     re-estimate a torch model's batch-norm statistics on these windows first; ``module``: the
     network of a torch model trained on a module of your own, by its import path
     (``mypkg.nets:TinyNet``): a model folder may name only brsbench's networks by itself, and
-    is never the reason a module is imported."""
+    is never the reason a module is imported. ``history_recordings``, ``history_fraction``: the
+    machine's healthy history, which sets the model's alarm (``predict_dataset``)."""
 
     model: str = "???"
     data_dir: str = "???"
     out_dir: str = "predictions"
     adabn: bool = False
     module: Optional[str] = None
+    # recordings of data_dir known healthy: the first history_fraction (null: 0.5) of each sets
+    # the model's healthy decision (99 % of them called healthy), as the board's history
+    # threshold does; the column predicted_history holds each window's class under it
+    history_recordings: Optional[List[int]] = None
+    history_fraction: Optional[float] = None
 
 
 @dataclass

@@ -26,8 +26,10 @@ def check_out_dir(out_dir: str) -> None:
 def run(cfg) -> None:
     """``brsbench-predict``: a saved model applied to every window of a dataset."""
     check_out_dir(cfg.out_dir)  # before the prediction, not after all its work
+    recordings = None if cfg.history_recordings is None else list(cfg.history_recordings)
     cols, summary = predict_dataset(cfg.model, cfg.data_dir, adabn=cfg.adabn,
-                                    module=cfg.module)
+                                    module=cfg.module, history_recordings=recordings,
+                                    history_fraction=cfg.history_fraction)
     os.makedirs(cfg.out_dir, exist_ok=True)
     with atomic_path(os.path.join(cfg.out_dir, "predictions.parquet")) as tmp:
         pq.write_table(pa.table(cols), tmp)
@@ -37,12 +39,24 @@ def run(cfg) -> None:
           f"{summary['windows']} windows"
           + (f", balanced accuracy {summary['balanced_accuracy']:.3f} over "
              f"{summary['windows_scored']}" if "balanced_accuracy" in summary else ""))
+    _votes(summary["recordings"], names)
+    h = summary.get("history")
+    if h is not None:
+        print(f"\nUnder the history threshold (recordings {h['history_recordings']}, their "
+              f"first {100 * h['fraction']:.0f} %: {h['history_windows']} windows, "
+              f"{h['history_called_healthy']:.2f} of them called healthy), the other windows"
+              + (f": balanced accuracy {h['balanced_accuracy']:.3f} over {h['windows_scored']}"
+                 if "balanced_accuracy" in h else ""))
+        _votes(h["recordings"], names)
+    print(f"wrote {cfg.out_dir}/predictions.parquet and {cfg.out_dir}/summary.json")
+
+
+def _votes(recordings: list[dict], names: list[str]) -> None:
     print("| recording | true | windows | " + " | ".join(names) + " | vote |")
     print("|---|---|---|" + "---|" * len(names) + "---|")
-    for r in summary["recordings"]:
+    for r in recordings:
         print(f"| {r['recording']} | {r['true'] or '-'} | {r['windows']} | "
               + " | ".join(f"{r['shares'][n]:.2f}" for n in names) + f" | {r['vote']} |")
-    print(f"wrote {cfg.out_dir}/predictions.parquet and {cfg.out_dir}/summary.json")
 
 
 main = hydra_command("predict", run, config_path="pkg://brsbench.conf.apps")

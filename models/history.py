@@ -67,25 +67,26 @@ def background_of(manifest: dict) -> dict | None:
 
 
 def split_history(test_dir: str, recordings, fraction, labels: dict, manifest: dict,
-                  content: str) -> dict:
+                  content: str, prefix: str = "split.") -> dict:
     """The healthy history a user names on the real test set itself
     (``split.history_recordings``, ``split.history_fraction``): of each named recording, the
     windows whose index is below ``floor(fraction * its windows)`` (its start in time, as
     ``background_fraction`` takes it), in the shape of a background record (``background_of``)
     so that the same code drops them from the test set and fits the one-class controls on
     them. The recordings are the user's word that the machine was healthy then: no class label
-    of the test set is read. Refused by key: an empty or unknown recording, a fraction outside
-    (0, 1), one that leaves a recording no history window."""
-    fix_r = "name the healthy recordings of split.test_dir by their recording number"
+    of the test set is read. Refused by key (``prefix`` + the key: ``split.`` for the bench,
+    none for ``brsbench-predict``): an empty or unknown recording, a fraction outside (0, 1),
+    one that leaves a recording no history window."""
+    fix_r = "name the healthy recordings of the dataset by their recording number"
     if isinstance(recordings, (int, str)) or not hasattr(recordings, "__iter__"):
         recordings = [recordings]
     recordings = list(recordings)
     if not recordings or not all(_whole(r) for r in recordings) or len(set(recordings)) < len(
             recordings):
-        raise invalid("split.history_recordings", recordings,
+        raise invalid(f"{prefix}history_recordings", recordings,
                       "a list of distinct recording numbers", fix_r + ", e.g. [97]")
     if not (is_number(fraction) and 0 < fraction < 1):
-        raise invalid("split.history_fraction", fraction, "a number in (0, 1)",
+        raise invalid(f"{prefix}history_fraction", fraction, "a number in (0, 1)",
                       "the share of each history recording's windows, from its start, taken "
                       "as history (0.5 by default); the rest stays for testing")
     rec = np.asarray(labels["recording"]).astype(np.int64)
@@ -97,20 +98,20 @@ def split_history(test_dir: str, recordings, fraction, labels: dict, manifest: d
     for r in recordings:
         sel = rec == r
         if not sel.any():
-            raise invalid("split.history_recordings", recordings,
+            raise invalid(f"{prefix}history_recordings", recordings,
                           f"recordings of {test_dir!r} (it holds {present})",
                           f"recording {r} is not in it; " + fix_r)
         n_hist = int(np.floor(fraction * sel.sum()))
         if n_hist == 0:
-            raise invalid("split.history_fraction", fraction,
+            raise invalid(f"{prefix}history_fraction", fraction,
                           f"a share that keeps a window of recording {r} ({int(sel.sum())} "
                           "windows) as history",
-                          f"raise split.history_fraction to at least {1.0 / sel.sum():.3g}")
+                          f"raise {prefix}history_fraction to at least {1.0 / sel.sum():.3g}")
         hist = sorted(int(i) for i in np.sort(win[sel])[:n_hist])
         out.append({"recording": int(r), "sha256": sha.get(int(r)), "windows": int(sel.sum()),
                     "history_windows": hist})
     return {"path": test_dir, "content_hash": content, "fraction": float(fraction),
-            "recordings": out, "source": "split.history_recordings"}
+            "recordings": out, "source": f"{prefix}history_recordings"}
 
 
 def _whole(value) -> bool:

@@ -31,7 +31,7 @@ import numpy as np
 from brsbench.errors import UserError, invalid, is_number
 from brsbench.files import atomic_path, write_json_atomic
 
-from .data import NORMALIZE, check_compatible, inputs, load
+from .data import NORMALIZE, check_compatible, content_hash, inputs, load
 from .record import ResultRecord
 from .tasks import DIAGNOSE_CLASSES, TASKS
 
@@ -402,8 +402,32 @@ def check_description(desc: dict, est: Any, meta_path: str) -> None:
           f"{want} (the label columns the estimator's envelope lines read)")
 
 
+def _history_threshold(full, names, data_dir, labels, manifest, recordings, fraction):
+    """The history's window mask, every window's class under the history threshold, and
+    what the summary says of it (``predict_dataset``)."""
+    from . import history as H
+    from .sim2real import apply_offsets, history_offsets
+
+    if "healthy" not in names:
+        raise invalid("history_recordings", recordings, "unset for a model without a healthy "
+                      "class", f"the model's classes are {list(names)}: a healthy history "
+                      "sets the healthy decision; leave history_recordings out")
+    bg = H.split_history(data_dir, recordings, H.HISTORY_FRACTION if fraction is None
+                         else fraction, labels, manifest, content_hash(manifest), prefix="")
+    mask = H.history_mask(bg, labels)
+    healthy = list(names).index("healthy")
+    b = history_offsets(full[mask], healthy, H.PERCENTILE)
+    pred_h = np.argmax(apply_offsets(full, b), axis=1)
+    info = {"history_recordings": [r["recording"] for r in bg["recordings"]],
+            "fraction": bg["fraction"], "history_windows": int(mask.sum()),
+            "percentile": H.PERCENTILE, "offsets": [float(v) for v in b],
+            "history_called_healthy": float(np.mean(pred_h[mask] == healthy))}
+    return mask, pred_h, info
+
+
 def predict_dataset(path: str, data_dir: str, adabn: bool = False,
-                    module: Any = None) -> tuple[dict, dict]:
+                    module: Any = None, history_recordings: Any = None,
+                    history_fraction: float | None = None) -> tuple[dict, dict]:
     """Apply a saved model to every window of ``data_dir``: ``(columns, summary)``.
 
     ``columns``: per window its keys (``sim_id``, ``window_index``, ``recording`` where the
@@ -411,7 +435,15 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     predicted class. ``summary``: per recording (``sim_id``) the share of its windows given to
     each class and the majority vote, and where the labels hold the model's classes, the
     windows' balanced accuracy. ``adabn``: re-estimate a torch model's batch-norm statistics
-    on these windows first. ``module``: the user's own network (``load_model``)."""
+    on these windows first. ``module``: the user's own network (``load_model``).
+
+    ``history_recordings``: recordings of ``data_dir`` the user knows were healthy; the first
+    ``history_fraction`` (0.5) of each is the machine's healthy history, and the model's
+    healthy decision is set on it as the board's history threshold sets it
+    (``brsbench.models.sim2real.history_offsets``: 99 % of the history called healthy): the
+    column ``predicted_history`` holds each window's class under that threshold, ``history``
+    whether the window is one of the history's, and the summary's ``history`` the offsets and
+    the votes and score under it over the windows that are not history."""
     from brsbench.datasets.schema import defect_locations
 
     from .sim2real import per_recording
@@ -446,6 +478,14 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     full = np.zeros((len(x), len(names)))
     full[:, np.asarray(est.classes_)] = proba
     pred = full.argmax(axis=1)
+    hist = None
+    if history_recordings is not None:
+        hist = _history_threshold(full, names, data_dir, labels, manifest, history_recordings,
+                                  history_fraction)
+    elif history_fraction is not None:
+        raise invalid("history_fraction", history_fraction, "set only with history_recordings",
+                      "name the healthy recordings it takes a share of "
+                      "('history_recordings=[97]'), or leave it out")
     cols = {k: np.asarray(labels[k]) for k in ("sim_id", "window_index", "recording",
                                                 "condition", "defect", "defect_mm")
             if k in labels}
@@ -455,10 +495,23 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     cols["predicted"] = np.asarray(names, dtype=object)[pred]
     recording = np.asarray(labels.get("recording", labels["sim_id"]))
     truth = class_of(desc["task"], labels, desc.get("class_sizes_mm"))
+    if hist is not None:
+        mask, pred_h, info = hist
+        cols["history"] = mask
+        cols["predicted_history"] = np.asarray(names, dtype=object)[pred_h]
+        rest = ~mask
+        info.update(per_recording(np.asarray(labels["sim_id"])[rest], recording[rest],
+                                  truth[rest], pred_h[rest], names))
+        known_h = rest & (truth >= 0)
+        if known_h.any():
+            info["windows_scored"] = int(known_h.sum())
+            info["balanced_accuracy"] = balanced_accuracy(truth[known_h], pred_h[known_h])
     summary = {"model": desc["model"], "task": desc["task"], "data_dir": data_dir,
                "dataset": {"name": manifest["name"], "dataset_hash": manifest["dataset_hash"]},
                "adabn": adabn, "windows": int(len(x)),
                **per_recording(np.asarray(labels["sim_id"]), recording, truth, pred, names)}
+    if hist is not None:
+        summary["history"] = hist[2]
     known = truth >= 0
     if known.any():  # scored where the labels hold one of the model's classes
         summary["windows_scored"] = int(known.sum())

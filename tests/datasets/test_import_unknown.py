@@ -175,3 +175,46 @@ def test_statistics_pool_an_import_s_windows_by_condition(tmp_path):
         ("speed_rpm=1800 defect_mm=0 clearance_um=nan snr_db=nan", 5),
         ("speed_rpm=1800 defect_mm=0.3 clearance_um=nan snr_db=nan", 5),
         ("speed_rpm=1800 defect_mm=nan clearance_um=nan snr_db=nan", 10)]
+
+
+def test_predict_sets_the_alarm_on_a_named_healthy_history(tmp_path, capsys):
+    """brsbench-predict with history_recordings: the first half of each named recording sets
+    the healthy decision (99 % of its windows called healthy, the offset the board's history
+    threshold computes from the same probabilities), every window gets its class under it
+    beside the one as the model stands, the history's windows are marked and left out of the
+    votes and the score under it; refused by key: an unknown recording, a fraction without
+    recordings."""
+    from brsbench.models.sim2real import history_offsets
+
+    synth = rig(tmp_path / "synth", duration_s=0.5, replicates=2)
+    results = tmp_path / "results"
+    benchmark.run("logreg", make_logreg(sample_rate_hz=FS), data_dir=synth,
+                  results_dir=str(results), task="detect", split="iid", seed=0,
+                  save_model=True)
+    model = benchmark.result_path(str(results), "detect", "iid", "logreg", 0)
+    mine = tmp_path / "mine"
+    import_recordings(**_recordings(tmp_path, MIXED), out_dir=str(mine))
+    plain, _ = predict_dataset(model, str(mine))
+    cols, summary = predict_dataset(model, str(mine), history_recordings=[1])
+    h = summary["history"]
+    mask = np.asarray(cols["history"])
+    rec, win = np.asarray(cols["recording"]), np.asarray(cols["window_index"])
+    assert mask.sum() == h["history_windows"] == 2  # recording 1's first 2 of 5 windows
+    assert set(win[mask]) == {0, 1} and (rec[mask] == 1).all()
+    full = np.stack([plain["p_healthy"], plain["p_defective"]], 1)
+    np.testing.assert_allclose(h["offsets"], history_offsets(full[mask], 0, 99.0))
+    np.testing.assert_array_equal(cols["predicted"], plain["predicted"])  # as it stands
+    assert h["history_called_healthy"] >= 0.5
+    assert sum(r["windows"] for r in h["recordings"]) == 20 - 2  # history out of the votes
+    assert h["windows_scored"] == 10 - 2
+    from brsbench.cli.predict import main as predict_main
+
+    predict_main([f"model={model}", f"data_dir={mine}", f"out_dir={tmp_path / 'pred'}",
+                  "history_recordings=[1]"])
+    assert "Under the history threshold (recordings [1]" in capsys.readouterr().out
+    t = pq.read_table(tmp_path / "pred" / "predictions.parquet").to_pandas()
+    assert t.history.sum() == 2 and "predicted_history" in t
+    with pytest.raises(ValueError, match=r"history_recordings.*recording 9 is not in it"):
+        predict_dataset(model, str(mine), history_recordings=[9])
+    with pytest.raises(ValueError, match=r"history_fraction.*set only with history_recordings"):
+        predict_dataset(model, str(mine), history_fraction=0.3)
