@@ -89,6 +89,11 @@ def split_history(test_dir: str, recordings, fraction, labels: dict, manifest: d
         raise invalid(f"{prefix}history_fraction", fraction, "a number in (0, 1)",
                       "the share of each history recording's windows, from its start, taken "
                       "as history (0.5 by default); the rest stays for testing")
+    if "recording" not in labels:
+        raise invalid(f"{prefix}history_recordings", recordings,
+                      "recordings of a real import (brsbench-import)",
+                      f"{test_dir!r} has no recording column (a generated dataset); name "
+                      "healthy recordings of an import of the machine")
     rec = np.asarray(labels["recording"]).astype(np.int64)
     win = np.asarray(labels["window_index"]).astype(np.int64)
     present = sorted(set(rec.tolist()))

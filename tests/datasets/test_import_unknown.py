@@ -218,3 +218,5 @@ def test_predict_sets_the_alarm_on_a_named_healthy_history(tmp_path, capsys):
         predict_dataset(model, str(mine), history_recordings=[9])
     with pytest.raises(ValueError, match=r"history_fraction.*set only with history_recordings"):
         predict_dataset(model, str(mine), history_fraction=0.3)
+    with pytest.raises(ValueError, match=r"history_recordings.*a real import.*no recording"):
+        predict_dataset(model, synth, history_recordings=[1])
