@@ -462,17 +462,10 @@ class Sim2RealStep:
             return bg, "background"
         if named is None:
             return None, None
-        if "healthy" not in data.class_names:
-            raise invalid("split.history_recordings", named,
-                          "unset for a task without a healthy class",
-                          f"task={spec.task} on this training set has the classes "
-                          f"{list(data.class_names)}: a healthy history sets the healthy "
-                          "decision, so use a training set with healthy rows, or leave it out")
         test_dir = spec.split_kwargs["test_dir"]
         _, labels, _, manifest_r = load(test_dir)
-        frac = spec.split_kwargs.get("history_fraction")
-        bg = H.split_history(test_dir, named, H.HISTORY_FRACTION if frac is None else frac,
-                             labels, manifest_r, content_hash(manifest_r))
+        bg = H.named_history(test_dir, named, spec.split_kwargs.get("history_fraction"),
+                             labels, manifest_r, data.class_names)
         posed = task_rows(spec.task, labels)
         for r in bg["recordings"]:
             if not posed[np.asarray(labels["recording"]).astype(np.int64) == r["recording"]
@@ -485,17 +478,27 @@ class Sim2RealStep:
         return bg, "split"
 
     @staticmethod
-    def history_set(spec: RunSpec, data: Prepared, bg: dict) -> "TestSet":
+    def history_set(spec: RunSpec, data: Prepared, bg: dict, test: "TestSet") -> "TestSet":
         """The history's windows as a test set of healthy rows (the user's word, no label
-        read), in the test set's dataset, scaled and ordered as its windows are."""
-        test_dir = spec.split_kwargs["test_dir"]
-        _, labels, meta_r, _ = load(test_dir)
+        read), scaled and ordered as the test windows are, for the one-class controls and the
+        history threshold: read from the test set when it is the history's dataset (a named
+        history always is), else from the path the training set's manifest records, whose
+        content must be the one it was built on."""
+        same = test.history_dropped > 0 or bg.get("source") == "split.history_recordings"
+        path = spec.split_kwargs["test_dir"] if same else bg["path"]
+        _, labels, meta_r, manifest_r = load(path)
+        if content_hash(manifest_r) != bg["content_hash"]:
+            raise invalid("background_dir", path,
+                          f"the dataset of content hash {bg['content_hash']} the training set "
+                          f"was built on", f"it now holds content {content_hash(manifest_r)}; "
+                          "import it again as it was, or generate the training set again")
         rows = np.flatnonzero(H.history_mask(bg, labels))
-        channels = real_channels(test_dir, "split.test_dir", data.meta, meta_r)
+        channels = real_channels(path, "split.test_dir" if same else "background_dir",
+                                 data.meta, meta_r)
         healthy = data.class_names.index("healthy")
-        return TestSet(x=inputs(test_dir, spec.normalize)[rows][:, channels],
+        return TestSet(x=inputs(path, spec.normalize)[rows][:, channels],
                        labels={k: v[rows] for k, v in labels.items()},
-                       y=np.full(len(rows), healthy, dtype=np.int64), data_dir=test_dir,
+                       y=np.full(len(rows), healthy, dtype=np.int64), data_dir=path,
                        rows=rows)
 
     @staticmethod
@@ -523,7 +526,11 @@ class Sim2RealStep:
             return
         record.test_dataset = dataset_info(spec.split_kwargs["test_dir"])
         bg, kind = Sim2RealStep.history_of(spec, data)
-        one_class = Sim2RealStep.one_class(spec, data, test, bg) if bg else None
+        # the history's windows, read once where read: the one-class controls' (detect) and the
+        # history threshold's (a named history)
+        hist = (Sim2RealStep.history_set(spec, data, bg, test)
+                if bg is not None and (kind == "split" or spec.task == "detect") else None)
+        one_class = Sim2RealStep.one_class(spec, data, test, hist) if bg else None
         # the controls are fitted, and the placebo and the controls' features computed, once:
         # as they stand here and under the corrections in ``decisions``
         fitted = fit_controls(data.x[data.train], data.y[data.train])
@@ -531,9 +538,10 @@ class Sim2RealStep:
         record.sim2real = _sim2real_record(
             spec.task, fitted, feats, test, ev.proba, placebo, strategy.classes_,
             data.class_names, {k: v for k, v in (one_class or {}).items() if k != "note"})
-        hist = Sim2RealStep.history_set(spec, data, bg) if kind == "split" else None
-        record.sim2real.update(Sim2RealStep.decisions(spec, data, test, strategy, ev,
-                                                      fitted, feats, placebo, hist))
+        # the threshold only on a history the model never trained on (a named one)
+        record.sim2real.update(Sim2RealStep.decisions(
+            spec, data, test, strategy, ev, fitted, feats, placebo,
+            hist if kind == "split" else None))
         # what an adapting model saw of the real set (its windows, never their labels)
         record.sim2real.update(target_part=test.target_part,
                                n_target=int(len(test.target)))
@@ -623,19 +631,19 @@ class Sim2RealStep:
         return out
 
     @staticmethod
-    def one_class(spec: RunSpec, data: Prepared, test: "TestSet", bg: dict) -> dict:
-        """The one-class controls of a history-based training set, fitted on the history's
-        windows alone (no label of any set) and scored on the test windows: detect only."""
+    def one_class(spec: RunSpec, data: Prepared, test: "TestSet", hist: "TestSet") -> dict:
+        """The one-class controls of a healthy history, fitted on its windows (``hist``)
+        alone (no label of any set) and scored on the test windows: detect only."""
         if spec.task != "detect":
             return H.one_class_record(spec.task, None, test.x, None, test.y)
         from .classical import LINE_COLUMNS
 
-        same = test.history_dropped > 0  # the test set is the history's own dataset
-        xh, fh = H.history_windows(bg, spec.normalize, list(data.meta["channels"]),
-                                   spec.split_kwargs["test_dir"] if same else None)
+        def freqs_of(s):
+            return np.stack([np.asarray(s.labels[c], dtype=np.float64) for c in LINE_COLUMNS], 1)
+
         controls = H.OneClassControls(float(data.meta["config"]["sample_rate_hz"]),
-                                      random_state=spec.seed).fit(xh, fh)
-        freqs = np.stack([np.asarray(test.labels[c], dtype=np.float64) for c in LINE_COLUMNS], 1)
+                                      random_state=spec.seed).fit(hist.x, freqs_of(hist))
+        freqs = freqs_of(test)
         return H.one_class_record(spec.task, controls, test.x, freqs, test.y)
 
 

@@ -16,10 +16,8 @@ from sklearn.utils.validation import check_is_fitted
 from brsbench.errors import UserError, invalid, is_number
 from brsbench.analysis.spectra import (ENVELOPE_BAND_HZ, TIME_STATISTICS, amplitude_spectrum,
                                        band_energies, band_envelope, band_envelopes,
-                                       envelope_band,
-                                       envelope_spectrum, kurtogram_bands, prewhiten,
-                                       spectral_kurtosis,
-                                       time_statistics)
+                                       envelope_band, envelope_spectrum, kurtogram_bands,
+                                       prewhiten, spectral_kurtosis, time_statistics)
 
 _EPS = 1e-30
 
@@ -187,7 +185,7 @@ class EnvelopeAmplitudes(Signal3D):
         ``kurtogram_levels``, ``floor`` and ``context_bins`` as fit and transform need them:
         checked at both, since a loaded model's parameters are someone else's file's."""
         fs = self.sample_rate_hz
-        if not (is_number(fs) and np.isfinite(fs) and 0 < fs <= 1e7):
+        if not (is_number(fs) and 0 < fs <= 1e7):
             raise invalid("EnvelopeAmplitudes.sample_rate_hz", fs,
                           "a finite sampling rate in Hz, above 0 and at most 10 MHz",
                           "give the windows' sample_rate_hz (the dataset's)")

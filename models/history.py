@@ -119,6 +119,24 @@ def split_history(test_dir: str, recordings, fraction, labels: dict, manifest: d
             "recordings": out, "source": f"{prefix}history_recordings"}
 
 
+def named_history(path: str, recordings, fraction, labels: dict, manifest: dict,
+                  class_names, prefix: str = "split.") -> dict:
+    """``split_history`` for a model of ``class_names``, ``fraction`` None meaning
+    ``HISTORY_FRACTION``: refused by key for a model without a healthy class, whose decision a
+    healthy history cannot set (the bench's ``split.history_recordings`` and
+    ``brsbench-predict``'s ``history_recordings`` alike)."""
+    from .data import content_hash
+
+    if "healthy" not in class_names:
+        raise invalid(f"{prefix}history_recordings", recordings,
+                      "unset for a model without a healthy class",
+                      f"its classes are {list(class_names)}: a healthy history sets the "
+                      "healthy decision, so use a training set with healthy rows, or leave it "
+                      "out")
+    return split_history(path, recordings, HISTORY_FRACTION if fraction is None else fraction,
+                         labels, manifest, content_hash(manifest), prefix=prefix)
+
+
 def _whole(value) -> bool:
     return isinstance(value, int) and not isinstance(value, bool)
 
@@ -148,29 +166,6 @@ def check_test_history(bg: dict, test_dir: str, manifest_r: dict, content: str) 
                       f"background_dir={bg['path']} (content {bg['content_hash']}), so its "
                       "history windows cannot be dropped; test on that import itself")
     return False
-
-
-def history_windows(bg: dict, normalize: str, channels: list[str], path: str | None = None
-                    ) -> tuple[np.ndarray, np.ndarray]:
-    """The history's windows as the run scales them, in the training set's channel order, and
-    their characteristic frequencies (``LINE_COLUMNS``, for the envelope features); read from
-    ``path`` (the test set, when it is the history's dataset) or the recorded path."""
-    from .classical import LINE_COLUMNS
-
-    path = path or bg["path"]
-
-    from .data import content_hash, inputs, load
-
-    _, labels, meta, manifest = load(path)
-    if content_hash(manifest) != bg["content_hash"]:
-        raise invalid("background_dir", path,
-                      f"the dataset of content hash {bg['content_hash']} the training set was "
-                      "built on", f"it now holds content {content_hash(manifest)}; import it "
-                      "again as it was, or generate the training set again")
-    rows = np.flatnonzero(history_mask(bg, labels))
-    idx = [list(meta["channels"]).index(c) for c in channels]
-    freqs = np.stack([np.asarray(labels[c], dtype=np.float64)[rows] for c in LINE_COLUMNS], 1)
-    return inputs(path, normalize)[rows][:, idx], freqs
 
 
 class OneClassControls:

@@ -31,7 +31,7 @@ import numpy as np
 from brsbench.errors import UserError, invalid, is_number
 from brsbench.files import atomic_path, write_json_atomic
 
-from .data import NORMALIZE, check_compatible, content_hash, inputs, load
+from .data import NORMALIZE, check_compatible, inputs, load
 from .record import ResultRecord
 from .tasks import DIAGNOSE_CLASSES, TASKS
 
@@ -408,12 +408,7 @@ def _history_threshold(full, names, data_dir, labels, manifest, recordings, frac
     from . import history as H
     from .sim2real import apply_offsets, history_offsets
 
-    if "healthy" not in names:
-        raise invalid("history_recordings", recordings, "unset for a model without a healthy "
-                      "class", f"the model's classes are {list(names)}: a healthy history "
-                      "sets the healthy decision; leave history_recordings out")
-    bg = H.split_history(data_dir, recordings, H.HISTORY_FRACTION if fraction is None
-                         else fraction, labels, manifest, content_hash(manifest), prefix="")
+    bg = H.named_history(data_dir, recordings, fraction, labels, manifest, names, prefix="")
     mask = H.history_mask(bg, labels)
     healthy = list(names).index("healthy")
     b = history_offsets(full[mask], healthy, H.PERCENTILE)

@@ -234,6 +234,27 @@ def _check_sim2real(s2r: Any, where: str) -> None:
                 score(f"controls_corrected.{name}.{c}", sc)
     if "validation" in s2r:
         score("validation", s2r["validation"])
+    if "history" in s2r:  # the healthy history a run held out, as the board reads it
+        h = s2r["history"]
+        if not isinstance(h, dict):
+            raise UserError(f"{where}: sim2real.history must be a mapping, got {h!r}; {FIX}")
+        count = h.get("test_windows_dropped")
+        if not (isinstance(count, int) and not isinstance(count, bool) and count >= 0):
+            raise UserError(f"{where}: sim2real.history.test_windows_dropped must be a count, "
+                            f"got {count!r}; {FIX}")
+        recs = h.get("recordings", [])
+        if not (isinstance(recs, list) and all(isinstance(r, int) and not isinstance(r, bool)
+                                               for r in recs)):
+            raise UserError(f"{where}: sim2real.history.recordings must be a list of "
+                            f"recording numbers, got {recs!r}; {FIX}")
+        frac = h.get("fraction")
+        if frac is not None and not (is_number(frac) and 0 < frac < 1):
+            raise UserError(f"{where}: sim2real.history.fraction must be a number in (0, 1), "
+                            f"got {frac!r}; {FIX}")
+        for key in ("named_by", "content_hash"):
+            if key in h and not isinstance(h[key], str):
+                raise UserError(f"{where}: sim2real.history.{key} must be a string, got "
+                                f"{h[key]!r}; {FIX}")
     # what an adapting model saw: the part, and another import's identity for ``dir``
     part = s2r.get("target_part")
     if part is not None and part not in TARGET_PARTS:

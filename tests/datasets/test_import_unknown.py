@@ -101,15 +101,25 @@ def test_a_labelled_recording_still_needs_its_width(tmp_path):
                           out_dir=str(tmp_path / "out"))
 
 
-def test_predict_gives_unknown_recordings_their_classes_and_scores_only_the_known(tmp_path):
-    synth = rig(tmp_path / "synth", duration_s=0.5, replicates=2)
-    results = tmp_path / "results"
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    """A detector saved with save_model=true, the synthetic set it was trained on, and an
+    import of MIXED (two labelled recordings, two unknown) to apply it to."""
+    tmp = tmp_path_factory.mktemp("saved")
+    synth = rig(tmp / "synth", duration_s=0.5, replicates=2)
+    results = tmp / "results"
     benchmark.run("logreg", make_logreg(sample_rate_hz=FS), data_dir=synth,
                   results_dir=str(results), task="detect", split="iid", seed=0,
                   save_model=True)
-    model = benchmark.result_path(str(results), "detect", "iid", "logreg", 0)
-    mine = tmp_path / "mine"
-    import_recordings(**_recordings(tmp_path, MIXED), out_dir=str(mine))
+    mine = tmp / "mine"
+    import_recordings(**_recordings(tmp, MIXED), out_dir=str(mine))
+    return benchmark.result_path(str(results), "detect", "iid", "logreg", 0), synth, mine
+
+
+def test_predict_gives_unknown_recordings_their_classes_and_scores_only_the_known(saved,
+                                                                                  tmp_path):
+    model, synth, mine = saved
+    results = tmp_path / "results"
     cols, summary = predict_dataset(model, str(mine))
     by = {r["recording"]: r for r in summary["recordings"]}
     assert by[3]["true"] is None and by[4]["true"] is None
@@ -177,7 +187,7 @@ def test_statistics_pool_an_import_s_windows_by_condition(tmp_path):
         ("speed_rpm=1800 defect_mm=nan clearance_um=nan snr_db=nan", 10)]
 
 
-def test_predict_sets_the_alarm_on_a_named_healthy_history(tmp_path, capsys):
+def test_predict_sets_the_alarm_on_a_named_healthy_history(saved, tmp_path, capsys):
     """brsbench-predict with history_recordings: the first half of each named recording sets
     the healthy decision (99 % of its windows called healthy, the offset the board's history
     threshold computes from the same probabilities), every window gets its class under it
@@ -186,14 +196,7 @@ def test_predict_sets_the_alarm_on_a_named_healthy_history(tmp_path, capsys):
     recordings."""
     from brsbench.models.sim2real import history_offsets
 
-    synth = rig(tmp_path / "synth", duration_s=0.5, replicates=2)
-    results = tmp_path / "results"
-    benchmark.run("logreg", make_logreg(sample_rate_hz=FS), data_dir=synth,
-                  results_dir=str(results), task="detect", split="iid", seed=0,
-                  save_model=True)
-    model = benchmark.result_path(str(results), "detect", "iid", "logreg", 0)
-    mine = tmp_path / "mine"
-    import_recordings(**_recordings(tmp_path, MIXED), out_dir=str(mine))
+    model, synth, mine = saved
     plain, _ = predict_dataset(model, str(mine))
     cols, summary = predict_dataset(model, str(mine), history_recordings=[1])
     h = summary["history"]

@@ -224,7 +224,15 @@ def test_intervals_and_paired_comparisons_from_saved_predictions(tmp_path, tiny_
                                           ("controls", [0.5]),
                                           ("controls_corrected", {"rms": [0.5]}),
                                           ("controls_corrected",
-                                           {"rms": {"val_offsets": {"balanced_accuracy": "x"}}})])
+                                           {"rms": {"val_offsets": {"balanced_accuracy": "x"}}}),
+                                          ("history", [97]),
+                                          ("history", {"test_windows_dropped": "4"}),
+                                          ("history", {"test_windows_dropped": 4,
+                                                       "recordings": 97}),
+                                          ("history", {"test_windows_dropped": 4,
+                                                       "fraction": 7}),
+                                          ("history", {"test_windows_dropped": 4,
+                                                       "named_by": ["x"]})])
 def test_a_damaged_sim2real_part_is_refused_by_name(tmp_path, part, value):
     _write_s2r(tmp_path, "a", 0, 0.9, {"rms": 0.5}, True, val=0.8)
     path = tmp_path / "detect" / "sim2real" / "a" / "seed0.json"
