@@ -224,6 +224,13 @@ class RotorConfig:
         "range": Range(0.0, 10.0, unit="um",
                        fix="ISO 3290 ball grades spread by about 0.05-1 um; 0 turns it off"),
         OPTIONAL: True})
+    # the load the rotor puts on its bearings swinging with the shaft (docs/model.md section
+    # 20): the rotor masses' weight times 1 + sum_h r_h cos(h w t + phi_h), r_h the h-th
+    # entry (at most 8), phases drawn per simulation; [] (default): the paper's constant
+    # weight. Added after datasets were written: left out of a dataset's content at default
+    load_modulation: List[float] = field(default_factory=list, metadata={
+        "range": Range(0.0, 1.0, fix="each entry a depth r_h of the load's swing at h times "
+                       "the shaft speed, 0-1; docs/model.md section 20"), OPTIONAL: True})
     # rigid housings (false: the paper's model) or a housing mass per bearing in the state
     flexible_housings: bool = field(default=False, metadata={OPTIONAL: True})
     front_housing: HousingConfig = field(default_factory=HousingConfig,

@@ -110,6 +110,10 @@ def content_config(cfg: GenerateConfig) -> dict:
         # zeros modulate nothing; with background_dir the real windows carry the background
         # (history.linear_chain drops the simulated one): no row moves
         del m["background_shaft_modulation"]
+    rotor = d.get("rotor") or {}
+    if ("load_modulation" in rotor and not any(rotor["load_modulation"])
+            and not any(k.startswith("rotor.load_modulation") for k in drawn)):
+        del rotor["load_modulation"]  # zeros swing nothing: no row moves
     for entry in d.get("randomize") or []:  # a uniform draw alone, as before scale and
         if entry.get("scale") == "linear":  # group existed
             del entry["scale"]

@@ -89,7 +89,13 @@ MAX_BALLS = 100  # BearingConfig.n_balls's upper bound
 # j's diameter less the set's mean (m) at P_BALL_E + j, j < Z (the defective bearing's)
 P_BALL_VAR = P_BALLS + 4 * MAX_BALLS
 P_BALL_E = P_BALL_VAR + 1
-N_PARAMS = P_BALL_E + MAX_BALLS
+# the rotor's load swinging with the shaft (section 20): the number of harmonics H, then for
+# harmonic h = 1..H the pair (r_h cos phi_h, r_h sin phi_h) at P_LOAD + 2 (h - 1): the rotor
+# masses' weight m g (1 + sum_h r_h cos(h w t + phi_h))
+MAX_LOAD_HARMONICS = 8
+P_LOAD_N = P_BALL_E + MAX_BALLS
+P_LOAD = P_LOAD_N + 1
+N_PARAMS = P_LOAD + 2 * MAX_LOAD_HARMONICS
 
 PROFILE_PAPER = 0.0
 PROFILE_EDGE = 1.0
@@ -644,10 +650,11 @@ def _rhs_part(t, st, p, dst, brgs, unbalance, modes, general):
     w = p[P_W]
     e = p[P_E]
     g = p[P_G]
+    nload = int(p[P_LOAD_N])
     # the three angles' sincos first, side by side (no dependence between them)
     cw = 0.0
     sw = 0.0
-    if unbalance:
+    if unbalance or nload > 0:
         sw, cw = sincos(w * t)
     s0, c0, s1, c1 = 0.0, 1.0, 0.0, 1.0
     if brgs & 1:
@@ -655,16 +662,23 @@ def _rhs_part(t, st, p, dst, brgs, unbalance, modes, general):
     if brgs & 2:
         s1, c1 = cage_sincos(p, 1, t)
     ew2 = e * w * w
+    gk = g
+    if nload > 0:  # the weight swinging at the shaft's harmonics (section 20)
+        ch, sh, swing = cw, sw, 0.0
+        for h in range(nload):
+            swing += p[P_LOAD + 2 * h] * ch - p[P_LOAD + 2 * h + 1] * sh
+            ch, sh = ch * cw - sh * sw, sh * cw + ch * sw
+        gk = g * (1.0 + swing)
     for i in range(5):
         dst[i] = st[nd + i]
         dst[5 + i] = st[nd + 5 + i]
         m = p[P_M + i]
         if i % 2 == 0:  # unbalance at nodes 1, 3, 5
             dst[nd + i] = m * ew2 * cw
-            dst[nd + 5 + i] = m * ew2 * sw - m * g
+            dst[nd + 5 + i] = m * ew2 * sw - m * gk
         else:
             dst[nd + i] = 0.0
-            dst[nd + 5 + i] = -m * g
+            dst[nd + 5 + i] = -m * gk
     for i in range(4):  # shaft springs and dampers between node i and i + 1
         k = p[P_K + i]
         c = p[P_C + i]

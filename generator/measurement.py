@@ -24,8 +24,8 @@ def seed_stream(seed: int, child: int) -> np.random.Generator:
     """Child ``child`` of ``SeedSequence(seed)``: 0 start angles, 1 white noise, 2 the spin
     axis's wander, 3 the measurement chain, 4 the rough defect and the inner-race defect's
     start angle, 5 the balls' sizes, 6 the phases of the tones' sidebands, 7 the phases of
-    the background's shaft modulation (children are fixed by their index, so adding one never
-    moves the others)."""
+    the background's shaft modulation, 8 the phases of the rotor load's swing (children are
+    fixed by their index, so adding one never moves the others)."""
     return np.random.default_rng(np.random.SeedSequence(seed).spawn(child + 1)[child])
 
 

@@ -275,6 +275,12 @@ def ball_sizes(seed: int, n_balls: int, rms_um: float) -> np.ndarray:
     return x * (rms_um * 1e-6 / math.sqrt(np.mean(x * x)))
 
 
+def load_phases(seed: int, n: int) -> np.ndarray:
+    """The phases (rad) of the rotor load's swing at the shaft's first ``n`` harmonics, from
+    child 8 of ``SeedSequence(seed)`` (docs/model.md section 20)."""
+    return seed_stream(seed, 8).uniform(0.0, 2.0 * np.pi, n)
+
+
 def _pack_defect_location(p: np.ndarray, c: SimulateConfig, defective: Bearing,
                           brg_offset: int) -> None:
     """The race window and the rough profile's constants (docs/model.md section 14)."""
@@ -357,6 +363,16 @@ def pack_params(c: SimulateConfig, front: Bearing, rear: Bearing, draws: Mapping
         p[K.P_BALL_VAR] = 1.0
         p[K.P_BALL_E:K.P_BALL_E + defective.n_balls] = ball_sizes(c.seed, defective.n_balls,
                                                                   r.ball_size_um)
+    depths = np.asarray(r.load_modulation, dtype=np.float64)
+    if depths.size > K.MAX_LOAD_HARMONICS:
+        raise invalid("rotor.load_modulation", list(r.load_modulation),
+                      f"at most {K.MAX_LOAD_HARMONICS} depths (the kernel's harmonics)",
+                      "drop the higher harmonics (docs/model.md section 20)")
+    if depths.any():  # zeros swing nothing: the paper's constant weight, bit for bit
+        phi = load_phases(c.seed, depths.size)
+        p[K.P_LOAD_N] = depths.size
+        p[K.P_LOAD:K.P_LOAD + 2 * depths.size:2] = depths * np.cos(phi)
+        p[K.P_LOAD + 1:K.P_LOAD + 2 * depths.size:2] = depths * np.sin(phi)
     if c.defect_mm > 0:
         p[K.P_DEF_ON] = 1.0
         p[K.P_DEF_R] = 0.5 * defective.ball_m

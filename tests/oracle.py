@@ -9,7 +9,8 @@ flexible_housings`` the outer rings sit in housing masses on springs (docs/model
 10), and a sensor path's mount modes (section 11) are integrated beside them. Race defects and
 the rough profile (section 14) are computed ball by ball from each ball's own angle, the
 contact's average by Gauss-Legendre quadrature between the profile's kinks, and the passes'
-offsets by a plain-Python splitmix64.
+offsets by a plain-Python splitmix64. The rotor's weight swinging with the shaft (section 20)
+is the sum of its cosines at each time.
 Only the bearing constants (k_n, frequencies, the contact's half-width, the raceway radii)
 come from ``brsbench.generator.geometry``, which has its own tests against closed forms, and
 the random draws from ``brsbench.generator.simulate.defect_draws``.
@@ -26,7 +27,7 @@ from scipy.optimize import fsolve
 from brsbench.generator.geometry import (ball_stiffness, characteristic_frequencies,
                                          get_bearing, half_width_per_root_approach,
                                          raceway_radius_m)
-from brsbench.generator.simulate import ball_sizes, defect_draws
+from brsbench.generator.simulate import ball_sizes, defect_draws, load_phases
 
 
 class Oracle:
@@ -69,6 +70,10 @@ class Oracle:
         # ball's approach
         self.sizes = (ball_sizes(seed, db.n_balls, r.ball_size_um) if r.ball_size_um > 0
                       else np.zeros(db.n_balls))
+        # section 20: the rotor's weight swinging at the shaft's harmonics, r_h and phi_h
+        self.load_depths = np.asarray(r.load_modulation, float)
+        self.load_phases = (load_phases(seed, self.load_depths.size) if self.load_depths.any()
+                            else np.zeros(0))
         self.has_defect = defect_mm > 0
         self.dw = db.ball_m
         self.theta_r = 2 * math.asin(defect_mm / db.ball_mm) if self.has_defect else 0.0
@@ -249,7 +254,10 @@ class Oracle:
         x, y, vx, vy = q[:5], q[5:10], v[:5], v[5:10]
         unb = np.array([1, 0, 1, 0, 1.0]) * self.m * self.e * self.w ** 2
         fx = unb * math.cos(self.w * t) - self.Ks @ x - self.Cs @ vx
-        fy = unb * math.sin(self.w * t) - self.m * self.g - self.Ks @ y - self.Cs @ vy
+        swing = sum(r * math.cos(h * self.w * t + ph) for h, (r, ph) in
+                    enumerate(zip(self.load_depths, self.load_phases), start=1))
+        fy = (unb * math.sin(self.w * t) - self.m * self.g * (1.0 + swing) - self.Ks @ y
+              - self.Cs @ vy)
         fh = np.zeros(4)  # net forces on the housings
         mh = np.zeros(4)
         uf = self.u_f(t)

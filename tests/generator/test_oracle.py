@@ -37,6 +37,9 @@ def _oracle_channels(sim, case, settle, seed=3, **rotor):
     (dict(speed_rpm=4000.0, defect_mm=0.6, clearance_um=1.0), dict(ball_size_um=0.5)),
     (dict(speed_rpm=6000.0, defect_mm=0.0, clearance_um=3.0),
      dict(ball_size_um=1.0, defect_bearing="front")),
+    # section 20: the rotor's weight swinging at the shaft's first three harmonics
+    (dict(speed_rpm=6000.0, defect_mm=0.6, clearance_um=1.0),
+     dict(load_modulation=[0.3, 0.0, 0.5])),
 ])
 def test_kernels_agree_with_scipy(case, rotor):
     settle = 0.004
