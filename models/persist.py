@@ -16,11 +16,14 @@ name; a torch model's ``model.json`` may name only a registered network
 (``training.MODULES``); a network of the user's own is named by the user
 (``load_model(..., module=...)``, ``brsbench-predict ... module=``), never imported because
 the file says so. Every field read from ``model.json`` is checked; a bad one is refused in
-one line naming the file, the field and the fix.
+one line naming the file, the field and the fix; and the description with its state file must
+match the digest the saver wrote over both (``description_digest``), so an edited
+normalisation, sample rate, window or channel list, each valid alone, is refused too.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import uuid
@@ -29,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from brsbench.errors import UserError, invalid, is_number
-from brsbench.files import atomic_path, write_json_atomic
+from brsbench.files import atomic_path, json_text, write_json_atomic
 
 from .data import NORMALIZE, check_compatible, inputs, load
 from .record import ResultRecord
@@ -82,6 +85,28 @@ def model_dir_of(results_path: str) -> str:
     return results_path
 
 
+#: the fitted state's file of each kind of model
+STATE_FILE = {"torch": "weights.pt", "sklearn": "estimator.skops"}
+
+
+def _file_sha256(path: str) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def description_digest(desc: dict, state_sha256: str) -> str:
+    """The sha256 of a model's description (every field of ``model.json`` but ``digest``) and
+    of its fitted state's file: what the saver wrote, which ``load_model`` recomputes, so
+    that an edited field (the normalisation, the sample rate, the window, the channels) or a
+    swapped state file is refused rather than applied."""
+    body = {k: v for k, v in desc.items() if k != "digest"}
+    blob = json.dumps(body, sort_keys=True) + "\n" + state_sha256
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
 def save_model(estimator: Any, model_dir: str, info: dict) -> str:
     """Write a fitted estimator and its description (``info``: task, class names, sample
     rate, window, channels, normalisation, frequency columns; ``run_id``, the id its results
@@ -103,6 +128,9 @@ def save_model(estimator: Any, model_dir: str, info: dict) -> str:
         with atomic_path(os.path.join(model_dir, "estimator.skops")) as tmp:
             sio.dump(estimator, tmp)
         desc.update(kind="sklearn", classes=np.asarray(estimator.classes_).tolist())
+    desc = json.loads(json_text(desc))  # as it will be read back
+    desc["digest"] = description_digest(
+        desc, _file_sha256(os.path.join(model_dir, STATE_FILE[desc["kind"]])))
     write_json_atomic(os.path.join(model_dir, "model.json"), desc)  # last: marks it complete
     return model_dir
 
@@ -157,12 +185,32 @@ def load_model(path: str, module: Any = None) -> tuple[Any, dict]:
         _check_run(path, model_dir, desc)
     kind = desc.get("kind")
     field(meta_path, "kind", kind, kind in ("torch", "sklearn"), "'torch' or 'sklearn'")
+    _check_digest(model_dir, meta_path, desc)
     if kind == "torch":
         return _load_torch(model_dir, meta_path, desc, module), desc
     if module is not None:
         raise UserError(f"module={module!r} names the network of a torch model, and "
                         f"{model_dir} holds a scikit-learn model; leave module out")
     return _load_skops(os.path.join(model_dir, "estimator.skops"), meta_path, desc), desc
+
+
+def _check_digest(model_dir: str, meta_path: str, desc: dict) -> None:
+    """The description and the state file must be what the saver wrote together
+    (``description_digest``). A folder saved before models carried a digest has none and is
+    read as it is (its fields checked one by one, as every folder's are)."""
+    digest = desc.get("digest")
+    if digest is None:
+        return
+    field(meta_path, "digest", digest,
+          isinstance(digest, str) and len(digest) == 64, "a sha256 (64 hex digits)")
+    state = os.path.join(model_dir, STATE_FILE[desc["kind"]])
+    if not os.path.isfile(state):
+        raise FileNotFoundError(f"{state}: missing beside {meta_path}; {RESAVE}")
+    if description_digest(desc, _file_sha256(state)) != digest:
+        raise UserError(f"{meta_path} and {state} are not what was saved "
+                        "together (their digest does not match: a field of the description "
+                        "was edited, or the state file replaced or damaged); the model is not "
+                        f"applied, as it would read the windows another way; {RESAVE}")
 
 
 def _check_run(path: str, model_dir: str, desc: dict) -> None:

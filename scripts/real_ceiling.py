@@ -98,7 +98,7 @@ def build(name: str, sample_rate_hz: float, seed: int):
 def reference(real: str, task: str, model: str, by: str = "width", seed: int = 0) -> dict:
     """The pooled scores of ``model`` on ``task`` over the real set, one ``by`` (``width`` or
     ``load``) held out at a time."""
-    x_all = inputs(real, "recording")[:, :1]
+    x_all = inputs(real, "recording")
     _, labels, meta, _ = load(real)
     y = targets(task, labels, meta)[0]
     fs = float(meta["config"]["sample_rate_hz"])

@@ -171,11 +171,19 @@ def test_diagnose_end_to_end_bench_board_predict_and_score(located_dir, tmp_path
     for key in ("accuracy", "macro_f1", "balanced_accuracy"):
         assert scored["metrics"][key] == pytest.approx(m[key]), key
     assert scored["metrics"]["confusion"] == m["confusion"]
-    # an edited class list is refused by name
-    desc = json.loads(model_json.read_text())
-    model_json.write_text(json.dumps({**desc, "class_names": ["healthy", "defective"]}))
-    from brsbench.models.persist import predict_dataset
+    # an edited class list is refused: by the digest over what was saved, and, the digest
+    # recomputed by whoever edited it, by name
+    from brsbench.models.persist import (STATE_FILE, _file_sha256, description_digest,
+                                         predict_dataset)
 
+    desc = json.loads(model_json.read_text())
+    edited = {**desc, "class_names": ["healthy", "defective"]}
+    model_json.write_text(json.dumps(edited))
+    with pytest.raises(UserError, match=r"model.json and .*digest does not match"):
+        predict_dataset(str(model_json.parent), located_dir)
+    state = model_json.parent / STATE_FILE[desc["kind"]]
+    edited["digest"] = description_digest(edited, _file_sha256(str(state)))
+    model_json.write_text(json.dumps(edited))
     with pytest.raises(UserError, match=r"class_names.*the diagnose task's classes"):
         predict_dataset(str(model_json.parent), located_dir)
 

@@ -81,13 +81,30 @@ def copy_of(saved, tmp_path):
     return copy
 
 
-def edit_json(folder, fn):
+def reseal(folder):
+    """Recompute a folder's digest over its (crafted) description and state file, as a
+    deliberate crafter would: the field and state checks behind the digest must hold alone."""
+    path = os.path.join(folder, "model.json")
+    with open(path) as fh:
+        desc = json.load(fh)
+    kind = desc.get("kind") if desc.get("kind") in persist.STATE_FILE else "sklearn"
+    state = os.path.join(folder, persist.STATE_FILE[kind])
+    if "digest" in desc and os.path.isfile(state):
+        desc["digest"] = persist.description_digest(desc, persist._file_sha256(state))
+    with open(path, "w") as fh:
+        json.dump(desc, fh)
+
+
+def edit_json(folder, fn, sealed=True):
+    """Edit a model.json; ``sealed``: with its digest recomputed (``reseal``)."""
     path = os.path.join(folder, "model.json")
     with open(path) as fh:
         desc = json.load(fh)
     fn(desc)
     with open(path, "w") as fh:
         json.dump(desc, fh)
+    if sealed:
+        reseal(folder)
 
 
 # ------------------------------------------------------------------ the skops allow-list
@@ -174,6 +191,7 @@ def test_a_skops_file_of_callables_is_refused_and_never_runs(kind, copy_of, tmp_
     folder = copy_of("logreg")  # a genuine model.json beside a hostile estimator
     marker = tmp_path / MARKER
     sio.dump(_hostile(kind, marker), os.path.join(folder, "estimator.skops"))
+    reseal(folder)
     err = refused(capsys, folder, tiny_dir, names=("estimator.skops", "refused"))
     assert not marker.exists()
     if kind == "exec_of_userstring":  # refused by name, the function as skops reports it
@@ -274,10 +292,11 @@ def _truncate(path):
 
 
 def _torch_save(obj):
-    def save(folder):
+    def save(folder):  # a crafted state file, sealed by its crafter
         import torch
 
         torch.save(obj, os.path.join(folder, "weights.pt"))
+        reseal(folder)
     return save
 
 
@@ -496,6 +515,7 @@ def test_a_tree_whose_nodes_point_outside_it_is_refused(kind, tiny_dir, tmp_path
     loaded, _ = persist.load_model(rec["model_dir"])  # genuine: loads
     _tree_damage(kind)(loaded)
     sio.dump(loaded, skops_file)
+    reseal(rec["model_dir"])
     refused(capsys, rec["model_dir"], tiny_dir, names=("malformed tree", "estimator.skops"))
 
 
@@ -507,3 +527,46 @@ def test_a_torch_model_json_asking_for_a_huge_network_allocates_nothing(copy_of,
     edit_json(folder, lambda d: d["torch"]["params"].update(
         module="resnet1d", module_kwargs={"widths": [16, 200000, 200000, 64]}))
     refused(capsys, folder, tiny_dir, names=("weights.pt", "does not fit"))
+
+
+@pytest.mark.parametrize("name, key, value", [
+    ("logreg", "normalize", "recording"), ("logreg", "sample_rate_hz", 24000.0),
+    ("logreg", "window", 4096), ("logreg", "channels", ["acc_x4"]),
+    ("wdcnn", "normalize", "recording"), ("wdcnn", "sample_rate_hz", 12800.0)])
+def test_an_edit_that_is_valid_alone_is_refused_by_the_digest(name, key, value, copy_of,
+                                                              tiny_dir, capsys):
+    """Each of these edits is a value a model may hold, so only the digest over what was
+    saved together catches it; applied, the model would read the windows another way."""
+    folder = copy_of(name)
+    edit_json(folder, _set(key, value), sealed=False)
+    err = refused(capsys, folder, tiny_dir, names=(os.path.join(folder, "model.json"),
+                                                   "digest", "save_model=true"))
+    assert "edited" in err
+
+
+def test_a_state_file_swapped_in_from_another_model_is_refused(copy_of, tmp_path, tiny_dir,
+                                                               capsys):
+    folder = copy_of("logreg")
+    other = make_logreg(sample_rate_hz=25600.0, C=0.01)
+    benchmark.run("logreg_other", other, data_dir=tiny_dir, results_dir=str(tmp_path / "o"),
+                  task="detect", split="iid", seed=0, save_model=True)
+    src = benchmark.result_path(str(tmp_path / "o"), "detect", "iid", "logreg_other", 0)
+    shutil.copy(os.path.join(src[:-len(".json")] + ".model", "estimator.skops"),
+                os.path.join(folder, "estimator.skops"))
+    refused(capsys, folder, tiny_dir, names=("estimator.skops", "digest"))
+
+
+def test_a_folder_saved_before_digests_loads_as_it_was(copy_of, tiny_dir):
+    folder = copy_of("logreg")
+    est, desc = persist.load_model(folder)
+    edit_json(folder, _set("digest", KeyError), sealed=False)
+    est_old, desc_old = persist.load_model(folder)
+    assert "digest" not in desc_old and {**desc_old, "digest": desc["digest"]} == desc
+    x = np.zeros((3, len(desc["channels"]), desc["window"]), dtype=np.float32)
+    x[:, :, ::7] = 1.0
+    import sklearn
+
+    freqs = np.full((3, len(desc["frequency_columns"])), 50.0)
+    with sklearn.config_context(enable_metadata_routing=True):
+        np.testing.assert_array_equal(est_old.predict_proba(x, freqs=freqs),
+                                      est.predict_proba(x, freqs=freqs))
