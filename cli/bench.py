@@ -9,7 +9,8 @@ from hydra.utils import get_object, instantiate
 from omegaconf import OmegaConf
 
 from brsbench.config import BenchConfig, load as load_config
-from brsbench.models.benchmark import RunSpec, check_model_name, execute, load
+from brsbench.models.benchmark import (RunSpec, check_model_name, check_split_keys, execute,
+                                       load)
 
 from . import hydra_command
 
@@ -53,6 +54,7 @@ def _check_groups(cfg: BenchConfig) -> None:
             raise invalid(group, node, f"a mapping with {list(fields)}",
                           f"choose one of conf/{group}/ ({group}=<name>)")
     check_model_name(cfg.model["name"])  # before anything is read
+    check_split_keys(cfg.split)
     est = cfg.model["estimator"]
     if not isinstance(est, dict) or "_target_" not in est:
         raise invalid("model.estimator", est, "a mapping with a _target_",

@@ -25,6 +25,20 @@ def check_out_dir(out_dir: str) -> None:
 
 def run(cfg) -> None:
     """``brsbench-predict``: a saved model applied to every window of a dataset."""
+    from omegaconf import OmegaConf
+
+    from brsbench.config import PredictConfig, load as load_config
+
+    # every key typed and checked, an unknown one (a '+history_recording=[3]' Hydra would
+    # append) refused by name, before anything is read
+    cfg = load_config(PredictConfig, OmegaConf.to_container(cfg, resolve=True,
+                                                            throw_on_missing=False))
+    from brsbench.errors import invalid
+
+    for key, what in (("model", "a results JSON of brsbench-bench ... save_model=true, or its "
+                       ".model folder"), ("data_dir", "a dataset (brsbench-import or -generate)")):
+        if getattr(cfg, key) in ("", "???"):
+            raise invalid(key, getattr(cfg, key), what, f"pass {key}=<path>")
     check_out_dir(cfg.out_dir)  # before the prediction, not after all its work
     recordings = None if cfg.history_recordings is None else list(cfg.history_recordings)
     cols, summary = predict_dataset(cfg.model, cfg.data_dir, adabn=cfg.adabn,

@@ -35,6 +35,12 @@ def read_manifest(path: str, key: str = "data_dir") -> tuple[S.Location, dict]:
     loc = S.locate(path, key)
     man = loc.path(S.MANIFEST)
     if not S.exists(loc, man):
+        kind = loc.fs.get_file_info(loc.root).type
+        if kind != pafs.FileType.Directory:
+            raise FileNotFoundError(
+                f"{key}={path!r}: " + ("no such folder" if kind == pafs.FileType.NotFound
+                                       else "a file, not a dataset's folder")
+                + "; give the folder of a dataset made by brsbench-generate or brsbench-import")
         recs = S.records(loc)
         raise FileNotFoundError(
             f"{key}={path!r} has no {S.MANIFEST}: it is not a finished brsbench dataset "

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import inspect
 import json
 import os
 import subprocess
@@ -154,9 +155,29 @@ class Prepared:
         return {k: v[ids] for k, v in self.labels.items()}
 
 
+def split_keys() -> frozenset:
+    """The keys a split config may hold beyond its name: ``make_split``'s own and the
+    sim-to-real step's (``Sim2RealStep.KEYS``)."""
+    params = inspect.signature(make_split).parameters
+    own = {k for k in params if k not in ("labels", "name", "seed", "rig")}
+    return frozenset(own | set(Sim2RealStep.KEYS))
+
+
+def check_split_keys(split: dict) -> None:
+    """Refuse a split key that no split reads (one Hydra appended with ``+``, a misspelling)
+    by its name, before anything is read."""
+    known = split_keys()
+    unknown = sorted(k for k in split if k != "name" and k not in known)
+    if unknown:
+        raise UserError(f"split.{unknown[0]} (= {split[unknown[0]]!r}) is not a split key; "
+                        f"the split keys are {sorted(known)}: check its spelling "
+                        "(conf/split/*.yaml give each split's)")
+
+
 def prepare(spec: RunSpec) -> Prepared:
     """Stage 1: check the spec, load the dataset and split it."""
     NORMALIZE_CHOICE.check("normalize", spec.normalize)
+    check_split_keys(spec.split_kwargs)
     if spec.task == "size" and spec.split == "size_shift":
         raise UserError("split=size_shift is a detection split: its test defects are sizes "
                         "unseen in training, so a size classifier cannot name them; use "

@@ -66,6 +66,10 @@ def background_of(manifest: dict) -> dict | None:
     return bg
 
 
+#: an import's conditions that say a recording is faulty (``datasets.importer``)
+FAULTY = frozenset({"ball", "inner_race", "outer_race"})
+
+
 def split_history(test_dir: str, recordings, fraction, labels: dict, manifest: dict,
                   content: str, prefix: str = "split.") -> dict:
     """The healthy history a user names on the real test set itself
@@ -74,7 +78,8 @@ def split_history(test_dir: str, recordings, fraction, labels: dict, manifest: d
     ``background_fraction`` takes it), in the shape of a background record (``background_of``)
     so that the same code drops them from the test set and fits the one-class controls on
     them. The recordings are the user's word that the machine was healthy then: no class label
-    of the test set is read. Refused by key (``prefix`` + the key: ``split.`` for the bench,
+    of the test set is read, but a recording the import itself calls faulty (its table's
+    ``condition``) contradicts that word and is refused. Refused by key (``prefix`` + the key: ``split.`` for the bench,
     none for ``brsbench-predict``): an empty or unknown recording, a fraction outside (0, 1),
     one that leaves a recording no history window."""
     fix_r = "name the healthy recordings of the dataset by their recording number"
@@ -99,6 +104,8 @@ def split_history(test_dir: str, recordings, fraction, labels: dict, manifest: d
     present = sorted(set(rec.tolist()))
     sha = {int(src["recording"]): src.get("sha256") for src in manifest.get("sources", [])
            if "recording" in src}
+    cond = (np.asarray(labels["condition"]).astype(str) if "condition" in labels
+            else np.full(len(rec), "unknown"))
     out = []
     for r in recordings:
         sel = rec == r
@@ -106,6 +113,13 @@ def split_history(test_dir: str, recordings, fraction, labels: dict, manifest: d
             raise invalid(f"{prefix}history_recordings", recordings,
                           f"recordings of {test_dir!r} (it holds {present})",
                           f"recording {r} is not in it; " + fix_r)
+        said = sorted(set(cond[sel].tolist()) & FAULTY)
+        if said:  # the user's own table calls it faulty: two words that cannot both hold
+            raise invalid(f"{prefix}history_recordings", recordings,
+                          "recordings the import does not call faulty (healthy, or unknown)",
+                          f"recording {r} is imported as {said[0]}; a history is the machine "
+                          "known healthy: name its healthy recordings, or correct the "
+                          "recording's condition in the import's table")
         n_hist = int(np.floor(fraction * sel.sum()))
         if n_hist == 0:
             raise invalid(f"{prefix}history_fraction", fraction,

@@ -9,6 +9,7 @@ from brsbench.cli.bifurcation import main as bifurcation_main
 from brsbench.cli.generate import main as generate_main
 from brsbench.cli.importing import main as import_main
 from brsbench.cli.leaderboard import main as leaderboard_main
+from brsbench.cli.predict import main as predict_main
 from brsbench.cli.simulate import main as simulate_main
 from brsbench.cli.stats import main as stats_main
 
@@ -41,7 +42,13 @@ def _one_line(err):
      ["30000 rpm", "max_steps"]),
     (generate_main, ["dataset=tiny", "out_dir=unused", "sweep.defect_mm=[0,9]"],
      ["sweep.defect_mm[1]", "ball"]),
-    (bench_main, ["data_dir=/nonexistent/ds"], ["/nonexistent/ds", "manifest.json"]),
+    (bench_main, ["data_dir=/nonexistent/ds"], ["/nonexistent/ds", "no such folder"]),
+    (bench_main, ["data_dir=/nonexistent/ds", "+split.history_recording=[3]"],
+     ["split.history_recording", "is not a split key", "history_recordings"]),
+    (predict_main, ["model=/nonexistent/m.json", "data_dir=/nonexistent/ds",
+                    "+history_recording=[3]"],
+     ["history_recording is not a key of PredictConfig", "history_recordings"]),
+    (predict_main, ["data_dir=/nonexistent/ds"], ["model must be", "pass model=<path>"]),
     (leaderboard_main, ["/nonexistent/results"], ["/nonexistent/results"]),
     (stats_main, ["summarize", "/nonexistent/ds"], ["/nonexistent/ds"]),
     (import_main, ["src_dir=/nonexistent/cwru", "out_dir=unused", "recordings=[118]"],

@@ -364,10 +364,15 @@ def test_a_history_the_task_cannot_use_is_refused_before_training(plain, tmp_pat
     anything is trained or written."""
     labels = load(plain["real"])[1]
     race = int(np.unique(labels["recording"][labels["condition"] == "outer_race"])[0])
+    ball = int(np.unique(labels["recording"][labels["condition"] == "ball"])[0])
     Spy.fitted.clear()
-    with pytest.raises(UserError, match=r"split.history_recordings.*task=detect leaves "
-                                        rf"recording {race} out"):
-        _run_named(plain, tmp_path, history_recordings=[race])
+    # a recording the import itself calls faulty is no healthy history, for any task
+    for rec, task in ((race, "detect"), (ball, "detect")):
+        cond = str(labels["condition"][labels["recording"] == rec][0])
+        with pytest.raises(UserError, match=rf"split.history_recordings.*recording {rec} is "
+                                            rf"imported as {cond}"):
+            _run_named(plain, tmp_path, history_recordings=[rec], task=task)
+    assert not Spy.fitted
     with pytest.raises(UserError, match=r"split.history_fraction.*set only with "
                                         r"split.history_recordings"):
         benchmark.run("spy", Spy(), data_dir=plain["synth"], results_dir=str(tmp_path / "f"),
@@ -399,3 +404,18 @@ def test_a_board_of_two_histories_is_refused(plain, tmp_path):
                   split_kwargs={"test_dir": plain["real"], "fractions": (0.8, 0.2, 0.0)})
     with pytest.raises(MixedDatasetsError, match=r"2 different healthy histories.*no history"):
         build(str(tmp_path / "r"), plots=False)
+
+
+def test_a_history_the_import_calls_faulty_is_refused_whatever_reads_it():
+    """The one check under the bench's split.history_recordings and brsbench-predict's
+    history_recordings alike (``split_history``): healthy and unknown recordings may be a
+    history; ball, inner- and outer-race ones are refused by the key, naming the condition."""
+    labels = {"recording": np.repeat([1, 2, 3, 4, 5], 4), "window_index": np.tile(range(4), 5),
+              "condition": np.repeat(["healthy", "unknown", "ball", "inner_race",
+                                      "outer_race"], 4)}
+    bg = H.split_history("d", [1, 2], 0.5, labels, {"sources": []}, "c", prefix="")
+    assert [r["history_windows"] for r in bg["recordings"]] == [[0, 1], [0, 1]]
+    for rec, cond in ((3, "ball"), (4, "inner_race"), (5, "outer_race")):
+        with pytest.raises(UserError, match=rf"^history_recordings.*recording {rec} is imported "
+                                            rf"as {cond}"):
+            H.split_history("d", [1, rec], 0.5, labels, {"sources": []}, "c", prefix="")
