@@ -1213,5 +1213,12 @@ def _save(estimator, spec: RunSpec, data: Prepared, cols) -> dict:
             "normalize": spec.normalize, "frequency_columns": list(cols),
             "class_sizes_mm": meta.get("class_sizes_mm") if task == "size" else None,
             "trained_on": {"name": manifest["name"], "dataset_hash": manifest["dataset_hash"]}}
+    bg = manifest.get("background")
+    if bg is not None:  # the real windows it trained on, so that predict can leave them out
+        info["trained_on"]["background"] = {
+            "content_hash": bg["content_hash"],
+            "recordings": [{"recording": int(r["recording"]), "sha256": r.get("sha256"),
+                            "history_windows": [int(i) for i in r["history_windows"]]}
+                           for r in bg["recordings"]]}
     return {"model_dir": save_model_to(estimator, model_dir_of(spec.path), info),
             "model_id": run_id}

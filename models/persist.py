@@ -448,6 +448,37 @@ def check_description(desc: dict, est: Any, meta_path: str) -> None:
     want = [] if getattr(est, "net_", None) is not None else list(needs_frequencies(est))
     field(meta_path, "frequency_columns", cols, cols == want,
           f"{want} (the label columns the estimator's envelope lines read)")
+    bg = (desc.get("trained_on") or {}).get("background")
+    if bg is not None:
+        recs = bg.get("recordings") if isinstance(bg, dict) else None
+        field(meta_path, "trained_on.background", bg,
+              isinstance(bg, dict) and isinstance(bg.get("content_hash"), str)
+              and isinstance(recs, list) and all(
+                  isinstance(r, dict) and isinstance(r.get("recording"), int)
+                  and isinstance(r.get("history_windows"), list)
+                  and all(isinstance(i, int) for i in r["history_windows"]) for r in recs),
+              "the real windows the model trained on: a content hash and, per recording, "
+              "its number and window indices")
+
+
+def training_background(desc: dict, labels: dict, manifest: dict) -> tuple[np.ndarray, list]:
+    """The windows of a dataset (its labels, its manifest) that the model trained on, as its
+    training set's real healthy background (``background_dir``): a mask, true where the
+    dataset is that background's own import; and the source files it shares with the
+    background when it is another import of them (whose windows cannot be told apart)."""
+    from . import history as H
+    from .data import content_hash
+
+    bg = (desc.get("trained_on") or {}).get("background")
+    n = len(np.asarray(labels["sim_id"]))
+    if bg is None:
+        return np.zeros(n, dtype=bool), []
+    if content_hash(manifest) == bg["content_hash"] and "recording" in labels:
+        return H.history_mask(bg, labels), []
+    mine = {r.get("sha256") for r in bg["recordings"]} - {None}
+    shared = sorted(s["file"] for s in manifest.get("sources", [])
+                    if isinstance(s, dict) and s.get("sha256") in mine)
+    return np.zeros(n, dtype=bool), shared
 
 
 def _history_threshold(full, names, data_dir, labels, manifest, recordings, fraction):
@@ -486,7 +517,13 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     (``brsbench.models.sim2real.history_offsets``: 99 % of the history called healthy): the
     column ``predicted_history`` holds each window's class under that threshold, ``history``
     whether the window is one of the history's, and the summary's ``history`` the offsets and
-    the votes and score under it over the windows that are not history."""
+    the votes and score under it over the windows that are not history.
+
+    A model trained on this dataset's own healthy windows (``background_dir``) predicts them
+    too, marks them (column ``training_background``) and leaves them out of every vote and
+    score (``training_background_windows`` in the summary); on another import of those files,
+    whose windows cannot be told apart, the summary names the files shared
+    (``training_background_files``)."""
     from brsbench.datasets.schema import defect_locations
 
     from .sim2real import per_recording
@@ -538,11 +575,17 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     cols["predicted"] = np.asarray(names, dtype=object)[pred]
     recording = np.asarray(labels.get("recording", labels["sim_id"]))
     truth = class_of(desc["task"], labels, desc.get("class_sizes_mm"))
+    # the windows the model trained on (its training set's real background): predicted,
+    # marked, and left out of every vote and score
+    trained, shared = training_background(desc, labels, manifest)
+    if trained.any():
+        cols["training_background"] = trained
+    scored = ~trained
     if hist is not None:
         mask, pred_h, info = hist
         cols["history"] = mask
         cols["predicted_history"] = np.asarray(names, dtype=object)[pred_h]
-        rest = ~mask
+        rest = ~mask & scored
         info.update(per_recording(np.asarray(labels["sim_id"])[rest], recording[rest],
                                   truth[rest], pred_h[rest], names))
         known_h = rest & (truth >= 0)
@@ -552,10 +595,15 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     summary = {"model": desc["model"], "task": desc["task"], "data_dir": data_dir,
                "dataset": {"name": manifest["name"], "dataset_hash": manifest["dataset_hash"]},
                "adabn": adabn, "windows": int(len(x)),
-               **per_recording(np.asarray(labels["sim_id"]), recording, truth, pred, names)}
+               **per_recording(np.asarray(labels["sim_id"])[scored], recording[scored],
+                               truth[scored], pred[scored], names)}
+    if trained.any():
+        summary["training_background_windows"] = int(trained.sum())
+    if shared:  # another import of the background's files: its windows cannot be told apart
+        summary["training_background_files"] = shared
     if hist is not None:
         summary["history"] = hist[2]
-    known = truth >= 0
+    known = (truth >= 0) & scored
     if known.any():  # scored where the labels hold one of the model's classes
         summary["windows_scored"] = int(known.sum())
         summary["balanced_accuracy"] = balanced_accuracy(truth[known], pred[known])

@@ -3,6 +3,8 @@ named on the real set (``split.history_recordings``): no history window is ever 
 the one-class controls are fitted on the history alone, and a named history (held out of
 training) sets each model's ``history`` threshold on its windows alone."""
 
+import os
+
 import numpy as np
 import pytest
 from sklearn.base import BaseEstimator, ClassifierMixin
@@ -419,3 +421,29 @@ def test_a_history_the_import_calls_faulty_is_refused_whatever_reads_it():
         with pytest.raises(UserError, match=rf"^history_recordings.*recording {rec} is imported "
                                             rf"as {cond}"):
             H.split_history("d", [1, rec], 0.5, labels, {"sources": []}, "c", prefix="")
+
+
+def test_predict_leaves_out_the_windows_a_model_trained_on(track, tmp_path):
+    """A model trained with background_dir=<an import> is applied to that import: the history
+    windows it trained on are predicted, marked ``training_background`` and left out of the
+    votes and the score; the record's description says which they were."""
+    import json
+
+    from brsbench.models.classical import make_logreg
+    from brsbench.models.persist import predict_dataset
+
+    rec = _run(track, tmp_path, model=make_logreg(sample_rate_hz=12000.0), save_model=True)
+    desc = json.load(open(os.path.join(rec["model_dir"], "model.json")))
+    bg = load(track["synth"])[3]["background"]
+    assert desc["trained_on"]["background"]["content_hash"] == bg["content_hash"]
+    cols, summary = predict_dataset(rec["model_dir"], track["real"])
+    x, labels = _real(track)
+    want = H.history_mask(bg, labels)
+    assert want.any() and np.array_equal(cols["training_background"], want)
+    assert summary["training_background_windows"] == int(want.sum())
+    posed = np.asarray(labels["condition"]).astype(str) != "outer_race"  # detect's windows
+    assert summary["windows_scored"] == int((posed & ~want).sum())
+    counted = sum(r["windows"] for r in summary["recordings"])
+    assert counted == int((~want).sum())
+    # the score is the bench's own on the same windows (the test set drops them too)
+    assert summary["balanced_accuracy"] == pytest.approx(rec["metrics"]["balanced_accuracy"])
