@@ -89,6 +89,11 @@ def run(cfg) -> None:
               f"{r['model']['balanced_accuracy']:.3f}; controls {ctl}; "
               f"{'beats' if r['beats_controls'] else 'does NOT beat'} its controls; "
               f"recording votes {r['per_recording']['vote_accuracy']:.2f}")
+    present, classes = m.get("classes_present"), rec["class_names"]
+    if present is not None and present < len(classes):
+        print(f"{'':>14} note: the test windows hold {present} of the {len(classes)} classes "
+              f"{classes}: balanced accuracy and macro-F1 average the classes present only "
+              "(a test set of one class scores 1.000 by calling every window that class)")
 
 
 main = hydra_command("bench", run)

@@ -147,7 +147,9 @@ def load_background(cfg: GenerateConfig) -> Background:
     healthy = labels["condition"] == "healthy"
     if not healthy.any():
         raise invalid("background_dir", path, "a real dataset with a healthy recording",
-                      f"its conditions are {sorted(set(labels['condition']))}; import the "
+                      f"its conditions are "
+                      f"{sorted(set(np.asarray(labels['condition']).astype(str).tolist()))}; "
+                      "import the "
                       "target's healthy recordings")
     rec, win = labels["recording"].astype(np.int64), labels["window_index"].astype(np.int64)
     hist = history_split(rec, win, healthy, cfg.background_fraction)

@@ -190,6 +190,9 @@ def _read_table(table: str) -> tuple[list[str], list[dict]]:
         if h not in allowed:
             close = difflib.get_close_matches(h.lower(), allowed, n=1, cutoff=0.6)
             hint = f"did you mean {close[0]!r}? " if close else ""
+            if not close and any(d in h for d in ";\t|"):
+                hint = ("the header reads as one column: the table is comma-separated (save "
+                        "it as CSV with commas, not semicolons or tabs); ")
             raise UserError(f"{table}: unknown column {h!r}; {hint}the table's columns are "
                             f"{list(_TABLE_COLUMNS)} and optionally {list(_OPTIONAL_COLUMNS)}")
     missing = [c for c in _TABLE_COLUMNS if c not in header]
@@ -226,7 +229,8 @@ def table_sources(cfg: ImportConfig) -> list[Source]:
             text = row.get(key, "")
             if not text:
                 if default is None:
-                    raise UserError(f"{where}: {key} is empty; give {rng.describe()}")
+                    zero = " (0 for a healthy recording)" if key == "defect_mm" else ""
+                    raise UserError(f"{where}: {key} is empty; give {rng.describe()}{zero}")
                 return default
             return rng.check(f"{where}: {key}", text)
 

@@ -170,6 +170,9 @@ def read_signal(src: Source) -> np.ndarray:
             "on its own row")
     if a.size == 0:
         raise UserError(f"{path}: {var} holds no sample; name the variable of the recording")
+    if a.size == 1:  # a file's scalar beside its signal (CWRU's XNNNRPM, a rate, a gain)
+        raise UserError(f"{path}: {var} holds one value ({a.ravel()[0]:g}), not a signal; name "
+                        "the variable of the recording's samples")
     with np.errstate(over="ignore", invalid="ignore"):
         x = a.astype(np.float64).ravel() * src.scale
     bad = ~np.isfinite(x)

@@ -79,7 +79,8 @@ def split_history(test_dir: str, recordings, fraction, labels: dict, manifest: d
     so that the same code drops them from the test set and fits the one-class controls on
     them. The recordings are the user's word that the machine was healthy then: no class label
     of the test set is read, but a recording the import itself calls faulty (its table's
-    ``condition``) contradicts that word and is refused. Refused by key (``prefix`` + the key: ``split.`` for the bench,
+    ``condition``) contradicts that word and is refused, as is one whose source file another
+    recording reads too (another channel of it) unless both are named. Refused by key (``prefix`` + the key: ``split.`` for the bench,
     none for ``brsbench-predict``): an empty or unknown recording, a fraction outside (0, 1),
     one that leaves a recording no history window."""
     fix_r = "name the healthy recordings of the dataset by their recording number"
@@ -126,6 +127,15 @@ def split_history(test_dir: str, recordings, fraction, labels: dict, manifest: d
                           f"a share that keeps a window of recording {r} ({int(sel.sum())} "
                           "windows) as history",
                           f"raise {prefix}history_fraction to at least {1.0 / sel.sum():.3g}")
+        siblings = sorted(o for o, h in sha.items() if h is not None and h == sha.get(int(r))
+                          and o != int(r) and o not in recordings and o in present)
+        if siblings:  # another reading of the same stretch of time: it would be tested
+            raise invalid(f"{prefix}history_recordings", recordings,
+                          "every recording of a named one's source file",
+                          f"recording {siblings[0]} is another reading of recording {r}'s file "
+                          "(the same sha256: another channel of it), whose same windows would "
+                          f"stay in the test set; name both ({sorted([int(r), *siblings])}), "
+                          "or import one reading of the file")
         hist = sorted(int(i) for i in np.sort(win[sel])[:n_hist])
         out.append({"recording": int(r), "sha256": sha.get(int(r)), "windows": int(sel.sum()),
                     "history_windows": hist})

@@ -143,6 +143,8 @@ def evaluate(task: str, y_true: np.ndarray, proba: np.ndarray, classes: Sequence
     full = full_proba(proba, classes, n_classes)
     pred = full.argmax(axis=1)
     out = {"n": int(len(y_true)),
+           # the classes the test windows hold: balanced accuracy averages their recalls only
+           "classes_present": int(len(np.unique(y_true))),
            "accuracy": float(accuracy_score(y_true, pred)),
            "balanced_accuracy": balanced_accuracy(y_true, pred),
            "macro_f1": float(f1_score(y_true, pred, average="macro",

@@ -98,3 +98,21 @@ def test_a_task_the_dataset_cannot_pose_is_one_line_naming_the_fix(capsys, tiny_
                                            f"results_dir={tmp_path}"])
     line = _one_line(err)
     assert code == 2 and "'sort'" in line and "diagnose" in line and "conf/task/" in line
+
+
+def test_a_test_set_of_one_class_is_said_so(tmp_path, capsys):
+    """A real test set of healthy recordings only scores balanced accuracy 1.000 by calling
+    every window healthy: the record counts the classes present and the command says so."""
+    from tinyset import real_recordings, rig
+
+    synth = rig(tmp_path / "synth", duration_s=0.4, replicates=2)
+    real = real_recordings(tmp_path, [("healthy", 1.0)], name="only_healthy")
+    bench_main([f"data_dir={synth}", f"results_dir={tmp_path / 'r'}", "model=rms_kurtosis",
+                "split=sim2real", f"split.test_dir={real}", "split.validation=random",
+                "normalize=recording"])
+    out = capsys.readouterr().out
+    assert "note: the test windows hold 1 of the 2 classes ['healthy', 'defective']" in out
+    import json
+
+    rec = json.loads((tmp_path / "r/detect/sim2real/rms_kurtosis/seed0.json").read_text())
+    assert rec["metrics"]["classes_present"] == 1

@@ -132,7 +132,7 @@ def test_refusals_name_the_key_the_value_and_the_fix(real, tmp_path, override, w
 
 
 def test_a_missing_or_synthetic_background_is_refused(tmp_path, tiny_dir):
-    with pytest.raises(UserError, match="background_dir=.*no manifest.json.*brsbench-import"):
+    with pytest.raises(UserError, match="background_dir=.*no such folder.*brsbench-import"):
         validate(out_dir=str(tmp_path / "o"), background_dir=str(tmp_path / "none"), **RIG)
     with pytest.raises(UserError, match="background_dir must be a real dataset"):
         validate(out_dir=str(tmp_path / "o"), background_dir=tiny_dir, **RIG)

@@ -456,3 +456,23 @@ def test_files_resolve_against_the_table_folder_without_src_dir(tmp_path, capsys
 def test_cwru_still_needs_src_dir(tmp_path):
     with pytest.raises(ValueError, match=r"src_dir must be the folder of the CWRU files"):
         import_recordings(out_dir=str(tmp_path / "o"), recordings=[118])
+
+
+def test_a_scalar_a_semicolon_table_and_an_empty_width_are_named_with_their_fix(tmp_path):
+    """What a new user trips on: a file's scalar named as the signal, a table saved with
+    semicolons, a healthy row whose defect_mm is left empty."""
+    np.savez(tmp_path / "a.npz", acc=_signal(0), rpm=np.array([[1750.0]]))
+    rows = _rows()[:1]
+    rows[0]["variable"] = "rpm"
+    with pytest.raises(ValueError, match=r"a.npz: rpm holds one value \(1750\), not a signal"):
+        import_recordings(**_setup(tmp_path, rows))
+    cfg = _setup(tmp_path, _rows()[:1])
+    text = (tmp_path / "t.csv").read_text().replace(",", ";")
+    (tmp_path / "t.csv").write_text(text)
+    with pytest.raises(ValueError, match=r"reads as one column: the table is comma-separated"):
+        import_recordings(**cfg)
+    rows = _rows()[:1]
+    rows[0]["defect_mm"] = None
+    with pytest.raises(ValueError, match=r"row 1: defect_mm is empty.*0 for a healthy"):
+        import_recordings(**_setup(tmp_path, rows))
+    assert not (tmp_path / "out").exists()

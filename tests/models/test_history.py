@@ -447,3 +447,18 @@ def test_predict_leaves_out_the_windows_a_model_trained_on(track, tmp_path):
     assert counted == int((~want).sum())
     # the score is the bench's own on the same windows (the test set drops them too)
     assert summary["balanced_accuracy"] == pytest.approx(rec["metrics"]["balanced_accuracy"])
+
+
+def test_a_history_leaves_no_other_reading_of_its_file_in_the_test_set():
+    """Two recordings of one file (two channels of it) are one stretch of time: naming one
+    as history while the other stays tested is refused, naming both is not."""
+    labels = {"recording": np.repeat([1, 2, 3], 4), "window_index": np.tile(range(4), 3),
+              "condition": np.repeat(["healthy", "healthy", "healthy"], 4)}
+    manifest = {"sources": [{"recording": 1, "sha256": "aa"}, {"recording": 2, "sha256": "aa"},
+                            {"recording": 3, "sha256": "bb"}]}
+    with pytest.raises(UserError, match=r"recording 2 is another reading of recording 1's "
+                                        r"file.*name both \(\[1, 2\]\)"):
+        H.split_history("d", [1], 0.5, labels, manifest, "c", prefix="")
+    both = H.split_history("d", [1, 2], 0.5, labels, manifest, "c", prefix="")
+    assert [r["recording"] for r in both["recordings"]] == [1, 2]
+    assert H.split_history("d", [3], 0.5, labels, manifest, "c", prefix="")["recordings"]
