@@ -55,12 +55,8 @@ def run(cfg) -> None:
              f"{summary['windows_scored']}" if "balanced_accuracy" in summary else ""))
     if summary.get("training_background_windows"):
         print(f"({summary['training_background_windows']} windows the model trained on, its "
-              "training set's healthy background, are marked training_background and left out "
-              "of the votes and the score)")
-    if summary.get("training_background_files"):
-        print(f"note: {summary['training_background_files']} are the training set's background "
-              "files in another import: the votes and the score include windows the model "
-              "trained on; predict on the background's own import to leave them out")
+              f"training set's healthy background from {summary['training_background_files']}, "
+              "are marked training_background and left out of the votes and the score)")
     _votes(summary["recordings"], names)
     h = summary.get("history")
     if h is not None:

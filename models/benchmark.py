@@ -155,29 +155,41 @@ class Prepared:
         return {k: v[ids] for k, v in self.labels.items()}
 
 
-def split_keys() -> frozenset:
-    """The keys a split config may hold beyond its name: ``make_split``'s own and the
-    sim-to-real step's (``Sim2RealStep.KEYS``)."""
+def split_keys(name: str | None = None) -> frozenset:
+    """The keys split ``name``'s config may hold beyond its name, as ``conf/split/<name>.yaml``
+    gives them; without a name (or a split without a config), every key a split reads:
+    ``make_split``'s own and the sim-to-real step's (``Sim2RealStep.KEYS``)."""
+    from importlib.resources import files
+
+    from omegaconf import OmegaConf
+
+    path = files("brsbench.conf") / "split" / f"{name}.yaml"
+    if name is not None and path.is_file():
+        return frozenset(k for k in OmegaConf.load(str(path)) if k != "name")
     params = inspect.signature(make_split).parameters
     own = {k for k in params if k not in ("labels", "name", "seed", "rig")}
     return frozenset(own | set(Sim2RealStep.KEYS))
 
 
-def check_split_keys(split: dict) -> None:
-    """Refuse a split key that no split reads (one Hydra appended with ``+``, a misspelling)
-    by its name, before anything is read."""
-    known = split_keys()
+def check_split_keys(split: dict, name: str | None = None) -> None:
+    """Refuse a key split ``name`` does not read (one Hydra appended with ``+``, a
+    misspelling, another split's key) by its name, before anything is read."""
+    name = split.get("name", name)
+    # the sim-to-real keys and validation elsewhere are refused where they are read, with
+    # what they need (split=sim2real)
+    known = split_keys(name) | set(Sim2RealStep.KEYS) | {"validation"}
     unknown = sorted(k for k in split if k != "name" and k not in known)
     if unknown:
-        raise UserError(f"split.{unknown[0]} (= {split[unknown[0]]!r}) is not a split key; "
-                        f"the split keys are {sorted(known)}: check its spelling "
+        raise UserError(f"split.{unknown[0]} (= {split[unknown[0]]!r}) is not a key of "
+                        f"split={name}; its keys are {sorted(split_keys(name))}: check its "
+                        "spelling "
                         "(conf/split/*.yaml give each split's)")
 
 
 def prepare(spec: RunSpec) -> Prepared:
     """Stage 1: check the spec, load the dataset and split it."""
     NORMALIZE_CHOICE.check("normalize", spec.normalize)
-    check_split_keys(spec.split_kwargs)
+    check_split_keys(spec.split_kwargs, spec.split)
     if spec.task == "size" and spec.split == "size_shift":
         raise UserError("split=size_shift is a detection split: its test defects are sizes "
                         "unseen in training, so a size classifier cannot name them; use "

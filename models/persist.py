@@ -17,8 +17,9 @@ name; a torch model's ``model.json`` may name only a registered network
 (``load_model(..., module=...)``, ``brsbench-predict ... module=``), never imported because
 the file says so. Every field read from ``model.json`` is checked; a bad one is refused in
 one line naming the file, the field and the fix; and the description with its state file must
-match the digest the saver wrote over both (``description_digest``), so an edited
-normalisation, sample rate, window or channel list, each valid alone, is refused too.
+match the digest the saver wrote over both (``description_digest``; a folder without one is
+refused), so an edited normalisation, sample rate, window or channel list, each valid alone,
+is refused too.
 """
 
 from __future__ import annotations
@@ -196,11 +197,15 @@ def load_model(path: str, module: Any = None) -> tuple[Any, dict]:
 
 def _check_digest(model_dir: str, meta_path: str, desc: dict) -> None:
     """The description and the state file must be what the saver wrote together
-    (``description_digest``). A folder saved before models carried a digest has none and is
-    read as it is (its fields checked one by one, as every folder's are)."""
+    (``description_digest``); a folder without a digest (saved before models carried one, or
+    stripped of it) is refused with the fix, since nothing would then tie its fields to its
+    state. A digest is not a signature: whoever rewrites a whole folder can recompute it,
+    which is why nothing in a folder can run code and every field is checked behind it."""
     digest = desc.get("digest")
-    if digest is None:
-        return
+    if "digest" not in desc:
+        raise UserError(f"{meta_path} has no digest: it was saved before models carried one "
+                        "(or the digest was removed), so its description cannot be tied to "
+                        f"its state file; {RESAVE}")
     field(meta_path, "digest", digest,
           isinstance(digest, str) and len(digest) == 64, "a sha256 (64 hex digits)")
     state = os.path.join(model_dir, STATE_FILE[desc["kind"]])
@@ -463,22 +468,36 @@ def check_description(desc: dict, est: Any, meta_path: str) -> None:
 
 def training_background(desc: dict, labels: dict, manifest: dict) -> tuple[np.ndarray, list]:
     """The windows of a dataset (its labels, its manifest) that the model trained on, as its
-    training set's real healthy background (``background_dir``): a mask, true where the
-    dataset is that background's own import; and the source files it shares with the
-    background when it is another import of them (whose windows cannot be told apart)."""
+    training set's real healthy background (``background_dir``): a mask over the windows of
+    the background's own import, or of any import of the same files at the model's rate and
+    window (the same source file by sha256 and the same window index: the same stretch of
+    time, whichever variable of the file a recording reads); and those files' names."""
     from . import history as H
     from .data import content_hash
 
     bg = (desc.get("trained_on") or {}).get("background")
     n = len(np.asarray(labels["sim_id"]))
-    if bg is None:
+    if bg is None or "recording" not in labels:
         return np.zeros(n, dtype=bool), []
-    if content_hash(manifest) == bg["content_hash"] and "recording" in labels:
-        return H.history_mask(bg, labels), []
-    mine = {r.get("sha256") for r in bg["recordings"]} - {None}
-    shared = sorted(s["file"] for s in manifest.get("sources", [])
-                    if isinstance(s, dict) and s.get("sha256") in mine)
-    return np.zeros(n, dtype=bool), shared
+    if content_hash(manifest) == bg["content_hash"]:
+        mask = H.history_mask(bg, labels)
+    else:
+        windows = {}
+        for r in bg["recordings"]:
+            if r.get("sha256"):
+                windows.setdefault(r["sha256"], set()).update(r["history_windows"])
+        sha = {int(s["recording"]): s.get("sha256") for s in manifest.get("sources", [])
+               if isinstance(s, dict) and "recording" in s}
+        rec = np.asarray(labels["recording"]).astype(np.int64)
+        win = np.asarray(labels["window_index"]).astype(np.int64)
+        mask = np.zeros(n, dtype=bool)
+        for r, h in sha.items():
+            if h in windows:
+                mask |= (rec == r) & np.isin(win, sorted(windows[h]))
+    shas = {r.get("sha256") for r in bg["recordings"]} - {None}
+    files = sorted({s["file"] for s in manifest.get("sources", [])
+                    if isinstance(s, dict) and s.get("sha256") in shas and mask.any()})
+    return mask, files
 
 
 def _history_threshold(full, names, data_dir, labels, manifest, recordings, fraction):
@@ -519,11 +538,11 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     whether the window is one of the history's, and the summary's ``history`` the offsets and
     the votes and score under it over the windows that are not history.
 
-    A model trained on this dataset's own healthy windows (``background_dir``) predicts them
-    too, marks them (column ``training_background``) and leaves them out of every vote and
-    score (``training_background_windows`` in the summary); on another import of those files,
-    whose windows cannot be told apart, the summary names the files shared
-    (``training_background_files``)."""
+    A model trained on this dataset's own healthy windows (``background_dir``), or on another
+    import of the same files, predicts them too, marks them (column ``training_background``)
+    and leaves them out of every vote and score (``training_background_windows`` and
+    ``training_background_files`` in the summary); such a model takes no
+    ``history_recordings``, its training set standing on a history already."""
     from brsbench.datasets.schema import defect_locations
 
     from .sim2real import per_recording
@@ -559,6 +578,12 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     full[:, np.asarray(est.classes_)] = proba
     pred = full.argmax(axis=1)
     hist = None
+    if history_recordings is not None and (desc.get("trained_on") or {}).get("background"):
+        raise invalid("history_recordings", history_recordings,
+                      "unset for a model trained on a machine's healthy history",
+                      "its training set stands on the history of "
+                      f"{desc['trained_on']['name']!r} (background_dir) already; leave "
+                      "history_recordings out, as the bench's split.history_recordings is")
     if history_recordings is not None:
         hist = _history_threshold(full, names, data_dir, labels, manifest, history_recordings,
                                   history_fraction)
@@ -577,7 +602,7 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     truth = class_of(desc["task"], labels, desc.get("class_sizes_mm"))
     # the windows the model trained on (its training set's real background): predicted,
     # marked, and left out of every vote and score
-    trained, shared = training_background(desc, labels, manifest)
+    trained, files = training_background(desc, labels, manifest)
     if trained.any():
         cols["training_background"] = trained
     scored = ~trained
@@ -599,8 +624,7 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
                                truth[scored], pred[scored], names)}
     if trained.any():
         summary["training_background_windows"] = int(trained.sum())
-    if shared:  # another import of the background's files: its windows cannot be told apart
-        summary["training_background_files"] = shared
+        summary["training_background_files"] = files
     if hist is not None:
         summary["history"] = hist[2]
     known = (truth >= 0) & scored

@@ -462,3 +462,32 @@ def test_a_history_leaves_no_other_reading_of_its_file_in_the_test_set():
     both = H.split_history("d", [1, 2], 0.5, labels, manifest, "c", prefix="")
     assert [r["recording"] for r in both["recordings"]] == [1, 2]
     assert H.split_history("d", [3], 0.5, labels, manifest, "c", prefix="")["recordings"]
+
+
+def test_another_import_of_the_background_leaves_the_same_windows_out(track, tmp_path):
+    """The background's files imported again, in another order (other recording numbers):
+    the windows the model trained on are found by file and window index all the same; and a
+    history named for such a model is refused, its training set standing on one already."""
+    import pandas as pd
+
+    from brsbench.datasets.importer import import_recordings
+    from brsbench.models.classical import make_logreg
+    from brsbench.models.persist import predict_dataset
+
+    rec = _run(track, tmp_path, model=make_logreg(sample_rate_hz=12000.0), save_model=True)
+    table = pd.read_csv(os.path.join(track["tmp"], "real.csv"))
+    table.iloc[::-1].to_csv(tmp_path / "again.csv", index=False)
+    again = tmp_path / "again"
+    import_recordings(source="files", src_dir=str(track["tmp"]), table=str(tmp_path / "again.csv"),
+                      out_dir=str(again), channel="acc_y4", window=2048, progress=False)
+    cols, summary = predict_dataset(rec["model_dir"], str(again))
+    _, labels_a, _, man_a = load(str(again))
+    bg = load(track["synth"])[3]["background"]
+    healthy_sha = {r["sha256"] for r in bg["recordings"]}
+    sha = {s["recording"]: s["sha256"] for s in man_a["sources"]}
+    want = np.array([sha[int(r)] in healthy_sha and int(w) in bg["recordings"][0]["history_windows"]
+                     for r, w in zip(labels_a["recording"], labels_a["window_index"])])
+    assert want.any() and np.array_equal(cols["training_background"], want)
+    assert summary["training_background_files"] == ["real0.npz"]
+    with pytest.raises(UserError, match=r"history_recordings.*unset for a model trained on"):
+        predict_dataset(rec["model_dir"], str(again), history_recordings=[2])

@@ -556,17 +556,14 @@ def test_a_state_file_swapped_in_from_another_model_is_refused(copy_of, tmp_path
     refused(capsys, folder, tiny_dir, names=("estimator.skops", "digest"))
 
 
-def test_a_folder_saved_before_digests_loads_as_it_was(copy_of, tiny_dir):
-    folder = copy_of("logreg")
-    est, desc = persist.load_model(folder)
-    edit_json(folder, _set("digest", KeyError), sealed=False)
-    est_old, desc_old = persist.load_model(folder)
-    assert "digest" not in desc_old and {**desc_old, "digest": desc["digest"]} == desc
-    x = np.zeros((3, len(desc["channels"]), desc["window"]), dtype=np.float32)
-    x[:, :, ::7] = 1.0
-    import sklearn
-
-    freqs = np.full((3, len(desc["frequency_columns"])), 50.0)
-    with sklearn.config_context(enable_metadata_routing=True):
-        np.testing.assert_array_equal(est_old.predict_proba(x, freqs=freqs),
-                                      est.predict_proba(x, freqs=freqs))
+def test_a_folder_without_its_digest_is_refused(copy_of, tiny_dir, capsys):
+    """Saved before models carried a digest, or stripped of it (with an edit behind it): no
+    field is then tied to the state file, so the folder is refused with the fix; a null or
+    malformed digest too."""
+    for value in (KeyError, None, "abc"):
+        folder = copy_of("logreg")
+        edit_json(folder, lambda d: d.update(normalize="recording"), sealed=False)
+        edit_json(folder, _set("digest", value), sealed=False)
+        refused(capsys, folder, tiny_dir, names=(os.path.join(folder, "model.json"), "digest",
+                                                 "save_model=true"))
+        shutil.rmtree(folder)

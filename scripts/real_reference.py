@@ -1,10 +1,10 @@
 """What real labels from the rig's other bearings would buy: a leave-one-bearing-out reference
-for the sim-to-real board (README "Sim-to-real: the CWRU board", the ceiling).
+for the sim-to-real board (README "The sim-to-real board on `cwru`", the reference).
 
-    python scripts/real_ceiling.py [--real data/cwru_real] [--tasks detect,diagnose]
+    python scripts/real_reference.py [--real data/cwru_real] [--tasks detect,diagnose]
                                    [--models logreg,random_forest,...] [--out FILE]
 
-(about 5 minutes for the default models on the drive-end import, 2 cores)
+(about 2 minutes for the default models on the drive-end import, 2 cores)
 
 The board's models are trained on synthetic windows and never see a real label. This script
 asks the other question: how well would the same models do on the same real windows if they
@@ -141,7 +141,7 @@ def markdown(real: str, results: dict, tasks: list[str], seconds: float,
              "trains on). A fold's own column scores the classes it holds (CWRU's 0.028 in "
              "faults are on the ball only: healthy and ball). Classes balanced by repetition; the folds' predictions pooled; "
              "balanced accuracy over the windows, normalize=recording, seed 0. Made by "
-             f"`scripts/real_ceiling.py` in {seconds / 60:.1f} min"
+             f"`scripts/real_reference.py` in {seconds / 60:.1f} min"
              + (f" (`{command}`)." if command else "."), ""]
     models = list(results["width"])
     for task in tasks:
@@ -195,7 +195,7 @@ def main(argv=None) -> int:
                 results[by][m] = {t: reference(a.real, t, m, by) for t in tasks}
             print(m, {by: {t: round(results[by][m][t]["balanced_accuracy"], 3) for t in tasks}
                       for by in HOLD_OUT}, flush=True)
-        command = " ".join(["python scripts/real_ceiling.py", "--real", a.real, "--tasks",
+        command = " ".join(["python scripts/real_reference.py", "--real", a.real, "--tasks",
                             ",".join(tasks)] + ([] if a.models == ",".join(MODELS)
                                                 else ["--models", a.models]))
         text = markdown(a.real, results, tasks, time.perf_counter() - t0, command)

@@ -1,4 +1,4 @@
-"""scripts/real_ceiling.py: the leave-one-width-out reference on real labels (README "What
+"""scripts/real_reference.py: the leave-one-width-out reference on real labels (README "What
 labelled faults of the same rig give")."""
 
 import importlib.util
@@ -8,11 +8,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "real_ceiling.py"
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "real_reference.py"
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location("real_ceiling", SCRIPT)
+    spec = importlib.util.spec_from_file_location("real_reference", SCRIPT)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
@@ -111,7 +111,7 @@ def test_a_signature_shared_across_widths_carries_and_noise_does_not(tmp_path, c
     assert set(by_load["per_fold"]) == {"0 hp", "1 hp"} and by_load["windows"] == 24
     plain = _import(tmp_path, spiky=False)  # nothing tells the classes apart
     assert mod.reference(plain, "detect", "rms_kurtosis")["balanced_accuracy"] < 0.8
-    out = tmp_path / "ceiling.md"
+    out = tmp_path / "reference.md"
     assert mod.main(["--real", spiky, "--models", "majority,rms_kurtosis", "--out",
                      str(out)]) == 0
     text = out.read_text()
