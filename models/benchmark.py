@@ -182,8 +182,7 @@ def check_split_keys(split: dict, name: str | None = None) -> None:
     if unknown:
         raise UserError(f"split.{unknown[0]} (= {split[unknown[0]]!r}) is not a key of "
                         f"split={name}; its keys are {sorted(split_keys(name))}: check its "
-                        "spelling "
-                        "(conf/split/*.yaml give each split's)")
+                        "spelling (conf/split/*.yaml give each split's)")
 
 
 def prepare(spec: RunSpec) -> Prepared:

@@ -80,9 +80,10 @@ def split_history(test_dir: str, recordings, fraction, labels: dict, manifest: d
     them. The recordings are the user's word that the machine was healthy then: no class label
     of the test set is read, but a recording the import itself calls faulty (its table's
     ``condition``) contradicts that word and is refused, as is one whose source file another
-    recording reads too (another channel of it) unless both are named. Refused by key (``prefix`` + the key: ``split.`` for the bench,
-    none for ``brsbench-predict``): an empty or unknown recording, a fraction outside (0, 1),
-    one that leaves a recording no history window."""
+    recording reads too (another channel of it) unless both are named. Refused by key
+    (``prefix`` + the key: ``split.`` for the bench, none for ``brsbench-predict``): an empty
+    or unknown recording, a fraction outside (0, 1), one that leaves a recording no history
+    window."""
     fix_r = "name the healthy recordings of the dataset by their recording number"
     if isinstance(recordings, (int, str)) or not hasattr(recordings, "__iter__"):
         recordings = [recordings]

@@ -486,8 +486,10 @@ def training_background(desc: dict, labels: dict, manifest: dict) -> tuple[np.nd
         for r in bg["recordings"]:
             if r.get("sha256"):
                 windows.setdefault(r["sha256"], set()).update(r["history_windows"])
-        sha = {int(s["recording"]): s.get("sha256") for s in manifest.get("sources", [])
-               if isinstance(s, dict) and "recording" in s}
+        sources = manifest.get("sources")
+        sha = {s["recording"]: s.get("sha256") for s in
+               (sources if isinstance(sources, list) else [])
+               if isinstance(s, dict) and isinstance(s.get("recording"), int)}
         rec = np.asarray(labels["recording"]).astype(np.int64)
         win = np.asarray(labels["window_index"]).astype(np.int64)
         mask = np.zeros(n, dtype=bool)
@@ -495,7 +497,8 @@ def training_background(desc: dict, labels: dict, manifest: dict) -> tuple[np.nd
             if h in windows:
                 mask |= (rec == r) & np.isin(win, sorted(windows[h]))
     shas = {r.get("sha256") for r in bg["recordings"]} - {None}
-    files = sorted({s["file"] for s in manifest.get("sources", [])
+    sources = manifest.get("sources")
+    files = sorted({str(s.get("file")) for s in (sources if isinstance(sources, list) else [])
                     if isinstance(s, dict) and s.get("sha256") in shas and mask.any()})
     return mask, files
 
