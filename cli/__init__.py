@@ -45,6 +45,72 @@ def guarded(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
         raise SystemExit(USER_ERROR_EXIT) from None
 
 
+class _Held:
+    """A stand-in for stderr while Hydra composes the config: what is written is held until
+    the task starts (then passed on, and everything after it goes straight through), so that
+    a composition error can be said in one line instead of Hydra's several."""
+
+    def __init__(self, target):
+        self.target, self.parts, self.passing = target, [], False
+
+    def write(self, text: str) -> int:
+        if self.passing:
+            return self.target.write(text)
+        self.parts.append(text)
+        return len(text)
+
+    def flush(self) -> None:
+        if self.passing:
+            self.target.flush()
+
+    def text(self) -> str:
+        return "".join(self.parts)
+
+    def release(self) -> None:
+        if not self.passing:
+            self.passing = True
+            if self.parts:
+                self.target.write(self.text())
+                self.parts = []
+
+    def __getattr__(self, name: str):  # fileno, isatty, encoding...: the real stream's
+        return getattr(self.target, name)
+
+
+def composition_error(text: str) -> str:
+    """Hydra's message about a config it could not compose, as the project's one line: its
+    statement lines kept, its detail lines and its hints dropped (the '+key' one would add a
+    misspelt key rather than fix it), and the fix said."""
+    keep, block = [], None
+    for ln in text.splitlines():
+        if not ln.strip():
+            continue
+        if ln[0].isspace():  # a detail line: an option of the list above it, or noise
+            if block is not None:
+                block.append(ln.strip())
+            continue
+        if ln.startswith(("To append to your config", "Set the environment variable",
+                          "Traceback", "Config search path")):
+            block = None
+            continue
+        if ln.rstrip().endswith(":"):  # "Available options in 'dataset':" and its list
+            block = []
+            keep.append((ln.rstrip().rstrip(":"), block))
+        else:
+            block = None
+            keep.append((ln.strip().rstrip("."), None))
+    parts = [f"{head}: {', '.join(items)}" if items else head for head, items in keep
+             if items is None or items]
+    msg = "; ".join(parts) or "the config could not be composed"
+    keys = ("the command's --cfg job prints every key and its value; README \"Configuration "
+            "keys\"")
+    fix = (f"check the key's spelling ({keys})" if " not in " in msg
+           else f"give it a value of the key's type ({keys})" if "could not be converted" in msg
+           else "choose one of the options named" if "Could not find" in msg
+           else f"check the command line ({keys})")
+    return f"error: {msg}; {fix}"
+
+
 def hydra_command(config_name: str, task: Callable[[Any], None],
                   config_path: str = "pkg://brsbench.conf") -> Callable[..., None]:
     """A console entry point running ``task(cfg)`` on the Hydra config ``config_name`` of
@@ -55,25 +121,34 @@ def hydra_command(config_name: str, task: Callable[[Any], None],
 
         register_configs()
         started = []
+        real_err = sys.stderr
+        held = _Held(real_err)
 
         @hydra.main(config_path=config_path, config_name=config_name,
                     version_base="1.3")
         def _app(cfg) -> None:
             started.append(True)
+            held.release()  # what Hydra said while composing (its warnings) goes out now
             guarded(task, cfg)
 
         saved = sys.argv
         if argv is not None:
             sys.argv = [sys.argv[0], *argv]
+        sys.stderr = held
         try:
             _app()
         except SystemExit as exit_:
             # Hydra exits 1 after printing an error it met while composing the config: that
             # is the user's input, not a bug in a task (a task's bug keeps its exit 1)
             if exit_.code == 1 and not started:
+                sys.stderr = real_err
+                said, held.parts = held.text(), []  # Hydra's lines, said again as one
+                print(composition_error(said), file=real_err)
                 raise SystemExit(USER_ERROR_EXIT) from None
             raise
         finally:
+            sys.stderr = real_err
+            held.release()
             sys.argv = saved
 
     main.__doc__ = task.__doc__

@@ -68,10 +68,24 @@ def test_user_errors_are_one_line_with_exit_2(capsys, main, argv, words):
         assert w in line, line
 
 
-@pytest.mark.parametrize("argv", [["speed_rpm=fast"], ["rotor.cn=5"], ["colour=red"]])
-def test_a_config_hydra_cannot_compose_is_a_user_error(capsys, argv):
-    code, err = _exit(capsys, simulate_main, argv)
-    assert code == 2 and argv[0].split("=")[0] in err and "Traceback" not in err
+@pytest.mark.parametrize("main, argv, words", [
+    (simulate_main, ["speed_rpm=fast"], ["speed_rpm=fast", "a value of the key's type"]),
+    (simulate_main, ["rotor.cn=5"], ["rotor.cn", "check the key's spelling"]),
+    (simulate_main, ["colour=red"], ["colour", "--cfg job"]),
+    (generate_main, ["dataset=tiny", "out_dir=unused", "sweep.speed=[4000]"],
+     ["sweep.speed", "not in 'SweepConfig'", "spelling"]),
+    (generate_main, ["dataset=tinyy", "out_dir=unused"],
+     ["dataset/tinyy", "Available options in 'dataset': benchmark, cwru", "choose one"]),
+])
+def test_a_config_hydra_cannot_compose_is_one_line_with_exit_2(capsys, main, argv, words):
+    """Hydra's own several lines (and its '+key' hint, which would add a misspelt key rather
+    than fix it) said again as the project's one line, with the fix."""
+    code, err = _exit(capsys, main, argv)
+    assert code == 2
+    line = _one_line(err)
+    assert "To append" not in line and "HYDRA_FULL_ERROR" not in line
+    for w in words:
+        assert w in line, line
 
 
 def test_a_bug_keeps_its_traceback(capsys):

@@ -51,7 +51,10 @@ def test_a_record_times_its_stages_and_the_features_it_computed(tiny_dir, tmp_pa
         assert t["fit_s"] > 0 and t["evaluate_s"] > 0 and t["sim2real_s"] == 0.0
     assert a["timing"]["features_s"] > 0 and b["timing"]["features_s"] == 0.0
     # the record still states what a user training logreg alone would pay for its features
-    assert b["train_seconds"] >= b["timing"]["fit_s"]
+    # (their measured cost per window, for every training window; not a comparison of two
+    # clocks, which a busy machine can turn round)
+    assert b["feature_seconds_per_window"] > 0
+    assert b["train_seconds"] >= b["feature_seconds_per_window"] * b["n_train"]
     build(str(tmp_path / "r"), plots=False)
     with open(tmp_path / "r" / "runs.csv", newline="") as f:
         rows = list(csv.DictReader(f))
