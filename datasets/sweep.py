@@ -273,6 +273,33 @@ def check_randomize(cfg: GenerateConfig) -> None:
             raise invalid(f"{where}.low", r.low, "> 0 with scale: log",
                           f"a log-uniform draw needs a positive range; give {r.key} a low "
                           "above 0, or scale: linear")
+        _check_drawn_key_acts(cfg, r.key, where)
+
+
+#: keys that act only under an option: (key prefix, whether the option is on, what turns it on)
+_ACTS_UNDER = (
+    ("rotor.front_housing.", lambda c: c.rotor.flexible_housings,
+     "rotor.flexible_housings=true (the housings are rigid otherwise)"),
+    ("rotor.rear_housing.", lambda c: c.rotor.flexible_housings,
+     "rotor.flexible_housings=true (the housings are rigid otherwise)"),
+    ("sensor.", lambda c: c.sensor.channel is not None,
+     "sensor.channel=<an acc_ channel> (no channel goes through the mount otherwise)"),
+    ("defect_model.roughness_", lambda c: c.defect_model.profile == "rough",
+     "defect_model.profile=rough (the floor's roughness is the rough profile's)"),
+    ("defect_model.jitter_pct", lambda c: c.defect_model.profile == "rough",
+     "defect_model.profile=rough (the passes are jittered under it alone)"),
+    ("defect_model.exit_fraction", lambda c: c.defect_model.profile == "edge",
+     "defect_model.profile=edge (the exit is the edge profile's)"),
+)
+
+
+def _check_drawn_key_acts(cfg: GenerateConfig, key: str, where: str) -> None:
+    """A drawn key whose option is off changes no sample, yet its label column would say it
+    was simulated (and a split could hold it out): refused, naming what turns it on."""
+    for prefix, on, what in _ACTS_UNDER:
+        if key.startswith(prefix) and not on(cfg):
+            raise UserError(f"{where}.key = {key!r} changes nothing as configured: it acts only "
+                            f"with {what}; set that, or drop the entry")
 
 
 def group_leaders(cfg: GenerateConfig) -> np.ndarray:

@@ -263,3 +263,28 @@ def test_a_sideband_ratio_without_sidebands_changes_neither_rows_nor_hash():
     assert dataset_hash(ratio) == dataset_hash(plain) != dataset_hash(sides)
     assert dataset_hash(to_generate_config(dict(base, measurement=dict(
         m, tones_sidebands=2, tones_sideband_ratio=0.3)))) != dataset_hash(sides)
+
+
+RIGID = dict(rotor={"flexible_housings": False, "rear_bearing": "6205"}, sensor={},
+             channels=["acc_y4"])
+
+
+@pytest.mark.parametrize("over, key, words", [
+    (RIGID, "rotor.rear_housing.freq_y_hz", "rotor.flexible_housings=true"),
+    (dict(sensor={"channel": None}), "sensor.direct", "sensor.channel="),
+    (dict(defect_model={"profile": "paper"}), "defect_model.roughness_um",
+     "defect_model.profile=rough"),
+    (dict(defect_model={"profile": "paper"}), "defect_model.jitter_pct",
+     "defect_model.profile=rough"),
+    (dict(defect_model={"profile": "rough"}), "defect_model.exit_fraction",
+     "defect_model.profile=edge"),
+])
+def test_a_drawn_key_whose_option_is_off_is_refused(over, key, words, tmp_path):
+    """It would change no sample while its label column said it was simulated."""
+    cfg = {**BASE, **over, "randomize": [dict(key=key, low=1000.0 if "freq" in key else 0.5,
+                                              high=2000.0 if "freq" in key else 0.6)]}
+    with pytest.raises(ValueError, match=rf"randomize\[0\].key = '{key}' changes nothing.*"
+                                         rf"{words}") as info:
+        write_dataset(out_dir=str(tmp_path / "x"), **cfg)
+    assert "drop the entry" in str(info.value)
+    assert not (tmp_path / "x").exists()
