@@ -257,16 +257,63 @@ def write_summary(summary: dict, path: str) -> None:
 
 
 def load_summary(path: str) -> dict:
-    """A summary written by ``brsbench-stats summarize`` (or a dataset's ``stats.json``)."""
-    with open(path) as f:
-        d = json.load(f)
+    """A summary written by ``brsbench-stats summarize`` (or a dataset's ``stats.json``),
+    every field the comparison reads checked: a damaged or edited one is refused naming the
+    file and the field, never a traceback."""
+    again = "the summary is damaged: summarize the baseline dataset again"
+    try:
+        with open(path) as f:
+            d = json.load(f)
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise UserError(f"{path} is not a brsbench-stats summary (not JSON: "
+                        f"{getattr(err, 'msg', err.__class__.__name__)}); {again}") from None
+    if not isinstance(d, dict):
+        raise UserError(f"{path} is not a brsbench-stats summary (a JSON "
+                        f"{type(d).__name__}); {again}")
     if d.get("format") != FORMAT:
         raise UserError(f"{path} is not a brsbench-stats summary (format {d.get('format')!r}); "
                         "make one with brsbench-stats summarize DATASET --out FILE")
     if d.get("version") != VERSION:
         raise UserError(f"{path} is a version {d.get('version')} summary, this brsbench reads "
                         f"version {VERSION}; summarize the baseline dataset again")
+    _check_summary(d, path, again)
     return d
+
+
+def _check_summary(d: dict, path: str, again: str) -> None:
+    def need(ok: bool, where: str, what: str) -> None:
+        if not ok:
+            raise UserError(f"{path}: {where} is missing or not {what}; {again}")
+
+    def num(v) -> bool:
+        return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+    channels = d.get("channels")
+    need(isinstance(channels, list) and all(isinstance(c, str) for c in channels), "channels",
+         "a list of channel names")
+    for key in ("sample_rate_hz", "window", "bin_hz"):
+        need(num(d.get(key)), key, "a number")
+    need(isinstance(d.get("group_by"), list), "group_by", "a list of label names")
+    need(isinstance(d.get("groups"), list), "groups", "a list of groups")
+    for i, g in enumerate(d["groups"]):
+        where = f"groups[{i}]"
+        need(isinstance(g, dict) and isinstance(g.get("key"), str), f"{where}.key", "a string")
+        need(num(g.get("windows")), f"{where}.windows", "a number")
+        need(isinstance(g.get("channels"), dict), f"{where}.channels", "a mapping")
+        for ch in channels:
+            c = g["channels"].get(ch)
+            need(isinstance(c, dict), f"{where}.channels.{ch}", "a channel's statistics")
+            for k in TIME_KEYS:
+                need(isinstance(c.get(k), dict) and num(c[k].get("mean")),
+                     f"{where}.channels.{ch}.{k}.mean", "a number")
+            band = c.get("band_share_log10")
+            need(isinstance(band, list) and all(num(v) for v in band),
+                 f"{where}.channels.{ch}.band_share_log10", "a list of numbers")
+            for line in LINES:
+                need(num(c.get(f"env_{line}")), f"{where}.channels.{ch}.env_{line}", "a number")
+            for k in ("fb_prominence", "fb_peak_hz"):
+                need(c.get(k) is None or num(c.get(k)), f"{where}.channels.{ch}.{k}",
+                     "a number or null")
 
 
 def _values(ch: dict, rms: float) -> dict[str, tuple[list, float, float]]:
@@ -335,10 +382,15 @@ def generators_line(baseline: dict, current: dict) -> str:
     moves signals, so a comparison across versions says so before its table."""
     vb, vc = ((s.get("dataset") if isinstance(s.get("dataset"), dict) else {}).get(
         "generator_version", "unknown") for s in (baseline, current))
+    hb, hc = ((s.get("dataset") if isinstance(s.get("dataset"), dict) else {}).get(
+        "dataset_hash") for s in (baseline, current))
+    configs = ("" if hb == hc or None in (hb, hc) else
+               f"; of different configs (dataset hash {hb} against {hc}: what drifted below "
+               "may be the config's change, not the generator's)")
     if vb == vc:
-        return f"both written by brsbench {vb}"
+        return f"both written by brsbench {vb}" + configs
     return (f"written by different generators: baseline brsbench {vb}, current brsbench {vc} "
-            "(what drifted below may be the generator's change)")
+            "(what drifted below may be the generator's change)" + configs)
 
 
 def drift_table(drift: list[dict]) -> str:

@@ -186,3 +186,32 @@ def test_stats_can_be_skipped(tmp_path):
     assert "## Signal statistics" not in (d / "README.md").read_text()
     with pytest.raises(ValueError, match="stats must be true or false, got 'maybe'"):
         tiny(tmp_path / "bad", stats="maybe")
+
+
+@pytest.mark.parametrize("damage, words", [
+    (lambda text, d: text[:len(text) // 2], "not JSON"),
+    (lambda text, d: "[1, 2]", "a JSON list"),
+    (lambda text, d: json.dumps({**d, "groups": [{**d["groups"][0], "channels": {}}]}),
+     "groups[0].channels.acc_x4 is missing"),
+    (lambda text, d: json.dumps({**d, "groups": [
+        {**d["groups"][0], "channels": {c: {k: v for k, v in s.items() if k != "rms"}
+                                        for c, s in d["groups"][0]["channels"].items()}}]}),
+     ".rms.mean is missing"),
+    (lambda text, d: json.dumps({**d, "window": "2048"}), "window is missing or not a number"),
+])
+def test_a_damaged_baseline_is_one_line_naming_its_field(tmp_path, capsys, damage, words):
+    text = GOLDEN.read_text()
+    bad = tmp_path / "x.json"
+    bad.write_text(damage(text, json.loads(text)))
+    with pytest.raises(SystemExit) as exc:
+        stats_main(["compare", str(bad), str(GOLDEN)])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and "Traceback" not in err and words in err, err
+    assert err.count("\n") == 1 and "summarize the baseline dataset again" in err
+
+
+def test_a_comparison_of_two_configs_says_so():
+    base = load_summary(str(GOLDEN))
+    other = {**base, "dataset": {**base["dataset"], "dataset_hash": "0" * 16}}
+    assert "of different configs" in generators_line(base, other)
+    assert "different configs" not in generators_line(base, base)
