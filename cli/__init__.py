@@ -45,6 +45,16 @@ def guarded(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
         raise SystemExit(USER_ERROR_EXIT) from None
 
 
+#: the held stream of the command being composed, if any (module state, not a closure's: a
+#: launcher pickles the task, and a stream cannot be pickled)
+_HELD: list = []
+
+
+def _release_held() -> None:
+    for h in _HELD:
+        h.release()
+
+
 class _Held:
     """A stand-in for stderr while Hydra composes the config: what is written is held until
     the task starts (then passed on, and everything after it goes straight through), so that
@@ -121,34 +131,41 @@ def hydra_command(config_name: str, task: Callable[[Any], None],
 
         register_configs()
         started = []
-        real_err = sys.stderr
-        held = _Held(real_err)
 
         @hydra.main(config_path=config_path, config_name=config_name,
                     version_base="1.3")
-        def _app(cfg) -> None:
+        def _app(cfg) -> None:  # (a launcher pickles it: it holds nothing of the stream)
             started.append(True)
-            held.release()  # what Hydra said while composing (its warnings) goes out now
+            _release_held()  # what Hydra said while composing (its warnings) goes out now
             guarded(task, cfg)
 
         saved = sys.argv
         if argv is not None:
             sys.argv = [sys.argv[0], *argv]
-        sys.stderr = held
+        real_err = sys.stderr
+        # a single run's composition is held, to say its error in one line; a sweep's
+        # launcher (joblib, submitit) writes on the stream itself, and keeps Hydra's lines
+        multirun = any(a in ("-m", "--multirun") for a in sys.argv[1:])
+        held = None if multirun else _Held(real_err)
+        if held is not None:
+            _HELD[:] = [held]
+            sys.stderr = held
         try:
             _app()
         except SystemExit as exit_:
             # Hydra exits 1 after printing an error it met while composing the config: that
             # is the user's input, not a bug in a task (a task's bug keeps its exit 1)
             if exit_.code == 1 and not started:
-                sys.stderr = real_err
-                said, held.parts = held.text(), []  # Hydra's lines, said again as one
-                print(composition_error(said), file=real_err)
+                if held is not None:
+                    sys.stderr = real_err
+                    said, held.parts = held.text(), []  # Hydra's lines, said again as one
+                    print(composition_error(said), file=real_err)
                 raise SystemExit(USER_ERROR_EXIT) from None
             raise
         finally:
             sys.stderr = real_err
-            held.release()
+            _release_held()
+            _HELD[:] = []
             sys.argv = saved
 
     main.__doc__ = task.__doc__

@@ -245,6 +245,30 @@ def _json_of(loc: S.Location, rel: str) -> dict | None:
     return obj
 
 
+def _is_card(loc: S.Location, rel: str) -> bool:
+    """Whether ``rel`` (README.md) is a dataset card a brsbench writer made: front matter
+    holding a ``brsbench:`` block with its dataset hash."""
+    try:
+        with loc.fs.open_input_stream(loc.path(rel)) as f:
+            head = f.read(1 << 16).decode("utf-8", errors="replace")
+    except (OSError, pa.ArrowException):
+        return False
+    if not head.startswith("---"):
+        return False
+    front = head.split("\n---", 1)[0]
+    return "\nbrsbench:\n" in front and "dataset_hash:" in front
+
+
+def _check_own_card(loc: S.Location, present: list[str]) -> None:
+    """``overwrite`` replaces the dataset's own files only: a README.md there that is not a
+    brsbench card (a user's notes) is refused rather than replaced by the card."""
+    if S.CARD in present and not _is_card(loc, S.CARD):
+        raise DatasetExistsError(
+            f"out_dir={loc.uri!r} holds a {S.CARD} that is not a brsbench dataset card (someone's "
+            "own file); overwrite=true replaces only the dataset's own files and the card would "
+            f"take its name: move it, or pick another out_dir")
+
+
 def check_target(loc: S.Location, h: str, overwrite: bool, n_shards: int | None = None,
                  what: str = "this dataset") -> None:
     """Refuse an ``out_dir`` holding anything but the dataset ``h`` (or an unfinished write of
@@ -255,6 +279,8 @@ def check_target(loc: S.Location, h: str, overwrite: bool, n_shards: int | None 
         raise NotADirectoryError(f"out_dir={loc.uri!r} is a file; pass a folder to write the "
                                  "dataset in")
     present = _present(loc)
+    if overwrite:
+        _check_own_card(loc, present)
     if overwrite or not present:
         return
     man = _json_of(loc, S.MANIFEST) if S.MANIFEST in present else None

@@ -165,7 +165,13 @@ def test_another_dataset_or_a_foreign_folder_is_never_replaced(tmp_path, tiny_di
     with pytest.raises(DatasetExistsError, match=r"files that are not this dataset"):
         import_recordings(**{**cfg, "out_dir": str(mine)})
     assert (mine / "README.md").read_text() == "my notes\n"
-    # replaced on request, and only the dataset's own files: the user's file stays
+    # not even on request: the card would take its name (nothing of the user's is lost)
+    with pytest.raises(DatasetExistsError, match=r"README.md that is not a brsbench dataset"):
+        import_recordings(**{**cfg, "out_dir": str(mine)}, overwrite=True)
+    assert (mine / "README.md").read_text() == "my notes\n"
+    # replaced on request once it is moved, and only the dataset's own files: the user's
+    # file stays
+    (mine / "README.md").rename(tmp_path / "my_notes.md")
     import_recordings(**{**cfg, "out_dir": str(mine)}, overwrite=True)
     assert (mine / "data" / "recording.parquet").read_bytes() == b"mine"
     open_dataset(str(mine), checksum=True)

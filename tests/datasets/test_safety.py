@@ -264,6 +264,22 @@ def test_another_config_is_refused_unless_overwrite(tiny_dir, tmp_path):
     assert json.loads((out / "manifest.json").read_text())["n_shards"] == 4
 
 
+def test_overwrite_never_replaces_a_readme_of_someone_else(tiny_dir, tmp_path):
+    """overwrite=true replaces the dataset's own files only: a user's README.md where the card
+    would go is refused and kept; the dataset's own card is replaced as before."""
+    out = tmp_path / "ds"
+    out.mkdir()
+    (out / "README.md").write_text("my notes on this machine\n")
+    with pytest.raises(DatasetExistsError, match="README.md that is not a brsbench dataset card"):
+        tiny(out, overwrite=True)
+    assert (out / "README.md").read_text() == "my notes on this machine\n"
+    assert not (out / "manifest.json").exists()
+    (out / "README.md").unlink()
+    assert tiny(out, overwrite=True).complete
+    assert tiny(out, seed=1, overwrite=True).complete  # its own card: replaced
+    assert "dataset_hash" in (out / "README.md").read_text()
+
+
 def test_truncated_shard_is_named(tiny_dir, tmp_path):
     out = tmp_path / "ds"
     shutil.copytree(tiny_dir, out)
