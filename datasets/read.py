@@ -13,6 +13,7 @@ loudly; ``read_table`` and the torch reader name the shard that failed.
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 from typing import Any, Sequence
 
@@ -26,7 +27,7 @@ from brsbench.errors import CorruptShardError, UserError
 from brsbench.files import write_text_atomic
 
 from . import shards as S
-from .schema import check_schema
+from .schema import META_KEY, check_schema
 
 
 def read_manifest(path: str, key: str = "data_dir") -> tuple[S.Location, dict]:
@@ -206,10 +207,18 @@ def verify_shards(loc: S.Location, manifest: dict, checksum: bool = True) -> Non
                 "is truncated or was replaced; delete it and rerun brsbench-generate")
         try:
             with loc.fs.open_input_file(path) as f:
-                rows = pq.read_metadata(f).num_rows
-        except (pa.ArrowException, OSError) as err:
+                footer = pq.read_metadata(f)
+            rows = footer.num_rows
+            raw = (footer.schema.to_arrow_schema().metadata or {}).get(META_KEY)
+            shard_hash = json.loads(raw).get("dataset_hash") if raw is not None else None
+        except (pa.ArrowException, OSError, ValueError, AttributeError) as err:
             raise CorruptShardError(f"shard {shard['file']} cannot be read ({err}); delete it "
                                     "and rerun brsbench-generate") from None
+        if shard_hash != manifest["dataset_hash"]:  # the footer's, cheap: checksum or not
+            raise CorruptShardError(
+                f"shard {shard['file']} of {loc.uri} is of another dataset (its footer's dataset "
+                f"hash {shard_hash}, the manifest's {manifest['dataset_hash']}): it was copied "
+                "in from another dataset; delete it and rerun the command that wrote the dataset")
         if rows != shard["rows"]:
             raise CorruptShardError(f"shard {shard['file']} of {loc.uri} holds {rows} rows, its "
                                     f"manifest says {shard['rows']}: it was replaced or the "

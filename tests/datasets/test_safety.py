@@ -385,3 +385,22 @@ def test_ray_launcher_gives_the_same_rows(tiny_dir, tmp_path):
               f"hydra.sweep.dir={tmp_path / 'mr'}"], cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert _shard_bytes(out) == _shard_bytes(tiny_dir)
+
+
+def test_a_shard_of_another_dataset_is_refused_without_the_checksums(tiny_dir, tmp_path):
+    """checksum=False skips the sha256s only: a shard copied in from another dataset (of the
+    manifest's size and rows) is refused by its footer's dataset hash, which is cheap."""
+    out, other = tmp_path / "ds", tmp_path / "other"
+    shutil.copytree(tiny_dir, out)
+    tiny(other, seed=1)
+    name = "data/part-00001-of-00002.parquet"
+    shutil.copy(other / name, out / name)
+    man = json.loads((out / "manifest.json").read_text())
+    for sh in man["shards"]:  # the sizes made to agree: only the footer can tell
+        if sh["file"] == name:
+            sh["bytes"] = (out / name).stat().st_size
+    (out / "manifest.json").write_text(json.dumps(man))
+    with pytest.raises(CorruptShardError, match=r"part-00001-of-00002.*of another dataset"):
+        open_dataset(str(out), checksum=False)
+    with pytest.raises(CorruptShardError, match=r"part-00001-of-00002"):
+        open_dataset(str(out))
