@@ -36,13 +36,33 @@ def report(err: BaseException) -> None:
     print(f"error: {text}", file=sys.stderr)
 
 
+#: Exit status of a command interrupted by the user (128 + SIGINT), and of one whose output
+#: pipe was closed (128 + SIGPIPE), as a shell reports them.
+INTERRUPTED_EXIT = 130
+BROKEN_PIPE_EXIT = 141
+
+
 def guarded(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
-    """Run ``fn``; a user error becomes one line and exit status 2."""
+    """Run ``fn``; a user error becomes one line and exit status 2; Ctrl-C one line and 130
+    (every file is written whole or not at all, so a rerun finishes the work); a closed output
+    pipe (``| head``) a quiet exit 141."""
     try:
         return fn(*args, **kwargs)
     except USER_ERRORS as err:
         report(err)
         raise SystemExit(USER_ERROR_EXIT) from None
+    except KeyboardInterrupt:
+        print("interrupted: every file is written whole or not at all; rerun the same command "
+              "to finish", file=sys.stderr)
+        raise SystemExit(INTERRUPTED_EXIT) from None
+    except BrokenPipeError:
+        import os
+
+        try:  # nothing more can be written: let the interpreter's final flush go nowhere
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+        raise SystemExit(BROKEN_PIPE_EXIT) from None
 
 
 #: the held stream of the command being composed, if any (module state, not a closure's: a

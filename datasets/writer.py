@@ -274,10 +274,37 @@ def check_target(loc: S.Location, h: str, overwrite: bool, n_shards: int | None 
     """Refuse an ``out_dir`` holding anything but the dataset ``h`` (or an unfinished write of
     it: its shard records and no manifest yet), unless ``overwrite``. ``n_shards``: a
     producer whose hash leaves the shard count out names it, and a complete dataset in
-    another count of shards is another dataset. Only JSON is read; nothing is changed."""
+    another count of shards is another dataset. Only JSON is read; nothing is changed (a
+    local folder that is not there yet is made and taken back, to refuse by the key one that
+    cannot be)."""
     if loc.fs.get_file_info(loc.root).type == pafs.FileType.File:
         raise NotADirectoryError(f"out_dir={loc.uri!r} is a file; pass a folder to write the "
                                  "dataset in")
+    if isinstance(loc.fs, pafs.LocalFileSystem):  # where the folder would be made: writable?
+        import os
+
+        base = loc.root
+        while not os.path.exists(base) and os.path.dirname(base) != base:
+            base = os.path.dirname(base)
+        if not os.path.isdir(base) or not os.access(base, os.W_OK | os.X_OK):
+            raise PermissionError(f"out_dir={loc.uri!r}: {base} is not a folder this user can "
+                                  "write in; pass an out_dir you can write")
+        if not os.path.exists(loc.root):  # tried and taken back: nothing is left of it
+            made = []
+            try:
+                p = loc.root
+                while not os.path.exists(p):
+                    made.append(p)
+                    p = os.path.dirname(p)
+                for d in reversed(made):
+                    os.mkdir(d)
+            except OSError as err:
+                raise PermissionError(f"out_dir={loc.uri!r} cannot be made ({err.strerror or err}"
+                                      "); pass an out_dir you can write") from None
+            finally:
+                for d in made:
+                    if os.path.isdir(d):
+                        os.rmdir(d)
     present = _present(loc)
     if overwrite:
         _check_own_card(loc, present)
@@ -298,7 +325,8 @@ def check_target(loc: S.Location, h: str, overwrite: bool, n_shards: int | None 
         found = f"another dataset (hash {man_hash}, made from another config)"
     elif man_hash == h and not layout:
         found = (f"this dataset in {man.get('n_shards')} shards (another config: this one is "
-                 f"in {n_shards})")
+                 f"in shard.count={n_shards}; rerun with shard.count={man.get('n_shards')} to "
+                 "keep it)")
     elif S.MANIFEST in present and man_hash is None:
         found = f"a {S.MANIFEST} that is not a brsbench manifest"
     elif any(v not in (None, h) for v in recs.values()):
@@ -306,8 +334,9 @@ def check_target(loc: S.Location, h: str, overwrite: bool, n_shards: int | None 
                  f"{', '.join(sorted({v for v in recs.values() if v not in (None, h)}))}, made "
                  "from another config)")
     else:
-        found = (f"files that are not this dataset ({', '.join(present[:4])}"
-                 f"{f' and {len(present) - 4} more' if len(present) > 4 else ''})")
+        found = (f"files of no finished dataset of this config ({', '.join(present[:4])}"
+                 f"{f' and {len(present) - 4} more' if len(present) > 4 else ''}: another's, "
+                 "or a shard record that cannot be read)")
     raise DatasetExistsError(f"out_dir={loc.uri!r} holds {found}, not {what} (dataset hash "
                              f"{h}); pick another out_dir, or pass overwrite=true to replace it")
 

@@ -135,3 +135,18 @@ def test_a_test_set_of_one_class_is_said_so(tmp_path, capsys):
 
     rec = json.loads((tmp_path / "r/detect/sim2real/rms_kurtosis/seed0.json").read_text())
     assert rec["metrics"]["classes_present"] == 1
+
+
+@pytest.mark.parametrize("exc, code, said", [
+    (KeyboardInterrupt, 130, "interrupted: every file is written whole or not at all"),
+    (BrokenPipeError, 141, ""),
+])
+def test_an_interrupt_or_a_closed_pipe_is_no_traceback(capsys, exc, code, said):
+    def task(cfg):
+        raise exc
+
+    main = hydra_command("simulate", task)
+    with pytest.raises(SystemExit) as info:
+        main(["duration_s=0.01"])
+    err = capsys.readouterr().err
+    assert info.value.code == code and "Traceback" not in err and said in err

@@ -162,7 +162,7 @@ def test_another_dataset_or_a_foreign_folder_is_never_replaced(tmp_path, tiny_di
     (mine / "data").mkdir(parents=True)
     (mine / "README.md").write_text("my notes\n")
     (mine / "data" / "recording.parquet").write_bytes(b"mine")
-    with pytest.raises(DatasetExistsError, match=r"files that are not this dataset"):
+    with pytest.raises(DatasetExistsError, match=r"files of no finished dataset of this config"):
         import_recordings(**{**cfg, "out_dir": str(mine)})
     assert (mine / "README.md").read_text() == "my notes\n"
     # not even on request: the card would take its name (nothing of the user's is lost)

@@ -404,3 +404,11 @@ def test_a_shard_of_another_dataset_is_refused_without_the_checksums(tiny_dir, t
         open_dataset(str(out), checksum=False)
     with pytest.raises(CorruptShardError, match=r"part-00001-of-00002"):
         open_dataset(str(out))
+
+
+def test_an_out_dir_that_cannot_be_made_is_named_by_its_key(tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    with pytest.raises(OSError, match=r"out_dir='.*a_file/sub'.*pass an out_dir you can write"):
+        tiny(blocker / "sub")
+    assert blocker.read_text() == "x"
