@@ -5,7 +5,10 @@ neither torch nor scikit-learn), and one error path for all of them:
 
 - a user error (``brsbench.errors.USER_ERRORS``: bad input, a failed simulation, a damaged
   dataset) prints ``error: <message>`` on one line and exits 2; so does a config Hydra cannot
-  compose (a misspelt key, a value of the wrong type), which Hydra reports itself;
+  compose (a misspelt key, a value of the wrong type): what Hydra writes while composing is
+  held and said again as one line with the fix (a sweep, ``-m``, keeps Hydra's own lines,
+  its launcher writing on the stream itself);
+- Ctrl-C prints one line and exits 130, a closed output pipe exits 141 quietly;
 - anything else is a bug and keeps its traceback (exit 1).
 
 The folder ``cli/`` is mapped to ``brsbench.cli`` (pyproject.toml): the commands are the top
