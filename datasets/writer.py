@@ -301,10 +301,12 @@ def check_target(loc: S.Location, h: str, overwrite: bool, n_shards: int | None 
             except OSError as err:
                 raise PermissionError(f"out_dir={loc.uri!r} cannot be made ({err.strerror or err}"
                                       "); pass an out_dir you can write") from None
-            finally:
+            finally:  # another shard's job may have begun writing in it since: then it stays
                 for d in made:
-                    if os.path.isdir(d):
+                    try:
                         os.rmdir(d)
+                    except OSError:
+                        break
     present = _present(loc)
     if overwrite:
         _check_own_card(loc, present)

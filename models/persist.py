@@ -460,47 +460,37 @@ def check_description(desc: dict, est: Any, meta_path: str) -> None:
               isinstance(bg, dict) and isinstance(bg.get("content_hash"), str)
               and isinstance(recs, list) and all(
                   isinstance(r, dict) and isinstance(r.get("recording"), int)
+                  and (r.get("sha256") is None or isinstance(r["sha256"], str))
                   and isinstance(r.get("history_windows"), list)
                   and all(isinstance(i, int) for i in r["history_windows"]) for r in recs),
               "the real windows the model trained on: a content hash and, per recording, "
-              "its number and window indices")
+              "its number, its file's sha256 and window indices")
 
 
 def training_background(desc: dict, labels: dict, manifest: dict) -> tuple[np.ndarray, list]:
     """The windows of a dataset (its labels, its manifest) that the model trained on, as its
-    training set's real healthy background (``background_dir``): a mask over the windows of
-    the background's own import, or of any import of the same files at the model's rate and
-    window (the same source file by sha256 and the same window index: the same stretch of
-    time, whichever variable of the file a recording reads); and those files' names."""
-    from . import history as H
-    from .data import content_hash
-
+    training set's real healthy background (``background_dir``): in the background's own
+    import or any other import of the same files at the model's rate and window, the windows
+    of the same source file (by sha256, whichever variable of it a recording reads: the same
+    stretch of time) at the same window index; and those files' names."""
     bg = (desc.get("trained_on") or {}).get("background")
     n = len(np.asarray(labels["sim_id"]))
+    mask = np.zeros(n, dtype=bool)
     if bg is None or "recording" not in labels:
-        return np.zeros(n, dtype=bool), []
-    if content_hash(manifest) == bg["content_hash"]:
-        mask = H.history_mask(bg, labels)
-    else:
-        windows = {}
-        for r in bg["recordings"]:
-            if r.get("sha256"):
-                windows.setdefault(r["sha256"], set()).update(r["history_windows"])
-        sources = manifest.get("sources")
-        sha = {s["recording"]: s.get("sha256") for s in
-               (sources if isinstance(sources, list) else [])
-               if isinstance(s, dict) and isinstance(s.get("recording"), int)}
-        rec = np.asarray(labels["recording"]).astype(np.int64)
-        win = np.asarray(labels["window_index"]).astype(np.int64)
-        mask = np.zeros(n, dtype=bool)
-        for r, h in sha.items():
-            if h in windows:
-                mask |= (rec == r) & np.isin(win, sorted(windows[h]))
-    shas = {r.get("sha256") for r in bg["recordings"]} - {None}
+        return mask, []
+    windows: dict[str, set] = {}
+    for r in bg["recordings"]:
+        if r.get("sha256") is not None:
+            windows.setdefault(r["sha256"], set()).update(r["history_windows"])
     sources = manifest.get("sources")
-    files = sorted({str(s.get("file")) for s in (sources if isinstance(sources, list) else [])
-                    if isinstance(s, dict) and s.get("sha256") in shas and mask.any()})
-    return mask, files
+    sources = [s for s in (sources if isinstance(sources, list) else [])
+               if isinstance(s, dict) and isinstance(s.get("recording"), int)
+               and s.get("sha256") in windows]
+    rec = np.asarray(labels["recording"]).astype(np.int64)
+    win = np.asarray(labels["window_index"]).astype(np.int64)
+    for s in sources:
+        mask |= (rec == s["recording"]) & np.isin(win, sorted(windows[s["sha256"]]))
+    return mask, (sorted({str(s.get("file")) for s in sources}) if mask.any() else [])
 
 
 def _history_threshold(full, names, data_dir, labels, manifest, recordings, fraction):

@@ -1,19 +1,16 @@
 """scripts/board_time.py: a board's time per model, task and split, from its runs.csv."""
 
-import importlib.util
-from pathlib import Path
 
 import pandas as pd
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "board_time.py"
+from scriptload import SCRIPTS, load_script
+
+SCRIPT = SCRIPTS / "board_time.py"
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location("board_time", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("board_time")
 
 
 def test_the_breakdown_sums_training_and_inference_per_model(tmp_path, capsys):

@@ -1,21 +1,16 @@
 """scripts/real_reference.py: the leave-one-width-out reference on real labels (README "What
 labelled faults of the same rig give")."""
 
-import importlib.util
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "real_reference.py"
+from scriptload import load_script
 
 
 def _script():
-    spec = importlib.util.spec_from_file_location("real_reference", SCRIPT)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("real_reference")
 
 
 def _labels():

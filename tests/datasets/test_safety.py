@@ -412,3 +412,22 @@ def test_an_out_dir_that_cannot_be_made_is_named_by_its_key(tmp_path):
     with pytest.raises(OSError, match=r"out_dir='.*a_file/sub'.*pass an out_dir you can write"):
         tiny(blocker / "sub")
     assert blocker.read_text() == "x"
+
+
+def test_the_out_dir_probe_leaves_a_folder_another_job_has_begun_writing_in(tmp_path,
+                                                                            monkeypatch):
+    """Shard jobs of one dataset start together: the folder one job made and takes back may
+    already hold another's files, and is then left as it is, not an error."""
+    import brsbench.datasets.writer as WR
+
+    real_mkdir = os.mkdir
+    out = tmp_path / "new" / "ds"
+
+    def mkdir_then_another_job_writes(path, *a, **k):
+        real_mkdir(path, *a, **k)
+        if str(path) == str(out):
+            (out / "other_job.tmp").write_text("x")
+
+    monkeypatch.setattr(os, "mkdir", mkdir_then_another_job_writes)
+    WR.check_target(WR.S.locate(str(out)), "0" * 16, overwrite=False)
+    assert (out / "other_job.tmp").exists()

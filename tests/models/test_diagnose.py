@@ -3,9 +3,7 @@ labels, the ball tasks leaving race defects out, a run end to end through the be
 the board, brsbench-predict and brsbench-score, and the sim-to-real step with its controls on
 four classes."""
 
-import importlib.util
 import json
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -24,7 +22,6 @@ from brsbench.models.leaderboard import build
 from brsbench.models.tasks import DIAGNOSE_CLASSES, class_of, targets
 from tinyset import real_recordings, rig
 
-ROOT = Path(__file__).resolve().parents[2]
 WHERE = ["none", "ball", "inner", "outer"]
 
 
@@ -287,10 +284,9 @@ def test_the_confusion_script_counts_a_detectors_alarms_per_condition(tmp_path):
 
 
 def _script(name):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "scripts" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    from scriptload import load_script
+
+    return load_script(name)
 
 
 def _readme_tables():

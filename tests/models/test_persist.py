@@ -382,6 +382,15 @@ FIELD_EDITS = {  # case: (model, edit, field named)
     "torch_old_normalize": ("wdcnn", lambda d: d["torch"]["params"].update(
         normalize=d["torch"]["params"].pop("input_scale") and "none"), "input_scale"),
     "torch_missing": ("wdcnn", _set("torch", KeyError), "torch"),
+    # a training background whose file digest is no string (a crafted, resealed folder)
+    "background_sha_a_list": ("logreg", lambda d: d["trained_on"].update(background={
+        "content_hash": "0" * 16, "recordings": [{"recording": 1, "sha256": ["a"],
+                                                   "history_windows": [0]}]}),
+        "trained_on.background"),
+    "background_windows_strings": ("logreg", lambda d: d["trained_on"].update(background={
+        "content_hash": "0" * 16, "recordings": [{"recording": 1, "sha256": "a",
+                                                   "history_windows": ["0"]}]}),
+        "trained_on.background"),
     "torch_adaptation": ("wdcnn", lambda d: d["torch"]["params"].update(adaptation="mmd"),
                          "adaptation"),
     "torch_dann_weight": ("wdcnn", lambda d: d["torch"]["params"].update(dann_weight=-1.0),
