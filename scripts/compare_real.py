@@ -1,7 +1,8 @@
 """The CWRU rig preset against the real CWRU drive-end recordings (README "The CWRU rig").
 
     python scripts/compare_real.py [--preset cwru] [--before cwru_edge] [--fan-end cwru_fe]
-                                   [--cwru ../shared/data/cwru] [--out docs/results/compare_real]
+                                   [--draws N] [--cwru ../shared/data/cwru]
+                                   [--out docs/results/compare_real]
 
 Generates the preset's dataset (``brsbench-generate dataset=<preset>``) into a temporary
 folder, reads back each simulation's record, and summarises every record (real or simulated)
@@ -13,7 +14,9 @@ and simulated spectra side by side, under ``--out``. Nothing here is fitted to t
 recordings: the preset's ranges come from the rig's description (conf/dataset/cwru.yaml).
 ``--fan-end`` adds the fan-end rows (``FE ...``): the fan-end ball files 282-293 and 97 at
 the fan-end accelerometer against the fan-end preset (conf/dataset/cwru_fe.yaml), their lines
-the 6203's; ``--fan-end none`` leaves them out.
+the 6203's; ``--fan-end none`` leaves them out. ``--draws N`` draws each preset's randomisation
+N times (``sweep.n_draws``) instead of its own count: the comparison asks what the preset's
+ranges reach, and more draws estimate its percentiles, and its tails, better.
 """
 
 from __future__ import annotations
@@ -39,7 +42,7 @@ CONDITIONS = {0.0: "healthy", 0.1778: "0.007 in", 0.3556: "0.014 in", 0.5334: "0
               0.7112: "0.028 in"}
 
 
-def _compose(preset: str, out_dir: str) -> dict:
+def _compose(preset: str, out_dir: str, draws: int | None = None) -> dict:
     from hydra import compose, initialize_config_module
     from omegaconf import OmegaConf
 
@@ -47,8 +50,9 @@ def _compose(preset: str, out_dir: str) -> dict:
 
     register_configs()
     with initialize_config_module(config_module="brsbench.conf", version_base="1.3"):
-        cfg = compose(config_name="generate", overrides=[f"dataset={preset}",
-                                                         f"out_dir={out_dir}", "progress=false"])
+        cfg = compose(config_name="generate", overrides=[
+            f"dataset={preset}", f"out_dir={out_dir}", "progress=false",
+            *([f"sweep.n_draws={draws}"] if draws else [])])
     return OmegaConf.to_container(cfg, resolve=True)
 
 
@@ -174,8 +178,13 @@ def main(argv=None) -> int:
                     help="the fan-end preset of the FE rows (the fan-end files); 'none' for none")
     ap.add_argument("--cwru", default=os.path.join(os.path.dirname(__file__), "..", "..",
                                                    "shared", "data", "cwru"))
+    ap.add_argument("--draws", type=int, default=None,
+                    help="draws of each preset's randomisation (sweep.n_draws; default the "
+                         "preset's own): more estimate its percentiles and its tails better")
     ap.add_argument("--out", default="docs/results/compare_real")
     args = ap.parse_args(argv)
+    if args.draws is not None and args.draws < 1:
+        ap.error(f"--draws {args.draws}: give a whole number of draws of 1 or more")
     if not os.path.isdir(args.cwru):
         print(f"no CWRU recordings at {args.cwru}; pass --cwru DIR", file=sys.stderr)
         return 2
@@ -186,7 +195,7 @@ def main(argv=None) -> int:
     sources, examples, seconds, n_sims = {}, {}, {}, {}
     with tempfile.TemporaryDirectory() as tmp:
         for label, name in {**presets, **fan}.items():
-            c = _compose(name, os.path.join(tmp, name))
+            c = _compose(name, os.path.join(tmp, name), args.draws)
             sources[label], examples[label], seconds[label] = preset_summaries(c)
             n_sims[label] = sum(len(v) for v in sources[label].values())
             if label in presets:
