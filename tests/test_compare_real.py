@@ -4,7 +4,9 @@ import runpy
 import sys
 from pathlib import Path
 
+import pytest
 from realdata import CWRU_DIR, needs_cwru
+from scriptload import load_script
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "compare_real.py"
 
@@ -12,13 +14,17 @@ SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "compare_real.py"
 @needs_cwru
 def test_compare_real_prints_and_writes_the_table(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(sys, "argv", ["compare_real.py", "--preset", "cwru_small", "--before",
-                                      "none", "--fan-end", "cwru_fe_small", "--cwru",
+                                      "none", "--fan-end", "cwru_fe_small", "--draws", "3",
+                                      "--cwru",
                                       str(CWRU_DIR), "--out", str(tmp_path)])
     try:
         runpy.run_path(str(SCRIPT), run_name="__main__")
     except SystemExit as stop:
         assert stop.code == 0
     out = capsys.readouterr().out
+    # --draws sets each preset's draws: 13 classes (healthy, 4 widths on 3 locations) x 3,
+    # and the fan end's 4 x 3
+    assert "cwru_small: 39 simulations" in out and "cwru_fe_small: 12 simulations" in out
     for words in ("| rms | healthy |", "| kurtosis | 0.014 in |", "| 2BSF line dB | 0.028 in |",
                   "| level re healthy | 0.021 in |", "| kurtosis | inner 0.014 in |",
                   "| share 3-4 kHz | outer 0.021 in |", "Cells in / overlapping / out",
@@ -37,3 +43,11 @@ def test_compare_real_prints_and_writes_the_table(tmp_path, capsys, monkeypatch)
     assert row.count("[") == 2 and row.rstrip().endswith("|  |")  # real, preset; no paper model
     assert (tmp_path / "README.md").read_text().startswith("# The `cwru_small` preset")
     assert (tmp_path / "spectra.png").stat().st_size > 10_000
+
+
+def test_compare_real_refuses_draws_below_one(capsys):
+    mod = load_script("compare_real")
+    with pytest.raises(SystemExit) as stop:
+        mod.main(["--draws", "0", "--cwru", "."])
+    assert stop.value.code == 2
+    assert "--draws 0: give a whole number of draws of 1 or more" in capsys.readouterr().err
