@@ -52,13 +52,15 @@
 #   the structure carries and the bearings pass on), and how strongly on a given machine its
 #   user does not know: from none to the deepest pair whose factor, 1 + m1 cos + m2 cos,
 #   never goes negative (m1 + m2 <= 1; docs/model.md section 13);
-# - the rotor's load swinging at the shaft's first four harmonics, depths 0-0.22 each: a
+# - the rotor's load swinging at the shaft's first four harmonics, depths 0-0.19 each: a
 #   running rotor carries loads that come back with every turn (a coupling's misalignment
 #   reaction at twice the shaft speed and its harmonics, a bent shaft's or an eccentric
 #   coupling's once per turn; Piotrowski, Shaft Alignment Handbook, 2007), and how strongly
 #   on a given machine its user does not know: from a constant weight to the deepest set
-#   that never lifts the rotor off its bearings' load zone (four depths of 0.22, passed on
-#   at up to 1.12 times on this rotor at these speeds, sum to 0.99; docs/model.md section 20).
+#   that never lifts the rotor off its bearings' load zone (the bearings pass harmonic h on
+#   at up to 1.05 / 1.14 / 1.17 / 1.38 times on the softest housings drawn, 500 Hz, at
+#   1,800 rpm, and the unbalance takes 6 % of the weight: 0.19 x 4.74 + 0.06 = 0.96;
+#   docs/model.md section 20, tests/generator/test_load_modulation.py).
 # 1,300 simulations of 1.7 s (100 draws x healthy, 4 ball, 4 inner, 4 outer): 13,000 windows.
 defaults:
   - override /rotor: cwru
@@ -144,9 +146,9 @@ randomize:
   - {key: measurement.background_structure_share, low: 0.0, high: 1.0}
   - {key: "measurement.background_shaft_modulation[0]", low: 0.0, high: 0.5}
   - {key: "measurement.background_shaft_modulation[1]", low: 0.0, high: 0.5}
-  - {key: "rotor.load_modulation[0]", low: 0.0, high: 0.22}
-  - {key: "rotor.load_modulation[1]", low: 0.0, high: 0.22}
-  - {key: "rotor.load_modulation[2]", low: 0.0, high: 0.22}
-  - {key: "rotor.load_modulation[3]", low: 0.0, high: 0.22}
+  - {key: "rotor.load_modulation[0]", low: 0.0, high: 0.19}
+  - {key: "rotor.load_modulation[1]", low: 0.0, high: 0.19}
+  - {key: "rotor.load_modulation[2]", low: 0.0, high: 0.19}
+  - {key: "rotor.load_modulation[3]", low: 0.0, high: 0.19}
 shard:
   count: 8

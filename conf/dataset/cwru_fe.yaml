@@ -58,7 +58,7 @@ randomize:
   - {key: measurement.background_structure_share, low: 0.0, high: 1.0}
   - {key: "measurement.background_shaft_modulation[0]", low: 0.0, high: 0.5}
   - {key: "measurement.background_shaft_modulation[1]", low: 0.0, high: 0.5}
-  - {key: "rotor.load_modulation[0]", low: 0.0, high: 0.22}
-  - {key: "rotor.load_modulation[1]", low: 0.0, high: 0.22}
-  - {key: "rotor.load_modulation[2]", low: 0.0, high: 0.22}
-  - {key: "rotor.load_modulation[3]", low: 0.0, high: 0.22}
+  - {key: "rotor.load_modulation[0]", low: 0.0, high: 0.19}
+  - {key: "rotor.load_modulation[1]", low: 0.0, high: 0.19}
+  - {key: "rotor.load_modulation[2]", low: 0.0, high: 0.19}
+  - {key: "rotor.load_modulation[3]", low: 0.0, high: 0.19}

@@ -41,9 +41,9 @@ randomize:
   - {key: defect_model.jitter_pct, low: 0.5, high: 2.0}
   - {key: measurement.gain_db, low: -3.0, high: 3.0}
   - {key: measurement.rolloff_hz, low: 3000.0, high: 6000.0}
-  - {key: "rotor.load_modulation[0]", low: 0.0, high: 0.22}
-  - {key: "rotor.load_modulation[1]", low: 0.0, high: 0.22}
-  - {key: "rotor.load_modulation[2]", low: 0.0, high: 0.22}
-  - {key: "rotor.load_modulation[3]", low: 0.0, high: 0.22}
+  - {key: "rotor.load_modulation[0]", low: 0.0, high: 0.19}
+  - {key: "rotor.load_modulation[1]", low: 0.0, high: 0.19}
+  - {key: "rotor.load_modulation[2]", low: 0.0, high: 0.19}
+  - {key: "rotor.load_modulation[3]", low: 0.0, high: 0.19}
 shard:
   count: 4

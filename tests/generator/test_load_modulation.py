@@ -108,3 +108,58 @@ def test_refinement_moves_rms_and_the_sideband_by_under_one_percent():
         return x.std(), env[np.abs(f - (cf["bpfo"] - 2 * cf["fs"])) < 2.5].max()
 
     assert_refinement_within_one_percent(measure)
+
+
+def _bearing_swing(rotor: dict, node: int, h: int, rpm: float) -> float:
+    """The amplitude at ``h f_s`` of node ``node``'s bearing deflection (its journal's vertical
+    displacement less its housing's) under a small swing at harmonic ``h`` (r = 0.05), the
+    constant weight's record subtracted: it goes with the load the bearing passes on."""
+    runs = []
+    for lm in ([0.0] * (h - 1) + [0.05], []):
+        sim = simulate(speed_rpm=rpm, defect_mm=0.0, clearance_um=5.0, seed=3, settle_s=0.3,
+                       duration_s=0.5, sample_rate_hz=12000.0,
+                       channels=[f"disp_y{node}", f"disp_yh{node}"],
+                       rotor={**rotor, "load_modulation": lm})
+        runs.append(sim[f"disp_y{node}"].astype(float) - sim[f"disp_yh{node}"].astype(float))
+    d = runs[0] - runs[1]
+    t = np.arange(d.size) / 12000.0
+    return 2 * abs(np.sum(d * np.exp(-2j * np.pi * h * rpm / 60.0 * t))) / d.size
+
+
+def test_the_cwru_presets_swing_never_lifts_the_rotor():
+    """The CWRU presets draw each of the first four harmonics' depths up to a bound argued in
+    docs/model.md section 20: on the softest housings they draw (500 Hz, the lightest
+    damping) at the fastest speed, each bearing passes harmonic h on by A_h times what the
+    first harmonic gives on the nominal housings (quasi-static: the loads at 30-120 Hz lie
+    below every mode), and the unbalance's force takes u of the weight; sum_h high_h A_h + u
+    stays under 1, so no draw lifts the rotor off its bearings' load zone."""
+    from hydra import compose, initialize_config_module
+    from omegaconf import OmegaConf
+
+    from brsbench.config import register_configs
+
+    register_configs()
+    with initialize_config_module(config_module="brsbench.conf", version_base="1.3"):
+        cfgs = {p: OmegaConf.to_container(compose(config_name="generate", overrides=[
+            f"dataset={p}", "out_dir=unused"]), resolve=True)
+            for p in ("cwru", "cwru_fe", "cwru_history")}
+    cfg = cfgs["cwru"]
+    rpm = max(cfg["sweep"]["speed_rpm"])
+    freqs = [r for r in cfg["randomize"] if r["key"].endswith(("freq_x_hz", "freq_y_hz"))]
+    zetas = [r for r in cfg["randomize"] if ".zeta_" in r["key"]]
+    soft = {"freq_x_hz": min(r["low"] for r in freqs), "freq_y_hz": min(r["low"] for r in freqs),
+            "zeta_x": min(r["low"] for r in zetas), "zeta_y": min(r["low"] for r in zetas)}
+    rotor = {k: v for k, v in cfg["rotor"].items() if k != "load_modulation"}
+    soft_rotor = {**rotor, "front_housing": soft, "rear_housing": soft}
+    m = np.asarray(rotor["masses_kg"])
+    u = m[[0, 2, 4]].sum() * rotor["e_um"] * 1e-6 * (2 * np.pi * rpm / 60) ** 2 / (m.sum() * 9.81)
+    assert 0.05 < u < 0.07
+    for node in (2, 4):  # the fan-end and the drive-end bearing
+        ref = _bearing_swing(rotor, node, 1, rpm)
+        gains = np.array([_bearing_swing(soft_rotor, node, h, rpm) / ref for h in (1, 2, 3, 4)])
+        assert np.all(gains > 0.9) and gains[3] > gains[0]  # a mode above lifts the fourth
+        for name, c in cfgs.items():
+            highs = [r["high"] for r in c["randomize"]
+                     if r["key"].startswith("rotor.load_modulation")]
+            assert len(highs) == 4, name
+            assert float(np.dot(highs, gains)) + u < 1.0, (name, node, gains)
