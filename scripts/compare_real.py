@@ -14,9 +14,11 @@ and simulated spectra side by side, under ``--out``. Nothing here is fitted to t
 recordings: the preset's ranges come from the rig's description (conf/dataset/cwru.yaml).
 ``--fan-end`` adds the fan-end rows (``FE ...``): the fan-end ball files 282-293 and 97 at
 the fan-end accelerometer against the fan-end preset (conf/dataset/cwru_fe.yaml), their lines
-the 6203's; ``--fan-end none`` leaves them out. ``--draws N`` draws each preset's randomisation
-N times (``sweep.n_draws``) instead of its own count: the comparison asks what the preset's
-ranges reach, and more draws estimate its percentiles, and its tails, better.
+the 6203's; ``--fan-end none`` leaves them out. ``--draws N`` sets each preset's ``sweep.n_draws``
+(its Latin-hypercube draws of the drawn keys, each drawing the randomised keys anew, times the
+preset's classes: the simulations) instead of its own count: the comparison asks what the
+preset's ranges reach, and more draws estimate its percentiles, and its tails, better; a
+preset whose sweep is a grid has no draws, and is refused.
 """
 
 from __future__ import annotations
@@ -196,6 +198,11 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for label, name in {**presets, **fan}.items():
             c = _compose(name, os.path.join(tmp, name), args.draws)
+            if args.draws is not None and not c["sweep"]["drawn"]:
+                print(f"--draws {args.draws}: preset {name}'s sweep is a grid (sweep.drawn is "
+                      "empty), it has no draws to set; leave --draws out, or compare presets "
+                      "that draw their points", file=sys.stderr)
+                return 2
             sources[label], examples[label], seconds[label] = preset_summaries(c)
             n_sims[label] = sum(len(v) for v in sources[label].values())
             if label in presets:
@@ -251,6 +258,9 @@ def main(argv=None) -> int:
             f"{fan[name]} {_ball_kurtosis(sources[name]):.1f}" for name in fan)
     gen = "; ".join(f"{label}: {n_sims[label]} simulations, {seconds[label]:.0f} s to generate"
                     for label in {**presets, **fan})
+    if args.draws is not None:
+        gen += (f"; each preset drawn {args.draws} times (--draws {args.draws}) instead of its "
+                "own count")
     fan_text = (f" Rows `FE ...`: the 12 kHz fan-end ball files 282-293 and 97, at the fan-end "
                 f"accelerometer, against the fan-end preset `{args.fan_end}` (its sensor on the "
                 "fan-end housing, acc_yh2), the lines the 6203's; level re healthy is re 97 at "

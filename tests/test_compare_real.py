@@ -43,11 +43,22 @@ def test_compare_real_prints_and_writes_the_table(tmp_path, capsys, monkeypatch)
     assert row.count("[") == 2 and row.rstrip().endswith("|  |")  # real, preset; no paper model
     assert (tmp_path / "README.md").read_text().startswith("# The `cwru_small` preset")
     assert (tmp_path / "spectra.png").stat().st_size > 10_000
+    assert "each preset drawn 3 times (--draws 3)" in out
 
 
-def test_compare_real_refuses_draws_below_one(capsys):
+@pytest.mark.parametrize("draws", ["0", "-4"])
+def test_compare_real_refuses_draws_below_one(capsys, draws):
     mod = load_script("compare_real")
     with pytest.raises(SystemExit) as stop:
-        mod.main(["--draws", "0", "--cwru", "."])
+        mod.main(["--draws", draws, "--cwru", "."])
     assert stop.value.code == 2
-    assert "--draws 0: give a whole number of draws of 1 or more" in capsys.readouterr().err
+    assert f"--draws {draws}: give a whole number of draws of 1 or more" in capsys.readouterr().err
+
+
+def test_compare_real_refuses_draws_for_a_grid_preset(capsys):
+    """``tiny`` sweeps a grid: it has no draws to set, so --draws is refused before anything
+    is generated, rather than ignored."""
+    mod = load_script("compare_real")
+    assert mod.main(["--preset", "tiny", "--before", "none", "--fan-end", "none",
+                     "--draws", "7", "--cwru", "."]) == 2
+    assert "preset tiny's sweep is a grid (sweep.drawn is empty)" in capsys.readouterr().err
