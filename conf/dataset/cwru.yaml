@@ -32,8 +32,8 @@
 # - the test bearing's balls' sizes spread by 0.05-0.5 um RMS, log-uniform: lots of ISO
 #   3290-1 grades G3 to G40 (lot diameter variation 0.13-2 um, an RMS of a twelfth's root
 #   of it; docs/model.md section 17);
-# - the roll-off's corner between a quarter and a half of the sampling rate, order 2-8 (an
-#   accelerometer's usable band and a DAQ's anti-alias filter; CWRU documents neither);
+# - the roll-off's corner between a quarter and a half of the sampling rate, its order held at
+#   4 (an accelerometer's usable band and a DAQ's anti-alias filter; CWRU documents neither);
 # - background, shaft and line tones and gain as before (levels of a running induction motor
 #   rig); one more tone anywhere in 2-6 kHz up to 1 m/s^2 (a machine's tones, from its
 #   electrical and mechanical sources, are as strong as its background or stronger),
