@@ -199,10 +199,9 @@ def main(argv=None) -> int:
         for label, name in {**presets, **fan}.items():
             c = _compose(name, os.path.join(tmp, name), args.draws)
             if args.draws is not None and not c["sweep"]["drawn"]:
-                print(f"--draws {args.draws}: preset {name}'s sweep is a grid (sweep.drawn is "
-                      "empty), it has no draws to set; leave --draws out, or compare presets "
-                      "that draw their points", file=sys.stderr)
-                return 2
+                ap.error(f"--draws {args.draws}: preset {name}'s sweep is a grid (sweep.drawn is "
+                         "empty), it has no draws to set; leave --draws out, or compare presets "
+                         "that draw their points")
             sources[label], examples[label], seconds[label] = preset_summaries(c)
             n_sims[label] = sum(len(v) for v in sources[label].values())
             if label in presets:

@@ -59,6 +59,8 @@ def test_compare_real_refuses_draws_for_a_grid_preset(capsys):
     """``tiny`` sweeps a grid: it has no draws to set, so --draws is refused before anything
     is generated, rather than ignored."""
     mod = load_script("compare_real")
-    assert mod.main(["--preset", "tiny", "--before", "none", "--fan-end", "none",
-                     "--draws", "7", "--cwru", "."]) == 2
+    with pytest.raises(SystemExit) as stop:
+        mod.main(["--preset", "tiny", "--before", "none", "--fan-end", "none",
+                  "--draws", "7", "--cwru", "."])
+    assert stop.value.code == 2
     assert "preset tiny's sweep is a grid (sweep.drawn is empty)" in capsys.readouterr().err

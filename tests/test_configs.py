@@ -192,12 +192,13 @@ def test_every_dataset_preset_composes_and_validates(preset):
                    for r in cfg.randomize if r.group == "damping")
         assert {r.group for r in cfg.randomize} == {None, "damping"}
         # the rotor's load swinging at the shaft's first four harmonics, drawn from a constant
-        # weight up to depths whose sum, amplified at most 1.12 times by this rotor at these
-        # speeds (docs/model.md section 20), never lifts it off its load zone
+        # weight (docs/model.md section 20); that the highest depths never lift the rotor, with
+        # each harmonic's measured gain and the unbalance, is
+        # tests/generator/test_load_modulation.py's test_the_cwru_presets_swing_never_lifts_the_rotor
         swing = [r for r in cfg.randomize if r.key.startswith("rotor.load_modulation")]
         assert [r.key for r in swing] == [f"rotor.load_modulation[{h}]" for h in range(4)]
         assert list(cfg.rotor.load_modulation) == [0.0] * 4
-        assert all(r.low == 0.0 for r in swing) and 1.12 * sum(r.high for r in swing) <= 1.0
+        assert all(r.low == 0.0 and r.group is None for r in swing)
     if preset in ("cwru_fe", "cwru_fe_small"):  # the fan-end conditions (282-293)
         assert cfg.channels == ["acc_yh2"] and cfg.sensor.channel == "acc_yh2"
         assert cfg.rotor.defect_bearing == "front" and cfg.rotor.front_bearing == "6203"
