@@ -677,7 +677,9 @@ class PredictConfig:
     network of a torch model trained on a module of your own, by its import path
     (``mypkg.nets:TinyNet``): a model folder may name only brsbench's networks by itself, and
     is never the reason a module is imported. ``history_recordings``, ``history_fraction``: the
-    machine's healthy history, which sets the model's alarm (``predict_dataset``)."""
+    machine's healthy history, which sets the model's alarm (``predict_dataset``).
+    ``other_target``: apply a model adapted to another import's windows as it was adapted
+    (``persist.check_target``)."""
 
     model: str = "???"
     data_dir: str = "???"
@@ -689,6 +691,9 @@ class PredictConfig:
     # threshold does; the column predicted_history holds each window's class under it
     history_recordings: Optional[List[int]] = None
     history_fraction: Optional[float] = None
+    # a model adapted to one import (CORAL, DANN, ...) applied to another's windows: refused
+    # unless this says it is meant (the summary's adapted_to names the import it was aligned to)
+    other_target: bool = False
 
 
 @dataclass

@@ -43,7 +43,8 @@ def run(cfg) -> None:
     recordings = None if cfg.history_recordings is None else list(cfg.history_recordings)
     cols, summary = predict_dataset(cfg.model, cfg.data_dir, adabn=cfg.adabn,
                                     module=cfg.module, history_recordings=recordings,
-                                    history_fraction=cfg.history_fraction)
+                                    history_fraction=cfg.history_fraction,
+                                    other_target=cfg.other_target)
     os.makedirs(cfg.out_dir, exist_ok=True)
     with atomic_path(os.path.join(cfg.out_dir, "predictions.parquet")) as tmp:
         pq.write_table(pa.table(cols), tmp)
@@ -53,6 +54,14 @@ def run(cfg) -> None:
           f"{summary['windows']} windows"
           + (f", balanced accuracy {summary['balanced_accuracy']:.3f} over "
              f"{summary['windows_scored']}" if "balanced_accuracy" in summary else ""))
+    t = summary.get("adapted_to")
+    if t is not None:
+        print(f"(adapted, {t['adaptation']}, to {t['windows']} unlabelled windows of "
+              f"{t['name']!r}, {t['path']}: "
+              + ("these windows' import" if t["same_import"] else
+                 "batch-norm statistics re-estimated on these windows" if
+                 t["readapted_by_adabn"] else "another import, applied as adapted there "
+                 "(other_target=true)") + ")")
     if summary.get("training_background_windows"):
         print(f"({summary['training_background_windows']} windows the model trained on, its "
               f"training set's healthy background from {summary['training_background_files']}, "

@@ -784,7 +784,8 @@ def execute(spec: RunSpec, estimator: Any) -> ResultRecord:
     with clock("fit_s"):
         train_s = strategy.fit(spec, data, test)
     with clock("write_s"):
-        saved = _save(estimator, spec, data, strategy.cols) if spec.save_model else {}
+        saved = (_save(estimator, spec, data, strategy.cols, test if adapts else None)
+                 if spec.save_model else {})
     with clock("evaluate_s"):
         ev = evaluate(spec, data, test, strategy)
     with clock("write_s"):
@@ -1288,10 +1289,21 @@ def _sim2real_record(task, fitted: dict, feats: dict, test: TestSet, proba, plac
                                            test.y, pred, class_names)}
 
 
-def _save(estimator, spec: RunSpec, data: Prepared, cols) -> dict:
+def adaptation_of(estimator) -> str:
+    """The name of what an adapting model does with its target's windows: a torch model's
+    ``adaptation`` (``adabn``, ``dann``, ``coral``, ``self_training``), ``coral_lines`` for
+    the envelope lines aligned by CORAL (:class:`brsbench.models.coral.CoralLines`)."""
+    method = getattr(estimator, "_method", None)
+    return method() if callable(method) else "coral_lines"
+
+
+def _save(estimator, spec: RunSpec, data: Prepared, cols, test: "TestSet | None" = None) -> dict:
     """Save the fitted model beside the record: ``{"model_dir", "model_id"}`` for the record,
     the id also in the folder's model.json, so that the record and the folder are known to
-    be of one run (a later run without save_model leaves an older folder in place)."""
+    be of one run (a later run without save_model leaves an older folder in place). ``test``:
+    the test set of a model that adapts, whose target (the real windows it was adapted to) the
+    folder's ``adapted_to`` names, so that ``brsbench-predict`` can tell the machine it was
+    aligned to from another (``persist.check_target``)."""
     run_id = uuid.uuid4().hex
     meta, manifest, task = data.meta, data.manifest, spec.task
     info = {"model": spec.model_name, "run_id": run_id, "task": task,
@@ -1308,5 +1320,11 @@ def _save(estimator, spec: RunSpec, data: Prepared, cols) -> dict:
             "recordings": [{"recording": int(r["recording"]), "sha256": r.get("sha256"),
                             "history_windows": [int(i) for i in r["history_windows"]]}
                            for r in bg["recordings"]]}
+    if test is not None and test.target is not None:
+        target = dataset_info(test.target.path)
+        info["adapted_to"] = {"name": target["name"], "dataset_hash": target["dataset_hash"],
+                              "content_hash": target["content_hash"], "path": target["path"],
+                              "part": test.target_part, "windows": int(len(test.target)),
+                              "adaptation": adaptation_of(estimator)}
     return {"model_dir": save_model_to(estimator, model_dir_of(spec.path), info),
             "model_id": run_id}

@@ -35,7 +35,7 @@ import numpy as np
 from brsbench.errors import UserError, invalid, is_number
 from brsbench.files import atomic_path, json_text, write_json_atomic
 
-from .data import NORMALIZE, check_compatible, inputs, load
+from .data import NORMALIZE, check_compatible, content_hash, inputs, load
 from .record import ResultRecord
 from .tasks import DIAGNOSE_CLASSES, TASKS
 
@@ -467,6 +467,75 @@ def check_description(desc: dict, est: Any, meta_path: str) -> None:
                   and all(isinstance(i, int) for i in r["history_windows"]) for r in recs),
               "the real windows the model trained on: a content hash and, per recording, "
               "its number, its file's sha256 and window indices")
+    _check_adapted_to(desc, est, meta_path)
+
+
+#: what each adapting model's target windows set in it (``adapted_to.adaptation``), and the
+#: one whose whole adaptation ``predict_dataset(adabn=True)`` redoes on the windows it is given
+ADAPTATIONS = ("adabn", "dann", "coral", "self_training", "coral_lines")
+TARGET_PARTS = ("test", "first_half", "dir")
+
+
+def _check_adapted_to(desc: dict, est: Any, meta_path: str) -> None:
+    """``adapted_to``, the real import whose unlabelled windows an adapting model was fitted
+    to (``benchmark._save``): present exactly where the estimator adapts (a model saved
+    before the field existed, or one whose field was removed, is refused with the fix), each
+    of its fields of its type."""
+    got = desc.get("adapted_to")
+    adapts = "target_windows" in frozenset(getattr(est, "brsbench_inputs", frozenset()))
+    if got is None and adapts:
+        field(meta_path, "adapted_to", None, False,
+              "the real import the model was adapted to (a model that adapts names it; one "
+              f"saved without it is of an older brsbench: {RESAVE})")
+    if got is None:
+        return
+    field(meta_path, "adapted_to", got, adapts and isinstance(got, dict),
+          "absent for a model that adapts to no target")
+    for key, ok, what in (
+            ("name", isinstance(got.get("name"), str), "a dataset name"),
+            ("dataset_hash", isinstance(got.get("dataset_hash"), str), "a hash (text)"),
+            ("content_hash", isinstance(got.get("content_hash"), str), "a hash (text)"),
+            ("path", isinstance(got.get("path"), str), "a path (text)"),
+            ("part", got.get("part") in TARGET_PARTS, f"one of {list(TARGET_PARTS)}"),
+            ("windows", isinstance(got.get("windows"), int)
+             and not isinstance(got.get("windows"), bool) and got["windows"] >= 2,
+             "a whole number >= 2"),
+            ("adaptation", got.get("adaptation") in ADAPTATIONS,
+             f"one of {list(ADAPTATIONS)}")):
+        field(meta_path, f"adapted_to.{key}", got.get(key), ok, what)
+
+
+def check_target(desc: dict, data_dir: str, manifest: dict, adabn: bool,
+                 other_target: bool) -> dict | None:
+    """What the summary says of an adapting model's target against the windows it is applied
+    to (``None`` for a model that adapts to nothing): an aligned model read on another
+    machine's windows reads them through the first machine's moments, a silent error, so
+    windows of an import other than the one it was adapted to (by content hash) are refused
+    unless the user says so (``other_target``), or a model adapted by AdaBN alone is adapted
+    to them again (``adabn``)."""
+    target = desc.get("adapted_to")
+    if target is None:
+        if other_target:
+            raise invalid("other_target", True, "false for a model that adapts to nothing",
+                          f"{desc['model']} was fitted to no target's windows: leave "
+                          "other_target out")
+        return None
+    same = content_hash(manifest) == target["content_hash"]
+    readapted = adabn and target["adaptation"] == "adabn"
+    if not (same or readapted or other_target):
+        fix = ("pass adabn=true to re-estimate its batch-norm statistics on these windows "
+               "(its whole adaptation), or " if target["adaptation"] == "adabn" else "")
+        raise invalid("data_dir", data_dir,
+                      f"the import the model was adapted to, {target['name']!r} (content "
+                      f"hash {target['content_hash']}, {target['path']})",
+                      f"{desc['model']} was aligned ({target['adaptation']}) to that "
+                      "import's unlabelled windows and reads another's through the first "
+                      f"one's statistics: {fix}train it again adapted to these "
+                      "windows (brsbench-bench ... save_model=true split.target_part=dir "
+                      f"split.target_dir={data_dir}; no label of them is read), or pass "
+                      "other_target=true to apply it as it was adapted")
+    return {**target, "same_import": bool(same), "readapted_by_adabn": bool(readapted and
+                                                                            not same)}
 
 
 def training_background(desc: dict, labels: dict, manifest: dict) -> tuple[np.ndarray, list]:
@@ -515,7 +584,8 @@ def _history_threshold(full, names, data_dir, labels, manifest, recordings, frac
 
 def predict_dataset(path: str, data_dir: str, adabn: bool = False,
                     module: Any = None, history_recordings: Any = None,
-                    history_fraction: float | None = None) -> tuple[dict, dict]:
+                    history_fraction: float | None = None,
+                    other_target: bool = False) -> tuple[dict, dict]:
     """Apply a saved model to every window of ``data_dir``: ``(columns, summary)``.
 
     ``columns``: per window its keys (``sim_id``, ``window_index``, ``recording`` where the
@@ -547,6 +617,7 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     check_description(desc, est, os.path.join(model_dir_of(path), "model.json"))
     _, labels, meta, manifest = load(data_dir)
     check_compatible(desc, meta, data_dir)
+    target = check_target(desc, data_dir, manifest, adabn, other_target)
     needed = list(desc["frequency_columns"]) + (
         ["fs_hz"] if getattr(est, "speed_input", False) else [])
     absent = [c for c in needed if c not in labels]
@@ -615,6 +686,7 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     summary = {"model": desc["model"], "task": desc["task"], "data_dir": data_dir,
                "dataset": {"name": manifest["name"], "dataset_hash": manifest["dataset_hash"]},
                "adabn": adabn, "windows": int(len(x)),
+               **({"adapted_to": target} if target is not None else {}),
                **per_recording(np.asarray(labels["sim_id"])[scored], recording[scored],
                                truth[scored], pred[scored], names)}
     if trained.any():

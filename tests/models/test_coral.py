@@ -19,6 +19,7 @@ from brsbench.models.coral import CoralLines, coral_align, make_coral_lines
 from brsbench.models.persist import load_model
 from brsbench.models.sim2real import PLACEBO_FACTOR
 from brsbench.models.tasks import balanced_accuracy
+from modelfiles import cli, edit_json
 from tinyset import real_recordings
 
 FS = 12000.0
@@ -302,3 +303,73 @@ def test_a_split_of_one_dataset_refuses_it(synth, tmp_path):
         benchmark.run("coral", make_coral_lines(sample_rate_hz=FS, **FAMILIES), data_dir=synth,
                       results_dir=str(tmp_path / "s"), task="detect", split="iid", seed=0)
     assert not os.path.exists(tmp_path / "s")
+
+
+def test_a_saved_aligned_model_names_its_target_and_predict_holds_it_to_it(synth, real_pair,
+                                                                           tmp_path, capsys):
+    """model.json's ``adapted_to`` names the import whose windows the model was aligned to;
+    brsbench-predict applies it to that import's windows, refuses another import's by
+    data_dir (naming the import it was adapted to and the fixes), and with other_target=true
+    applies it as adapted, saying so in the summary; a model.json without the field, or one
+    given to a model that adapts to nothing, is refused by its key."""
+    import json
+
+    from brsbench.models.data import content_hash
+    from brsbench.models.persist import predict_dataset
+
+    real, other = real_pair
+    rec = benchmark.run("coral", _model(), data_dir=synth, results_dir=str(tmp_path / "r"),
+                        task="diagnose", split="sim2real", seed=0, save_model=True,
+                        split_kwargs={"test_dir": real})
+    _, desc = load_model(rec["model_dir"])
+    manifest = benchmark.load(real)[3]
+    assert desc["adapted_to"] == {"name": manifest["name"],
+                                  "dataset_hash": manifest["dataset_hash"],
+                                  "content_hash": content_hash(manifest), "path": real,
+                                  "part": "test", "windows": 32, "adaptation": "coral_lines"}
+    cols, summary = predict_dataset(rec["model_dir"], real)
+    assert summary["adapted_to"]["same_import"] is True
+    assert not summary["adapted_to"]["readapted_by_adabn"]
+    # the same windows, labels swapped, are another import: its content differs
+    assert content_hash(benchmark.load(other)[3]) != desc["adapted_to"]["content_hash"]
+    code, err = cli(capsys, f"model={rec['model_dir']}", f"data_dir={other}",
+                    f"out_dir={tmp_path / 'p'}")
+    assert code != 0 and not os.path.exists(tmp_path / "p")
+    assert f"data_dir must be the import the model was adapted to, '{manifest['name']}'" in err
+    assert desc["adapted_to"]["content_hash"] in err
+    assert f"split.target_dir={other}" in err and "other_target=true" in err
+    assert "adabn=true" not in err  # CORAL is not redone by batch-norm statistics
+    cols2, summary2 = predict_dataset(rec["model_dir"], other, other_target=True)
+    assert summary2["adapted_to"]["same_import"] is False
+    np.testing.assert_array_equal(cols2["p_ball"], cols["p_ball"])  # the same windows
+    code, _, printed = cli(capsys, f"model={rec['model_dir']}", f"data_dir={other}",
+                           f"out_dir={tmp_path / 'q'}", "other_target=true", out=True)
+    assert code == 0 and "another import, applied as adapted there" in printed
+    said = json.loads((tmp_path / "q" / "summary.json").read_text())
+    assert said["adapted_to"]["name"] == manifest["name"]
+
+    edit_json(rec["model_dir"], lambda d: d.pop("adapted_to"))
+    code, err = cli(capsys, f"model={rec['model_dir']}", f"data_dir={real}",
+                    f"out_dir={tmp_path / 'z'}")
+    assert code != 0 and "adapted_to" in err and "re-save" in err
+    edit_json(rec["model_dir"], lambda d: d.update(adapted_to={**desc["adapted_to"],
+                                                               "windows": 1}))
+    code, err = cli(capsys, f"model={rec['model_dir']}", f"data_dir={real}",
+                    f"out_dir={tmp_path / 'z'}")
+    assert code != 0 and "adapted_to.windows" in err
+
+
+def test_a_model_that_adapts_to_nothing_names_no_target(synth, real_pair, tmp_path):
+    from brsbench.models.persist import predict_dataset
+
+    rec = benchmark.run("lines", make_envelope_lines(sample_rate_hz=FS, **FAMILIES),
+                        data_dir=synth, results_dir=str(tmp_path / "r"), task="diagnose",
+                        split="sim2real", seed=0, save_model=True,
+                        split_kwargs={"test_dir": real_pair[0]})
+    _, desc = load_model(rec["model_dir"])
+    assert "adapted_to" not in desc
+    _, summary = predict_dataset(rec["model_dir"], real_pair[1])
+    assert "adapted_to" not in summary
+    with pytest.raises(UserError, match="other_target must be false for a model that adapts "
+                                        "to nothing"):
+        predict_dataset(rec["model_dir"], real_pair[1], other_target=True)

@@ -20,27 +20,16 @@ from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import FunctionTransformer
 
 from brsbench.cli.bench import build_estimator
-from brsbench.cli.predict import main as predict_main
 from brsbench.config import register_configs
 from brsbench.models import benchmark, persist
 from brsbench.models.classical import make_logreg
 from brsbench.models.features import TimeStats
 from brsbench.models.persist import ALLOWED_TYPES, load_model, predict_dataset, save_model
 from brsbench.models.training import TorchClassifier
+from modelfiles import cli, edit_json, reseal  # noqa: F401
 from tinyset import TINY_NET, real_recordings, rig
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-
-def cli(capsys, *args):
-    """``brsbench-predict args`` as the console runs it: ``(exit status, stderr)``."""
-    capsys.readouterr()
-    try:
-        predict_main(list(args))
-        code = 0
-    except SystemExit as exit_:
-        code = exit_.code
-    return code, capsys.readouterr().err.strip()
 
 
 def refused(capsys, model, data_dir, *extra, names=()):
@@ -79,32 +68,6 @@ def copy_of(saved, tmp_path):
         shutil.copytree(saved[name][:-len(".json")] + ".model", dst)
         return str(dst)
     return copy
-
-
-def reseal(folder):
-    """Recompute a folder's digest over its (crafted) description and state file, as a
-    deliberate crafter would: the field and state checks behind the digest must hold alone."""
-    path = os.path.join(folder, "model.json")
-    with open(path) as fh:
-        desc = json.load(fh)
-    kind = desc.get("kind") if desc.get("kind") in persist.STATE_FILE else "sklearn"
-    state = os.path.join(folder, persist.STATE_FILE[kind])
-    if "digest" in desc and os.path.isfile(state):
-        desc["digest"] = persist.description_digest(desc, persist._file_sha256(state))
-    with open(path, "w") as fh:
-        json.dump(desc, fh)
-
-
-def edit_json(folder, fn, sealed=True):
-    """Edit a model.json; ``sealed``: with its digest recomputed (``reseal``)."""
-    path = os.path.join(folder, "model.json")
-    with open(path) as fh:
-        desc = json.load(fh)
-    fn(desc)
-    with open(path, "w") as fh:
-        json.dump(desc, fh)
-    if sealed:
-        reseal(folder)
 
 
 # ------------------------------------------------------------------ the skops allow-list

@@ -395,12 +395,43 @@ def test_an_adapting_cnn_sees_the_real_windows_never_their_labels(adaptation, sy
                                           rec["predictions"])).to_pandas()
         out.append((est.history_, pred[["p_healthy", "p_defective"]].to_numpy(),
                     pred["y_true"].to_numpy()))
-        loaded, _ = load_model(rec["model_dir"])
+        loaded, desc = load_model(rec["model_dir"])
         x_real = benchmark.load(test_dir)[0]
         np.testing.assert_array_equal(loaded.predict_proba(x_real), est.predict_proba(x_real))
         assert loaded.adaptation == adaptation
+        # the folder names the import it was adapted to
+        assert {k: desc["adapted_to"][k] for k in ("path", "part", "windows", "adaptation")} \
+            == {"path": test_dir, "part": "test", "windows": 16, "adaptation": adaptation}
     (h0, p0, y0), (h1, p1, y1) = out
     assert h0 == h1 and np.array_equal(p0, p1) and not np.array_equal(y0, y1)
+
+
+def test_an_adapted_cnn_applied_to_another_import_is_refused_unless_adapted_again(
+        synth, real_pair, tmp_path):
+    """brsbench-predict holds a saved adapter to the import it was adapted to: AdaBN's whole
+    adaptation is its batch-norm statistics, which adabn=true re-estimates on the windows it
+    is given; DANN's features are aligned in training, so adabn=true does not adapt it again
+    and another import's windows are refused until other_target=true."""
+
+    models = {}
+    for adaptation in ("adabn", "dann"):
+        rec = benchmark.run(adaptation, TorchClassifier(**ADAPT, adaptation=adaptation),
+                            data_dir=synth, results_dir=str(tmp_path / adaptation),
+                            task="detect", split="sim2real", seed=0, save_model=True,
+                            split_kwargs={"test_dir": real_pair[0]})
+        models[adaptation] = rec["model_dir"]
+    _, same = predict_dataset(models["adabn"], real_pair[0])
+    assert same["adapted_to"]["same_import"] and not same["adapted_to"]["readapted_by_adabn"]
+    with pytest.raises(UserError, match=r"data_dir must be the import the model was adapted "
+                                        r"to, 'recordings' \(content hash [0-9a-f]{16}, .*ra\).*pass adabn=true"):
+        predict_dataset(models["adabn"], real_pair[1])
+    _, again = predict_dataset(models["adabn"], real_pair[1], adabn=True)
+    assert again["adapted_to"]["readapted_by_adabn"] and not again["adapted_to"]["same_import"]
+    with pytest.raises(UserError, match="data_dir must be the import the model was adapted to"):
+        predict_dataset(models["dann"], real_pair[1], adabn=True)
+    _, other = predict_dataset(models["dann"], real_pair[1], other_target=True)
+    assert not other["adapted_to"]["same_import"]
+    assert not other["adapted_to"]["readapted_by_adabn"]
 
 
 def _indexed_recordings(tmp_path, n_windows=8, window=2048):
