@@ -5,7 +5,9 @@
 
 Each argument is a board (a results folder with the ``leaderboard.csv`` that
 ``brsbench-leaderboard`` writes, or that file) of the same preset generated with another
-dataset seed (``brsbench-generate dataset=cwru_fe seed=1``) and tested on the same real set.
+dataset seed (``brsbench-generate dataset=cwru_fe seed=1``) and tested on the same real set;
+``a+b`` joins two boards of one draw (a model run later, in its own folder), a model on both
+read once where they agree on its scores.
 Per task, for the models on every board: the real balanced accuracy per draw (a star where
 the model beats its controls) and its mean, the rig-shift validation per draw and its mean;
 under it the pick across the draws, the highest mean validation, which reads no real label
@@ -25,8 +27,32 @@ from brsbench.errors import UserError
 from brsbench.models.leaderboard import CORRECTION_NAMES, CORRECTIONS, across_draws, read_board
 
 
+#: what two boards of one draw must say alike of a model on both: its scores
+SAME = ("real_balanced_accuracy", "validation_balanced_accuracy", "beats_controls",
+        "test_dataset_hash")
+
+
 def _read(path: str) -> list[dict]:
-    """A board's rows, or a refusal naming the file (missing, not text, not a CSV)."""
+    """A board's rows; ``a+b``: the boards ``a`` and ``b`` of one draw as one (models run
+    later on the same draw, in another results folder), a model on both kept once where they
+    agree on its scores (``SAME``) and refused where they do not; or a refusal naming the file
+    (missing, not text, not a CSV)."""
+    if "+" in path:
+        rows: dict = {}
+        for part in path.split("+"):
+            for r in _read(part):
+                key = (r.get("task"), r.get("split"), r.get("model"))
+                if key in rows:
+                    was = rows[key]
+                    differ = [k for k in SAME if str(was.get(k)) != str(r.get(k))]
+                    if differ:
+                        raise UserError(f"{path}: model {key[2]!r} ({key[0]}) reads "
+                                        f"{differ[0]} {was.get(differ[0])!r} on one board of "
+                                        f"the draw and {r.get(differ[0])!r} on another; join "
+                                        "boards of one draw and one code, or rerun the model")
+                    continue
+                rows[key] = r
+        return list(rows.values())
     path = path if path.endswith(".csv") else os.path.join(path, "leaderboard.csv")
     try:
         return read_board(path)

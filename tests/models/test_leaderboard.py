@@ -326,3 +326,30 @@ def test_the_draws_script_prints_each_task_and_its_pick(tmp_path, capsys):
         w.writerows(rows)
     assert draws_board.main([str(tmp_path / "draw0"), str(tmp_path / "bad.csv")]) == 2
     assert "holds real_balanced_accuracy 'high'" in capsys.readouterr().err
+
+
+def test_two_boards_of_one_draw_join_where_they_agree(tmp_path, capsys):
+    """``a+b``: a model run later on a draw, in its own folder, joins that draw's board; a
+    model on both is read once, and refused by name where the two boards' scores differ."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import draws_board
+
+    controls = {"rms": 0.5, "kurtosis": 0.6}
+    for d, (a, c) in enumerate([(0.92, 0.60), (0.50, 0.90)]):
+        first, later = tmp_path / f"draw{d}", tmp_path / f"draw{d}_c"
+        _write_s2r(first, "a", 0, a, controls, a > 0.7, val=0.8)
+        _write_s2r(later, "a", 0, a, controls, a > 0.7, val=0.8)  # the same run again
+        _write_s2r(later, "c", 0, c, controls, c > 0.7, val=0.9)
+        build(str(first), plots=False)
+        build(str(later), plots=False)
+    joined = [f"{tmp_path / f'draw{d}'}+{tmp_path / f'draw{d}_c'}" for d in (0, 1)]
+    assert draws_board.main(joined) == 0
+    text = capsys.readouterr().out
+    assert "| a | 0.92 * | 0.50 | 0.71 | 1 of 2 |" in text
+    assert "| c | 0.60 | 0.90 * | 0.75 | 1 of 2 | 0.90 / 0.90 | 0.90 |" in text
+    assert "**c**" in text  # the pick across the joined draws
+    _write_s2r(tmp_path / "draw1_c", "a", 0, 0.55, controls, False, val=0.8)
+    build(str(tmp_path / "draw1_c"), plots=False)
+    assert draws_board.main(joined) == 2
+    err = capsys.readouterr().err
+    assert "model 'a' (detect) reads real_balanced_accuracy 0.5 on one board" in err
