@@ -56,12 +56,19 @@ def run(cfg) -> None:
              f"{summary['windows_scored']}" if "balanced_accuracy" in summary else ""))
     t = summary.get("adapted_to")
     if t is not None:
-        print(f"(adapted, {t['adaptation']}, to {t['windows']} unlabelled windows of "
-              f"{t['name']!r}, {t['path']}: "
-              + ("these windows' import" if t["same_import"] else
-                 "batch-norm statistics re-estimated on these windows" if
-                 t["readapted_by_adabn"] else "another import, applied as adapted there "
-                 "(other_target=true)") + ")")
+        where = ("batch-norm statistics re-estimated on these windows" if t["readapted_by_adabn"]
+                 else "applied as it was adapted (other_target=true)" if not t["named"]
+                 else "these windows' import" if t["same_import"]
+                 else "the import its run scored" if t["run_test_import"]
+                 else "another import, applied as adapted there (other_target=true)")
+        print(f"(adapted, {t['adaptation']}, "
+              + (f"to {t['windows']} unlabelled windows of {t['name']!r}, {t['path']}"
+                 if t["named"] else "to an import its model.json does not name")
+              + f": {where})")
+        if summary.get("adapted_windows_left_out"):
+            print(f"({summary['adapted_windows_left_out']} windows it was adapted to, the "
+                  "first half of each recording, are marked adapted_window and left out of "
+                  "the votes and the score, as its run left them out)")
     if summary.get("training_background_windows"):
         print(f"({summary['training_background_windows']} windows the model trained on, its "
               f"training set's healthy background from {summary['training_background_files']}, "

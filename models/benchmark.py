@@ -1029,12 +1029,12 @@ class ImportWindows:
     def __init__(self, path: str, meta: dict, normalize: str, half: str | None = None,
                  exclude: np.ndarray | None = None) -> None:
         self.path, self._normalize = path, normalize
-        _, labels, meta_r, self._manifest = load(path)
+        _, labels, meta_r, self.manifest = load(path)
         self._channels = real_channels(path, self.key, meta, meta_r)
         #: which of the import's rows it holds: all of them, or the first half of each
         #: recording, less the rows ``exclude`` marks (the healthy history's: the first half
         #: is taken of what the history leaves)
-        n = int(self._manifest["rows"])
+        n = int(self.manifest["rows"])
         self.rows = np.ones(n, dtype=bool) if exclude is None else ~np.asarray(exclude)
         if half == "first":
             left = np.flatnonzero(self.rows)
@@ -1292,9 +1292,14 @@ def _sim2real_record(task, fitted: dict, feats: dict, test: TestSet, proba, plac
 def adaptation_of(estimator) -> str:
     """The name of what an adapting model does with its target's windows: a torch model's
     ``adaptation`` (``adabn``, ``dann``, ``coral``, ``self_training``), ``coral_lines`` for
-    the envelope lines aligned by CORAL (:class:`brsbench.models.coral.CoralLines`)."""
+    the envelope lines aligned by CORAL (:class:`brsbench.models.coral.CoralLines`), else
+    the estimator's class name."""
+    from .coral import CoralLines
+
     method = getattr(estimator, "_method", None)
-    return method() if callable(method) else "coral_lines"
+    if callable(method):
+        return method()
+    return "coral_lines" if isinstance(estimator, CoralLines) else type(estimator).__name__
 
 
 def _save(estimator, spec: RunSpec, data: Prepared, cols, test: "TestSet | None" = None) -> dict:
@@ -1321,10 +1326,15 @@ def _save(estimator, spec: RunSpec, data: Prepared, cols, test: "TestSet | None"
                             "history_windows": [int(i) for i in r["history_windows"]]}
                            for r in bg["recordings"]]}
     if test is not None and test.target is not None:
-        target = dataset_info(test.target.path)
-        info["adapted_to"] = {"name": target["name"], "dataset_hash": target["dataset_hash"],
-                              "content_hash": target["content_hash"], "path": target["path"],
-                              "part": test.target_part, "windows": int(len(test.target)),
-                              "adaptation": adaptation_of(estimator)}
+        # the manifest the target's windows were read with; the import the run scored
+        target, scored = test.target.manifest, dataset_info(test.data_dir)
+        info["adapted_to"] = {
+            "name": target["name"], "dataset_hash": target["dataset_hash"],
+            "content_hash": content_hash(target), "path": test.target.path,
+            "test_content_hash": scored["content_hash"], "test_path": test.data_dir,
+            "part": test.target_part, "windows": int(len(test.target)),
+            "adaptation": adaptation_of(estimator),
+            **({"rows": np.flatnonzero(test.target.rows).tolist()}
+               if test.target_part == "first_half" else {})}
     return {"model_dir": save_model_to(estimator, model_dir_of(spec.path), info),
             "model_id": run_id}

@@ -470,72 +470,119 @@ def check_description(desc: dict, est: Any, meta_path: str) -> None:
     _check_adapted_to(desc, est, meta_path)
 
 
-#: what each adapting model's target windows set in it (``adapted_to.adaptation``), and the
-#: one whose whole adaptation ``predict_dataset(adabn=True)`` redoes on the windows it is given
-ADAPTATIONS = ("adabn", "dann", "coral", "self_training", "coral_lines")
 TARGET_PARTS = ("test", "first_half", "dir")
+
+
+def _adapts(est: Any) -> bool:
+    return "target_windows" in frozenset(getattr(est, "brsbench_inputs", frozenset()))
 
 
 def _check_adapted_to(desc: dict, est: Any, meta_path: str) -> None:
     """``adapted_to``, the real import whose unlabelled windows an adapting model was fitted
-    to (``benchmark._save``): present exactly where the estimator adapts (a model saved
-    before the field existed, or one whose field was removed, is refused with the fix), each
-    of its fields of its type."""
+    to (``benchmark._save``), where it is given: only for a model that adapts, each of its
+    fields of its type. An adapting model without it (saved before the field existed) is
+    ``check_target``'s to answer."""
     got = desc.get("adapted_to")
-    adapts = "target_windows" in frozenset(getattr(est, "brsbench_inputs", frozenset()))
-    if got is None and adapts:
-        field(meta_path, "adapted_to", None, False,
-              "the real import the model was adapted to (a model that adapts names it; one "
-              f"saved without it is of an older brsbench: {RESAVE})")
     if got is None:
         return
-    field(meta_path, "adapted_to", got, adapts and isinstance(got, dict),
-          "absent for a model that adapts to no target")
+    if not _adapts(est):
+        field(meta_path, "adapted_to", got, False, "absent for a model that adapts to no "
+              "target (its estimator reads no target windows)")
+    field(meta_path, "adapted_to", got, isinstance(got, dict),
+          "a mapping naming the import the model was adapted to (its name, hashes, path, "
+          "part, windows, adaptation)")
+    part = got.get("part")
+    rows = got.get("rows")
     for key, ok, what in (
             ("name", isinstance(got.get("name"), str), "a dataset name"),
             ("dataset_hash", isinstance(got.get("dataset_hash"), str), "a hash (text)"),
             ("content_hash", isinstance(got.get("content_hash"), str), "a hash (text)"),
             ("path", isinstance(got.get("path"), str), "a path (text)"),
-            ("part", got.get("part") in TARGET_PARTS, f"one of {list(TARGET_PARTS)}"),
+            ("test_content_hash", isinstance(got.get("test_content_hash"), str),
+             "the content hash (text) of the import the run scored"),
+            ("test_path", isinstance(got.get("test_path"), str), "a path (text)"),
+            ("part", part in TARGET_PARTS, f"one of {list(TARGET_PARTS)}"),
             ("windows", isinstance(got.get("windows"), int)
              and not isinstance(got.get("windows"), bool) and got["windows"] >= 2,
              "a whole number >= 2"),
-            ("adaptation", got.get("adaptation") in ADAPTATIONS,
-             f"one of {list(ADAPTATIONS)}")):
+            ("adaptation", isinstance(got.get("adaptation"), str) and got["adaptation"] != "",
+             "the adaptation's name (text)"),
+            ("rows", (rows is None) if part != "first_half" else (
+                isinstance(rows, list) and len(rows) == got.get("windows")
+                and all(isinstance(r, int) and not isinstance(r, bool) and r >= 0
+                        for r in rows) and rows == sorted(set(rows))),
+             "the import's rows the model was adapted to, ascending whole numbers, one per "
+             "window, with part first_half (absent otherwise)")):
         field(meta_path, f"adapted_to.{key}", got.get(key), ok, what)
 
 
-def check_target(desc: dict, data_dir: str, manifest: dict, adabn: bool,
-                 other_target: bool) -> dict | None:
-    """What the summary says of an adapting model's target against the windows it is applied
-    to (``None`` for a model that adapts to nothing): an aligned model read on another
-    machine's windows reads them through the first machine's moments, a silent error, so
-    windows of an import other than the one it was adapted to (by content hash) are refused
-    unless the user says so (``other_target``), or a model adapted by AdaBN alone is adapted
-    to them again (``adabn``)."""
+def check_target(desc: dict, est: Any, data_dir: str, manifest: dict, n_rows: int,
+                 adabn: bool, other_target: bool) -> tuple[dict | None, np.ndarray]:
+    """An adapting model's target against the windows it is applied to: ``(what the summary
+    says of it, or None for a model that adapts to nothing; the rows of these windows that it
+    was adapted to and that its run did not score, left out of the votes and scores)``.
+
+    An aligned model read on another machine's windows reads them through the first
+    machine's moments, a silent error: windows of an import other than the one it was adapted
+    to and the one its run scored (by content hash) are refused unless the user says so
+    (``other_target``), or a model adapted by AdaBN alone is adapted to them again
+    (``adabn``, its whole adaptation); ``adabn`` on a model adapted otherwise is refused (it
+    would re-estimate a DANN's batch norm behind its alignment). With ``split.target_part=
+    first_half``, the windows adapted to are those of the first half of each recording: on
+    that import they are marked and left out of the score, as the run left them out."""
     target = desc.get("adapted_to")
+    none = np.zeros(n_rows, dtype=bool)
+    adaptation = (target or {}).get("adaptation") or (
+        est._method() if callable(getattr(est, "_method", None)) else type(est).__name__)
+    if adabn and _adapts(est) and adaptation != "adabn":
+        raise invalid("adabn", True, f"false for a model adapted by {adaptation}",
+                      f"{desc['model']}'s adaptation is not its batch-norm statistics alone, "
+                      "which adabn=true would re-estimate behind it: leave adabn out")
+    readapted = bool(adabn and adaptation == "adabn")
+    if target is None and _adapts(est):  # saved before models named their target
+        if not (other_target or readapted):
+            raise UserError(f"{desc['model']} adapts to a target's windows, and its "
+                            "model.json names no import it was adapted to (saved before "
+                            f"brsbench recorded it): {RESAVE} to have it named, or pass "
+                            "other_target=true to apply it as it was adapted"
+                            + (", or adabn=true to adapt it to these windows"
+                               if adaptation == "adabn" else ""))
+        return {"adaptation": adaptation, "named": False, "readapted_by_adabn": readapted,
+                "same_import": None, "run_test_import": None}, none
     if target is None:
         if other_target:
             raise invalid("other_target", True, "false for a model that adapts to nothing",
                           f"{desc['model']} was fitted to no target's windows: leave "
                           "other_target out")
-        return None
-    same = content_hash(manifest) == target["content_hash"]
-    readapted = adabn and target["adaptation"] == "adabn"
-    if not (same or readapted or other_target):
+        return None, none
+    here = content_hash(manifest)
+    same, scored = here == target["content_hash"], here == target["test_content_hash"]
+    if not (same or scored or readapted or other_target):
         fix = ("pass adabn=true to re-estimate its batch-norm statistics on these windows "
-               "(its whole adaptation), or " if target["adaptation"] == "adabn" else "")
+               "(its whole adaptation), or " if adaptation == "adabn" else "")
         raise invalid("data_dir", data_dir,
                       f"the import the model was adapted to, {target['name']!r} (content "
-                      f"hash {target['content_hash']}, {target['path']})",
-                      f"{desc['model']} was aligned ({target['adaptation']}) to that "
-                      "import's unlabelled windows and reads another's through the first "
-                      f"one's statistics: {fix}train it again adapted to these "
-                      "windows (brsbench-bench ... save_model=true split.target_part=dir "
+                      f"hash {target['content_hash']}, {target['path']})"
+                      + ("" if target["test_content_hash"] == target["content_hash"] else
+                         f", or the one its run scored ({target['test_content_hash']}, "
+                         f"{target['test_path']})"),
+                      f"{desc['model']} was aligned ({adaptation}) to that import's "
+                      "unlabelled windows and reads another's through the first one's "
+                      f"statistics: {fix}train it again adapted to these windows "
+                      "(brsbench-bench ... save_model=true split.target_part=dir "
                       f"split.target_dir={data_dir}; no label of them is read), or pass "
                       "other_target=true to apply it as it was adapted")
-    return {**target, "same_import": bool(same), "readapted_by_adabn": bool(readapted and
-                                                                            not same)}
+    adapted = none.copy()
+    if same and target["part"] == "first_half":
+        rows = np.asarray(target["rows"], dtype=np.int64)
+        if rows.size and rows.max() >= n_rows:
+            raise UserError(f"{desc['model']}'s model.json: adapted_to.rows reach row "
+                            f"{int(rows.max())} of an import of {n_rows} rows whose content "
+                            f"hash is the one named; the file was edited: {RESAVE}")
+        adapted[rows] = True
+    info = {k: v for k, v in target.items() if k != "rows"}
+    return {**info, "named": True, "same_import": bool(same), "run_test_import": bool(scored),
+            "readapted_by_adabn": readapted}, adapted
 
 
 def training_background(desc: dict, labels: dict, manifest: dict) -> tuple[np.ndarray, list]:
@@ -617,7 +664,8 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     check_description(desc, est, os.path.join(model_dir_of(path), "model.json"))
     _, labels, meta, manifest = load(data_dir)
     check_compatible(desc, meta, data_dir)
-    target = check_target(desc, data_dir, manifest, adabn, other_target)
+    target, adapted = check_target(desc, est, data_dir, manifest, len(labels["sim_id"]),
+                                   adabn, other_target)
     needed = list(desc["frequency_columns"]) + (
         ["fs_hz"] if getattr(est, "speed_input", False) else [])
     absent = [c for c in needed if c not in labels]
@@ -671,7 +719,11 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     trained, files = training_background(desc, labels, manifest)
     if trained.any():
         cols["training_background"] = trained
-    scored = ~trained
+    # and those it was adapted to where its run scored the others (split.target_part=
+    # first_half), left out as the run left them out
+    if adapted.any():
+        cols["adapted_window"] = adapted
+    scored = ~trained & ~adapted
     if hist is not None:
         mask, pred_h, info = hist
         cols["history"] = mask
@@ -689,6 +741,8 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
                **({"adapted_to": target} if target is not None else {}),
                **per_recording(np.asarray(labels["sim_id"])[scored], recording[scored],
                                truth[scored], pred[scored], names)}
+    if adapted.any():
+        summary["adapted_windows_left_out"] = int(adapted.sum())
     if trained.any():
         summary["training_background_windows"] = int(trained.sum())
         summary["training_background_files"] = files

@@ -27,32 +27,55 @@ from brsbench.errors import UserError
 from brsbench.models.leaderboard import CORRECTION_NAMES, CORRECTIONS, across_draws, read_board
 
 
-#: what two boards of one draw must say alike of a model on both: its scores
+#: what two boards of one draw must say alike of a model on both: its scores, as they stand
+#: and under each correction, and the real set they are of
 SAME = ("real_balanced_accuracy", "validation_balanced_accuracy", "beats_controls",
-        "test_dataset_hash")
+        "test_dataset_hash", *(f"corrected_{c}" for c in CORRECTIONS),
+        *(f"beats_controls_{c}" for c in CORRECTIONS))
+
+
+def _join(path: str) -> list[dict]:
+    """``a+b``: the boards ``a`` and ``b`` of one draw as one, refused where a part is empty
+    or holds no row, where the boards share no model (nothing then says they are of one
+    draw), or where a model on both reads otherwise on them (``SAME``), naming both files."""
+    parts = path.split("+")
+    if any(not p for p in parts):
+        raise UserError(f"{path!r}: an empty board in the join; give each draw's boards as "
+                        "a+b (results folders or leaderboard.csv files)")
+    rows: dict = {}
+    whence: dict = {}
+    for i, part in enumerate(parts):
+        shared = 0
+        got = _read(part)
+        if not got:
+            raise UserError(f"{part}: a board with no rows; give the folder "
+                            "brsbench-leaderboard wrote")
+        for r in got:
+            key = (r.get("task"), r.get("split"), r.get("model"))
+            if key not in rows:
+                rows[key], whence[key] = r, part
+                continue
+            shared += 1
+            differ = [k for k in SAME if str(rows[key].get(k)) != str(r.get(k))]
+            if differ:
+                k = differ[0]
+                raise UserError(f"{path}: model {key[2]!r} ({key[0]}) reads {k} "
+                                f"{rows[key].get(k)!r} on {whence[key]} and {r.get(k)!r} on "
+                                f"{part}; join boards of one draw and one code, or rerun the "
+                                "model")
+        if i and not shared:
+            raise UserError(f"{path}: {part} shares no model with the boards before it, so "
+                            "nothing says they are of one draw; run one model (the family "
+                            "model, say) on both, as the draws here do")
+    return list(rows.values())
 
 
 def _read(path: str) -> list[dict]:
-    """A board's rows; ``a+b``: the boards ``a`` and ``b`` of one draw as one (models run
-    later on the same draw, in another results folder), a model on both kept once where they
-    agree on its scores (``SAME``) and refused where they do not; or a refusal naming the file
-    (missing, not text, not a CSV)."""
-    if "+" in path:
-        rows: dict = {}
-        for part in path.split("+"):
-            for r in _read(part):
-                key = (r.get("task"), r.get("split"), r.get("model"))
-                if key in rows:
-                    was = rows[key]
-                    differ = [k for k in SAME if str(was.get(k)) != str(r.get(k))]
-                    if differ:
-                        raise UserError(f"{path}: model {key[2]!r} ({key[0]}) reads "
-                                        f"{differ[0]} {was.get(differ[0])!r} on one board of "
-                                        f"the draw and {r.get(differ[0])!r} on another; join "
-                                        "boards of one draw and one code, or rerun the model")
-                    continue
-                rows[key] = r
-        return list(rows.values())
+    """A board's rows (``a+b``, where no such file or folder exists: the boards ``a`` and
+    ``b`` of one draw, ``_join``), or a refusal naming the file (missing, not text, not a
+    CSV)."""
+    if "+" in path and not os.path.exists(path):
+        return _join(path)
     path = path if path.endswith(".csv") else os.path.join(path, "leaderboard.csv")
     try:
         return read_board(path)

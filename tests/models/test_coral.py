@@ -326,10 +326,16 @@ def test_a_saved_aligned_model_names_its_target_and_predict_holds_it_to_it(synth
     assert desc["adapted_to"] == {"name": manifest["name"],
                                   "dataset_hash": manifest["dataset_hash"],
                                   "content_hash": content_hash(manifest), "path": real,
-                                  "part": "test", "windows": 32, "adaptation": "coral_lines"}
+                                  "test_content_hash": content_hash(manifest),
+                                  "test_path": real, "part": "test", "windows": 32,
+                                  "adaptation": "coral_lines"}
     cols, summary = predict_dataset(rec["model_dir"], real)
     assert summary["adapted_to"]["same_import"] is True
     assert not summary["adapted_to"]["readapted_by_adabn"]
+    assert "adapted_window" not in cols  # part=test: the run scored the windows it saw
+    with pytest.raises(UserError, match="adabn must be false for a model adapted by "
+                                        "coral_lines"):
+        predict_dataset(rec["model_dir"], real, adabn=True)
     # the same windows, labels swapped, are another import: its content differs
     assert content_hash(benchmark.load(other)[3]) != desc["adapted_to"]["content_hash"]
     code, err = cli(capsys, f"model={rec['model_dir']}", f"data_dir={other}",
@@ -348,10 +354,18 @@ def test_a_saved_aligned_model_names_its_target_and_predict_holds_it_to_it(synth
     said = json.loads((tmp_path / "q" / "summary.json").read_text())
     assert said["adapted_to"]["name"] == manifest["name"]
 
+    # saved before models named their target: refused with the fixes, applied when asked
     edit_json(rec["model_dir"], lambda d: d.pop("adapted_to"))
     code, err = cli(capsys, f"model={rec['model_dir']}", f"data_dir={real}",
                     f"out_dir={tmp_path / 'z'}")
-    assert code != 0 and "adapted_to" in err and "re-save" in err
+    assert code != 0 and "names no import it was adapted to" in err
+    assert "re-save" in err and "other_target=true" in err and "damaged" not in err
+    _, old = predict_dataset(rec["model_dir"], real, other_target=True)
+    assert old["adapted_to"]["named"] is False
+    edit_json(rec["model_dir"], lambda d: d.update(adapted_to="ra"))
+    code, err = cli(capsys, f"model={rec['model_dir']}", f"data_dir={real}",
+                    f"out_dir={tmp_path / 'z'}")
+    assert code != 0 and "adapted_to must be a mapping naming the import" in err
     edit_json(rec["model_dir"], lambda d: d.update(adapted_to={**desc["adapted_to"],
                                                                "windows": 1}))
     code, err = cli(capsys, f"model={rec['model_dir']}", f"data_dir={real}",
@@ -373,3 +387,49 @@ def test_a_model_that_adapts_to_nothing_names_no_target(synth, real_pair, tmp_pa
     with pytest.raises(UserError, match="other_target must be false for a model that adapts "
                                         "to nothing"):
         predict_dataset(rec["model_dir"], real_pair[1], other_target=True)
+
+
+def test_a_model_adapted_to_another_import_or_a_first_half_is_held_to_its_run(synth, real_pair,
+                                                                             tmp_path):
+    """``split.target_part=dir``: the model adapted to the other import applies to it and to
+    the import its run scored, and no third; ``first_half``: applied to its import, the
+    windows it was adapted to (the first half of each recording) are marked and left out of
+    the votes and the score, which then reads the windows its run scored."""
+    from brsbench.models.data import content_hash
+    from brsbench.models.persist import predict_dataset
+
+    real, other = real_pair
+    third = real_recordings(tmp_path, [("healthy", 1.5), ("ball", 1.5)], name="rd",
+                            rpms=[1650, 1900])
+    rec = benchmark.run("coral", _model(), data_dir=synth, results_dir=str(tmp_path / "d"),
+                        task="diagnose", split="sim2real", seed=0, save_model=True,
+                        split_kwargs={"test_dir": real, "target_part": "dir",
+                                      "target_dir": other})
+    _, desc = load_model(rec["model_dir"])
+    t = desc["adapted_to"]
+    assert (t["path"], t["test_path"], t["part"]) == (other, real, "dir")
+    assert t["content_hash"] == content_hash(benchmark.load(other)[3]) != t["test_content_hash"]
+    _, on_target = predict_dataset(rec["model_dir"], other)
+    _, on_test = predict_dataset(rec["model_dir"], real)
+    assert on_target["adapted_to"]["same_import"] and not on_target["adapted_to"][
+        "run_test_import"]
+    assert on_test["adapted_to"]["run_test_import"] and not on_test["adapted_to"][
+        "same_import"]
+    assert on_test["balanced_accuracy"] == pytest.approx(
+        rec["sim2real"]["model"]["balanced_accuracy"], abs=1e-12)
+    with pytest.raises(UserError, match=r"or the one its run scored \("):
+        predict_dataset(rec["model_dir"], third)
+
+    rec = benchmark.run("coral", _model(), data_dir=synth, results_dir=str(tmp_path / "h"),
+                        task="diagnose", split="sim2real", seed=0, save_model=True,
+                        split_kwargs={"test_dir": real, "target_part": "first_half"})
+    _, desc = load_model(rec["model_dir"])
+    _, lr, _, _ = benchmark.load(real)
+    want = np.flatnonzero(benchmark.first_half(lr)).tolist()
+    assert desc["adapted_to"]["rows"] == want and desc["adapted_to"]["windows"] == len(want)
+    cols, summary = predict_dataset(rec["model_dir"], real)
+    np.testing.assert_array_equal(np.flatnonzero(cols["adapted_window"]), want)
+    assert summary["adapted_windows_left_out"] == len(want) == 16
+    assert summary["windows_scored"] == rec["n_test"] == 16
+    assert summary["balanced_accuracy"] == pytest.approx(
+        rec["sim2real"]["model"]["balanced_accuracy"], abs=1e-12)

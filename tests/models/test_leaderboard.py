@@ -352,4 +352,17 @@ def test_two_boards_of_one_draw_join_where_they_agree(tmp_path, capsys):
     build(str(tmp_path / "draw1_c"), plots=False)
     assert draws_board.main(joined) == 2
     err = capsys.readouterr().err
-    assert "model 'a' (detect) reads real_balanced_accuracy 0.5 on one board" in err
+    assert (f"model 'a' (detect) reads real_balanced_accuracy 0.5 on {tmp_path / 'draw1'} "
+            f"and 0.55 on {tmp_path / 'draw1_c'}") in err
+    # a board that shares no model with its draw's is not known to be of that draw
+    _write_s2r(tmp_path / "lone", "c", 0, 0.7, controls, True, val=0.9)
+    build(str(tmp_path / "lone"), plots=False)
+    assert draws_board.main([f"{tmp_path / 'draw0'}+{tmp_path / 'lone'}"]) == 2
+    assert "shares no model with the boards before it" in capsys.readouterr().err
+    assert draws_board.main([f"{tmp_path / 'draw0'}+"]) == 2
+    assert "an empty board in the join" in capsys.readouterr().err
+    # a folder whose name holds '+' is one board
+    plus = tmp_path / "run+1"
+    _write_s2r(plus, "a", 0, 0.92, controls, True, val=0.8)
+    build(str(plus), plots=False)
+    assert draws_board.main([str(plus)]) == 0

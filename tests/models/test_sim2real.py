@@ -427,8 +427,11 @@ def test_an_adapted_cnn_applied_to_another_import_is_refused_unless_adapted_agai
         predict_dataset(models["adabn"], real_pair[1])
     _, again = predict_dataset(models["adabn"], real_pair[1], adabn=True)
     assert again["adapted_to"]["readapted_by_adabn"] and not again["adapted_to"]["same_import"]
-    with pytest.raises(UserError, match="data_dir must be the import the model was adapted to"):
-        predict_dataset(models["dann"], real_pair[1], adabn=True)
+    _, again_same = predict_dataset(models["adabn"], real_pair[0], adabn=True)
+    assert again_same["adapted_to"]["readapted_by_adabn"]  # said wherever it was redone
+    for data_dir in real_pair:  # DANN's alignment is not its batch norm: never re-estimated
+        with pytest.raises(UserError, match="adabn must be false for a model adapted by dann"):
+            predict_dataset(models["dann"], data_dir, adabn=True)
     _, other = predict_dataset(models["dann"], real_pair[1], other_target=True)
     assert not other["adapted_to"]["same_import"]
     assert not other["adapted_to"]["readapted_by_adabn"]
