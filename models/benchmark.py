@@ -51,7 +51,7 @@ from .data import (NORMALIZE, NORMALIZE_CHOICE, check_compatible, content_hash, 
                    window_keys)
 from .features import Signal3D
 from . import history as H
-from .persist import model_dir_of
+from .persist import adaptation_of, model_dir_of
 from .persist import save_model as save_model_to
 from .record import PHASES, TARGET_PARTS, ResultRecord
 from .sim2real import (MARGIN, PLACEBO_FACTOR, control_features, control_proba, corrections,
@@ -1287,19 +1287,6 @@ def _sim2real_record(task, fitted: dict, feats: dict, test: TestSet, proba, plac
             "margin": MARGIN, "placebo_factor": PLACEBO_FACTOR,
             "per_recording": per_recording(np.asarray(test.labels["sim_id"]), recording,
                                            test.y, pred, class_names)}
-
-
-def adaptation_of(estimator) -> str:
-    """The name of what an adapting model does with its target's windows: a torch model's
-    ``adaptation`` (``adabn``, ``dann``, ``coral``, ``self_training``), ``coral_lines`` for
-    the envelope lines aligned by CORAL (:class:`brsbench.models.coral.CoralLines`), else
-    the estimator's class name."""
-    from .coral import CoralLines
-
-    method = getattr(estimator, "_method", None)
-    if callable(method):
-        return method()
-    return "coral_lines" if isinstance(estimator, CoralLines) else type(estimator).__name__
 
 
 def _save(estimator, spec: RunSpec, data: Prepared, cols, test: "TestSet | None" = None) -> dict:

@@ -474,7 +474,23 @@ TARGET_PARTS = ("test", "first_half", "dir")
 
 
 def _adapts(est: Any) -> bool:
+    """Whether the estimator adapts to a target's windows: its ``brsbench_inputs`` hold
+    ``target_windows`` (as ``benchmark.declared_inputs`` reads them; read here directly, the
+    bench importing this module)."""
     return "target_windows" in frozenset(getattr(est, "brsbench_inputs", frozenset()))
+
+
+def adaptation_of(estimator: Any) -> str:
+    """The name of what an adapting model does with its target's windows (``adapted_to``'s
+    ``adaptation``): a torch model's ``adaptation`` (``adabn``, ``dann``, ``coral``,
+    ``self_training``), ``coral_lines`` for the envelope lines aligned by CORAL
+    (:class:`brsbench.models.coral.CoralLines`), else the estimator's class name."""
+    from .coral import CoralLines
+
+    method = getattr(estimator, "_method", None)
+    if callable(method):
+        return method()
+    return "coral_lines" if isinstance(estimator, CoralLines) else type(estimator).__name__
 
 
 def _check_adapted_to(desc: dict, est: Any, meta_path: str) -> None:
@@ -532,8 +548,7 @@ def check_target(desc: dict, est: Any, data_dir: str, manifest: dict, n_rows: in
     that import they are marked and left out of the score, as the run left them out."""
     target = desc.get("adapted_to")
     none = np.zeros(n_rows, dtype=bool)
-    adaptation = (target or {}).get("adaptation") or (
-        est._method() if callable(getattr(est, "_method", None)) else type(est).__name__)
+    adaptation = (target or {}).get("adaptation") or adaptation_of(est)
     if adabn and _adapts(est) and adaptation != "adabn":
         raise invalid("adabn", True, f"false for a model adapted by {adaptation}",
                       f"{desc['model']}'s adaptation is not its batch-norm statistics alone, "

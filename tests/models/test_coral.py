@@ -362,6 +362,7 @@ def test_a_saved_aligned_model_names_its_target_and_predict_holds_it_to_it(synth
     assert "re-save" in err and "other_target=true" in err and "damaged" not in err
     _, old = predict_dataset(rec["model_dir"], real, other_target=True)
     assert old["adapted_to"]["named"] is False
+    assert old["adapted_to"]["adaptation"] == "coral_lines"  # named as a saving run names it
     edit_json(rec["model_dir"], lambda d: d.update(adapted_to="ra"))
     code, err = cli(capsys, f"model={rec['model_dir']}", f"data_dir={real}",
                     f"out_dir={tmp_path / 'z'}")
