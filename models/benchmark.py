@@ -347,9 +347,14 @@ class GeneralEstimator:
                                                       **_freqs_kw(self.cols, cond)}.items()})
         return kw
 
-    def fit(self, spec: RunSpec, data: Prepared, test: "TestSet") -> float:
+    def fit(self, spec: RunSpec, data: Prepared, test: "TestSet",
+            checkpoint: bool = True) -> float:
+        """Fit on the training rows, handed what the estimator declares (``test.target``:
+        the windows an adapting model adapts to); ``checkpoint=False`` keeps a torch model's
+        weights in memory only (a copy fitted for validation, beside the run's own)."""
         if "checkpoint" in self.takes:
-            self.estimator.set_params(checkpoint_path=spec.path[:-len(".json")] + ".pt")
+            self.estimator.set_params(checkpoint_path=spec.path[:-len(".json")] + ".pt"
+                                      if checkpoint else None)
         if "progress" in self.takes and spec.progress:
             self.estimator.set_params(progress=True)
         kw = self.fit_kwargs(data, test)
@@ -433,7 +438,8 @@ class Sim2RealStep:
     on ``size_shift``)."""
 
     #: the split keys that are the step's, not ``make_split``'s
-    KEYS = ("test_dir", "target_part", "target_dir", "history_recordings", "history_fraction")
+    KEYS = ("test_dir", "target_part", "target_dir", "history_recordings", "history_fraction",
+            "validate_adapted")
 
     @staticmethod
     def applies(spec: RunSpec) -> bool:
@@ -447,12 +453,20 @@ class Sim2RealStep:
         part = spec.split_kwargs.get("target_part", "test")
         target_dir = spec.split_kwargs.get("target_dir")
         if not Sim2RealStep.applies(spec):
-            for key in ("target_part", "target_dir", "history_recordings", "history_fraction"):
+            for key in ("target_part", "target_dir", "history_recordings", "history_fraction",
+                        "validate_adapted"):
                 if spec.split_kwargs.get(key) is not None:
                     raise invalid(f"split.{key}", spec.split_kwargs[key],
                                   "set only with split=sim2real",
                                   "a split of one dataset has no target domain; leave it out")
             return
+        adapted = spec.split_kwargs.get("validate_adapted", True)
+        if adapted is not None and not isinstance(adapted, bool):
+            raise invalid("split.validate_adapted", adapted, "true or false",
+                          "true (the default) validates a model that adapts as it is used: a "
+                          "copy of it adapted to the validation windows, unlabelled, scores "
+                          "them; false reads them through the model adapted to the real "
+                          "target (and saves the copy's training)")
         if part not in TARGET_PARTS:
             raise invalid("split.target_part", part, f"one of {list(TARGET_PARTS)}",
                           "split.target_part=test adapts to every window of the test import "
@@ -649,10 +663,15 @@ class Sim2RealStep:
         v = {"scheme": spec.split_kwargs.get("validation", "random"),
              "windows": int(len(data.val)), "balanced_accuracy": None}
         full_val, y_val = None, None
+        judge = strategy  # what reads the validation windows
         if len(data.val):
             val = TestSet(x=data.x[data.val], labels=data.rows(data.val), y=data.y[data.val],
                           data_dir=spec.data_dir, rows=data.val)
-            pv, _ = strategy.predict_proba(val)
+            if "target_windows" in declared_inputs(strategy.estimator):
+                judge, v["adapted"] = Sim2RealStep.adapted_alike(spec, data, strategy, val)
+                if v["adapted"]:
+                    v["adapted_seconds"] = judge.fit_seconds
+            pv, _ = judge.predict_proba(val)
             full_val, y_val = full_proba(pv, strategy.classes_, n), val.y
             v["balanced_accuracy"] = balanced_accuracy(y_val, full_val.argmax(axis=1))
             if spec.task == "detect" and len(np.unique(y_val)) == 2:
@@ -671,20 +690,45 @@ class Sim2RealStep:
                "corrected": corrections(test.y, ev.full, full_val, y_val, priors, h)}
         if len(data.val):  # the controls under the same corrections, to beat them there too
             out["controls_corrected"] = Sim2RealStep.corrected_controls(
-                data, test, val, strategy, priors, shares, fitted, feats, placebo, hist)
+                data, test, val, strategy, priors, shares, fitted, feats, placebo, hist,
+                judge)
         return out
+
+    @staticmethod
+    def adapted_alike(spec: RunSpec, data: Prepared, strategy: FitStrategy,
+                      val: "TestSet") -> tuple[FitStrategy, bool]:
+        """What validates a model that adapts (``split.validate_adapted``, true by default):
+        a copy of it fitted as the run fitted it, on the same training windows, but adapted
+        to the validation windows (``val``: their windows and operating conditions, never
+        their labels) where the run's model adapted to the real target, and the flag
+        ``True``; so that the validation score, the pick read from it and the offsets chosen
+        on it are those of the model as it is used on a machine it has not seen (the model
+        adapted to the real target reads the validation rigs through the real machine's
+        statistics, which no use of it does). A torch copy chooses its epoch on the same
+        validation windows, as every torch model's validation does. With the option false,
+        ``(strategy, False)``: the model adapted to the real target reads them."""
+        if not spec.split_kwargs.get("validate_adapted", True):
+            return strategy, False
+        judge = GeneralEstimator(clone(strategy.estimator))
+        target = TestSet(x=val.x, labels=val.labels, y=val.y, data_dir=val.data_dir,
+                         rows=val.rows, target=val.x)
+        judge.fit_seconds = judge.fit(spec, data, target, checkpoint=False)
+        return judge, True
 
     @staticmethod
     def corrected_controls(data: Prepared, test: "TestSet", val: "TestSet",
                            strategy: FitStrategy, priors: np.ndarray, shares: np.ndarray,
                            fitted: dict, f_test: dict, placebo_test: np.ndarray | None,
-                           hist: "TestSet | None" = None) -> dict:
+                           hist: "TestSet | None" = None,
+                           judge: FitStrategy | None = None) -> dict:
         """The RMS and kurtosis controls (``fitted`` on the training windows, read on the test
         windows' features ``f_test``), and the placebo where the model has one, under each
         correction of ``corrections``: each control's own validation probabilities (on the
         same rig-shift windows) set its offsets, as the model's set the model's, and its own
         probabilities on the history (``hist``) its history threshold. The controls'
-        posteriors assume the training class shares, the placebo's the model's."""
+        posteriors assume the training class shares, the placebo's the model's. ``judge``:
+        the model that read the validation windows (``adapted_alike``; ``strategy`` without
+        it), whose placebo reads them too."""
         n = len(data.class_names)
         out = {}
         f_val = control_features(val.x)
@@ -699,7 +743,8 @@ class Sim2RealStep:
             out[name] = corrections(test.y, pt, pv, val.y, shares, on_history(
                 lambda: full_proba(control_proba(rule, f_hist[name]), rule.classes_, n)))
         if placebo_test is not None:
-            pv = full_proba(strategy.placebo(val), strategy.classes_, n)
+            judge = judge or strategy
+            pv = full_proba(judge.placebo(val), judge.classes_, n)
             pt = full_proba(placebo_test, strategy.classes_, n)
             out["placebo"] = corrections(test.y, pt, pv, val.y, priors, on_history(
                 lambda: full_proba(strategy.placebo(hist), strategy.classes_, n)))

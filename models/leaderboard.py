@@ -127,6 +127,24 @@ def _check_one_target(key: tuple, rs: list[dict]) -> None:
                "own results directory"))
 
 
+def _check_one_validation(key: tuple, rs: list[dict]) -> None:
+    """The seeds of an adapting model averaged into one entry were validated alike: a seed
+    validated by a copy adapted to the validation windows (``split.validate_adapted``) and
+    one read through the model adapted to the real target are different measures."""
+    seen = defaultdict(list)
+    for r in rs:
+        v = (r.get("sim2real") or {}).get("validation")
+        if isinstance(v, dict):
+            seen[v.get("adapted") is True].append(r.get("_path", f"seed {r.get('seed')}"))
+    if len(seen) > 1:
+        raise MixedDatasetsError(
+            f"{'/'.join(key)}: the seeds were validated two ways (adapted to the validation "
+            f"windows: {seen[True][0]}; through the model adapted to the real target: "
+            f"{seen[False][0]}); rerun the older seeds (split.validate_adapted=true, the "
+            "default), or keep split.validate_adapted=false's results in their own results "
+            "directory")
+
+
 def history_of(r: dict) -> tuple | None:
     """The healthy history a sim-to-real result held out (how it was named, the recordings,
     the share, the dataset's content), or None."""
@@ -193,6 +211,7 @@ def aggregate(records: list[dict]) -> list[dict]:
     for (task, split, model), rs in groups.items():
         _check_one_test_set((task, split, model), rs)
         _check_one_target((task, split, model), rs)
+        _check_one_validation((task, split, model), rs)
         row = {"task": task, "split": split, "model": model, "seeds": len(rs),
                "seed_list": sorted(r["seed"] for r in rs)}
         for m in METRICS[task]:
@@ -309,6 +328,9 @@ def _sim2real_row(row: dict, rs: list[dict]) -> None:
     row["validation_scheme"] = ", ".join(sorted(schemes)) or "-"
     row["validation_balanced_accuracy"], row["validation_balanced_accuracy_std"] = _mean_std(
         x.get("validation", {}).get("balanced_accuracy") for x in s2r)
+    # an adapting model validated as it is used, adapted to the validation windows
+    row["validation_adapted"] = all(x.get("validation", {}).get("adapted") is True
+                                    for x in s2r)
     for c in CORRECTIONS:
         row[f"corrected_{c}"], _ = _mean_std(
             x.get("corrected", {}).get(c, {}).get("balanced_accuracy") for x in s2r)
@@ -560,7 +582,8 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
              "the model's balanced accuracy on its synthetic validation windows "
              f"({', '.join(sorted({r.get('validation_scheme', '-') for r in rs}))}: rig_shift "
              "holds out the rigs toward a corner of the randomised rig space), the score a "
-             "user without real labels can read; the pick (marked) is the highest. Corrected "
+             "user without real labels can read; the pick (marked) is the highest. "
+             + _adapted_phrase(rs) + "Corrected "
              "(no real label read): val offsets, per-class offsets of the log-probabilities "
              "chosen on the validation windows (with two classes, the threshold); EM prior, "
              "the target's class priors re-estimated from its unlabelled windows (Saerens et "
@@ -587,7 +610,8 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
             + " | ".join(format_mean_std(r[f"control_{c}"], None) for c in CONTROLS)
             + f" | {'yes' if r['beats_controls'] else '**no**'} | "
             f"{format_mean_std(r['vote_balanced_accuracy'], None, 2)} | "
-            f"{format_mean_std(r.get('validation_balanced_accuracy', math.nan), None, 2)} | "
+            f"{format_mean_std(r.get('validation_balanced_accuracy', math.nan), None, 2)}"
+            f"{' (a)' if _adapted(r) else ''} | "
             + " | ".join(format_mean_std(r.get(f"corrected_{c}", math.nan), None, 2)
                          for c in shown)
             + " | " + " / ".join(_verdict(r.get(f"beats_controls_{c}")) for c in shown)
@@ -595,6 +619,31 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
     summary = pick_summary(rs)
     return (lines + _one_class_rows(rs, task, len(shown)) + ([""] + [summary] if summary else [])
             + [""])
+
+
+def _adapted(r: dict) -> bool:
+    """Whether a row's model was validated adapted to the validation windows (a board read
+    back from its CSV by ``read_board`` has the flag typed back, or NaN before it)."""
+    return r.get("validation_adapted") is True
+
+
+def _adapts(r: dict) -> bool:
+    """Whether a row's model adapts to the target (it names the scope or the import)."""
+    return any(isinstance(r.get(k), str) for k in ("target_scope", "target_dataset"))
+
+
+def _adapted_phrase(rs: list[dict]) -> str:
+    """What (a) marks on the board, and how the other adapting models were validated."""
+    said = []
+    if any(_adapted(r) for r in rs):
+        said.append("(a): a model that adapts, validated as it is used: a copy trained alike "
+                    "and adapted, unlabelled, to the validation windows scores them, and its "
+                    "val offsets are chosen there.")
+    if any(_adapts(r) and not _adapted(r) for r in rs):
+        said.append("An adapting model without (a) read the validation windows through its "
+                    "adaptation to the real target (split.validate_adapted=false, or a record "
+                    "from before the option).")
+    return " ".join(said) + (" " if said else "")
 
 
 def _verdict(v) -> str:

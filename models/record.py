@@ -235,6 +235,10 @@ def _check_sim2real(s2r: Any, where: str) -> None:
                 score(f"controls_corrected.{name}.{c}", sc)
     if "validation" in s2r:
         score("validation", s2r["validation"])
+        adapted = s2r["validation"].get("adapted")
+        if adapted is not None and not isinstance(adapted, bool):
+            raise UserError(f"{where}: sim2real.validation.adapted must be true or false, got "
+                            f"{adapted!r}; {FIX}")
     if "history" in s2r:  # the healthy history a run held out, as the board reads it
         h = s2r["history"]
         if not isinstance(h, dict):

@@ -236,7 +236,9 @@ def test_in_the_bench_it_adapts_to_the_real_windows_never_their_labels(synth, re
         rec = benchmark.run("coral", est, data_dir=synth, results_dir=str(tmp_path / f"r{i}"),
                             task="diagnose", split="sim2real", seed=0, save_model=True,
                             split_kwargs={"test_dir": real})
-        fit, placebo = calls  # the model, then its placebo's copy
+        # the model, its placebo's copy, then the copy adapted to the validation windows
+        # and its placebo (test_validated_as_it_is_used_adapted_to_the_validation_windows)
+        fit, placebo, _, _ = calls
         assert set(fit) == {"X", "y", "freqs", "X_target", "freqs_target"}  # no target label
         xr, lr, _, _ = benchmark.load(real)
         cols = needs_frequencies(est)
@@ -272,6 +274,99 @@ def test_in_the_bench_it_adapts_to_the_real_windows_never_their_labels(synth, re
             np.testing.assert_allclose(loaded.predict_proba(xr, **kw),
                                        est.predict_proba(xr, **kw), rtol=1e-9)
     np.testing.assert_array_equal(probs[0], probs[1])
+
+
+def test_validated_as_it_is_used_adapted_to_the_validation_windows(synth, real_pair,
+                                                                   tmp_path, calls):
+    """``split.validate_adapted`` (true by default): the validation score is a copy's,
+    trained on the same windows and adapted to the validation windows and their frequencies
+    (never their labels), as the run's model was to the real ones; its placebo's copy is
+    adapted to them at the placebo's frequencies; the val offsets are chosen on the copy's
+    probabilities. The saved model is the one adapted to the real windows. With the option
+    false, the model adapted to the real windows reads the validation windows, as before."""
+    from brsbench.models.sim2real import apply_offsets
+    from brsbench.models.tasks import full_proba
+
+    real = real_pair[0]
+    rec = benchmark.run("coral", _model(), data_dir=synth, results_dir=str(tmp_path / "a"),
+                        task="diagnose", split="sim2real", seed=0, save_model=True,
+                        split_kwargs={"test_dir": real})
+    fit, _, vfit, vplacebo = calls
+    est = _model()
+    data = benchmark.prepare(benchmark.RunSpec(
+        model_name="coral", data_dir=synth, results_dir="unused", task="diagnose",
+        split="sim2real", seed=0, split_kwargs={"test_dir": real}))
+    cols = needs_frequencies(est)
+    xv = data.x[data.val]
+    fv = np.stack([data.rows(data.val)[c] for c in cols], 1)
+    assert set(vfit) == {"X", "y", "freqs", "X_target", "freqs_target"}  # no validation label
+    np.testing.assert_array_equal(vfit["X"], fit["X"])
+    np.testing.assert_array_equal(vfit["y"], fit["y"])
+    np.testing.assert_array_equal(vfit["X_target"], xv)
+    np.testing.assert_array_equal(vfit["freqs_target"], fv)
+    np.testing.assert_array_equal(vplacebo["X_target"], xv)
+    np.testing.assert_allclose(vplacebo["freqs_target"], fv * PLACEBO_FACTOR)
+    v = rec["sim2real"]["validation"]
+    assert v["adapted"] is True and v["adapted_seconds"] > 0 and v["windows"] == len(xv)
+    with sklearn.config_context(enable_metadata_routing=True):
+        est.fit(vfit["X"], vfit["y"], freqs=vfit["freqs"], X_target=xv, freqs_target=fv)
+        pv = full_proba(est.predict_proba(xv, freqs=fv), est.classes_, len(data.class_names))
+    yv = data.y[data.val]
+    assert v["balanced_accuracy"] == pytest.approx(balanced_accuracy(yv, pv.argmax(1)),
+                                                   abs=1e-12)
+    offsets = rec["sim2real"]["corrected"]["val_offsets"]
+    assert offsets["validation_balanced_accuracy"] == pytest.approx(balanced_accuracy(
+        yv, apply_offsets(pv, np.asarray(offsets["offsets"])).argmax(1)), abs=1e-12)
+    loaded, _ = load_model(rec["model_dir"])
+    assert loaded.n_target_windows_ == rec["sim2real"]["n_target"] != len(xv)
+
+    calls.clear()
+    off = benchmark.run("coral", _model(), data_dir=synth, results_dir=str(tmp_path / "b"),
+                        task="diagnose", split="sim2real", seed=0,
+                        split_kwargs={"test_dir": real, "validate_adapted": False})
+    assert len(calls) == 2 and off["sim2real"]["validation"]["adapted"] is False
+    assert "adapted_seconds" not in off["sim2real"]["validation"]
+    with sklearn.config_context(enable_metadata_routing=True):
+        own = full_proba(loaded.predict_proba(xv, freqs=fv), loaded.classes_,
+                         len(data.class_names))
+    assert off["sim2real"]["validation"]["balanced_accuracy"] == pytest.approx(
+        balanced_accuracy(yv, own.argmax(1)), abs=1e-12)
+    assert off["sim2real"]["model"] == rec["sim2real"]["model"]  # the real score unmoved
+
+
+def test_the_board_marks_an_adapted_validation_and_never_mixes_the_two(synth, real_pair,
+                                                                      tmp_path):
+    """The board marks a validation adapted alike ``(a)`` and says what it is; an adapting
+    model read the other way says so; seeds validated both ways are refused as one entry."""
+    from brsbench.models.leaderboard import MixedDatasetsError, build
+
+    def board(name, **kw):
+        for seed, adapted in kw.items():
+            benchmark.run("coral", _model(), data_dir=synth, results_dir=str(tmp_path / name),
+                          task="diagnose", split="sim2real", seed=int(seed[1:]),
+                          split_kwargs={"test_dir": real_pair[0],
+                                        "validate_adapted": adapted})
+        return build(str(tmp_path / name), plots=False)
+
+    md, rows, _ = board("a", s0=True)
+    assert rows[0]["validation_adapted"] is True
+    assert "| 1 | coral (pick) |" in md and "(a) |" in md
+    assert "(a): a model that adapts, validated as it is used" in md
+    assert "without (a)" not in md
+    md, rows, _ = board("b", s0=False)
+    assert rows[0]["validation_adapted"] is False and "(a) |" not in md
+    assert "An adapting model without (a) read the validation windows through" in md
+    with pytest.raises(MixedDatasetsError, match=r"diagnose/sim2real/coral: the seeds were "
+                                                 r"validated two ways .*rerun the older seeds"):
+        board("c", s0=True, s1=False)
+
+
+@pytest.mark.parametrize("value", ["yes", 1, [True]])
+def test_a_bad_validate_adapted_is_refused_by_key(synth, real_pair, tmp_path, value):
+    with pytest.raises(UserError, match=r"split.validate_adapted must be true or false"):
+        benchmark.run("coral", _model(), data_dir=synth, results_dir=str(tmp_path),
+                      task="diagnose", split="sim2real", seed=0,
+                      split_kwargs={"test_dir": real_pair[0], "validate_adapted": value})
 
 
 def test_first_half_and_another_import_hand_over_their_own_frequencies(synth, real_pair,

@@ -105,12 +105,18 @@ def test_no_history_window_is_ever_a_test_window(track, tmp_path):
 def test_the_track_trains_on_no_test_window_and_no_real_label(track, tmp_path):
     Spy.fitted.clear()
     Spy.asked.clear()
+    Spy.fit_kwargs.clear()
     rec = _run(track, tmp_path)
     x, labels = _real(track)
     hist = H.history_mask(load(track["synth"])[3]["background"], labels)
     fitted = np.concatenate(Spy.fitted)
-    assert len(fitted) == rec["n_train"] + rec["n_val"] > 0
+    # the model, then its copy adapted to the validation windows (split.validate_adapted),
+    # each on the same training and validation windows
+    assert len(fitted) == 2 * (rec["n_train"] + rec["n_val"]) > 0
     assert not _same_rows(fitted, x[~hist])  # training sees history windows only
+    assert rec["sim2real"]["validation"]["adapted"] is True
+    copy_target = Spy.fit_kwargs[1]["X_target"]
+    assert len(copy_target) == rec["n_val"] and not _same_rows(copy_target, x)
     # the training labels are the simulations', never the real set's: the training set's
     # label columns hold no real condition
     _, lt, _, _ = load(track["synth"])

@@ -91,8 +91,11 @@ def test_a_model_declaring_target_windows_gets_them_and_never_their_labels(synth
     rec = benchmark.run("adapts", TakesTargetWindows(), data_dir=synth,
                         results_dir=str(tmp_path / "r"), task="detect", split="sim2real",
                         seed=0, split_kwargs={"test_dir": real})
-    (call,) = TakesTargetWindows.seen
-    assert set(call) == {"X", "X_target"}  # no y_target, no labels of any kind
+    # the run's fit, then its copy adapted to the validation windows (split.validate_adapted)
+    call, copy = TakesTargetWindows.seen
+    assert set(call) == set(copy) == {"X", "X_target"}  # no y_target, no labels of any kind
+    np.testing.assert_array_equal(copy["X"], call["X"])
+    assert len(copy["X_target"]) == rec["n_val"] and np.abs(copy["X_target"] - 123.0).min() > 1
     target = np.asarray(call["X_target"])
     # every window of the import, the outer-race recording the detect task leaves out too:
     # which windows a task scores is chosen by their labels, which an adapter sees never is
@@ -339,6 +342,19 @@ def test_rig_shift_validation_and_corrections_reach_the_record(tmp_path):
         balanced_accuracy(data.y[data.val], apply_offsets(pv, b).argmax(axis=1)))
 
 
+def _run_and_validation_fits(calls: list) -> dict:
+    """The run's fit of an adapting model, from its two (``calls``): the second is the copy
+    that validates it (``split.validate_adapted``), trained on the same windows and adapted
+    to the synthetic validation windows, never to a real one, and never given a label the
+    run's fit was not."""
+    call, copy = calls
+    assert set(copy) == set(call)
+    for k in ("X", "y", "X_val", "y_val"):
+        np.testing.assert_array_equal(copy[k], call[k])
+    np.testing.assert_array_equal(copy["X_target"], call["X_val"])
+    return call
+
+
 class SpyTorch(TorchClassifier):
     """The real TorchClassifier, recording every keyword its fit is given and the windows of
     every later prediction."""
@@ -384,7 +400,7 @@ def test_an_adapting_cnn_sees_the_real_windows_never_their_labels(adaptation, sy
         rec = benchmark.run(adaptation, est, data_dir=synth, results_dir=str(tmp_path / f"r{i}"),
                             task="detect", split="sim2real", seed=0, save_model=True,
                             split_kwargs={"test_dir": test_dir})
-        (call,) = SpyTorch.calls
+        call = _run_and_validation_fits(SpyTorch.calls)
         assert set(call) == {"X", "y", "X_val", "y_val", "X_target"}  # no target label
         assert np.abs(call["X_target"] - 123.0).max() < 0.01 and len(call["X_target"]) == 16
         assert np.abs(call["X"] - 123.0).min() > 1.0
@@ -469,7 +485,7 @@ def test_target_part_first_half_adapts_on_the_first_half_and_scores_the_second(s
     rec = benchmark.run("half", SpyTorch(**ADAPT, adaptation="coral"), data_dir=synth,
                         results_dir=str(tmp_path / "r"), task="detect", split="sim2real",
                         seed=0, split_kwargs={"test_dir": real, "target_part": "first_half"})
-    (call,) = SpyTorch.calls
+    call = _run_and_validation_fits(SpyTorch.calls)
     seen = np.round(call["X_target"][:, 0, :].mean(axis=1)).astype(int)
     assert sorted(seen.tolist()) == [100, 101, 102, 103, 200, 201, 202, 203]
     # the first windows asked about are the test set (then the synthetic validation)
@@ -575,7 +591,7 @@ def test_target_part_dir_adapts_to_another_import_never_its_labels(synth, real_p
                             task="detect", split="sim2real", seed=0,
                             split_kwargs={"test_dir": real_pair[0], "target_part": "dir",
                                           "target_dir": target})
-        (call,) = SpyTorch.calls
+        call = _run_and_validation_fits(SpyTorch.calls)
         assert set(call) == {"X", "y", "X_val", "y_val", "X_target"}
         assert np.abs(call["X_target"] - 321.0).max() < 0.01 and len(call["X_target"]) == 12
         assert rec["n_test"] == 16  # every test window scored: none of them adapted to
