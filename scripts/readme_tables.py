@@ -98,7 +98,8 @@ def choice(name: str) -> str:
     """Model choice without real labels: per task, each model's validation score (on the
     rig-shift validation windows), its real score, and the real score under each label-free
     correction; under the table, the rule's pick per task (the highest validation score) with
-    its real score beside the real best."""
+    its real score beside the real best. ``(a)`` marks a model that adapts, validated by a copy
+    adapted to the validation windows (``split.validate_adapted``)."""
     from brsbench.models.leaderboard import CORRECTION_NAMES, pick_summary, shown_corrections
 
     rows = [r for r in _rows(name) if r["split"] == "sim2real"]
@@ -114,7 +115,9 @@ def choice(name: str) -> str:
         cells = []
         for t in tasks:
             x = by.get((m, t), {})
-            cells += [format_mean_std(x.get("validation_balanced_accuracy"), None, 2),
+            # (a): an adapting model validated adapted to the validation windows
+            mark = " (a)" if x.get("validation_adapted") is True else ""
+            cells += [format_mean_std(x.get("validation_balanced_accuracy"), None, 2) + mark,
                       format_mean_std(x.get("real_balanced_accuracy"), None, 2)]
             cells += [format_mean_std(x.get(f"corrected_{c}"), None, 2) for c in shown]
         out.append(f"| {m} | " + " | ".join(cells) + " |")

@@ -220,6 +220,8 @@ def test_intervals_and_paired_comparisons_from_saved_predictions(tmp_path, tiny_
 
 
 @pytest.mark.parametrize("part, value", [("validation", "high"),
+                                          ("validation", {"balanced_accuracy": 0.8,
+                                                          "adapted": "yes"}),
                                           ("corrected", {"em_prior": {"balanced_accuracy": "x"}}),
                                           ("controls", [0.5]),
                                           ("controls_corrected", {"rms": [0.5]}),
