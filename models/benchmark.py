@@ -462,11 +462,12 @@ class Sim2RealStep:
             return
         adapted = spec.split_kwargs.get("validate_adapted", True)
         if adapted is not None and not isinstance(adapted, bool):
-            raise invalid("split.validate_adapted", adapted, "true or false",
+            raise invalid("split.validate_adapted", adapted, "true or false (null: true)",
                           "true (the default) validates a model that adapts as it is used: a "
-                          "copy of it adapted to the validation windows, unlabelled, scores "
-                          "them; false reads them through the model adapted to the real "
-                          "target (and saves the copy's training)")
+                          "copy of it adapted to validation windows, unlabelled, as "
+                          "split.target_part chooses, scores them; false reads them through "
+                          "the model adapted to the real target (and saves the copy's "
+                          "training)")
         if part not in TARGET_PARTS:
             raise invalid("split.target_part", part, f"one of {list(TARGET_PARTS)}",
                           "split.target_part=test adapts to every window of the test import "
@@ -668,11 +669,10 @@ class Sim2RealStep:
             val = TestSet(x=data.x[data.val], labels=data.rows(data.val), y=data.y[data.val],
                           data_dir=spec.data_dir, rows=data.val)
             if "target_windows" in declared_inputs(strategy.estimator):
-                judge, v["adapted"] = Sim2RealStep.adapted_alike(spec, data, strategy, val)
-                if v["adapted"]:
-                    v["adapted_seconds"] = judge.fit_seconds
+                judge, val, said = Sim2RealStep.adapted_alike(spec, data, strategy, val)
+                v.update(said, windows=int(len(val.y)))
             pv, _ = judge.predict_proba(val)
-            full_val, y_val = full_proba(pv, strategy.classes_, n), val.y
+            full_val, y_val = full_proba(pv, judge.classes_, n), val.y
             v["balanced_accuracy"] = balanced_accuracy(y_val, full_val.argmax(axis=1))
             if spec.task == "detect" and len(np.unique(y_val)) == 2:
                 from sklearn.metrics import roc_auc_score
@@ -695,25 +695,72 @@ class Sim2RealStep:
         return out
 
     @staticmethod
+    def validation_parts(spec: RunSpec, labels: dict, y: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """Which validation windows (``labels``, ``y``: the validation rows') the copy that
+        validates an adapting model adapts to, and which it scores (``adapted_alike``),
+        chosen by ``split.target_part`` and the simulations alone; refused, naming the fix,
+        where it would adapt to under two or score none. Read before any fit (``execute``),
+        so that a refused run writes nothing."""
+        part = spec.split_kwargs.get("target_part", "test")
+        y = np.asarray(y)
+        if part == "test":
+            seen = np.ones(len(y), dtype=bool)
+        elif part == "first_half":
+            seen = first_half(labels)
+        else:  # dir: other simulations of the rig-shift region, as another import of the machine
+            sim = np.asarray(labels["sim_id"])
+            seen = np.zeros(len(sim), dtype=bool)
+            for c in np.unique(y):
+                sims = np.unique(sim[y == c])
+                seen |= np.isin(sim, sims[::2]) & (y == c)
+        scored = seen.copy() if part == "test" else ~seen
+        if seen.sum() < 2 or not scored.any():
+            raise invalid("split.validate_adapted", True, "false for this validation set, or "
+                          "a validation set an adapter can be validated on",
+                          f"split.target_part={part} adapts the copy that validates model "
+                          f"{spec.model_name!r} to {int(seen.sum())} of the {len(y)} "
+                          f"validation windows and scores {int(scored.sum())}: it needs two "
+                          "or more to adapt to and one to score. Generate more simulations "
+                          "(or windows per simulation), or pass split.validate_adapted=false")
+        return seen, scored
+
+    @staticmethod
     def adapted_alike(spec: RunSpec, data: Prepared, strategy: FitStrategy,
-                      val: "TestSet") -> tuple[FitStrategy, bool]:
-        """What validates a model that adapts (``split.validate_adapted``, true by default):
-        a copy of it fitted as the run fitted it, on the same training windows, but adapted
-        to the validation windows (``val``: their windows and operating conditions, never
-        their labels) where the run's model adapted to the real target, and the flag
-        ``True``; so that the validation score, the pick read from it and the offsets chosen
-        on it are those of the model as it is used on a machine it has not seen (the model
-        adapted to the real target reads the validation rigs through the real machine's
-        statistics, which no use of it does). A torch copy chooses its epoch on the same
-        validation windows, as every torch model's validation does. With the option false,
-        ``(strategy, False)``: the model adapted to the real target reads them."""
-        if not spec.split_kwargs.get("validate_adapted", True):
-            return strategy, False
+                      val: "TestSet") -> tuple[FitStrategy, "TestSet", dict]:
+        """What validates a model that adapts (``split.validate_adapted``, true by default or
+        null): a copy of it fitted as the run fitted it, on the same training windows, but
+        adapted to validation windows (their windows and operating conditions, never their
+        labels) where the run's model adapted to the real target, as ``split.target_part``
+        chose those (``validation_parts``: ``test``, every validation window, each then
+        scored, transductive as the run's test windows are; ``first_half``, the first half in
+        time of each validation simulation, the second halves scored; ``dir``, every other
+        validation simulation of each class, the others scored). Returns the copy, the
+        validation windows it scores (the model's validation score, its val offsets and its
+        controls' are read on them) and what the record says of it; so that the pick and the
+        offsets read the model as it is used on a machine it has not seen (the model adapted
+        to the real target reads the validation rigs through the real machine's statistics,
+        which no use of it does). A torch copy chooses its epoch on the validation windows
+        it is given, as every torch model's validation does. With the option false,
+        ``(strategy, val, {"adapted": False})``: the model adapted to the real target reads
+        every validation window."""
+        if spec.split_kwargs.get("validate_adapted") is False:
+            return strategy, val, {"adapted": False}
+        seen, scored = Sim2RealStep.validation_parts(spec, val.labels, val.y)
+        part = spec.split_kwargs.get("target_part", "test")
+
+        def rows_of(mask):
+            return TestSet(x=val.x[mask], labels={k: np.asarray(v)[mask]
+                                                  for k, v in val.labels.items()},
+                           y=val.y[mask], data_dir=val.data_dir, rows=val.rows[mask])
+
+        target = rows_of(seen)
+        target.target = target.x  # what the copy adapts to: their windows and conditions
         judge = GeneralEstimator(clone(strategy.estimator))
-        target = TestSet(x=val.x, labels=val.labels, y=val.y, data_dir=val.data_dir,
-                         rows=val.rows, target=val.x)
-        judge.fit_seconds = judge.fit(spec, data, target, checkpoint=False)
-        return judge, True
+        fit_s = judge.fit(spec, data, target, checkpoint=False)
+        return judge, rows_of(scored), {"adapted": True, "adapted_seconds": fit_s,
+                                        "adapted_part": part,
+                                        "adapted_windows": int(seen.sum())}
 
     @staticmethod
     def corrected_controls(data: Prepared, test: "TestSet", val: "TestSet",
@@ -824,6 +871,10 @@ def execute(spec: RunSpec, estimator: Any) -> ResultRecord:
                       "needs two or more windows to adapt to (it would train as its source "
                       "model). Import more of the recordings, or adapt to another import "
                       "with split.target_part=dir split.target_dir=<it>")
+    if (adapts and len(data.val) and Sim2RealStep.applies(spec)
+            and spec.split_kwargs.get("validate_adapted") is not False):
+        # the windows the copy that validates it adapts to, checked before anything is fitted
+        Sim2RealStep.validation_parts(spec, data.rows(data.val), data.y[data.val])
     torch_settings = _torch_settings(estimator, spec.n_threads)
     strategy = strategy_for(estimator, spec)
     with clock("fit_s"):

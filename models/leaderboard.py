@@ -328,9 +328,13 @@ def _sim2real_row(row: dict, rs: list[dict]) -> None:
     row["validation_scheme"] = ", ".join(sorted(schemes)) or "-"
     row["validation_balanced_accuracy"], row["validation_balanced_accuracy_std"] = _mean_std(
         x.get("validation", {}).get("balanced_accuracy") for x in s2r)
-    # an adapting model validated as it is used, adapted to the validation windows
-    row["validation_adapted"] = all(x.get("validation", {}).get("adapted") is True
-                                    for x in s2r)
+    # an adapting model validated as it is used, adapted to validation windows (True), or
+    # read through its adaptation to the real target (False); None: a model that does not
+    # adapt, or records from before the option (_check_one_validation: never mixed)
+    flags = {x.get("validation", {}).get("adapted") for x in s2r}
+    row["validation_adapted"] = (True if flags == {True} else
+                                 False if False in flags else None)
+    row["validation_adapted_part"] = s2r[0].get("validation", {}).get("adapted_part")
     for c in CORRECTIONS:
         row[f"corrected_{c}"], _ = _mean_std(
             x.get("corrected", {}).get(c, {}).get("balanced_accuracy") for x in s2r)
@@ -621,28 +625,34 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
             + [""])
 
 
+#: which validation windows the copy that validates an adapter adapts to and scores, by
+#: ``split.target_part`` (``Sim2RealStep.validation_parts``)
+ADAPTED_PARTS = {"test": "every validation window, each scored",
+                 "first_half": "the first half of each validation simulation, the second "
+                               "halves scored",
+                 "dir": "every other validation simulation of each class, the others scored"}
+
+
 def _adapted(r: dict) -> bool:
     """Whether a row's model was validated adapted to the validation windows (a board read
     back from its CSV by ``read_board`` has the flag typed back, or NaN before it)."""
     return r.get("validation_adapted") is True
 
 
-def _adapts(r: dict) -> bool:
-    """Whether a row's model adapts to the target (it names the scope or the import)."""
-    return any(isinstance(r.get(k), str) for k in ("target_scope", "target_dataset"))
-
-
 def _adapted_phrase(rs: list[dict]) -> str:
     """What (a) marks on the board, and how the other adapting models were validated."""
     said = []
     if any(_adapted(r) for r in rs):
+        parts = sorted({r["validation_adapted_part"] for r in rs if _adapted(r)
+                        and r.get("validation_adapted_part") in ADAPTED_PARTS})
         said.append("(a): a model that adapts, validated as it is used: a copy trained alike "
-                    "and adapted, unlabelled, to the validation windows scores them, and its "
-                    "val offsets are chosen there.")
-    if any(_adapts(r) and not _adapted(r) for r in rs):
+                    "and adapted, unlabelled, to validation windows as split.target_part "
+                    f"chose the real ones ({', '.join(parts) or 'test'}: "
+                    + "; ".join(ADAPTED_PARTS[p] for p in parts or ["test"])
+                    + ") scores them, and its val offsets are chosen there.")
+    if any(r.get("validation_adapted") is False for r in rs):
         said.append("An adapting model without (a) read the validation windows through its "
-                    "adaptation to the real target (split.validate_adapted=false, or a record "
-                    "from before the option).")
+                    "adaptation to the real target (split.validate_adapted=false).")
     return " ".join(said) + (" " if said else "")
 
 

@@ -18,11 +18,13 @@
 # "history" correction (each model's healthy decision set so that 99 % of the history is
 # called healthy). With target_part=first_half, the first half is taken of what the history
 # leaves; with target_part=dir, the other import is the user's and may hold anything.
-# validate_adapted: a model that adapts is validated as it is used (true): a copy of it,
-# trained alike, adapted to the validation windows (unlabelled) scores them, so that its
-# validation score, the pick and the val offsets see the adaptation at work on rigs it has
-# not seen; false reads them through the model adapted to the real target (half the
-# training of a torch adapter).
+# validate_adapted: a model that adapts is validated as it is used (true; null is true): a
+# copy of it, trained alike, adapted to validation windows (unlabelled) as target_part chose
+# the real ones (test: all of them, each scored; first_half: each validation simulation's
+# first half, the second halves scored; dir: every other validation simulation of each
+# class, the others scored), so that its validation score, the pick and the val offsets see
+# the adaptation at work on rigs it has not seen; false reads every validation window
+# through the model adapted to the real target (half the training of a torch adapter).
 name: sim2real
 test_dir: ???
 fractions: [0.8, 0.2, 0.0]

@@ -277,7 +277,8 @@ def test_in_the_bench_it_adapts_to_the_real_windows_never_their_labels(synth, re
 
 
 def test_validated_as_it_is_used_adapted_to_the_validation_windows(synth, real_pair,
-                                                                   tmp_path, calls):
+                                                                   tmp_path, calls,
+                                                                   monkeypatch):
     """``split.validate_adapted`` (true by default): the validation score is a copy's,
     trained on the same windows and adapted to the validation windows and their frequencies
     (never their labels), as the run's model was to the real ones; its placebo's copy is
@@ -288,6 +289,14 @@ def test_validated_as_it_is_used_adapted_to_the_validation_windows(synth, real_p
     from brsbench.models.tasks import full_proba
 
     real = real_pair[0]
+    readers = []  # (the reading model's target windows, the windows it read)
+    predict = CoralLines.predict_proba
+
+    def reader(self, X, **kw):
+        readers.append((self.n_target_windows_, np.asarray(X)))
+        return predict(self, X, **kw)
+
+    monkeypatch.setattr(CoralLines, "predict_proba", reader)
     rec = benchmark.run("coral", _model(), data_dir=synth, results_dir=str(tmp_path / "a"),
                         task="diagnose", split="sim2real", seed=0, save_model=True,
                         split_kwargs={"test_dir": real})
@@ -308,6 +317,13 @@ def test_validated_as_it_is_used_adapted_to_the_validation_windows(synth, real_p
     np.testing.assert_allclose(vplacebo["freqs_target"], fv * PLACEBO_FACTOR)
     v = rec["sim2real"]["validation"]
     assert v["adapted"] is True and v["adapted_seconds"] > 0 and v["windows"] == len(xv)
+    assert v["adapted_part"] == "test" and v["adapted_windows"] == len(xv)
+    # the validation windows were read by the copies adapted to them (the model's and its
+    # placebo's), never by the model adapted to the real windows
+    flat = xv.reshape(len(xv), -1)
+    on_val = [n for n, x in readers if len(x) == len(xv)
+              and np.array_equal(x.reshape(len(x), -1), flat)]
+    assert on_val == [len(xv), len(xv)]
     with sklearn.config_context(enable_metadata_routing=True):
         est.fit(vfit["X"], vfit["y"], freqs=vfit["freqs"], X_target=xv, freqs_target=fv)
         pv = full_proba(est.predict_proba(xv, freqs=fv), est.classes_, len(data.class_names))
@@ -359,6 +375,61 @@ def test_the_board_marks_an_adapted_validation_and_never_mixes_the_two(synth, re
     with pytest.raises(MixedDatasetsError, match=r"diagnose/sim2real/coral: the seeds were "
                                                  r"validated two ways .*rerun the older seeds"):
         board("c", s0=True, s1=False)
+    # a model that adapts to nothing says neither, beside another import too
+    benchmark.run("plain", make_envelope_lines(sample_rate_hz=FS, **FAMILIES), data_dir=synth,
+                  results_dir=str(tmp_path / "d"), task="diagnose", split="sim2real", seed=0,
+                  split_kwargs={"test_dir": real_pair[0], "target_part": "dir",
+                                "target_dir": real_pair[1]})
+    md, rows, _ = build(str(tmp_path / "d"), plots=False)
+    assert rows[0]["validation_adapted"] is None
+    assert "(a)" not in md and "without (a)" not in md
+
+
+@pytest.mark.parametrize("part", ["first_half", "dir"])
+def test_the_validating_copy_mirrors_the_target_part(synth, real_pair, tmp_path, calls, part):
+    """``first_half``: the copy adapts to the first half in time of each validation
+    simulation and scores the second halves; ``dir``: to every other validation simulation
+    of each class, scoring the others: never a window it adapted to, as the run's scored
+    windows are not. ``validate_adapted=null`` is the default, true."""
+    kw = {"target_dir": real_pair[1]} if part == "dir" else {}
+    split_kwargs = {"test_dir": real_pair[0], "target_part": part, "validate_adapted": None,
+                    **kw}
+    rec = benchmark.run("coral", _model(), data_dir=synth, results_dir=str(tmp_path),
+                        task="diagnose", split="sim2real", seed=0, split_kwargs=split_kwargs)
+    vfit = calls[2]
+    data = benchmark.prepare(benchmark.RunSpec(
+        model_name="coral", data_dir=synth, results_dir="unused", task="diagnose",
+        split="sim2real", seed=0, split_kwargs=split_kwargs))
+    labels, y = data.rows(data.val), data.y[data.val]
+    if part == "first_half":
+        seen = benchmark.first_half(labels)
+    else:
+        sims = {c: np.unique(labels["sim_id"][y == c]) for c in np.unique(y)}
+        seen = np.array([s in sims[c][::2] for s, c in zip(labels["sim_id"], y)])
+    assert 2 <= seen.sum() < len(y)
+    np.testing.assert_array_equal(vfit["X_target"], data.x[data.val][seen])
+    v = rec["sim2real"]["validation"]
+    assert v["adapted"] is True and v["adapted_part"] == part
+    assert v["adapted_windows"] == seen.sum() and v["windows"] == (~seen).sum()
+    if part == "dir":  # no simulation both adapted to and scored
+        assert not set(labels["sim_id"][seen]) & set(labels["sim_id"][~seen])
+
+
+def test_the_validation_parts_are_refused_where_the_copy_has_too_little():
+    """One window per validation simulation leaves no first half to adapt to: refused by the
+    key with the fix, before any fit (``execute`` asks first)."""
+    spec = benchmark.RunSpec(model_name="coral", data_dir="unused", results_dir="unused",
+                             task="diagnose", split="sim2real", seed=0,
+                             split_kwargs={"test_dir": "unused", "target_part": "first_half"})
+    labels = {"sim_id": np.array([1, 2, 3, 4]), "window_index": np.zeros(4, dtype=int)}
+    with pytest.raises(UserError, match=r"split.validate_adapted must be false for this "
+                                        r"validation set.*adapts the copy that validates model "
+                                        r"'coral' to 0 of the 4 validation windows.*"
+                                        r"split.validate_adapted=false"):
+        benchmark.Sim2RealStep.validation_parts(spec, labels, np.array([0, 0, 1, 1]))
+    spec.split_kwargs["target_part"] = "dir"
+    seen, scored = benchmark.Sim2RealStep.validation_parts(spec, labels, np.array([0, 0, 1, 1]))
+    assert seen.tolist() == [True, False, True, False] and (scored == ~seen).all()
 
 
 @pytest.mark.parametrize("value", ["yes", 1, [True]])

@@ -507,7 +507,10 @@ def test_first_half_is_taken_of_what_the_history_leaves_and_of_every_condition(p
     recordings."""
     Spy.fit_kwargs.clear()
     Spy.asked.clear()
-    rec = _run_named(plain, tmp_path, history_fraction=0.5, target_part="first_half")
+    # two validation windows here: too few for a copy validated on first halves (refused
+    # with the fix, tests/models/test_coral.py), so validated as the real-adapted model
+    rec = _run_named(plain, tmp_path, history_fraction=0.5, target_part="first_half",
+                     validate_adapted=False)
     x, labels = load(plain["real"])[:2]
     bg = H.split_history(plain["real"], [plain["healthy"]], 0.5, labels, {}, "c")
     hist = H.history_mask(bg, labels)

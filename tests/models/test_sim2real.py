@@ -342,16 +342,23 @@ def test_rig_shift_validation_and_corrections_reach_the_record(tmp_path):
         balanced_accuracy(data.y[data.val], apply_offsets(pv, b).argmax(axis=1)))
 
 
-def _run_and_validation_fits(calls: list) -> dict:
+def _run_and_validation_fits(calls: list, part: str = "test") -> dict:
     """The run's fit of an adapting model, from its two (``calls``): the second is the copy
     that validates it (``split.validate_adapted``), trained on the same windows and adapted
-    to the synthetic validation windows, never to a real one, and never given a label the
-    run's fit was not."""
+    to synthetic validation windows (all of them for ``split.target_part=test``, some of
+    them for the other parts), never to a real one, and never given a label the run's fit
+    was not."""
     call, copy = calls
     assert set(copy) == set(call)
     for k in ("X", "y", "X_val", "y_val"):
         np.testing.assert_array_equal(copy[k], call[k])
-    np.testing.assert_array_equal(copy["X_target"], call["X_val"])
+    if part == "test":
+        np.testing.assert_array_equal(copy["X_target"], call["X_val"])
+    else:
+        flat = call["X_val"].reshape(len(call["X_val"]), -1)
+        assert 2 <= len(copy["X_target"]) < len(flat)
+        assert all((flat == row).all(axis=1).any()
+                   for row in copy["X_target"].reshape(len(copy["X_target"]), -1))
     return call
 
 
@@ -407,6 +414,14 @@ def test_an_adapting_cnn_sees_the_real_windows_never_their_labels(adaptation, sy
         assert np.abs(call["X_val"] - 123.0).min() > 1.0
         assert est.n_target_windows_ == 16
         assert rec["sim2real"]["target_part"] == "test" and rec["sim2real"]["n_target"] == 16
+        # the run's checkpoint holds the run's weights, not its validating copy's
+        import torch
+
+        ckpt = torch.load(str(tmp_path / f"r{i}" / "detect" / "sim2real" / adaptation
+                              / "seed0.pt"), weights_only=True)
+        own = est.net_.state_dict()
+        assert set(ckpt) == set(own)
+        assert all(torch.equal(ckpt[k], own[k]) for k in own)
         pred = pq.read_table(os.path.join(os.path.dirname(rec["model_dir"]),
                                           rec["predictions"])).to_pandas()
         out.append((est.history_, pred[["p_healthy", "p_defective"]].to_numpy(),
@@ -485,7 +500,7 @@ def test_target_part_first_half_adapts_on_the_first_half_and_scores_the_second(s
     rec = benchmark.run("half", SpyTorch(**ADAPT, adaptation="coral"), data_dir=synth,
                         results_dir=str(tmp_path / "r"), task="detect", split="sim2real",
                         seed=0, split_kwargs={"test_dir": real, "target_part": "first_half"})
-    call = _run_and_validation_fits(SpyTorch.calls)
+    call = _run_and_validation_fits(SpyTorch.calls, "first_half")
     seen = np.round(call["X_target"][:, 0, :].mean(axis=1)).astype(int)
     assert sorted(seen.tolist()) == [100, 101, 102, 103, 200, 201, 202, 203]
     # the first windows asked about are the test set (then the synthetic validation)
@@ -591,7 +606,7 @@ def test_target_part_dir_adapts_to_another_import_never_its_labels(synth, real_p
                             task="detect", split="sim2real", seed=0,
                             split_kwargs={"test_dir": real_pair[0], "target_part": "dir",
                                           "target_dir": target})
-        call = _run_and_validation_fits(SpyTorch.calls)
+        call = _run_and_validation_fits(SpyTorch.calls, "dir")
         assert set(call) == {"X", "y", "X_val", "y_val", "X_target"}
         assert np.abs(call["X_target"] - 321.0).max() < 0.01 and len(call["X_target"]) == 12
         assert rec["n_test"] == 16  # every test window scored: none of them adapted to
