@@ -699,9 +699,11 @@ class Sim2RealStep:
                          ) -> tuple[np.ndarray, np.ndarray]:
         """Which validation windows (``labels``, ``y``: the validation rows') the copy that
         validates an adapting model adapts to, and which it scores (``adapted_alike``),
-        chosen by ``split.target_part`` and the simulations alone; refused, naming the fix,
-        where it would adapt to under two or score none. Read before any fit (``execute``),
-        so that a refused run writes nothing."""
+        chosen by ``split.target_part``, the simulations and (``dir``) their synthetic
+        classes, never a real label; every class keeps a scored window (a class of one
+        validation simulation is scored, not adapted to, under ``dir``); refused, naming the
+        fix, where it would adapt to under two windows or leave a class unscored. Read
+        before any fit (``execute``), so that a refused run writes nothing."""
         part = spec.split_kwargs.get("target_part", "test")
         y = np.asarray(y)
         if part == "test":
@@ -713,16 +715,18 @@ class Sim2RealStep:
             seen = np.zeros(len(sim), dtype=bool)
             for c in np.unique(y):
                 sims = np.unique(sim[y == c])
-                seen |= np.isin(sim, sims[::2]) & (y == c)
+                seen |= np.isin(sim, sims[1::2]) & (y == c)  # the first of each class scored
         scored = seen.copy() if part == "test" else ~seen
-        if seen.sum() < 2 or not scored.any():
+        if seen.sum() < 2 or set(np.unique(y[scored]).tolist()) != set(np.unique(y).tolist()):
             raise invalid("split.validate_adapted", True, "false for this validation set, or "
                           "a validation set an adapter can be validated on",
                           f"split.target_part={part} adapts the copy that validates model "
                           f"{spec.model_name!r} to {int(seen.sum())} of the {len(y)} "
-                          f"validation windows and scores {int(scored.sum())}: it needs two "
-                          "or more to adapt to and one to score. Generate more simulations "
-                          "(or windows per simulation), or pass split.validate_adapted=false")
+                          f"validation windows and scores {int(scored.sum())} (of "
+                          f"{len(np.unique(y[scored]))} of the {len(np.unique(y))} classes): "
+                          "it needs two or more to adapt to and every class to score. Generate "
+                          "more simulations (or windows per simulation), or pass "
+                          "split.validate_adapted=false")
         return seen, scored
 
     @staticmethod

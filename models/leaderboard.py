@@ -133,16 +133,23 @@ def _check_one_validation(key: tuple, rs: list[dict]) -> None:
     one read through the model adapted to the real target are different measures."""
     seen = defaultdict(list)
     for r in rs:
-        v = (r.get("sim2real") or {}).get("validation")
+        s2r = r.get("sim2real") or {}
+        v = s2r.get("validation")
         if isinstance(v, dict):
-            seen[v.get("adapted") is True].append(r.get("_path", f"seed {r.get('seed')}"))
+            # which windows the copy adapted to and scored (records of f26f4b6 say no part:
+            # theirs adapted to every validation window, as the test part's does)
+            part = (v.get("adapted_part") or ("test" if (s2r.get("target_part") or "test")
+                                              == "test" else "every window"))
+            how = part if v.get("adapted") is True else None
+            seen[how].append(r.get("_path", f"seed {r.get('seed')}"))
     if len(seen) > 1:
+        desc = "; ".join(("through the model adapted to the real target" if how is None else
+                          f"adapted to validation windows ({how})") + f": {v[0]}"
+                         for how, v in seen.items())
         raise MixedDatasetsError(
-            f"{'/'.join(key)}: the seeds were validated two ways (adapted to the validation "
-            f"windows: {seen[True][0]}; through the model adapted to the real target: "
-            f"{seen[False][0]}); rerun the older seeds (split.validate_adapted=true, the "
-            "default), or keep split.validate_adapted=false's results in their own results "
-            "directory")
+            f"{'/'.join(key)}: the seeds were validated {len(seen)} ways ({desc}); rerun the "
+            "older seeds (split.validate_adapted=true, the default), or keep "
+            "split.validate_adapted=false's results in their own results directory")
 
 
 def history_of(r: dict) -> tuple | None:

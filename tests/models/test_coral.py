@@ -373,7 +373,7 @@ def test_the_board_marks_an_adapted_validation_and_never_mixes_the_two(synth, re
     assert rows[0]["validation_adapted"] is False and "(a) |" not in md
     assert "An adapting model without (a) read the validation windows through" in md
     with pytest.raises(MixedDatasetsError, match=r"diagnose/sim2real/coral: the seeds were "
-                                                 r"validated two ways .*rerun the older seeds"):
+                                                 r"validated 2 ways .*rerun the older seeds"):
         board("c", s0=True, s1=False)
     # a model that adapts to nothing says neither, beside another import too
     benchmark.run("plain", make_envelope_lines(sample_rate_hz=FS, **FAMILIES), data_dir=synth,
@@ -386,7 +386,8 @@ def test_the_board_marks_an_adapted_validation_and_never_mixes_the_two(synth, re
 
 
 @pytest.mark.parametrize("part", ["first_half", "dir"])
-def test_the_validating_copy_mirrors_the_target_part(synth, real_pair, tmp_path, calls, part):
+def test_the_validating_copy_mirrors_the_target_part(synth, real_pair, tmp_path, calls, part,
+                                                     monkeypatch):
     """``first_half``: the copy adapts to the first half in time of each validation
     simulation and scores the second halves; ``dir``: to every other validation simulation
     of each class, scoring the others: never a window it adapted to, as the run's scored
@@ -394,6 +395,14 @@ def test_the_validating_copy_mirrors_the_target_part(synth, real_pair, tmp_path,
     kw = {"target_dir": real_pair[1]} if part == "dir" else {}
     split_kwargs = {"test_dir": real_pair[0], "target_part": part, "validate_adapted": None,
                     **kw}
+    readers = []  # (the reading model's target windows, the windows it read)
+    predict = CoralLines.predict_proba
+
+    def reader(self, X, **kw):
+        readers.append((self.n_target_windows_, np.asarray(X)))
+        return predict(self, X, **kw)
+
+    monkeypatch.setattr(CoralLines, "predict_proba", reader)
     rec = benchmark.run("coral", _model(), data_dir=synth, results_dir=str(tmp_path),
                         task="diagnose", split="sim2real", seed=0, split_kwargs=split_kwargs)
     vfit = calls[2]
@@ -405,12 +414,18 @@ def test_the_validating_copy_mirrors_the_target_part(synth, real_pair, tmp_path,
         seen = benchmark.first_half(labels)
     else:
         sims = {c: np.unique(labels["sim_id"][y == c]) for c in np.unique(y)}
-        seen = np.array([s in sims[c][::2] for s, c in zip(labels["sim_id"], y)])
+        seen = np.array([s in sims[c][1::2] for s, c in zip(labels["sim_id"], y)])
     assert 2 <= seen.sum() < len(y)
     np.testing.assert_array_equal(vfit["X_target"], data.x[data.val][seen])
     v = rec["sim2real"]["validation"]
     assert v["adapted"] is True and v["adapted_part"] == part
     assert v["adapted_windows"] == seen.sum() and v["windows"] == (~seen).sum()
+    # the copies (the model's and its placebo's: adapted to the seen windows) read exactly
+    # the windows they did not adapt to, of every class
+    scored = data.x[data.val][~seen]
+    on_val = [n for n, x in readers if x.shape == scored.shape and np.array_equal(x, scored)]
+    assert on_val == [seen.sum(), seen.sum()]
+    assert set(y[~seen]) == set(y)
     if part == "dir":  # no simulation both adapted to and scored
         assert not set(labels["sim_id"][seen]) & set(labels["sim_id"][~seen])
 
@@ -429,7 +444,17 @@ def test_the_validation_parts_are_refused_where_the_copy_has_too_little():
         benchmark.Sim2RealStep.validation_parts(spec, labels, np.array([0, 0, 1, 1]))
     spec.split_kwargs["target_part"] = "dir"
     seen, scored = benchmark.Sim2RealStep.validation_parts(spec, labels, np.array([0, 0, 1, 1]))
-    assert seen.tolist() == [True, False, True, False] and (scored == ~seen).all()
+    assert seen.tolist() == [False, True, False, True] and (scored == ~seen).all()
+    # a class of one validation simulation is scored, never only adapted to; one class of
+    # one simulation each leaves nothing to adapt to
+    y = np.array([0, 1, 1, 1, 1, 1, 2])
+    labels = {"sim_id": np.arange(1, 8), "window_index": np.zeros(7, dtype=int)}
+    seen, scored = benchmark.Sim2RealStep.validation_parts(spec, labels, y)
+    assert seen.tolist() == [False, False, True, False, True, False, False]
+    labels = {"sim_id": np.arange(1, 6), "window_index": np.zeros(5, dtype=int)}
+    with pytest.raises(UserError, match=r"to 1 of the 5 validation windows and scores 4 \(of "
+                                        r"4 of the 4 classes\)"):
+        benchmark.Sim2RealStep.validation_parts(spec, labels, np.array([0, 1, 1, 2, 3]))
 
 
 @pytest.mark.parametrize("value", ["yes", 1, [True]])

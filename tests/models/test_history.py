@@ -499,6 +499,24 @@ def test_another_import_of_the_background_leaves_the_same_windows_out(track, tmp
         predict_dataset(rec["model_dir"], str(again), history_recordings=[2])
 
 
+def test_a_validation_too_small_for_the_validating_copy_is_refused_before_any_fit(plain,
+                                                                                  tmp_path):
+    """Two validation windows hold no two first halves to adapt a validating copy to: the
+    run is refused by the key, with the fix, before the model is fitted or anything is
+    written (no record, predictions, checkpoint or model folder)."""
+    Spy.fitted.clear()
+    with pytest.raises(UserError, match=r"split.validate_adapted must be false for this "
+                                        r"validation set.*split.target_part=first_half "
+                                        r"adapts the copy that validates model 'spy' to 1 of "
+                                        r"the 2 validation windows"):
+        benchmark.run("spy", Spy(), data_dir=plain["synth"], results_dir=str(tmp_path / "r"),
+                      task="detect", split="sim2real", seed=0, save_model=True,
+                      split_kwargs={"test_dir": plain["real"], "fractions": (0.8, 0.2, 0.0),
+                                    "history_recordings": [plain["healthy"]],
+                                    "history_fraction": 0.5, "target_part": "first_half"})
+    assert Spy.fitted == [] and not os.path.exists(tmp_path / "r")
+
+
 def test_first_half_is_taken_of_what_the_history_leaves_and_of_every_condition(plain,
                                                                                 tmp_path):
     """``split.target_part=first_half`` with a named history: an adapter sees the first half
