@@ -711,11 +711,7 @@ class Sim2RealStep:
         elif part == "first_half":
             seen = first_half(labels)
         else:  # dir: other simulations of the rig-shift region, as another import of the machine
-            sim = np.asarray(labels["sim_id"])
-            seen = np.zeros(len(sim), dtype=bool)
-            for c in np.unique(y):
-                sims = np.unique(sim[y == c])
-                seen |= np.isin(sim, sims[1::2]) & (y == c)  # the first of each class scored
+            seen = every_other_simulation(labels, y)  # the first of each class scored
         scored = seen.copy() if part == "test" else ~seen
         if seen.sum() < 2 or set(np.unique(y[scored]).tolist()) != set(np.unique(y).tolist()):
             raise invalid("split.validate_adapted", True, "false for this validation set, or "
@@ -1210,6 +1206,29 @@ def source_shas(manifest: dict, key: str, path: str) -> set:
                         "sha256 each; the dataset is damaged or not brsbench's: import the "
                         "recordings again")
     return {s["sha256"] for s in sources}
+
+
+def every_other_simulation(labels: dict, y: np.ndarray) -> np.ndarray:
+    """Which rows are of every other simulation (``sim_id``) of their class (``y``), in
+    ``sim_id`` order from the second: the first simulation of each class, and so every
+    class, is left out."""
+    sim, y = np.asarray(labels["sim_id"]), np.asarray(y)
+    out = np.zeros(len(sim), dtype=bool)
+    for c in np.unique(y):
+        out |= np.isin(sim, np.unique(sim[y == c])[1::2]) & (y == c)
+    return out
+
+
+def validation_part(data_dir: str, test_dir: str, task: str, seed: int = 0,
+                    model_name: str = "script") -> Prepared:
+    """The training and validation parts of ``data_dir`` as the sim-to-real boards split it
+    (``split=sim2real``: fractions 0.8 / 0.2, rig-shift validation, ``normalize=recording``),
+    for a script that reads synthetic windows alone: ``test_dir``, the real import, is named
+    because the split asks for one, checked as a board run checks it, and never read."""
+    return prepare(RunSpec(model_name=model_name, data_dir=data_dir, results_dir="unused",
+                           task=task, split="sim2real", seed=seed, normalize="recording",
+                           split_kwargs=dict(test_dir=test_dir, fractions=[0.8, 0.2, 0.0],
+                                             validation="rig_shift", target_part="test")))
 
 
 def first_half(labels: dict) -> np.ndarray:

@@ -239,6 +239,10 @@ def _check_sim2real(s2r: Any, where: str) -> None:
         if adapted is not None and not isinstance(adapted, bool):
             raise UserError(f"{where}: sim2real.validation.adapted must be true or false, got "
                             f"{adapted!r}; {FIX}")
+        part = s2r["validation"].get("adapted_part")  # a board groups seeds by it
+        if part is not None and part not in TARGET_PARTS:
+            raise UserError(f"{where}: sim2real.validation.adapted_part must be one of "
+                            f"{list(TARGET_PARTS)}, got {part!r}; {FIX}")
     if "history" in s2r:  # the healthy history a run held out, as the board reads it
         h = s2r["history"]
         if not isinstance(h, dict):

@@ -9,7 +9,8 @@ simulation of each class (by ``sim_id``): the model is trained as the bench trai
 epoch chosen on half A alone, and its balanced accuracy printed on A and on B, which its fit
 never read. Where B reads as A does, the validation score the pick reads is not inflated by
 the epoch's choice. Synthetic windows only: the real import ``--real`` is named because the
-split asks for one, and never read (``prepare`` builds the training and validation parts).
+split asks for one, and never read (``validation_part`` builds the training and validation
+parts alone).
 """
 
 from __future__ import annotations
@@ -18,24 +19,14 @@ import argparse
 import os
 import sys
 
-import numpy as np
 import torch
 from hydra import compose, initialize_config_dir
 
 from brsbench.cli.bench import build_estimator
 from brsbench.config import register_configs
 from brsbench.errors import USER_ERRORS
-from brsbench.models.benchmark import RunSpec, prepare
+from brsbench.models.benchmark import every_other_simulation, validation_part
 from brsbench.models.tasks import balanced_accuracy
-
-
-def halves(sim: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Half A: every other validation simulation of each class (the first of each in A)."""
-    a = np.zeros(len(y), dtype=bool)
-    for c in np.unique(y):
-        sims = np.unique(sim[y == c])
-        a |= np.isin(sim, sims[::2]) & (y == c)
-    return a
 
 
 def main(argv=None) -> int:
@@ -50,18 +41,15 @@ def main(argv=None) -> int:
     conf = os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "conf")
     with initialize_config_dir(config_dir=os.path.abspath(conf), version_base=None):
         cfg = compose("bench", overrides=[f"model={args.model}", f"task={args.task}"])
-    spec = RunSpec(model_name=args.model, data_dir=args.data, results_dir="unused",
-                   task=args.task, split="sim2real", seed=args.seed, normalize="recording",
-                   split_kwargs=dict(test_dir=args.real, fractions=[0.8, 0.2, 0.0],
-                                     validation="rig_shift", target_part="test"))
     try:
-        data = prepare(spec)
+        data = validation_part(args.data, args.real, args.task, args.seed, args.model)
     except USER_ERRORS as exc:
         print(exc, file=sys.stderr)
         return 2
     torch.set_num_threads(1)  # as the boards train (n_threads=1)
     y = data.y[data.val]
-    a = halves(np.asarray(data.rows(data.val)["sim_id"]), y)
+    # half A: the first validation simulation of each class and every other one after it
+    a = ~every_other_simulation(data.rows(data.val), y)
     xv = data.x[data.val]
     est = build_estimator(cfg.model["estimator"], seed=args.seed,
                           sample_rate_hz=float(data.meta["config"]["sample_rate_hz"]))

@@ -23,7 +23,7 @@ import numpy as np
 import sklearn
 
 from brsbench.errors import USER_ERRORS
-from brsbench.models.benchmark import RunSpec, prepare
+from brsbench.models.benchmark import validation_part
 from brsbench.models.classical import make_envelope_lines, needs_frequencies
 from brsbench.models.coral import make_coral_lines
 from brsbench.models.tasks import balanced_accuracy
@@ -49,14 +49,8 @@ def main(argv=None) -> int:
                     help="the real import the board tests on (checked, not read)")
     ap.add_argument("--task", default="diagnose", choices=("detect", "size", "diagnose"))
     args = ap.parse_args(argv)
-    # the split's test part: named because split=sim2real asks for one, never read (prepare
-    # builds the training and validation parts alone)
-    spec = RunSpec(model_name="ablation", data_dir=args.data_dir, results_dir="unused",
-                   task=args.task, split="sim2real", seed=args.seed, normalize="recording",
-                   split_kwargs=dict(test_dir=args.real, fractions=[0.8, 0.2, 0.0],
-                                     validation="rig_shift", target_part="test"))
-    try:
-        data = prepare(spec)
+    try:  # the split's test part, the real import, is named and checked, never read
+        data = validation_part(args.data_dir, args.real, args.task, args.seed, "ablation")
     except USER_ERRORS as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

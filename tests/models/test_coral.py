@@ -203,6 +203,21 @@ def calls(monkeypatch):
     return seen
 
 
+@pytest.fixture
+def readers(monkeypatch):
+    """Every reading by a CoralLines: the reading model's count of target windows (which
+    windows it was adapted to) and the windows it read."""
+    seen = []
+    predict = CoralLines.predict_proba
+
+    def reader(self, X, **kw):
+        seen.append((self.n_target_windows_, np.asarray(X)))
+        return predict(self, X, **kw)
+
+    monkeypatch.setattr(CoralLines, "predict_proba", reader)
+    return seen
+
+
 def _model():
     return make_coral_lines(sample_rate_hz=FS, **FAMILIES)
 
@@ -277,8 +292,7 @@ def test_in_the_bench_it_adapts_to_the_real_windows_never_their_labels(synth, re
 
 
 def test_validated_as_it_is_used_adapted_to_the_validation_windows(synth, real_pair,
-                                                                   tmp_path, calls,
-                                                                   monkeypatch):
+                                                                   tmp_path, calls, readers):
     """``split.validate_adapted`` (true by default): the validation score is a copy's,
     trained on the same windows and adapted to the validation windows and their frequencies
     (never their labels), as the run's model was to the real ones; its placebo's copy is
@@ -289,14 +303,6 @@ def test_validated_as_it_is_used_adapted_to_the_validation_windows(synth, real_p
     from brsbench.models.tasks import full_proba
 
     real = real_pair[0]
-    readers = []  # (the reading model's target windows, the windows it read)
-    predict = CoralLines.predict_proba
-
-    def reader(self, X, **kw):
-        readers.append((self.n_target_windows_, np.asarray(X)))
-        return predict(self, X, **kw)
-
-    monkeypatch.setattr(CoralLines, "predict_proba", reader)
     rec = benchmark.run("coral", _model(), data_dir=synth, results_dir=str(tmp_path / "a"),
                         task="diagnose", split="sim2real", seed=0, save_model=True,
                         split_kwargs={"test_dir": real})
@@ -387,7 +393,7 @@ def test_the_board_marks_an_adapted_validation_and_never_mixes_the_two(synth, re
 
 @pytest.mark.parametrize("part", ["first_half", "dir"])
 def test_the_validating_copy_mirrors_the_target_part(synth, real_pair, tmp_path, calls, part,
-                                                     monkeypatch):
+                                                     readers):
     """``first_half``: the copy adapts to the first half in time of each validation
     simulation and scores the second halves; ``dir``: to every other validation simulation
     of each class, scoring the others: never a window it adapted to, as the run's scored
@@ -395,14 +401,6 @@ def test_the_validating_copy_mirrors_the_target_part(synth, real_pair, tmp_path,
     kw = {"target_dir": real_pair[1]} if part == "dir" else {}
     split_kwargs = {"test_dir": real_pair[0], "target_part": part, "validate_adapted": None,
                     **kw}
-    readers = []  # (the reading model's target windows, the windows it read)
-    predict = CoralLines.predict_proba
-
-    def reader(self, X, **kw):
-        readers.append((self.n_target_windows_, np.asarray(X)))
-        return predict(self, X, **kw)
-
-    monkeypatch.setattr(CoralLines, "predict_proba", reader)
     rec = benchmark.run("coral", _model(), data_dir=synth, results_dir=str(tmp_path),
                         task="diagnose", split="sim2real", seed=0, split_kwargs=split_kwargs)
     vfit = calls[2]
