@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 
 import numpy as np
@@ -98,30 +97,33 @@ def report(data_dir: str, channel: int) -> str:
             f"{summary(rows)}")
 
 
+def build(args, argv) -> str:
+    """The whole report, the real set's then ``--synthetic``'s."""
+    command = " ".join(argv if argv is not None else sys.argv[1:])
+    parts = [f"# How the widths order the windows (`python scripts/width_order.py {command}`)",
+             "Each statistic's median per size class, its rank correlation with the width over "
+             "the ball windows, and the best macro-F1 it sizes the windows at when cut in the "
+             "classes' order (healthy, then the widths) where the labels place the cuts best, "
+             "rising or falling (docs/model.md section 25): a bound for any sizer that reads "
+             "that statistic alone. The statistics are read on the windows as the board scales "
+             "them (each by its recording's RMS), the unscaled RMS beside them.",
+             report(args.data_dir, args.channel)]
+    if args.synthetic:
+        parts.append(report(args.synthetic, args.channel))
+    return "\n\n".join(parts) + "\n"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("data_dir", help="a dataset with size classes: a real import or synthetic")
     ap.add_argument("--synthetic", help="a synthetic dataset: read alike")
     ap.add_argument("--channel", type=int, default=0)
-    ap.add_argument("--out", help="also write the report (markdown) here")
+    ap.add_argument("--out", help="also write the report (markdown) here, whole or not at all")
     args = ap.parse_args(argv)
     try:
-        parts = [f"# How the widths order the windows (`python scripts/width_order.py "
-                 f"{' '.join(argv if argv is not None else sys.argv[1:])}`)",
-                 "Each statistic's median per size class, its rank correlation with the "
-                 "width over the ball windows, and the best macro-F1 it sizes the windows at "
-                 "when cut in the classes' order (healthy, then the widths) where the labels "
-                 "place the cuts best, rising or falling (docs/model.md section 25): a bound "
-                 "for any sizer that reads that statistic alone. The statistics are read on "
-                 "the windows as the board scales them (each by its recording's RMS), the "
-                 "unscaled RMS beside them.",
-                 report(args.data_dir, args.channel)]
-        if args.synthetic:
-            parts.append(report(args.synthetic, args.channel))
-        text = "\n\n".join(parts) + "\n"
-        if args.out:  # whole or not at all
-            os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-            write_text_atomic(args.out, text)
+        text = build(args, argv)
+        if args.out:
+            write_text_atomic(args.out, text)  # its folder made, the file whole or absent
     except (*USER_ERRORS, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
