@@ -7,9 +7,11 @@ deepens with the square of its width (its deepest point ``Dw/2 (1 - cos(theta_R/
 more. ``ordered_bound`` says how well one statistic could size a dataset at best: its windows
 cut into the size classes in their order (healthy, then the widths, narrowest first), rising
 or falling, at the cuts that score best on the dataset's own labels (macro-F1 over the
-classes, the size aim's measure). It bounds any sizer whose reading grows, or falls, with that
-statistic alone, the labels themselves read to place its cuts: where no statistic orders a
-dataset's widths, none can be sized by a reading that follows one. ``width_orders`` reads it
+classes, the size aim's measure). It bounds any sizer whose call steps through the classes
+in their order (or its reverse) as that statistic grows, window by window, the labels
+themselves read to place its cuts: where no statistic orders a dataset's widths, none can be
+sized by a reading that follows the physics' order in one (a sizer that gives the classes the
+statistic's intervals in another order can score more). ``width_orders`` reads it
 for each of several statistics, with each class's median and the rank correlation of the
 statistic with the width over the defective windows. Nothing is fitted to be used: the labels
 are read to bound and to describe, never to make a model.
@@ -85,9 +87,8 @@ def _best_cuts(v: np.ndarray, c: np.ndarray, n_classes: int) -> tuple[float, lis
         a = int(back[k, j])
         lo, hi = pos[a], pos[j]
         f1.append(float(2.0 * np.sum(c[lo:hi] == k) / (sizes[k] + hi - lo)))
-        if k:
-            cuts.append(float(v[lo - 1] + v[lo]) / 2 if 0 < lo < n else
-                        (-math.inf if lo == 0 else math.inf))
+        if k:  # the lowest value class k takes (no rounding between two values)
+            cuts.append(float(v[lo]) if lo < n else math.inf)
         j = a
     return float(best[m - 1] / n_classes), cuts[::-1], f1[::-1]
 
@@ -100,8 +101,15 @@ def ordered_bound(values, classes, n_classes: int) -> dict:
     the highest macro-F1 over the classes ``classes`` (0 to ``n_classes - 1``, each held by a
     window), found exactly. An interval may be empty (its class then called nowhere: F1 0).
     ``{"macro_f1", "direction", "cuts", "f1"}``: ``cuts`` the ``n_classes - 1`` places in the
-    statistic's units, ascending for ``rising`` and descending for ``falling`` (``inf`` where
-    an end class is called nowhere), ``f1`` each class's. Ties go to ``rising``."""
+    statistic's units, each the first value its class takes: ``rising``, ascending, class k
+    on ``[cuts[k-1], cuts[k])``; ``falling``, descending, class k on ``(cuts[k], cuts[k-1]]``
+    (the first class below or above every cut, the last beyond; ``inf`` with the sign of the
+    order where a class at the end is called nowhere); ``f1`` each class's. Ties go to
+    ``rising``.
+
+    It bounds a sizer whose call steps through the classes in their order (or its reverse)
+    as the statistic grows, window by window; one that gives the classes the statistic's
+    intervals in another order can score more."""
     v, c = _check(values, classes, n_classes, "ordered_bound")
     out = None
     for sign, name in zip((1.0, -1.0), DIRECTIONS):
@@ -112,18 +120,71 @@ def ordered_bound(values, classes, n_classes: int) -> dict:
     return out
 
 
+#: the most classes ``any_order_bound`` takes: it reads every subset of them
+ANY_ORDER_MAX_CLASSES = 8
+
+
+def any_order_bound(values, classes, n_classes: int) -> dict:
+    """The best macro-F1 one statistic can size the windows at with its intervals given to
+    the classes in whichever order scores best (the labels choosing the order and the cuts):
+    what a reading of that statistic can part, physics' order or not. ``{"macro_f1",
+    "order", "f1"}``: ``order`` the classes from the statistic's lowest interval to its
+    highest (a class called nowhere still has its place), ``f1`` each class's, by class. Exact,
+    by dynamic programming over the subsets of classes placed first (``2^K K M^2 / 2`` steps
+    for ``M`` places between distinct values); up to ``ANY_ORDER_MAX_CLASSES`` classes."""
+    v, c = _check(values, classes, n_classes, "any_order_bound")
+    if n_classes > ANY_ORDER_MAX_CLASSES:
+        raise UserError(f"any_order_bound: n_classes is {n_classes}; it reads every subset of "
+                        f"the classes, {ANY_ORDER_MAX_CLASSES} at most: bound fewer classes")
+    order = np.argsort(v, kind="stable")
+    v, c = v[order], c[order]
+    n = v.size
+    pos = np.r_[0, np.flatnonzero(np.diff(v) > 0) + 1, n]
+    m = pos.size
+    sizes = np.bincount(c, minlength=n_classes).astype(np.float64)
+    cums = [np.r_[0.0, np.cumsum(c == k)][pos] for k in range(n_classes)]
+    start = np.full(m, -np.inf)
+    start[0] = 0.0
+    best, back = {0: start}, {}
+    for subset in sorted(range(1, 1 << n_classes), key=lambda x: bin(x).count("1")):
+        cur, arg = np.full(m, -np.inf), np.zeros((m, 2), dtype=np.int64)
+        for k in (k for k in range(n_classes) if subset >> k & 1):
+            prev = best[subset ^ (1 << k)]
+            for j in range(m):
+                total = prev[:j + 1] + 2.0 * (cums[k][j] - cums[k][:j + 1]) / (
+                    sizes[k] + pos[j] - pos[:j + 1])
+                a = int(np.argmax(total))
+                if total[a] > cur[j]:
+                    cur[j], arg[j] = total[a], (k, a)
+        best[subset], back[subset] = cur, arg
+    subset, j, placed, f1 = (1 << n_classes) - 1, m - 1, [], [0.0] * n_classes
+    while subset:
+        k, a = (int(x) for x in back[subset][j])
+        lo, hi = pos[a], pos[j]
+        f1[k] = float(2.0 * np.sum(c[lo:hi] == k) / (sizes[k] + hi - lo))
+        placed.append(k)
+        subset, j = subset ^ (1 << k), a
+    return {"macro_f1": float(best[(1 << n_classes) - 1][m - 1] / n_classes),
+            "order": placed[::-1], "f1": f1}
+
+
 def width_orders(statistics: Mapping[str, np.ndarray], classes, widths_mm,
-                 class_names: Sequence[str]) -> list[dict]:
+                 class_names: Sequence[str], any_order: bool = False) -> list[dict]:
     """For each statistic (name to one value a window): each class's median (``medians``, in
     ``class_names``' order: the size classes, healthy first), ``spearman``, the rank
     correlation of the statistic with the width ``widths_mm`` over the defective windows
     (class > 0; NaN where either is constant), and its ``ordered_bound`` (``bound``: macro_f1,
-    direction, cuts, f1). Rows in the statistics' order."""
+    direction, cuts, f1); with ``any_order``, its ``any_order_bound`` too (``any_order``).
+    Rows in the statistics' order."""
     names = list(class_names)
     c = np.asarray(classes)
     w = np.asarray(widths_mm, dtype=np.float64)
     if w.shape != c.shape:
         raise UserError(f"width_orders: give one width a window, got {w.size} for {c.size}")
+    if not np.all(np.isfinite(w)):
+        i = int(np.flatnonzero(~np.isfinite(w))[0])
+        raise UserError(f"width_orders: the width of window {i} is {float(w[i])!r}; give "
+                        "each window's defect width in mm (0 for a healthy one)")
     if not statistics:
         raise UserError("width_orders: give at least one statistic")
     rows = []
@@ -135,5 +196,7 @@ def width_orders(statistics: Mapping[str, np.ndarray], classes, widths_mm,
             rho = float(spearmanr(w[faulty], v[faulty]).statistic)
         rows.append({"statistic": name,
                      "medians": {n: float(np.median(v[cc == k])) for k, n in enumerate(names)},
-                     "spearman": rho, "bound": ordered_bound(v, cc, len(names))})
+                     "spearman": rho, "bound": ordered_bound(v, cc, len(names)),
+                     **({"any_order": any_order_bound(v, cc, len(names))} if any_order
+                        else {})})
     return rows

@@ -9,9 +9,10 @@ each statistic the feature models read (``brsbench.models.classical.features``: 
 statistics, the 16 band energies, the envelope lines at fs, fc, fb and BPFO) on the windows
 as the board scales them (``normalize=recording``), and the RMS unscaled (the level, which
 that scaling takes away): each size class's median, the statistic's rank correlation with
-the width over the ball windows, and ``brsbench.analysis.widths.ordered_bound``, the best
+the width over the ball windows, ``brsbench.analysis.widths.ordered_bound``, the best
 macro-F1 at which the statistic, cut in the classes' order at the places the labels
-themselves choose best, sizes the windows. ``--synthetic``: the same on a training set,
+themselves choose best, sizes the windows, and ``any_order_bound``, the same with the
+classes in whichever order scores best. ``--synthetic``: the same on a training set,
 what the simulations teach. The labels are read to bound and describe; nothing is fitted.
 """
 
@@ -45,8 +46,11 @@ def statistics(data_dir: str, channel: int = 0) -> tuple[dict, np.ndarray, np.nd
         raise UserError(f"--channel {channel}: {data_dir} holds {x.shape[1]} channel(s)")
     y, names, _ = targets("size", labels, meta)
     rows = np.flatnonzero(y >= 0)
-    if not rows.size:
-        raise UserError(f"{data_dir} holds no healthy or ball window to size")
+    missing = [n for k, n in enumerate(names) if not (y[rows] == k).any()]
+    if missing:
+        raise UserError(f"{data_dir} holds no window of the size classes {missing} (its "
+                        f"classes are {names}): a width order is read across every class, "
+                        "healthy among them; import or generate recordings of each")
     scaled = normalize_by_recording(x, recording_groups(labels))[rows][:, [channel]]
     raw = np.asarray(x[rows][:, channel], dtype=np.float64)
     rate = float(np.asarray(labels["sample_rate_hz"])[rows][0])
@@ -68,33 +72,43 @@ def statistics(data_dir: str, channel: int = 0) -> tuple[dict, np.ndarray, np.nd
     return out, y[rows], widths, names
 
 
+def _order(r: dict, names: list) -> str:
+    return " < ".join(names[k] for k in r["any_order"]["order"])
+
+
 def table(rows: list[dict], names: list) -> str:
     head = ("| statistic | " + " | ".join(f"median, {n}" for n in names)
-            + " | Spearman with the width (ball windows) | best ordered macro-F1 | order |")
-    lines = [head, "|" + "---|" * (len(names) + 4)]
+            + " | Spearman with the width (ball windows) | best macro-F1 in the classes' order "
+            "| rising or falling | best macro-F1 in any order | that order, from the lowest |")
+    lines = [head, "|" + "---|" * (len(names) + 6)]
     for r in sorted(rows, key=lambda r: -r["bound"]["macro_f1"]):
         rho = "-" if math.isnan(r["spearman"]) else f"{r['spearman']:.2f}"
         lines.append(f"| {r['statistic']} | "
                      + " | ".join(f"{r['medians'][n]:.3g}" for n in names)
-                     + f" | {rho} | {r['bound']['macro_f1']:.3f} | {r['bound']['direction']} |")
+                     + f" | {rho} | {r['bound']['macro_f1']:.3f} | {r['bound']['direction']} | "
+                     f"{r['any_order']['macro_f1']:.3f} | {_order(r, names)} |")
     return "\n".join(lines)
 
 
-def summary(rows: list[dict]) -> str:
+def summary(rows: list[dict], names: list) -> str:
     top = max(rows, key=lambda r: r["bound"]["macro_f1"])
+    anyo = max(rows, key=lambda r: r["any_order"]["macro_f1"])
     phys = [r for r in rows if r["statistic"] in PHYSICAL]
-    return (f"Best: {top['statistic']}, {top['bound']['macro_f1']:.3f} "
-            f"({top['bound']['direction']}). The physical readings: "
-            + "; ".join(f"{r['statistic']} {r['bound']['macro_f1']:.3f} "
-                        f"(Spearman {r['spearman']:.2f})" for r in phys) + ".")
+    return (f"Best in the classes' order: {top['statistic']}, {top['bound']['macro_f1']:.3f} "
+            f"({top['bound']['direction']}); in any order: {anyo['statistic']}, "
+            f"{anyo['any_order']['macro_f1']:.3f} ({_order(anyo, names)}). The physical "
+            "readings, in the classes' order and in any: "
+            + "; ".join(f"{r['statistic']} {r['bound']['macro_f1']:.3f} and "
+                        f"{r['any_order']['macro_f1']:.3f} (Spearman {r['spearman']:.2f})"
+                        for r in phys) + ".")
 
 
 def report(data_dir: str, channel: int) -> str:
     stats, y, widths, names = statistics(data_dir, channel)
-    rows = width_orders(stats, y, widths, names)
+    rows = width_orders(stats, y, widths, names, any_order=True)
     counts = ", ".join(f"{n} {int((y == k).sum())}" for k, n in enumerate(names))
     return (f"## `{data_dir}`: {y.size} windows ({counts})\n\n{table(rows, names)}\n\n"
-            f"{summary(rows)}")
+            f"{summary(rows, names)}")
 
 
 def build(args, argv) -> str:
@@ -102,11 +116,15 @@ def build(args, argv) -> str:
     command = " ".join(argv if argv is not None else sys.argv[1:])
     parts = [f"# How the widths order the windows (`python scripts/width_order.py {command}`)",
              "Each statistic's median per size class, its rank correlation with the width over "
-             "the ball windows, and the best macro-F1 it sizes the windows at when cut in the "
-             "classes' order (healthy, then the widths) where the labels place the cuts best, "
-             "rising or falling (docs/model.md section 25): a bound for any sizer that reads "
-             "that statistic alone. The statistics are read on the windows as the board scales "
-             "them (each by its recording's RMS), the unscaled RMS beside them.",
+             "the ball windows, the best macro-F1 it sizes the windows at when cut in the "
+             "classes' order (healthy, then the widths), rising or falling, where the labels "
+             "place the cuts best (docs/model.md section 25): a bound for any sizer whose call "
+             "steps through the classes in that order, or its reverse, as the statistic grows, "
+             "window by window; and the best with its intervals given to the classes in "
+             "whichever order scores best, the order the labels choose: what the statistic "
+             "parts, in the physics' order or not. The statistics are read on the windows as "
+             "the board scales them (each by its recording's RMS), the unscaled RMS beside "
+             "them.",
              report(args.data_dir, args.channel)]
     if args.synthetic:
         parts.append(report(args.synthetic, args.channel))
