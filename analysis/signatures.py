@@ -351,6 +351,24 @@ def recording_signatures(x: np.ndarray, groups: Sequence, classes: Sequence[str]
     return rows
 
 
+#: the widest envelope-spectrum bin (Hz) at which a fault's lines and their cage sidebands
+#: still stand apart (at 12 kHz, 8,192 samples give 1.5 Hz; 2,048 give 5.9, and most faults'
+#: lines then read as none: README "What the recordings carry")
+WIDEST_BIN_HZ = 2.0
+
+
+def window_note(samples: int, sample_rate_hz) -> str | None:
+    """What a reader of the lines should know of windows of ``samples`` at the rates
+    ``sample_rate_hz`` (one or many): None where every bin is ``WIDEST_BIN_HZ`` or finer, else
+    a sentence with the window that resolves them."""
+    bins = np.atleast_1d(np.asarray(sample_rate_hz, dtype=np.float64)) / samples
+    if not bins.size or float(bins.max()) <= WIDEST_BIN_HZ:
+        return None
+    return (f"{samples}-sample windows give {float(bins.max()):.1f} Hz bins: few faults' lines "
+            "stand out so (docs/model.md section 23); import with "
+            f"window={8192 if samples < 8192 else 2 * samples} to read them")
+
+
 def envelope_bound(rows: Sequence[dict], class_names: Sequence[str]) -> dict:
     """What a reader that follows the envelope can score on ``rows``
     (``recording_signatures``): each recording that carries a family called by it, each that

@@ -53,7 +53,12 @@ def run(cfg) -> None:
     print(f"{summary['model']} ({summary['task']}) on {summary['dataset']['name']}: "
           f"{summary['windows']} windows"
           + (f", balanced accuracy {summary['balanced_accuracy']:.3f} over "
-             f"{summary['windows_scored']}" if "balanced_accuracy" in summary else ""))
+             f"{summary['windows_scored']}{_one_class(summary)}"
+             if "balanced_accuracy" in summary else ""))
+    if summary.get("history_windows_left_out"):
+        print(f"({summary['history_windows_left_out']} windows of the history, which set its "
+              "alarm, are marked history and left out of the votes and the scores, as the "
+              "board leaves them out)")
     t = summary.get("adapted_to")
     if t is not None:
         where = ("batch-norm statistics re-estimated on these windows" if t["readapted_by_adabn"]
@@ -85,9 +90,17 @@ def run(cfg) -> None:
                  f"figure read with no label of theirs: {h['auroc_against_target']:.3f})"
                  if h.get("auroc_against_target") is not None else "")
               + (f": balanced accuracy {h['balanced_accuracy']:.3f} over {h['windows_scored']}"
-                 if "balanced_accuracy" in h else ""))
+                 f"{_one_class(h)}" if "balanced_accuracy" in h else ""))
         _votes(h["recordings"], names)
     print(f"wrote {cfg.out_dir}/predictions.parquet and {cfg.out_dir}/summary.json")
+
+
+def _one_class(scores: dict) -> str:
+    """What a balanced accuracy over windows of one labelled class is."""
+    if scores.get("classes_scored") != 1:
+        return ""
+    return (" (of one labelled class: the share called that class, one less the false-alarm "
+            "rate on healthy windows; it ranks no model on finding faults)")
 
 
 def _votes(recordings: list[dict], names: list[str]) -> None:

@@ -533,11 +533,12 @@ def _card(manifest: dict, sources: list[Source], signals: list[np.ndarray],
              f"m/s^2; dataset hash `{manifest['dataset_hash']}`. Each recording is one "
              "`sim_id`: split by it, never by row."]
     table = ["", "## Recordings", "",
-             "| recording | condition | defect_mm | load_hp | rpm | native Hz | windows | sha256 |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| recording | file | condition | defect_mm | load_hp | rpm | native Hz | windows "
+             "| sha256 |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for s, x, src in zip(sources, signals, manifest["sources"]):
         width = "-" if math.isnan(s.defect_mm) else f"{s.defect_mm:g}"
-        table.append(f"| {s.recording} | {s.condition} | {width} | "
+        table.append(f"| {s.recording} | `{src['file']}` | {s.condition} | {width} | "
                      f"{s.load_hp if s.load_hp >= 0 else '-'} | {s.rpm:g} | "
                      f"{s.sample_rate_hz:g} | {x.size // cfg.window} | `{src['sha256'][:16]}` |")
     table += ["", "Labels a recording does not know (clearance_um, slip_pct, snr_db) are NaN; "

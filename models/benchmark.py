@@ -545,14 +545,19 @@ class Sim2RealStep:
         bg = H.named_history(test_dir, named, spec.split_kwargs.get("history_fraction"),
                              labels, manifest_r, data.class_names)
         posed = task_rows(spec.task, labels)
+        cond = np.asarray(labels["condition"]).astype(str) if "condition" in labels else None
         for r in bg["recordings"]:
-            if not posed[np.asarray(labels["recording"]).astype(np.int64) == r["recording"]
-                         ].any():
+            rows = np.asarray(labels["recording"]).astype(np.int64) == r["recording"]
+            if not posed[rows].any():
+                said = sorted(set(cond[rows].tolist())) if cond is not None else []
+                why = (f"recording {r['recording']} is of unknown condition in the import, and "
+                       "a run tests only recordings whose condition its table gives: mark it "
+                       "healthy there (condition healthy, defect_mm 0) and import again, or "
+                       "name another" if said == ["unknown"] else
+                       f"task={spec.task} leaves recording {r['recording']} out (a race "
+                       "fault, for the ball tasks): name the machine's healthy recordings")
                 raise invalid("split.history_recordings", named,
-                              f"recordings whose windows task={spec.task} poses",
-                              f"task={spec.task} leaves recording {r['recording']} out (a race "
-                              "fault, for the ball tasks): name the machine's healthy "
-                              "recordings")
+                              f"recordings whose windows task={spec.task} poses", why)
         return bg, "split"
 
     @staticmethod

@@ -553,6 +553,27 @@ def _recordings_phrase(rs: list[dict]) -> str:
                               " recordings, by model")
 
 
+def one_class(rs: list[dict]) -> bool:
+    """Whether every row was scored on real windows of one class alone (a healthy history and
+    no labelled fault, say): there a model's balanced accuracy is the share of them it calls
+    that class, and no real best can be named."""
+    def classes(r):  # "15 healthy" or "1 healthy, 19 defective": the recordings by class
+        said = r.get("test_recordings")
+        if not isinstance(said, str) or not said:  # a record without its recordings
+            return None
+        return {part.split(" ", 1)[-1] for part in said.split(", ")} - {"unknown"}
+
+    said = [classes(r) for r in rs]
+    return bool(said) and all(c is not None and len(c) == 1 for c in said)
+
+
+#: the caption's word on a board scored on one class
+ONE_CLASS_PHRASE = ("The real windows scored here hold one class: a model's balanced accuracy "
+                    "on them is the share it calls that class (on healthy windows, one less "
+                    "its false-alarm rate), the ranking says only that, and no real best is "
+                    "named; choose by the picks, which read no real label. ")
+
+
 def _tied_best(rs: list[dict]) -> list[dict]:
     """The rows of the highest validation balanced accuracy (by model name; a row without
     one is left out), or none where the rows were validated by different schemes."""
@@ -586,7 +607,8 @@ def pick_summary(rs: list[dict]) -> str:
     return (f"The rule's pick (the highest {chosen['validation_scheme']} validation balanced "
             f"accuracy, {chosen['validation_balanced_accuracy']:.2f}; no real label read): "
             f"**{chosen['model']}**{ties}, real {chosen['real_balanced_accuracy']:.2f}"
-            + (" — the real best." if gap <= 0 else
+            + (" on windows of one class (no real best is named)." if one_class(rs) else
+               " — the real best." if gap <= 0 else
                f"; the real best is {best['model']} at {best['real_balanced_accuracy']:.2f} "
                f"({gap:.2f} above the pick)."))
 
@@ -654,7 +676,8 @@ def history_pick_summary(rs: list[dict]) -> str:
             f"decision at the history threshold): **{chosen['model']}**, real "
             f"{chosen['corrected_history']:.2f} under the history threshold ("
             f"{chosen['real_balanced_accuracy']:.2f} as it stands), {verdict}"
-            + (" — the real best under it" if gap <= 0 else
+            + (", on windows of one class (no real best is named)" if one_class(rs) else
+               " — the real best under it" if gap <= 0 else
                f"; the real best under it is {best['model']} at "
                f"{best['corrected_history']:.2f} ({gap:.2f} above the pick)")
             + "." + figs
@@ -744,6 +767,7 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
              + (HISTORY_PHRASE if "history" in shown else "")
              + (HISTORY_AUROC_PHRASE if hauc else "")
              + (F1_PHRASE if f1 else "")
+             + (ONE_CLASS_PHRASE if one_class(rs) else "")
              + target_phrase(rs),
              "",
              "| rank | model | balanced accuracy | 95 % interval | AUROC | RMS control | "

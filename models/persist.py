@@ -660,13 +660,17 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
     ``history_recordings``: recordings of ``data_dir`` the user knows were healthy; the first
     ``history_fraction`` (0.5) of each is the machine's healthy history, and the model's
     healthy decision is set on it as the board's history threshold sets it
-    (``brsbench.models.sim2real.history_offsets``: 99 % of the history called healthy): the
+    (``brsbench.models.sim2real.history_offsets``: at the 99th percentile of the history's
+    fault scores, every window but the highest called healthy below 100 of them): the
     column ``predicted_history`` holds each window's class under that threshold, ``history``
     whether the window is one of the history's, and the summary's ``history`` the offsets, the
     votes and score under it over the windows that are not history, and
     ``auroc_against_target``, the AUROC of the history against every other window the model
     did not train on (those it was adapted to among them), read with no label of theirs
-    (``brsbench.models.sim2real.history_auroc``; None where no window is left).
+    (``brsbench.models.sim2real.history_auroc``; None where no window is left). The history's
+    windows are left out of the votes and the score as the model stands too, as the board
+    drops them from its test set (``history_windows_left_out``); ``classes_scored`` says how
+    many classes the scored windows' labels hold (on one, the score is the share called it).
 
     A model trained on this dataset's own healthy windows (``background_dir``), or on another
     import of the same files, predicts them too, marks them (column ``training_background``)
@@ -746,7 +750,10 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
         mask, pred_h, info = hist
         cols["history"] = mask
         cols["predicted_history"] = np.asarray(names, dtype=object)[pred_h]
-        rest = ~mask & scored
+        # the history's windows set the alarm and are scored by nothing, as the board drops
+        # them from its test set: every vote and score below reads the other windows
+        scored &= ~mask
+        rest = scored
         # the history against every other window no training read (those a model was
         # adapted to among them, as on the board, which reads its import less the history),
         # their labels unread: how well this model tells this machine's faults, if those
@@ -760,6 +767,7 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
         known_h = rest & (truth >= 0)
         if known_h.any():
             info["windows_scored"] = int(known_h.sum())
+            info["classes_scored"] = int(np.unique(truth[known_h]).size)
             info["balanced_accuracy"] = balanced_accuracy(truth[known_h], pred_h[known_h])
     summary = {"model": desc["model"], "task": desc["task"], "data_dir": data_dir,
                "dataset": {"name": manifest["name"], "dataset_hash": manifest["dataset_hash"]},
@@ -774,9 +782,13 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
         summary["training_background_files"] = files
     if hist is not None:
         summary["history"] = hist[2]
+        summary["history_windows_left_out"] = int(hist[0].sum())
     known = (truth >= 0) & scored
     if known.any():  # scored where the labels hold one of the model's classes
         summary["windows_scored"] = int(known.sum())
+        # on one class (a healthy recording, no labelled fault) balanced accuracy is the
+        # share called that class: the print says so
+        summary["classes_scored"] = int(np.unique(truth[known]).size)
         summary["balanced_accuracy"] = balanced_accuracy(truth[known], pred[known])
     if "recording" in labels:  # a real import's recordings (a simulation's lines are known)
         _envelopes(summary, x, labels, recording)
@@ -795,7 +807,8 @@ def _envelopes(summary: dict, x: np.ndarray, labels: dict, recording: np.ndarray
     lines cannot be read (no frequency columns, frequencies that change within it, a harmonic
     past the spectrum) has none, and the summary's ``envelope_note`` says why; so does a window
     too short to resolve the lines (bins over 2 Hz: most faults' lines then read as none)."""
-    from brsbench.analysis.signatures import label_frequencies, recording_signatures
+    from brsbench.analysis.signatures import (label_frequencies, recording_signatures,
+                                              window_note)
 
     notes, by = [], {}
     try:
@@ -815,11 +828,9 @@ def _envelopes(summary: dict, x: np.ndarray, labels: dict, recording: np.ndarray
         if "unshared_error" in row:
             notes.append(f"recording {rec}, on unshared lines: {row['unshared_error']}")
         by[rec] = row
-    bins = rates / x.shape[-1]
-    if bins.size and float(bins.max()) > 2.0:
-        notes.append(f"{x.shape[-1]}-sample windows give {float(bins.max()):.1f} Hz bins: few "
-                     "faults' lines stand out so (docs/model.md section 23); import with "
-                     f"window={8192 if x.shape[-1] < 8192 else 2 * x.shape[-1]} to read them")
+    short = window_note(x.shape[-1], rates)
+    if short:
+        notes.append(short)
     if notes:
         summary["envelope_note"] = "; ".join(notes)
     for part in [summary] + ([summary["history"]] if "history" in summary else []):

@@ -39,7 +39,7 @@ import numpy as np
 
 from brsbench.analysis.signatures import (FAMILIES, HARMONICS, MIN_WINDOWS, NONE,
                                           STANDS_OUT_DB, envelope_bound, label_frequencies,
-                                          recording_signatures)
+                                          recording_signatures, window_note)
 from brsbench.analysis.spectra import ENVELOPE_BAND_HZ
 from brsbench.errors import USER_ERRORS, UserError
 from brsbench.files import write_text_atomic
@@ -173,8 +173,19 @@ def lines_table(x: np.ndarray, labels: dict, data_dir: str, recordings: list[int
             "last column names the lines shared in any of them.\n\n" + "\n".join(out))
 
 
+def _window_line(x: np.ndarray, labels: dict, data_dir: str) -> str:
+    """The short-window note (``window_note``), as brsbench-predict gives it, or nothing."""
+    rates, _ = label_frequencies(labels, data_dir)
+    note = window_note(x.shape[-1], rates)
+    return f" Note: {note}." if note else ""
+
+
 def bound_lines(rows: list[dict]) -> str:
     present = [c for c in DIAGNOSE_CLASSES if any(r["class"] == c for r in rows)]
+    if len(present) < 2:  # a balanced accuracy over one class is that class's recall
+        return (f"- the recordings of a known condition are all {present[0]}: the envelope "
+                "bound and the line reader's score, balanced over the classes, need two "
+                "classes or more; each recording's family is in the table below")
     b = envelope_bound(rows, present)
     fmt = lambda d: ", ".join(f"{c} {d['recall'][c]:.2f}" for c in present)  # noqa: E731
     return (f"- the envelope reader's bound (each recording called by the family standing "
@@ -371,7 +382,8 @@ def main(argv=None) -> int:
                  f"harmonics 1-{args.harmonics} of BPFO, BPFI, and BSF or 2 BSF (the higher), "
                  f"each line looked for within 1 % of its frequency, a family standing out at "
                  f"{args.threshold_db:g} dB over its floor (`python scripts/signatures.py "
-                 f"{' '.join(argv if argv is not None else sys.argv[1:])}`).",
+                 f"{' '.join(argv if argv is not None else sys.argv[1:])}`)."
+                 + _window_line(x, labels, args.data_dir),
                  "## Recordings of each class by the family they carry", counts_table(rows)
                  + short_line(rows),
                  bound_lines(rows) if scored

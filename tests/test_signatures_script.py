@@ -275,3 +275,15 @@ def test_lines_marks_each_recordings_own_shares_at_its_speed(tmp_path, capsys):
         assert (cells[-1] != "- |") == any(marks), name
         differ += marks[0] != marks[1]
     assert differ >= 1  # the speeds do share different lines: the marks are each one's own
+
+
+def test_recordings_of_one_known_condition_get_no_balanced_score():
+    """A machine's import with its healthy recording labelled and the rest unknown: a score
+    balanced over one class is that class's recall, so none is given."""
+    mod = load_script("signatures")
+    rows = [{"class": "healthy", "carries": "none", "windows": 7},
+            {"class": "unknown", "carries": "outer", "windows": 14}]
+    said = mod.bound_lines(rows)
+    assert "all healthy" in said and "balanced accuracy" not in said
+    two = mod.bound_lines(rows + [{"class": "outer", "carries": "outer", "windows": 14}])
+    assert "balanced accuracy **1.000** (healthy 1.00, outer 1.00)" in two

@@ -377,3 +377,12 @@ def test_unshared_reading_refuses_a_family_whose_every_line_is_shared():
                                                                   FREQS["bpfo"]}))
     (plain,) = recording_signatures(x, [1] * n, ["outer"] * n, np.full(n, FS), same)
     assert "unshared" not in plain and "unshared_error" not in plain
+
+
+def test_the_window_note_names_a_window_that_resolves_the_lines():
+    from brsbench.analysis.signatures import window_note
+
+    assert window_note(8192, 12000.0) is None  # 1.5 Hz bins
+    note = window_note(2048, [12000.0, 48000.0])  # the widest bin is the one said
+    assert note.startswith("2048-sample windows give 23.4 Hz bins") and "window=8192" in note
+    assert "window=32768" in window_note(16384, 48000.0)

@@ -4,6 +4,7 @@ empty ``defect_mm``), kept out of every task's training and scoring, and given i
 
 import json
 import math
+import re
 
 import numpy as np
 import pandas as pd
@@ -60,7 +61,9 @@ def test_unknown_recordings_import_with_null_labels(tmp_path):
     assert meta["class_sizes_mm"] == [0.0, 0.3]  # the classes are the labelled ones'
     assert meta["nullable_labels"] == ["defect"]  # the one label that may be null
     card = (out / "README.md").read_text()
-    assert "| 3 | unknown | - |" in card and "condition `unknown`" in card
+    # each recording beside the file it was read from
+    assert re.search(r"^\| 3 \| `r3.npz` \| unknown \| - \|", card, re.M)
+    assert "condition `unknown`" in card
     # the tasks pose none of its rows: no class, no training row, no test row
     labels = {k: np.asarray(v) for k, v in lab.to_pydict().items()}
     meta = {"class_names": ["healthy", "0.3mm"], "class_sizes_mm": [0.0, 0.3]}
@@ -213,7 +216,7 @@ def test_predict_sets_the_alarm_on_a_named_healthy_history(saved, tmp_path, caps
     from brsbench.models.sim2real import history_offsets
 
     model, synth, mine = saved
-    plain, _ = predict_dataset(model, str(mine))
+    plain, stands = predict_dataset(model, str(mine))
     cols, summary = predict_dataset(model, str(mine), history_recordings=[1])
     h = summary["history"]
     mask = np.asarray(cols["history"])
@@ -226,6 +229,18 @@ def test_predict_sets_the_alarm_on_a_named_healthy_history(saved, tmp_path, caps
     assert h["history_called_healthy"] >= 0.5
     assert sum(r["windows"] for r in h["recordings"]) == 20 - 2  # history out of the votes
     assert h["windows_scored"] == 10 - 2
+    # as the model stands too: the history's windows set the alarm and are scored by
+    # nothing, as the board drops them from its test set
+    assert stands["windows_scored"] == 10 and stands["classes_scored"] == 2
+    assert summary["history_windows_left_out"] == 2 and "history_windows_left_out" not in stands
+    assert summary["windows_scored"] == 10 - 2 and summary["classes_scored"] == 2
+    assert sum(r["windows"] for r in summary["recordings"]) == 20 - 2
+    keep = ~mask & (np.asarray(cols["condition"]) != "unknown")
+    truth = (np.asarray(cols["condition"])[keep] != "healthy").astype(int)
+    called = (np.asarray(cols["predicted"])[keep] == "defective").astype(int)
+    from brsbench.models.tasks import balanced_accuracy
+
+    assert summary["balanced_accuracy"] == pytest.approx(balanced_accuracy(truth, called))
     # the history against the other 18 windows, from the probabilities alone
     from brsbench.models.sim2real import history_auroc
 
@@ -236,10 +251,27 @@ def test_predict_sets_the_alarm_on_a_named_healthy_history(saved, tmp_path, caps
                   "history_recordings=[1]"])
     out = capsys.readouterr().out
     assert "Under the history threshold (recordings [1]" in out
+    assert ("(2 windows of the history, which set its alarm, are marked history and left out "
+            "of the votes and the scores, as the board leaves them out)") in out
+    assert "of one labelled class" not in out
     assert (f"(the history's AUROC against them, healthy against the rest, a detection "
             f"figure read with no label of theirs: {h['auroc_against_target']:.3f})") in out
     t = pq.read_table(tmp_path / "pred" / "predictions.parquet").to_pandas()
     assert t.history.sum() == 2 and "predicted_history" in t
+    # a machine with its healthy history and no labelled fault: the score is said for what
+    # it is, the share of healthy windows called healthy
+    (tmp_path / "healthy_only").mkdir()
+    only = tmp_path / "healthy_only" / "mine"
+    import_recordings(**_recordings(tmp_path / "healthy_only", [(1, "healthy", 0.0),
+                                                                (3, "unknown", None)]),
+                      out_dir=str(only))
+    _, one = predict_dataset(model, str(only), history_recordings=[1])
+    assert one["classes_scored"] == 1 and one["history"]["classes_scored"] == 1
+    assert one["windows_scored"] == 3 and one["history"]["windows_scored"] == 3
+    predict_main([f"model={model}", f"data_dir={only}", f"out_dir={tmp_path / 'pred1'}",
+                  "history_recordings=[1]"])
+    out = capsys.readouterr().out
+    assert out.count("over 3 (of one labelled class: the share called that class") == 2
     with pytest.raises(ValueError, match=r"history_recordings.*recording 9 is not in it"):
         predict_dataset(model, str(mine), history_recordings=[9])
     with pytest.raises(ValueError, match=r"history_fraction.*set only with history_recordings"):

@@ -414,6 +414,31 @@ def test_a_history_the_task_cannot_use_is_refused_before_training(plain, tmp_pat
     assert not (tmp_path / "s").exists() or not list((tmp_path / "s").rglob("seed*.json"))
 
 
+def test_a_history_of_unknown_condition_is_refused_by_what_the_run_tests(plain, tmp_path):
+    """The bench tests only recordings whose condition the import's table gives: a recording
+    imported as unknown, named as the history, is refused with that reason and the fix (mark
+    it healthy in the table), not as a race fault."""
+    import pandas as pd
+
+    from brsbench.datasets.importer import import_recordings
+
+    rng = np.random.default_rng(5)
+    rows = []
+    for i, (cond, mm) in enumerate((("healthy", 0.0), ("ball", 0.3), ("unknown", ""))):
+        np.savez(tmp_path / f"u{i}.npz", acc=rng.standard_normal(8 * 2048))
+        rows.append(dict(path=f"u{i}.npz", variable="acc", sample_rate_hz=12000.0, rpm=1800,
+                         bearing="6205", condition=cond, defect_mm=mm))
+    pd.DataFrame(rows).to_csv(tmp_path / "u.csv", index=False)
+    import_recordings(source="files", src_dir=str(tmp_path), table=str(tmp_path / "u.csv"),
+                      out_dir=str(tmp_path / "u"), channel="acc_y4", window=2048,
+                      sample_rate_hz=12000.0, progress=False)
+    Spy.fitted.clear()
+    with pytest.raises(UserError, match=r"split.history_recordings.*recording 2 is of unknown "
+                                        r"condition in the import.*mark it healthy there"):
+        _run_named({**plain, "real": str(tmp_path / "u")}, tmp_path, history_recordings=[2])
+    assert not Spy.fitted
+
+
 def test_a_board_of_two_histories_is_refused(plain, tmp_path):
     """Runs that held out the history and runs that did not were scored on different
     windows: one board refuses them, naming both."""

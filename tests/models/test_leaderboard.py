@@ -597,3 +597,38 @@ def test_the_history_pick_reads_the_history_s_auroc_and_names_the_real_best(tmp_
     assert "history pick" not in md and "history's AUROC" not in md
     # a detector is picked so, never a diagnosis: the figure reads healthy against the rest
     assert history_pick([{**by["b"], "task": "diagnose"}]) is None
+
+
+def test_a_board_scored_on_one_class_names_no_real_best(tmp_path):
+    """A user with a healthy history and no labelled fault: the real windows scored are the
+    history recording's others, of one class. Balanced accuracy there is the share called
+    healthy; the caption says so, and neither pick is set against a "real best"."""
+    from brsbench.models.leaderboard import (ONE_CLASS_PHRASE, history_pick_summary,
+                                             one_class, pick_summary)
+
+    _write(tmp_path, "a", 0, 0.8)
+    ctl = {"rms": 0.5, "kurtosis": 0.6}
+    for model, val, real in (("a", 0.9, 0.8), ("b", 0.7, 1.0)):
+        _write_s2r(tmp_path, model, 0, real, ctl, False, val=val)
+        path = tmp_path / "detect" / "sim2real" / model / "seed0.json"
+        rec = json.loads(path.read_text())
+        rec["sim2real"]["per_recording"]["recordings"] = [
+            {"recording": 0, "true": "healthy", "vote": "healthy", "windows": 15,
+             "shares": {"healthy": real, "defective": 1 - real}}]
+        path.write_text(json.dumps(rec))
+    md, rows, _ = build(str(tmp_path), plots=False)
+    rs = [r for r in rows if r["split"] == "sim2real"]
+    assert one_class(rs) and ONE_CLASS_PHRASE in md
+    said = pick_summary(rs)
+    assert said.endswith("**a**, real 0.80 on windows of one class (no real best is named).")
+    assert "the real best" not in said and said in md
+    hist = [{**r, "history_auroc": h, "corrected_history": c, "beats_controls_history": False}
+            for r, h, c in zip(sorted(rs, key=lambda r: r["model"]), (0.95, 0.90), (0.9, 1.0))]
+    assert "on windows of one class (no real best is named)." in history_pick_summary(hist)
+    assert "real best under it" not in history_pick_summary(hist)
+    # two classes, or a row read back without its recordings: the comparison as before
+    two = [{**r, "test_recordings": "1 healthy, 19 defective"} for r in rs]
+    assert not one_class(two) and "the real best is b at 1.00 (0.20 above the pick)" in \
+        pick_summary(two)
+    assert not one_class([{**r, "test_recordings": math.nan} for r in rs])
+    assert not one_class([])
