@@ -361,12 +361,14 @@ def window_note(samples: int, sample_rate_hz) -> str | None:
     """What a reader of the lines should know of windows of ``samples`` at the rates
     ``sample_rate_hz`` (one or many): None where every bin is ``WIDEST_BIN_HZ`` or finer, else
     a sentence with the window that resolves them."""
-    bins = np.atleast_1d(np.asarray(sample_rate_hz, dtype=np.float64)) / samples
-    if not bins.size or float(bins.max()) <= WIDEST_BIN_HZ:
+    rates = np.atleast_1d(np.asarray(sample_rate_hz, dtype=np.float64))
+    if not rates.size or float(rates.max()) / samples <= WIDEST_BIN_HZ:
         return None
-    return (f"{samples}-sample windows give {float(bins.max()):.1f} Hz bins: few faults' lines "
-            "stand out so (docs/model.md section 23); import with "
-            f"window={8192 if samples < 8192 else 2 * samples} to read them")
+    # the shortest window of a power of two whose bins are that fine at the highest rate
+    enough = 2 ** math.ceil(math.log2(float(rates.max()) / WIDEST_BIN_HZ))
+    return (f"{samples}-sample windows give {float(rates.max()) / samples:.1f} Hz bins: few "
+            "faults' lines stand out so (docs/model.md section 23); import (or generate) the "
+            f"windows with window={enough} to read them")
 
 
 def envelope_bound(rows: Sequence[dict], class_names: Sequence[str]) -> dict:

@@ -58,7 +58,10 @@ def run(cfg) -> None:
     if summary.get("history_windows_left_out"):
         print(f"({summary['history_windows_left_out']} windows of the history, which set its "
               "alarm, are marked history and left out of the votes and the scores, as the "
-              "board leaves them out)")
+              "board leaves them out" + (", besides those left out above"
+                                         if summary.get("adapted_windows_left_out") or
+                                         summary.get("training_background_windows") else "")
+              + ")")
     t = summary.get("adapted_to")
     if t is not None:
         where = ("batch-norm statistics re-estimated on these windows" if t["readapted_by_adabn"]
@@ -99,8 +102,8 @@ def _one_class(scores: dict) -> str:
     """What a balanced accuracy over windows of one labelled class is."""
     if scores.get("classes_scored") != 1:
         return ""
-    return (" (of one labelled class: the share called that class, one less the false-alarm "
-            "rate on healthy windows; it ranks no model on finding faults)")
+    return (" (of one labelled class: the share of its windows called that class, on healthy "
+            "windows one less the false-alarm rate; no balance between classes)")
 
 
 def _votes(recordings: list[dict], names: list[str]) -> None:

@@ -33,6 +33,7 @@ import difflib
 import hashlib
 import math
 import os
+import re
 from dataclasses import dataclass
 from typing import Any
 
@@ -525,6 +526,14 @@ def _write(loc, cfg, schema, sources, signals, sizes, h, meta, records, names,
     writer.write_manifest(loc, manifest)
 
 
+def _cell(name: str) -> str:
+    """A file's name as a markdown table cell: in code, its pipes escaped (a table splits on
+    them even in code) and its backticks fenced by a longer run."""
+    fence = "`" * (max((len(r) for r in re.findall(r"`+", name)), default=0) + 1)
+    pad = " " if name.startswith("`") or name.endswith("`") else ""
+    return f"{fence}{pad}{name.replace('|', chr(92) + '|')}{pad}{fence}"
+
+
 def _card(manifest: dict, sources: list[Source], signals: list[np.ndarray],
           cfg: ImportConfig) -> str:
     """The card (``card.skeleton``): the recordings, each with its labels and its file's hash."""
@@ -538,7 +547,7 @@ def _card(manifest: dict, sources: list[Source], signals: list[np.ndarray],
              "|---|---|---|---|---|---|---|---|---|"]
     for s, x, src in zip(sources, signals, manifest["sources"]):
         width = "-" if math.isnan(s.defect_mm) else f"{s.defect_mm:g}"
-        table.append(f"| {s.recording} | `{src['file']}` | {s.condition} | {width} | "
+        table.append(f"| {s.recording} | {_cell(src['file'])} | {s.condition} | {width} | "
                      f"{s.load_hp if s.load_hp >= 0 else '-'} | {s.rpm:g} | "
                      f"{s.sample_rate_hz:g} | {x.size // cfg.window} | `{src['sha256'][:16]}` |")
     table += ["", "Labels a recording does not know (clearance_um, slip_pct, snr_db) are NaN; "

@@ -550,12 +550,13 @@ class Sim2RealStep:
             rows = np.asarray(labels["recording"]).astype(np.int64) == r["recording"]
             if not posed[rows].any():
                 said = sorted(set(cond[rows].tolist())) if cond is not None else []
-                why = (f"recording {r['recording']} is of unknown condition in the import, and "
-                       "a run tests only recordings whose condition its table gives: mark it "
-                       "healthy there (condition healthy, defect_mm 0) and import again, or "
-                       "name another" if said == ["unknown"] else
-                       f"task={spec.task} leaves recording {r['recording']} out (a race "
-                       "fault, for the ball tasks): name the machine's healthy recordings")
+                # the import's faults are refused before (split_history): what is left here
+                # is a recording of unknown condition, or of none given
+                why = (f"recording {r['recording']} is of "
+                       + ("unknown condition" if said == ["unknown"] else "no condition")
+                       + " in the import, and a run tests only recordings whose condition its "
+                       "table gives: mark it healthy there (condition healthy, defect_mm 0) "
+                       "and import again, or name another")
                 raise invalid("split.history_recordings", named,
                               f"recordings whose windows task={spec.task} poses", why)
         return bg, "split"

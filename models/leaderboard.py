@@ -471,6 +471,9 @@ def summary_matrix(rows: list[dict], intervals: bool = False) -> list[str]:
                     key=lambda m: (-np.nanmean([r[PRIMARY] for r in rows if r["model"] == m]),
                                    m))  # ties by name: one order whatever the hash seed
     cell = {(r["model"], r["task"], r["split"]): r for r in rows}
+    # a sim-to-real column scored on real windows of one class has no best to bold
+    single = {(t, s) for t, s in cols if s == "sim2real" and single_class_test(
+        [r for r in rows if (r["task"], r["split"]) == (t, s)])}
     lines = ["| model | " + " | ".join(f"{t} / {s}" for t, s in cols) + " |",
              "|---|" + "---|" * len(cols)]
     for m in models:
@@ -486,7 +489,8 @@ def summary_matrix(rows: list[dict], intervals: bool = False) -> list[str]:
                 text += " " + _interval(r)
             if s == "sim2real" and not r["beats_controls"]:
                 text += " (not above its controls)"
-            cells.append(f"**{text}**" if r.get("tied_with_best") else text)
+            cells.append(f"**{text}**" if r.get("tied_with_best") and (t, s) not in single
+                         else text)
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
     return lines
 
@@ -498,7 +502,8 @@ def to_markdown(rows: list[dict], dataset: dict) -> str:
              "macro-F1 (sim2real: by balanced accuracy on the real windows).", "",
              "## Macro-F1 by model and split (sim2real: real balanced accuracy)", "",
              "Bold: the best entry of each column and every entry a paired bootstrap over the "
-             "test simulations (95 %, the same draws for every model) cannot tell from it.", "",
+             "test simulations (95 %, the same draws for every model) cannot tell from it (none "
+             "in a sim2real column scored on real windows of one class).", "",
              *summary_matrix(rows), ""]
     for task in sorted({r["task"] for r in rows}):
         ms = METRICS[task]
@@ -553,7 +558,7 @@ def _recordings_phrase(rs: list[dict]) -> str:
                               " recordings, by model")
 
 
-def one_class(rs: list[dict]) -> bool:
+def single_class_test(rs: list[dict]) -> bool:
     """Whether every row was scored on real windows of one class alone (a healthy history and
     no labelled fault, say): there a model's balanced accuracy is the share of them it calls
     that class, and no real best can be named."""
@@ -568,7 +573,7 @@ def one_class(rs: list[dict]) -> bool:
 
 
 #: the caption's word on a board scored on one class
-ONE_CLASS_PHRASE = ("The real windows scored here hold one class: a model's balanced accuracy "
+SINGLE_CLASS_PHRASE = ("The real windows scored here hold one class: a model's balanced accuracy "
                     "on them is the share it calls that class (on healthy windows, one less "
                     "its false-alarm rate), the ranking says only that, and no real best is "
                     "named; choose by the picks, which read no real label. ")
@@ -607,7 +612,7 @@ def pick_summary(rs: list[dict]) -> str:
     return (f"The rule's pick (the highest {chosen['validation_scheme']} validation balanced "
             f"accuracy, {chosen['validation_balanced_accuracy']:.2f}; no real label read): "
             f"**{chosen['model']}**{ties}, real {chosen['real_balanced_accuracy']:.2f}"
-            + (" on windows of one class (no real best is named)." if one_class(rs) else
+            + (" on windows of one class (no real best is named)." if single_class_test(rs) else
                " — the real best." if gap <= 0 else
                f"; the real best is {best['model']} at {best['real_balanced_accuracy']:.2f} "
                f"({gap:.2f} above the pick)."))
@@ -676,7 +681,7 @@ def history_pick_summary(rs: list[dict]) -> str:
             f"decision at the history threshold): **{chosen['model']}**, real "
             f"{chosen['corrected_history']:.2f} under the history threshold ("
             f"{chosen['real_balanced_accuracy']:.2f} as it stands), {verdict}"
-            + (", on windows of one class (no real best is named)" if one_class(rs) else
+            + (", on windows of one class (no real best is named)" if single_class_test(rs) else
                " — the real best under it" if gap <= 0 else
                f"; the real best under it is {best['model']} at "
                f"{best['corrected_history']:.2f} ({gap:.2f} above the pick)")
@@ -767,7 +772,7 @@ def sim2real_table(rows: list[dict], task: str) -> list[str]:
              + (HISTORY_PHRASE if "history" in shown else "")
              + (HISTORY_AUROC_PHRASE if hauc else "")
              + (F1_PHRASE if f1 else "")
-             + (ONE_CLASS_PHRASE if one_class(rs) else "")
+             + (SINGLE_CLASS_PHRASE if single_class_test(rs) else "")
              + target_phrase(rs),
              "",
              "| rank | model | balanced accuracy | 95 % interval | AUROC | RMS control | "
@@ -1082,7 +1087,8 @@ def across_draws(boards: list[list[dict]], task: str) -> tuple[list[dict], str]:
                      "validation": val, "validation_mean": float(np.mean(val)),
                      "corrected": corrected, "beats_corrected_per": beats_corr,
                      "beats_corrected": {c: sum(v) for c, v in beats_corr.items()},
-                     "history_auroc": hauc, "history_auroc_mean": float(np.mean(hauc))})
+                     "history_auroc": hauc, "history_auroc_mean": float(np.mean(hauc)),
+                     "single_class": single_class_test([b[m] for b in per])})
     live = [r for r in rows if math.isfinite(r["validation_mean"])]
     if not live:
         return rows, ""
@@ -1093,7 +1099,9 @@ def across_draws(boards: list[list[dict]], task: str) -> tuple[list[dict], str]:
                   f"{pick['validation_mean']:.2f}; no real label read): **{pick['model']}**, "
                   f"real {' / '.join(f'{v:.2f}' for v in pick['real'])} (mean "
                   f"{pick['real_mean']:.2f}), beating its controls on {pick['beats']} of "
-                  f"{len(per)}" + (" — the best real mean." if gap <= 0 else
+                  f"{len(per)}" + (" on windows of one class (no best real mean is named)."
+                                   if pick["single_class"] else
+                                   " — the best real mean." if gap <= 0 else
                                    f"; the best real mean is {best['model']}'s, "
                                    f"{best['real_mean']:.2f} ({gap:.2f} above)."))
 
@@ -1133,5 +1141,7 @@ def history_pick_across_draws(rows: list[dict], task: str) -> str:
             f"{' / '.join(f'{v:.2f}' for v in under[pick['model']])} (mean "
             f"{mean[pick['model']]:.2f}), beating its controls corrected alike on "
             f"{pick['beats_corrected']['history']} of {n}"
-            + (" — the best mean under it." if gap <= 0 else
+            + (" on windows of one class (no best mean under it is named)."
+               if pick.get("single_class") else
+               " — the best mean under it." if gap <= 0 else
                f"; the best mean under it is {best}'s, {mean[best]:.2f} ({gap:.2f} above)."))

@@ -782,7 +782,9 @@ def predict_dataset(path: str, data_dir: str, adabn: bool = False,
         summary["training_background_files"] = files
     if hist is not None:
         summary["history"] = hist[2]
-        summary["history_windows_left_out"] = int(hist[0].sum())
+        # the history's windows not already left out as trained on or adapted to (with a
+        # first_half adapter the history's first half is both)
+        summary["history_windows_left_out"] = int((hist[0] & ~trained & ~adapted).sum())
     known = (truth >= 0) & scored
     if known.any():  # scored where the labels hold one of the model's classes
         summary["windows_scored"] = int(known.sum())

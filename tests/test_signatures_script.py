@@ -287,3 +287,14 @@ def test_recordings_of_one_known_condition_get_no_balanced_score():
     assert "all healthy" in said and "balanced accuracy" not in said
     two = mod.bound_lines(rows + [{"class": "outer", "carries": "outer", "windows": 14}])
     assert "balanced accuracy **1.000** (healthy 1.00, outer 1.00)" in two
+
+
+def test_a_short_window_is_noted_as_predict_notes_it(tmp_path, capsys):
+    from tinyset import real_recordings
+
+    mod = load_script("signatures")
+    real = real_recordings(tmp_path, [("healthy", 1.0), ("ball", 1.0)])  # 2,048 samples
+    assert mod.main([real]) == 0
+    assert ("Note: 2048-sample windows give 5.9 Hz bins: few faults' lines stand out so "
+            "(docs/model.md section 23); import (or generate) the windows with window=8192 to "
+            "read them.") in capsys.readouterr().out

@@ -383,6 +383,8 @@ def test_the_window_note_names_a_window_that_resolves_the_lines():
     from brsbench.analysis.signatures import window_note
 
     assert window_note(8192, 12000.0) is None  # 1.5 Hz bins
-    note = window_note(2048, [12000.0, 48000.0])  # the widest bin is the one said
-    assert note.startswith("2048-sample windows give 23.4 Hz bins") and "window=8192" in note
-    assert "window=32768" in window_note(16384, 48000.0)
+    assert window_note(2048, 12000.0).endswith("with window=8192 to read them")
+    # the widest bin is the one said, and the window named resolves it too
+    note = window_note(8192, [12000.0, 48000.0])
+    assert note.startswith("8192-sample windows give 5.9 Hz bins") and "window=32768" in note
+    assert window_note(32768, 48000.0) is None

@@ -271,7 +271,8 @@ def test_predict_sets_the_alarm_on_a_named_healthy_history(saved, tmp_path, caps
     predict_main([f"model={model}", f"data_dir={only}", f"out_dir={tmp_path / 'pred1'}",
                   "history_recordings=[1]"])
     out = capsys.readouterr().out
-    assert out.count("over 3 (of one labelled class: the share called that class") == 2
+    assert out.count("over 3 (of one labelled class: the share of its windows called that "
+                     "class") == 2
     with pytest.raises(ValueError, match=r"history_recordings.*recording 9 is not in it"):
         predict_dataset(model, str(mine), history_recordings=[9])
     with pytest.raises(ValueError, match=r"history_fraction.*set only with history_recordings"):
@@ -355,3 +356,16 @@ def test_the_votes_table_shows_the_envelope_and_a_recording_too_short(capsys):
     # where the lines no other family shares carry another family, the cell says so
     assert out[4] == "| 3 | - | 9 | 0.50 | 0.50 | healthy | inner (unshared lines: outer) |"
     assert out[5] == "| 4 | - | 9 | 0.50 | 0.50 | healthy | inner |"
+
+
+def test_a_file_name_stays_in_its_cell_of_the_card():
+    """A pipe splits a markdown table even in code; a backtick ends a code span: the card's
+    file cell keeps both inside it."""
+    from brsbench.datasets.importer import _cell
+
+    assert _cell("97.mat") == "`97.mat`"
+    assert _cell("a|b.npz") == "`a\\|b.npz`"
+    assert _cell("c`d.npz") == "``c`d.npz``"
+    assert _cell("`e.npz") == "`` `e.npz ``"
+    row = f"| 0 | {_cell('a|b`c.npz')} | healthy |"
+    assert len(re.split(r"(?<!\\)\|", row)) == 5  # four cells, each pipe inside escaped

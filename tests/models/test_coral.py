@@ -641,3 +641,8 @@ def test_a_model_adapted_to_another_import_or_a_first_half_is_held_to_its_run(sy
                                 abs=1e-12)
     assert got != pytest.approx(history_auroc(full[mask], full[rest], names.index("healthy")),
                                 abs=1e-12)
+    # the history's first half is the adapter's too: counted once, among the adapted windows
+    assert summary["history_windows_left_out"] == int((mask & ~seen).sum())
+    assert summary["adapted_windows_left_out"] == int(seen.sum())
+    assert summary["windows_scored"] == int((rest & (np.asarray(cols["condition"]) !=
+                                                     "unknown")).sum())

@@ -603,8 +603,10 @@ def test_a_board_scored_on_one_class_names_no_real_best(tmp_path):
     """A user with a healthy history and no labelled fault: the real windows scored are the
     history recording's others, of one class. Balanced accuracy there is the share called
     healthy; the caption says so, and neither pick is set against a "real best"."""
-    from brsbench.models.leaderboard import (ONE_CLASS_PHRASE, history_pick_summary,
-                                             one_class, pick_summary)
+    from brsbench.models.leaderboard import (SINGLE_CLASS_PHRASE, across_draws,
+                                             history_pick_across_draws, history_pick_summary,
+                                             pick_summary)
+    from brsbench.models.leaderboard import single_class_test as one_class
 
     _write(tmp_path, "a", 0, 0.8)
     ctl = {"rms": 0.5, "kurtosis": 0.6}
@@ -618,7 +620,7 @@ def test_a_board_scored_on_one_class_names_no_real_best(tmp_path):
         path.write_text(json.dumps(rec))
     md, rows, _ = build(str(tmp_path), plots=False)
     rs = [r for r in rows if r["split"] == "sim2real"]
-    assert one_class(rs) and ONE_CLASS_PHRASE in md
+    assert one_class(rs) and SINGLE_CLASS_PHRASE in md
     said = pick_summary(rs)
     assert said.endswith("**a**, real 0.80 on windows of one class (no real best is named).")
     assert "the real best" not in said and said in md
@@ -632,3 +634,15 @@ def test_a_board_scored_on_one_class_names_no_real_best(tmp_path):
         pick_summary(two)
     assert not one_class([{**r, "test_recordings": math.nan} for r in rs])
     assert not one_class([])
+    assert not one_class([rs[0], two[1]])  # one row of two classes: the board has a best
+    assert one_class([{**r, "test_recordings": "1 healthy, 3 unknown"} for r in rs])
+    # the matrix at the top bolds no best in that column
+    assert "**0.80" not in md and "**1.00" not in md
+    # nor do the draws: two boards of one class
+    rows, said = across_draws([rs, rs], "detect")
+    assert said.endswith("on windows of one class (no best real mean is named).")
+    drawn = [{**r, "history_auroc": 0.9, "corrected_history": 0.95,
+              "beats_controls_history": False} for r in rs]
+    rows, _ = across_draws([drawn, drawn], "detect")
+    assert history_pick_across_draws(rows, "detect").endswith(
+        "on windows of one class (no best mean under it is named).")
