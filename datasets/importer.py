@@ -224,7 +224,10 @@ def table_sources(cfg: ImportConfig) -> list[Source]:
     base = _base_dir(cfg)
     out = []
     for i, row in enumerate(rows):
-        where = f"{cfg.table} row {i + 1}"
+        # the data row counted from 1, and the recording it becomes (the table's recording
+        # column, or the row counted from 0 without one) and its file, as the card lists them
+        where = (f"{cfg.table} row {i + 1} (recording {row.get('recording') or i}, "
+                 f"{row.get('path') or 'no path'})")
 
         def num(key, rng, default=None):
             text = row.get(key, "")

@@ -68,8 +68,8 @@ def _one_line(err):
 
 
 @pytest.mark.parametrize("bad, match", [
-    (dict(recording=1000000000000), r"row 2: recording must be an integer.*1000000000000"),
-    (dict(recording=1.5), r"row 2: recording must be an integer.*1.5"),
+    (dict(recording=1000000000000), r"row 2 \(recording 1000000000000, b.npz\): recording must be an integer.*1000000000000"),
+    (dict(recording=1.5), r"row 2 \(recording 1.5, b.npz\): recording must be an integer.*1.5"),
     (dict(defect_mm=9.0), r"defect_mm must be below the ball diameter of the 6205"),
     (dict(variable="nope"), r"b.npz: no variable 'nope'"),
     (dict(path="missing.npz"), r"missing.npz: no such file"),
@@ -280,14 +280,14 @@ def test_samples_that_overflow_float32_are_refused(tmp_path, data, scale, match)
 @pytest.mark.parametrize("row, match", [
     (dict(condition="ball", defect_mm=9.0), r"below the ball diameter of the 6205 \(7.94 mm\)"),
     (dict(condition="inner_race", defect_mm=8.0), r"below the ball diameter"),
-    (dict(recording=-3), r"row 1: recording must be an integer in \[0"),
-    (dict(recording="x"), r"row 1: recording must be"),
-    (dict(load_hp=1.5), r"row 1: load_hp must be an integer"),
-    (dict(rpm="fast"), r"row 1: rpm must be a number"),
+    (dict(recording=-3), r"row 1 \(recording -3, a.npz\): recording must be an integer in \[0"),
+    (dict(recording="x"), r"row 1 \(recording x, a.npz\): recording must be"),
+    (dict(load_hp=1.5), r"row 1 \(recording [^)]*\): load_hp must be an integer"),
+    (dict(rpm="fast"), r"row 1 \(recording [^)]*\): rpm must be a number"),
     (dict(notes="hi"), r"unknown column 'notes'"),
     (dict(Scale=2.0), r"unknown column 'Scale'; did you mean 'scale'\?"),
     (dict(sample_rate=12000), r"unknown column 'sample_rate'; did you mean 'sample_rate_hz'"),
-    (dict(path=""), r"row 1: path is empty"),
+    (dict(path=""), r"row 1 \(recording [^)]*, no path\): path is empty"),
 ])
 def test_bad_labels_are_refused_naming_the_row(tmp_path, row, match):
     rows = _rows()[:1]
@@ -479,6 +479,6 @@ def test_a_scalar_a_semicolon_table_and_an_empty_width_are_named_with_their_fix(
         import_recordings(**cfg)
     rows = _rows()[:1]
     rows[0]["defect_mm"] = None
-    with pytest.raises(ValueError, match=r"row 1: defect_mm is empty.*0 for a healthy"):
+    with pytest.raises(ValueError, match=r"row 1 \(recording [^)]*\): defect_mm is empty.*0 for a healthy"):
         import_recordings(**_setup(tmp_path, rows))
     assert not (tmp_path / "out").exists()
