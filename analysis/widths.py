@@ -11,9 +11,10 @@ classes, the size aim's measure). It bounds any sizer whose call steps through t
 in their order (or its reverse) as that statistic grows, window by window, the labels
 themselves read to place its cuts: where no statistic orders a dataset's widths, none can be
 sized by a reading that follows the physics' order in one (a sizer that gives the classes the
-statistic's intervals in another order can score more). ``width_orders`` reads it
-for each of several statistics, with each class's median and the rank correlation of the
-statistic with the width over the defective windows. Nothing is fitted to be used: the labels
+statistic's intervals in another order can score more: ``any_order_bound`` gives that, the
+classes in whichever order scores best). ``width_orders`` reads them for each of several
+statistics, with each class's median and the rank correlation of the statistic with the
+width over the defective windows. Nothing is fitted to be used: the labels
 are read to bound and to describe, never to make a model.
 """
 

@@ -573,10 +573,12 @@ def single_class_test(rs: list[dict]) -> bool:
 
 
 #: the caption's word on a board scored on one class
-SINGLE_CLASS_PHRASE = ("The real windows scored here hold one class: a model's balanced accuracy "
-                    "on them is the share it calls that class (on healthy windows, one less "
-                    "its false-alarm rate), the ranking says only that, and no real best is "
-                    "named; choose by the picks, which read no real label. ")
+SINGLE_CLASS_PHRASE = ("The real windows scored here hold one class: a model's balanced "
+                       "accuracy on them is the share it calls that class (on healthy windows, "
+                       "one less its false-alarm rate), the ranking says only that, and no real "
+                       "best is named; choose by the picks, which read no real label (the "
+                       "history's where the machine's unlabelled windows may hold a fault: "
+                       "against healthy windows alone its figure sits near 0.5). ")
 
 
 def _tied_best(rs: list[dict]) -> list[dict]:
