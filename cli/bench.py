@@ -89,6 +89,14 @@ def run(cfg) -> None:
               f"{r['model']['balanced_accuracy']:.3f}; controls {ctl}; "
               f"{'beats' if r['beats_controls'] else 'does NOT beat'} its controls; "
               f"recording votes {r['per_recording']['vote_accuracy']:.2f}")
+        h = (r.get("corrected") or {}).get("history")
+        if h:  # a named history: the alarm it sets, and the figure the history pick reads
+            fig = h.get("auroc_against_target")
+            print(f"{'':>14} under the history threshold: balanced accuracy "
+                  f"{h['balanced_accuracy']:.3f}"
+                  + (f"; the history's AUROC against the machine's other "
+                     f"{h.get('auroc_windows')} windows (no label read) {fig:.3f}"
+                     if fig is not None else ""))
     present, classes = m.get("classes_present"), rec["class_names"]
     if present is not None and present < len(classes):
         print(f"{'':>14} note: the test windows hold {present} of the {len(classes)} classes "

@@ -135,6 +135,17 @@ def test_a_test_set_of_one_class_is_said_so(tmp_path, capsys):
 
     rec = json.loads((tmp_path / "r/detect/sim2real/rms_kurtosis/seed0.json").read_text())
     assert rec["metrics"]["classes_present"] == 1
+    # the same recording as the machine's history: the run says what the alarm set on it
+    # scores and the figure the history pick reads, as its record holds them
+    bench_main([f"data_dir={synth}", f"results_dir={tmp_path / 'h'}", "model=rms_kurtosis",
+                "split=sim2real", f"split.test_dir={real}", "split.validation=random",
+                "normalize=recording", "split.history_recordings=[0]"])
+    out = capsys.readouterr().out
+    h = json.loads((tmp_path / "h/detect/sim2real/rms_kurtosis/seed0.json").read_text())[
+        "sim2real"]["corrected"]["history"]
+    assert (f"under the history threshold: balanced accuracy {h['balanced_accuracy']:.3f}; the "
+            f"history's AUROC against the machine's other 4 windows (no label read) "
+            f"{h['auroc_against_target']:.3f}") in out
 
 
 @pytest.mark.parametrize("exc, code, said", [
