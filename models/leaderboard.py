@@ -502,8 +502,11 @@ def to_markdown(rows: list[dict], dataset: dict) -> str:
              "macro-F1 (sim2real: by balanced accuracy on the real windows).", "",
              "## Macro-F1 by model and split (sim2real: real balanced accuracy)", "",
              "Bold: the best entry of each column and every entry a paired bootstrap over the "
-             "test simulations (95 %, the same draws for every model) cannot tell from it (none "
-             "in a sim2real column scored on real windows of one class).", "",
+             "test simulations (95 %, the same draws for every model) cannot tell from it"
+             + (" (none in a sim2real column scored on real windows of one class)"
+                if any(single_class_test([r for r in rows if (r["task"], r["split"]) == key])
+                       for key in {(r["task"], "sim2real") for r in rows
+                                   if r["split"] == "sim2real"}) else "") + ".", "",
              *summary_matrix(rows), ""]
     for task in sorted({r["task"] for r in rows}):
         ms = METRICS[task]

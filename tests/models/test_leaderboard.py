@@ -646,3 +646,12 @@ def test_a_board_scored_on_one_class_names_no_real_best(tmp_path):
     rows, _ = across_draws([drawn, drawn], "detect")
     assert history_pick_across_draws(rows, "detect").endswith(
         "on windows of one class (no best mean under it is named).")
+
+
+def test_a_board_of_two_classes_reads_as_before(tmp_path):
+    """The one-class wording appears only where a column is of one class: a board scored on
+    both classes keeps its caption, so a committed board rebuilds to the same bytes."""
+    _write(tmp_path, "a", 0, 0.8)
+    _write_s2r(tmp_path, "a", 0, 0.8, {"rms": 0.5, "kurtosis": 0.6}, True, val=0.9)
+    md, _, _ = build(str(tmp_path), plots=False)
+    assert ("cannot tell from it.\n" in md and "one class" not in md)
