@@ -531,7 +531,9 @@ def _write(loc, cfg, schema, sources, signals, sizes, h, meta, records, names,
 
 def _cell(name: str) -> str:
     """A file's name as a markdown table cell: in code, its pipes escaped (a table splits on
-    them even in code) and its backticks fenced by a longer run."""
+    them even in code), its line breaks written as ``\\n`` (a row is one line) and its
+    backticks fenced by a longer run."""
+    name = name.replace("\r", "\\r").replace("\n", "\\n")
     fence = "`" * (max((len(r) for r in re.findall(r"`+", name)), default=0) + 1)
     pad = " " if name.startswith("`") or name.endswith("`") else ""
     return f"{fence}{pad}{name.replace('|', chr(92) + '|')}{pad}{fence}"

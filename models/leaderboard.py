@@ -471,9 +471,7 @@ def summary_matrix(rows: list[dict], intervals: bool = False) -> list[str]:
                     key=lambda m: (-np.nanmean([r[PRIMARY] for r in rows if r["model"] == m]),
                                    m))  # ties by name: one order whatever the hash seed
     cell = {(r["model"], r["task"], r["split"]): r for r in rows}
-    # a sim-to-real column scored on real windows of one class has no best to bold
-    single = {(t, s) for t, s in cols if s == "sim2real" and single_class_test(
-        [r for r in rows if (r["task"], r["split"]) == (t, s)])}
+    single = single_class_columns(rows)  # no best to bold there
     lines = ["| model | " + " | ".join(f"{t} / {s}" for t, s in cols) + " |",
              "|---|" + "---|" * len(cols)]
     for m in models:
@@ -504,9 +502,7 @@ def to_markdown(rows: list[dict], dataset: dict) -> str:
              "Bold: the best entry of each column and every entry a paired bootstrap over the "
              "test simulations (95 %, the same draws for every model) cannot tell from it"
              + (" (none in a sim2real column scored on real windows of one class)"
-                if any(single_class_test([r for r in rows if (r["task"], r["split"]) == key])
-                       for key in {(r["task"], "sim2real") for r in rows
-                                   if r["split"] == "sim2real"}) else "") + ".", "",
+                if single_class_columns(rows) else "") + ".", "",
              *summary_matrix(rows), ""]
     for task in sorted({r["task"] for r in rows}):
         ms = METRICS[task]
@@ -573,6 +569,14 @@ def single_class_test(rs: list[dict]) -> bool:
 
     said = [classes(r) for r in rs]
     return bool(said) and all(c is not None and len(c) == 1 for c in said)
+
+
+def single_class_columns(rows: list[dict]) -> set[tuple[str, str]]:
+    """The (task, split) columns of a board whose sim-to-real rows were all scored on real
+    windows of one class (``single_class_test``)."""
+    keys = {(r["task"], r["split"]) for r in rows if r["split"] == "sim2real"}
+    return {k for k in keys
+            if single_class_test([r for r in rows if (r["task"], r["split"]) == k])}
 
 
 #: the caption's word on a board scored on one class
@@ -865,10 +869,11 @@ def _verdict(v) -> str:
 
 
 #: what the history threshold is, in a table's words
-HISTORY_PHRASE = ("History threshold: the healthy decision set so that 99 % of the "
-                  "machine's healthy history windows (held out of training and testing) are "
-                  "called healthy, the controls' and the placebo's alike by their own scores "
-                  "on the history. ")
+HISTORY_PHRASE = ("History threshold: the healthy decision set at the 99th percentile of "
+                  "the fault scores of the machine's healthy history windows (held out of "
+                  "training and testing; of fewer than 100, every one but the highest called "
+                  "healthy), the controls' and the placebo's alike by their own scores on the "
+                  "history. ")
 
 #: what the history's AUROC column is
 HISTORY_AUROC_PHRASE = ("History's AUROC: the AUROC of the history threshold's score between "

@@ -178,9 +178,8 @@ def history_offsets(proba_history: np.ndarray, healthy: int, percentile: float) 
     ``percentile`` percent of the history windows (``proba_history`` ``(n, K)``, all of them
     healthy) healthy: ``b[healthy]`` is that percentile of the amounts by which each history
     window's best other class beats healthy, and a hair more (a tie goes to healthy)."""
-    logp = np.log(np.maximum(np.asarray(proba_history, dtype=np.float64), LOG_FLOOR))
-    flips = np.delete(logp, healthy, axis=1).max(axis=1) - logp[:, healthy]
-    b = np.zeros(logp.shape[1])
+    flips = fault_score(proba_history, healthy)
+    b = np.zeros(np.shape(proba_history)[1])
     b[healthy] = float(np.percentile(flips, percentile)) + 1e-9
     return b
 

@@ -369,3 +369,4 @@ def test_a_file_name_stays_in_its_cell_of_the_card():
     assert _cell("`e.npz") == "`` `e.npz ``"
     row = f"| 0 | {_cell('a|b`c.npz')} | healthy |"
     assert len(re.split(r"(?<!\\)\|", row)) == 5  # four cells, each pipe inside escaped
+    assert _cell("e\nf.npz") == "`e\\nf.npz`" and "\n" not in _cell("g\r\nh.npz")
